@@ -1,0 +1,294 @@
+//! Rays and scans: integrating range measurements with an inverse sensor model.
+//!
+//! A ray goes from the sensor at `start` to the measured point `end` (world
+//! coordinates). Its cells are those of the exact traversal
+//! ([`CellTraversal`](super::CellTraversal)); the cell containing `end` is the *end
+//! cell*, every other cell is *passed*. A ray that hit something adds the model's
+//! `hit` log-odds to its end cell; a max-range ray (no hit) leaves its end cell alone.
+//! Every passed cell gets the model's `pass` log-odds. This is OctoMap's convention
+//! (`computeRayKeys` excludes the end key).
+//!
+//! A scan integrates many rays from one origin at once under OctoMap's rule: **within one
+//! scan a cell is updated at most once, and a hit wins over a pass.** A cell crossed by
+//! ten beams of one scan receives one pass update; a cell that is the end of one beam and
+//! crossed by another receives one hit update.
+//!
+//! Rays are clipped at the map border: cells outside the map are skipped, and a hit whose
+//! end cell lies outside the map is dropped (counted in [`ScanUpdate::dropped_hits`]).
+//!
+//! Several layers can be written by one scan, each with its own [`InverseSensorModel`];
+//! one [`LayerModel`] per layer. The once-per-scan bookkeeping costs one `u32` per cell,
+//! allocated at the first scan and reused.
+
+use super::{GridError, SemanticGrid, traverse::for_each_map_cell};
+use crate::logodds;
+
+/// Log-odds an observation adds to a cell: `pass` where a ray went through, `hit` at the
+/// end of a ray that hit something.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InverseSensorModel {
+    /// Log-odds added to every cell a ray passes (usually < 0: evidence of "not there").
+    pub pass: f32,
+    /// Log-odds added to the end cell of a ray that hit (usually > 0).
+    pub hit: f32,
+}
+
+impl InverseSensorModel {
+    /// A model from log-odds.
+    ///
+    /// # Errors
+    /// [`GridError::NonFinite`] for NaN or infinite log-odds.
+    pub fn new(pass: f32, hit: f32) -> Result<Self, GridError> {
+        if !pass.is_finite() {
+            return Err(GridError::NonFinite {
+                argument: "pass",
+                index: 0,
+            });
+        }
+        if !hit.is_finite() {
+            return Err(GridError::NonFinite {
+                argument: "hit",
+                index: 0,
+            });
+        }
+        Ok(Self { pass, hit })
+    }
+
+    /// A model from the probabilities `p(m | pass)` and `p(m | hit)` (OctoMap's defaults
+    /// are 0.4 and 0.7).
+    ///
+    /// # Errors
+    /// [`GridError::InvalidArgument`] unless both lie strictly between 0 and 1.
+    ///
+    /// # Example
+    /// ```
+    /// let m = sogm_core::grid::InverseSensorModel::from_probabilities(0.4, 0.7)?;
+    /// assert!((m.hit - 0.8473).abs() < 1e-4 && (m.pass + 0.4055).abs() < 1e-4);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
+    pub fn from_probabilities(p_pass: f64, p_hit: f64) -> Result<Self, GridError> {
+        for (argument, p) in [("p_pass", p_pass), ("p_hit", p_hit)] {
+            if !(p > 0.0 && p < 1.0) {
+                return Err(GridError::InvalidArgument {
+                    argument,
+                    expected: "a probability strictly between 0 and 1".into(),
+                    got: format!("{p}"),
+                });
+            }
+        }
+        Self::new(logodds::logit(p_pass) as f32, logodds::logit(p_hit) as f32)
+    }
+}
+
+/// Which layer a scan writes and with which model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LayerModel {
+    /// Index of the layer.
+    pub layer: usize,
+    /// The inverse sensor model for that layer.
+    pub model: InverseSensorModel,
+}
+
+impl LayerModel {
+    /// Pairs a layer index with a model.
+    pub fn new(layer: usize, model: InverseSensorModel) -> Self {
+        Self { layer, model }
+    }
+}
+
+/// What one scan changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ScanUpdate {
+    /// Distinct cells that received a pass update.
+    pub passed_cells: usize,
+    /// Distinct cells that received a hit update.
+    pub hit_cells: usize,
+    /// Rays that hit something outside the map (their hit was not recorded).
+    pub dropped_hits: usize,
+}
+
+/// Reusable per-cell marks for the once-per-scan rule. Cloning gives a fresh, empty one.
+#[derive(Debug, Default)]
+pub struct ScanScratch {
+    marks: Vec<u8>,
+    scan: u8,
+    passes: Vec<u32>,
+    hits: Vec<u32>,
+}
+
+impl Clone for ScanScratch {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl ScanScratch {
+    /// Starts a new scan over `n_cells` cells and returns its (pass, hit) marks.
+    fn begin(&mut self, n_cells: usize) -> (u8, u8) {
+        // One byte per cell: scan `s` marks passes `2s` and hits `2s + 1`; after 127
+        // scans the marks are cleared and the numbering starts again.
+        if self.marks.len() != n_cells || self.scan >= 127 {
+            self.marks.clear();
+            self.marks.resize(n_cells, 0);
+            self.scan = 0;
+        }
+        self.scan += 1;
+        (self.scan << 1, (self.scan << 1) | 1)
+    }
+}
+
+impl SemanticGrid {
+    /// Integrates one ray from `start` to `end` (world coordinates): the same as a scan of
+    /// one beam.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+    /// let mut grid = SemanticGrid::with_layer_names(GridGeometry::new(10, 1, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+    /// let m = [LayerModel::new(0, InverseSensorModel::new(-0.4, 0.85)?)];
+    /// let u = grid.integrate_ray([0.5, 0.5], [6.5, 0.5], true, &m)?;
+    /// assert_eq!((u.passed_cells, u.hit_cells), (6, 1));
+    /// assert_eq!(grid.log_odds_at(6, 0, 0)?, 0.85);
+    /// assert_eq!(grid.log_odds_at(3, 0, 0)?, -0.4);
+    /// assert_eq!(grid.count_at(7, 0, 0)?, 0);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
+    pub fn integrate_ray(
+        &mut self,
+        start: [f64; 2],
+        end: [f64; 2],
+        hit: bool,
+        models: &[LayerModel],
+    ) -> Result<ScanUpdate, GridError> {
+        self.integrate_scan(start, &[end], &[hit], models)
+    }
+
+    /// Integrates a scan: rays from `origin` to each `ends[i]`, which hit something where
+    /// `hits[i]` is true, into the layers named by `models` — each cell at most once per
+    /// scan, a hit winning over a pass (see the [module docs](self)).
+    ///
+    /// # Errors
+    /// Non-finite coordinates, `ends` and `hits` of different lengths, no model, a layer
+    /// given twice or out of range; the grid is unchanged.
+    pub fn integrate_scan(
+        &mut self,
+        origin: [f64; 2],
+        ends: &[[f64; 2]],
+        hits: &[bool],
+        models: &[LayerModel],
+    ) -> Result<ScanUpdate, GridError> {
+        if !(origin[0].is_finite() && origin[1].is_finite()) {
+            return Err(GridError::NonFinite {
+                argument: "origin",
+                index: 0,
+            });
+        }
+        if hits.len() != ends.len() {
+            return Err(GridError::LengthMismatch {
+                argument: "hits",
+                expected: ends.len(),
+                got: hits.len(),
+            });
+        }
+        if let Some(i) = ends
+            .iter()
+            .position(|e| !(e[0].is_finite() && e[1].is_finite()))
+        {
+            return Err(GridError::NonFinite {
+                argument: "ends",
+                index: i,
+            });
+        }
+        self.check_models(models)?;
+
+        let geometry = self.geometry;
+        let n = self.layers.len();
+        let width = geometry.width;
+        let (pass_mark, hit_mark) = self.scratch.begin(geometry.n_cells());
+        let mut update = ScanUpdate::default();
+        let start = geometry.to_grid_coords(origin[0], origin[1]);
+        let ScanScratch {
+            marks,
+            passes,
+            hits: hit_cells,
+            ..
+        } = &mut self.scratch;
+        passes.clear();
+        hit_cells.clear();
+
+        // 1. Mark the end cells of the hits, so that passes never touch them.
+        for (e, _) in ends.iter().zip(hits).filter(|(_, h)| **h) {
+            match geometry.world_to_cell(e[0], e[1]) {
+                Some((ix, iy)) => {
+                    let c = iy * width + ix;
+                    if marks[c] != hit_mark {
+                        marks[c] = hit_mark;
+                        hit_cells.push(c as u32);
+                    }
+                }
+                None => update.dropped_hits += 1,
+            }
+        }
+        // 2. Walk every ray and collect each cell not yet seen in this scan once.
+        for e in ends {
+            let end = geometry.to_grid_coords(e[0], e[1]);
+            let end_cell = (end.0.floor() as i64, end.1.floor() as i64);
+            for_each_map_cell(geometry.width, geometry.height, start, end, |ix, iy| {
+                let c = iy * width + ix;
+                let m = marks[c];
+                if m != pass_mark && m != hit_mark && (ix as i64, iy as i64) != end_cell {
+                    marks[c] = pass_mark;
+                    passes.push(c as u32);
+                }
+            });
+        }
+        update.passed_cells = passes.len();
+        update.hit_cells = hit_cells.len();
+        // 3. Apply the updates: a tight loop over the collected cells, all modelled
+        //    layers of a cell together (they share a cache line).
+        let layer_updates: Vec<(usize, f32, f32, f32, f32)> = models
+            .iter()
+            .map(|m| {
+                let l = &self.layers[m.layer];
+                (m.layer, m.model.pass, m.model.hit, l.clamp_min, l.clamp_max)
+            })
+            .collect();
+        let log_odds = &mut self.log_odds;
+        let counts = &mut self.counts;
+        for (cells, is_hit) in [(&*passes, false), (&*hit_cells, true)] {
+            for &c in cells {
+                let base = c as usize * n;
+                let (lo_cell, ct_cell) =
+                    (&mut log_odds[base..base + n], &mut counts[base..base + n]);
+                for &(k, pass, hit, lo, hi) in &layer_updates {
+                    let inc = if is_hit { hit } else { pass };
+                    lo_cell[k] = (lo_cell[k] + inc).clamp(lo, hi);
+                    ct_cell[k] = ct_cell[k].saturating_add(1);
+                }
+            }
+        }
+        Ok(update)
+    }
+
+    fn check_models(&self, models: &[LayerModel]) -> Result<(), GridError> {
+        if models.is_empty() {
+            return Err(GridError::InvalidArgument {
+                argument: "models",
+                expected: "at least one layer model".into(),
+                got: "none".into(),
+            });
+        }
+        for (i, m) in models.iter().enumerate() {
+            self.check_layer(m.layer)?;
+            if models[..i].iter().any(|o| o.layer == m.layer) {
+                return Err(GridError::InvalidArgument {
+                    argument: "models",
+                    expected: "each layer at most once".into(),
+                    got: format!("layer {:?} twice", self.layers[m.layer].name),
+                });
+            }
+            InverseSensorModel::new(m.model.pass, m.model.hit)?;
+        }
+        Ok(())
+    }
+}

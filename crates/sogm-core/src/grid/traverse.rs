@@ -1,0 +1,269 @@
+//! Exact grid traversal of a line segment (Amanatides & Woo, 1987).
+//!
+//! [`CellTraversal`] visits, in order from start to end and each exactly once, every cell
+//! that a segment touches, with half-open cells: cell `i` along an axis is `[i, i + 1)`,
+//! so a point on a border belongs to the cell with the larger index. Formally it yields
+//! the distinct values of `(floor(x(t)), floor(y(t)))` for `t` in `[0, 1]`, in the order
+//! of `t`, for the segment `p(t) = p0 + t (p1 - p0)` in grid coordinates.
+//!
+//! This fixes what happens at the degenerate cases:
+//!
+//! - a segment through a cell corner moving up-right (or down-left) steps diagonally and
+//!   does not visit the two side cells, which it touches in no point;
+//! - a segment through a corner moving up-left or down-right touches the corner point,
+//!   which belongs to one of the side cells, and visits it;
+//! - a segment along a grid line belongs to the cells above / right of that line;
+//! - a zero-length segment visits its one cell.
+//!
+//! Crossing times are computed from the original end points at every step (no
+//! accumulated increments), and the end of the walk compares cell borders with the end
+//! point directly, so the last cell yielded is always the cell of the end point.
+
+/// Iterator over the cells `(ix, iy)` a segment in grid coordinates passes, in order.
+///
+/// Grid coordinates are world coordinates shifted by the origin and divided by the
+/// resolution ([`GridGeometry::to_grid_coords`](super::GridGeometry::to_grid_coords)).
+/// Cells are unbounded `i64` pairs; clipping to a map is the caller's business.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::CellTraversal;
+/// let cells: Vec<_> = CellTraversal::new((0.5, 0.5), (2.5, 1.5)).collect();
+/// assert_eq!(cells, vec![(0, 0), (1, 0), (1, 1), (2, 1)]);
+/// // Through a corner, up-right: a diagonal step.
+/// let diag: Vec<_> = CellTraversal::new((0.5, 0.5), (1.5, 1.5)).collect();
+/// assert_eq!(diag, vec![(0, 0), (1, 1)]);
+/// ```
+#[derive(Debug, Clone)]
+pub struct CellTraversal {
+    ix: i64,
+    iy: i64,
+    sx: i64,
+    sy: i64,
+    ex: i64,
+    ey: i64,
+    x0: f64,
+    y0: f64,
+    adx: f64,
+    ady: f64,
+    started: bool,
+}
+
+/// `floor` as `i64`, saturating.
+#[inline]
+fn cell_of(v: f64) -> i64 {
+    v.floor() as i64
+}
+
+#[inline]
+fn direction(d: f64) -> i64 {
+    if d > 0.0 {
+        1
+    } else if d < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+impl CellTraversal {
+    /// Traversal of the segment from `start` to `end` (grid coordinates, finite).
+    pub fn new(start: (f64, f64), end: (f64, f64)) -> Self {
+        Self::starting_at(start, end, 0.0)
+    }
+
+    /// Traversal of the part `t >= t_start` of the segment from `start` to `end`; the
+    /// first cell is the one containing `p(t_start)`. Used to skip the part of a long ray
+    /// that lies outside a map.
+    pub fn starting_at(start: (f64, f64), end: (f64, f64), t_start: f64) -> Self {
+        let (x0, y0) = start;
+        let (x1, y1) = end;
+        let dx = x1 - x0;
+        let dy = y1 - y0;
+        let (ix, iy) = if t_start > 0.0 {
+            (cell_of(x0 + t_start * dx), cell_of(y0 + t_start * dy))
+        } else {
+            (cell_of(x0), cell_of(y0))
+        };
+        Self {
+            ix,
+            iy,
+            sx: direction(dx),
+            sy: direction(dy),
+            ex: cell_of(x1),
+            ey: cell_of(y1),
+            x0,
+            y0,
+            adx: dx.abs(),
+            ady: dy.abs(),
+            started: false,
+        }
+    }
+
+    /// The cell the traversal is at (the last one yielded, or the first before any).
+    pub fn current(&self) -> (i64, i64) {
+        (self.ix, self.iy)
+    }
+
+    /// Distance (along x, in cells) from the start to the next x border in the direction
+    /// of travel; crossing times compare as `dist_x * |dy|` against `dist_y * |dx|`, which
+    /// needs no division and keeps exact ties exact.
+    #[inline]
+    fn dist_x(&self) -> f64 {
+        if self.sx > 0 {
+            (self.ix + 1) as f64 - self.x0
+        } else {
+            self.x0 - self.ix as f64
+        }
+    }
+
+    #[inline]
+    fn dist_y(&self) -> f64 {
+        if self.sy > 0 {
+            (self.iy + 1) as f64 - self.y0
+        } else {
+            self.y0 - self.iy as f64
+        }
+    }
+}
+
+impl Iterator for CellTraversal {
+    type Item = (i64, i64);
+
+    #[inline]
+    fn next(&mut self) -> Option<(i64, i64)> {
+        if !self.started {
+            self.started = true;
+            return Some((self.ix, self.iy));
+        }
+        self.step().map(|_| (self.ix, self.iy))
+    }
+}
+
+impl CellTraversal {
+    /// Moves to the next cell and says which axes moved (`(x, y)`; both at a diagonal
+    /// step), or `None` at the end. Does not yield the first cell: use
+    /// [`current`](Self::current) for it. This is the inner loop of scan integration,
+    /// which keeps a flat cell index up to date from the steps.
+    #[inline]
+    pub fn step(&mut self) -> Option<(bool, bool)> {
+        self.started = true;
+        // Moving up, the border `i + 1` is entered at its crossing time; moving down, cell
+        // `i` is left just after crossing `i`. Either way the walk along an axis ends in
+        // the cell of the end point.
+        let x_left = (self.ex - self.ix) * self.sx > 0;
+        let y_left = (self.ey - self.iy) * self.sy > 0;
+        let (step_x, step_y) = match (x_left, y_left) {
+            (false, false) => return None,
+            (true, false) => (true, false),
+            (false, true) => (false, true),
+            (true, true) => {
+                let nx = self.dist_x() * self.ady;
+                let ny = self.dist_y() * self.adx;
+                if nx < ny {
+                    (true, false)
+                } else if ny < nx {
+                    (false, true)
+                } else {
+                    // Same time: an upward crossing happens at `t`, a downward one just
+                    // after it.
+                    let down_x = self.sx < 0;
+                    let down_y = self.sy < 0;
+                    (!down_x || down_y, !down_y || down_x)
+                }
+            }
+        };
+        if step_x {
+            self.ix += self.sx;
+        }
+        if step_y {
+            self.iy += self.sy;
+        }
+        Some((step_x, step_y))
+    }
+
+    /// Step direction along x and y (`-1`, `0` or `1`).
+    pub fn directions(&self) -> (i64, i64) {
+        (self.sx, self.sy)
+    }
+}
+
+/// Calls `f(ix, iy)` for every cell of a `width x height` map that the segment from
+/// `start` to `end` (grid coordinates, finite) passes, in order, each once. Parts of the
+/// segment outside the map are skipped without walking them.
+pub(crate) fn for_each_map_cell(
+    width: usize,
+    height: usize,
+    start: (f64, f64),
+    end: (f64, f64),
+    mut f: impl FnMut(usize, usize),
+) {
+    let (w, h) = (width as f64, height as f64);
+    let inside = |x: f64, y: f64| x >= 0.0 && y >= 0.0 && x < w && y < h;
+    if inside(start.0, start.1) && inside(end.0, end.1) {
+        // Both ends in the (convex) map: so is every cell between, no checks needed.
+        let mut t = CellTraversal::new(start, end);
+        let (ix, iy) = t.current();
+        let (mut ix, mut iy) = (ix as usize, iy as usize);
+        let (sx, sy) = t.directions();
+        f(ix, iy);
+        while let Some((step_x, step_y)) = t.step() {
+            if step_x {
+                ix = ix.wrapping_add_signed(sx as isize);
+            }
+            if step_y {
+                iy = iy.wrapping_add_signed(sy as isize);
+            }
+            f(ix, iy);
+        }
+        return;
+    }
+    let t_start = if inside(start.0, start.1) {
+        0.0
+    } else {
+        // Clip against the map widened by a margin of two cells: the first cell is then
+        // computed from a point outside the map, so rounding cannot skip a map cell.
+        match clip_segment(start, end, (-2.0, -2.0), (w + 2.0, h + 2.0)) {
+            Some(t) => t,
+            None => return,
+        }
+    };
+    let mut entered = false;
+    for (ix, iy) in CellTraversal::starting_at(start, end, t_start) {
+        let in_map =
+            ix >= 0 && iy >= 0 && (ix as u64) < width as u64 && (iy as u64) < height as u64;
+        if in_map {
+            entered = true;
+            f(ix as usize, iy as usize);
+        } else if entered {
+            // A map is convex: once left, the segment never comes back.
+            return;
+        }
+    }
+}
+
+/// Parameter `t` in `[0, 1]` where the segment enters the box `[lo, hi]`, or `None` when
+/// it misses the box (Liang–Barsky).
+fn clip_segment(start: (f64, f64), end: (f64, f64), lo: (f64, f64), hi: (f64, f64)) -> Option<f64> {
+    let mut t0 = 0.0f64;
+    let mut t1 = 1.0f64;
+    for (p0, p1, l, h) in [(start.0, end.0, lo.0, hi.0), (start.1, end.1, lo.1, hi.1)] {
+        let d = p1 - p0;
+        if d == 0.0 {
+            if p0 < l || p0 > h {
+                return None;
+            }
+            continue;
+        }
+        let (mut a, mut b) = ((l - p0) / d, (h - p0) / d);
+        if a > b {
+            std::mem::swap(&mut a, &mut b);
+        }
+        t0 = t0.max(a);
+        t1 = t1.min(b);
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some(t0)
+}

@@ -1,0 +1,163 @@
+//! Log-odds arithmetic, clamping and OctoMap's once-per-scan rule.
+use sogm_core::grid::{GridError, GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+
+fn grid(w: usize, h: usize) -> SemanticGrid {
+    SemanticGrid::with_layer_names(
+        GridGeometry::new(w, h, 1.0, [0.0, 0.0]).expect("geometry"),
+        &["corner", "obstacle"],
+    )
+    .expect("grid")
+}
+
+#[test]
+fn repeated_updates_sum_and_clamp_in_closed_form() {
+    let mut g = grid(3, 3);
+    for i in 1..=10 {
+        g.add_log_odds(1, 1, 1, 0.85).expect("update");
+        let expected = (0.85f32 * i as f32).min(3.5);
+        assert!((g.log_odds_at(1, 1, 1).expect("read") - expected).abs() < 1e-5);
+    }
+    for _ in 0..20 {
+        g.add_log_odds(1, 1, 1, -0.4).expect("update");
+    }
+    assert_eq!(g.log_odds_at(1, 1, 1).expect("read"), -2.0);
+    assert_eq!(g.count_at(1, 1, 1).expect("read"), 30);
+    assert_eq!(g.count_at(1, 1, 0).expect("read"), 0);
+}
+
+#[test]
+fn a_cell_crossed_by_many_beams_is_passed_once_and_a_hit_wins() {
+    let mut g = grid(10, 10);
+    let m = [LayerModel::new(
+        1,
+        InverseSensorModel::new(-0.4, 0.85).expect("model"),
+    )];
+    // Five beams that all cross cell (6, 5); the third ends in cell (6, 5) with a hit.
+    let origin = [5.5, 5.5];
+    let ends = [[8.5, 5.5], [8.5, 5.6], [6.5, 5.5], [9.5, 5.4], [7.5, 5.5]];
+    let hits = [false, false, true, false, false];
+    g.integrate_scan(origin, &ends, &hits, &m).expect("scan");
+    assert_eq!(g.log_odds_at(6, 5, 1).expect("read"), 0.85);
+    assert_eq!(g.count_at(6, 5, 1).expect("read"), 1);
+    assert_eq!(g.log_odds_at(7, 5, 1).expect("read"), -0.4);
+    assert_eq!(g.count_at(7, 5, 1).expect("read"), 1);
+    // The start cell is passed once; the max-range end cells are not updated.
+    assert_eq!(g.count_at(5, 5, 1).expect("read"), 1);
+    assert_eq!(g.count_at(9, 5, 1).expect("read"), 0);
+    // Other layers untouched.
+    assert!(g.counts().iter().step_by(2).all(|&c| c == 0));
+    // A second scan counts again.
+    g.integrate_scan(origin, &ends, &hits, &m).expect("scan");
+    assert_eq!(g.count_at(7, 5, 1).expect("read"), 2);
+    assert!((g.log_odds_at(6, 5, 1).expect("read") - 1.7).abs() < 1e-6);
+}
+
+#[test]
+fn rays_are_clipped_at_the_border_and_outside_hits_dropped() {
+    let mut g = grid(4, 4);
+    let m = [LayerModel::new(
+        0,
+        InverseSensorModel::new(-0.4, 0.85).expect("model"),
+    )];
+    let u = g
+        .integrate_scan([-3.5, 1.5], &[[10.5, 1.5]], &[true], &m)
+        .expect("scan");
+    assert_eq!(u.dropped_hits, 1);
+    assert_eq!(u.passed_cells, 4);
+    for ix in 0..4 {
+        assert_eq!(g.count_at(ix, 1, 0).expect("read"), 1);
+    }
+}
+
+#[test]
+fn bad_input_leaves_the_grid_unchanged() {
+    let mut g = grid(4, 4);
+    g.add_log_odds(0, 0, 0, 1.0).expect("update");
+    let before = g.clone();
+    let m = [LayerModel::new(
+        0,
+        InverseSensorModel::new(-0.4, 0.85).expect("model"),
+    )];
+    assert!(matches!(
+        g.integrate_scan([0.5, 0.5], &[[1.0, f64::NAN]], &[true], &m),
+        Err(GridError::NonFinite {
+            argument: "ends",
+            ..
+        })
+    ));
+    assert!(
+        g.integrate_scan([0.5, 0.5], &[[1.0, 1.0]], &[true, false], &m)
+            .is_err()
+    );
+    let bad = [LayerModel::new(5, m[0].model)];
+    assert!(
+        g.integrate_scan([0.5, 0.5], &[[1.0, 1.0]], &[true], &bad)
+            .is_err()
+    );
+    assert!(
+        g.add_log_odds_many(&[0, 9], &[0, 0], 0, &[1.0, 1.0])
+            .is_err()
+    );
+    assert!(
+        g.add_log_odds_many(&[0, 1], &[0, 0], 0, &[1.0, f32::INFINITY])
+            .is_err()
+    );
+    assert!(g.add_log_odds(0, 0, 0, f32::NAN).is_err());
+    assert_eq!(g, before);
+    assert!(matches!(
+        GridGeometry::new(1_000_000, 1_000_000, 0.01, [0.0, 0.0]),
+        Err(GridError::TooLarge { .. })
+    ));
+}
+
+#[test]
+fn fusion_adds_evidence_and_checks_geometry() {
+    let mut a = grid(3, 2);
+    let mut b = grid(3, 2);
+    a.add_log_odds(2, 1, 0, 2.0).expect("update");
+    b.add_log_odds(2, 1, 0, 2.5).expect("update");
+    b.add_log_odds(0, 0, 1, -0.5).expect("update");
+    a.fuse(&b).expect("fuse");
+    assert_eq!(a.log_odds_at(2, 1, 0).expect("read"), 3.5);
+    assert_eq!(a.log_odds_at(0, 0, 1).expect("read"), -0.5);
+    assert_eq!(a.count_at(2, 1, 0).expect("read"), 2);
+    let c = grid(2, 3);
+    assert!(matches!(
+        a.fuse(&c),
+        Err(GridError::GeometryMismatch { .. })
+    ));
+}
+
+#[test]
+fn crop_keeps_values_and_world_positions() {
+    let mut g = SemanticGrid::with_layer_names(
+        GridGeometry::new(10, 8, 0.5, [-1.0, 2.0]).expect("geometry"),
+        &["obstacle"],
+    )
+    .expect("grid");
+    g.add_log_odds(4, 3, 0, 1.25).expect("update");
+    let c = g.crop(2, 1, 5, 4).expect("crop");
+    assert_eq!(c.log_odds_at(2, 2, 0).expect("read"), 1.25);
+    let centre = g.geometry().cell_center(4, 3);
+    assert_eq!(
+        c.geometry().world_to_cell(centre[0], centre[1]),
+        Some((2, 2))
+    );
+    assert!(g.crop(8, 0, 5, 1).is_err());
+}
+
+#[test]
+fn npz_round_trip_is_bit_exact() {
+    let mut g = grid(7, 5);
+    let m = [
+        LayerModel::new(0, InverseSensorModel::new(-0.1, 0.3).expect("model")),
+        LayerModel::new(1, InverseSensorModel::new(-0.4, 0.85).expect("model")),
+    ];
+    g.integrate_scan([0.2, 0.3], &[[6.9, 4.9], [3.3, 4.1]], &[true, false], &m)
+        .expect("scan");
+    let mut buf = std::io::Cursor::new(Vec::new());
+    g.write_npz(&mut buf).expect("write");
+    buf.set_position(0);
+    let back = SemanticGrid::read_npz(buf).expect("read");
+    assert_eq!(back, g);
+}
