@@ -1,1 +1,23 @@
-//! placeholder
+//! The compiled module `sogm._core`: argument checks, conversion between numpy and the
+//! core types, GIL release, and error mapping. No logic lives here: every function checks
+//! and converts its arguments, releases the GIL, calls one `sogm-core` function and
+//! converts the result back.
+#![warn(missing_docs)]
+
+mod convert;
+mod errors;
+mod grid;
+
+use pyo3::prelude::*;
+
+/// The compiled core of sogm. Import the public API from `sogm`, not from here.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("DEFAULT_EPS", sogm_core::logodds::DEFAULT_EPS)?;
+    m.add("GRID_FORMAT_VERSION", sogm_core::grid::npz::FORMAT_VERSION)?;
+    m.add("MAX_VALUES", sogm_core::grid::MAX_VALUES)?;
+    m.add_class::<grid::PySemanticGrid>()?;
+    m.add_class::<grid::PyInverseSensorModel>()?;
+    Ok(())
+}

@@ -572,3 +572,25 @@ impl SemanticGrid {
         self.set_layer_prior(layer, &log_odds, &known)
     }
 }
+
+impl SemanticGrid {
+    /// Makes a map read with [`load_map_server`] the prior of one layer (see
+    /// [`set_occupancy_prior`](Self::set_occupancy_prior)).
+    ///
+    /// # Errors
+    /// [`GridError::GeometryMismatch`] unless the map has this grid's geometry.
+    pub fn set_map_server_prior(
+        &mut self,
+        layer: usize,
+        map: &MapServerMap,
+        eps: f64,
+    ) -> Result<(), GridError> {
+        if map.geometry != self.geometry {
+            return Err(GridError::GeometryMismatch {
+                expected: self.geometry.to_string(),
+                got: map.geometry.to_string(),
+            });
+        }
+        self.set_occupancy_prior(layer, &map.occupancy, eps)
+    }
+}

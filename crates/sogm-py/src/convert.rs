@@ -1,0 +1,160 @@
+//! Conversion of Python arguments into core types, with messages that name the argument,
+//! the expected shape and dtype, and what came.
+//!
+//! Arrays of any real dtype and memory layout are converted once (`numpy.ascontiguousarray`
+//! with the target dtype); anything else is refused with a `TypeError`, and wrong shapes
+//! with a `ValueError`.
+
+use crate::errors::{argument_type, invalid_argument};
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+/// A contiguous copy (or view) of an argument as a numpy array of `dtype`, after checking
+/// that its dtype kind is one of `kinds` (numpy's kind letters).
+fn as_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    kinds: &str,
+    dtype: &str,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj,))
+        .map_err(|_| argument_type(format!("{name}: expected {what}, got {}", type_name(obj))))?;
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !kinds.contains(kind.as_str()) {
+        let dt = arr.getattr("dtype")?.str()?.to_string();
+        return Err(argument_type(format!(
+            "{name}: expected {what}, got an array of dtype {dt}"
+        )));
+    }
+    np.call_method1("ascontiguousarray", (arr, dtype))
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "an object".into())
+}
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape.len() {
+        1 => format!("({},)", shape[0]),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Reads an array of real numbers as `f64` with its shape.
+pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let arr = as_array(obj, name, "fiu", "float64", "real numbers")?;
+    let arr = arr.cast_into::<PyArrayDyn<f64>>()?;
+    let ro = arr.readonly();
+    Ok((ro.as_slice()?.to_vec(), ro.shape().to_vec()))
+}
+
+/// Reads an array of integers as `i64` with its shape.
+pub fn ints(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<i64>, Vec<usize>)> {
+    let arr = as_array(obj, name, "iu", "int64", "integers")?;
+    let arr = arr.cast_into::<PyArrayDyn<i64>>()?;
+    let ro = arr.readonly();
+    Ok((ro.as_slice()?.to_vec(), ro.shape().to_vec()))
+}
+
+/// Reads an array of booleans (or 0/1 integers) with its shape.
+pub fn bools(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<bool>, Vec<usize>)> {
+    let arr = as_array(obj, name, "biu", "bool", "booleans")?;
+    let arr = arr.cast_into::<PyArrayDyn<bool>>()?;
+    let ro = arr.readonly();
+    Ok((ro.as_slice()?.to_vec(), ro.shape().to_vec()))
+}
+
+/// An `(n, 2)` array of world points.
+pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
+    let (v, shape) = floats(obj, name)?;
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(invalid_argument(format!(
+            "{name}: expected an array of shape (n, 2), got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    finite(&v, name)?;
+    Ok(v.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+}
+
+/// One world point `(x, y)`.
+pub fn point(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
+    let (v, shape) = floats(obj, name)?;
+    if shape != [2] {
+        return Err(invalid_argument(format!(
+            "{name}: expected a point (x, y) of shape (2,), got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    finite(&v, name)?;
+    Ok([v[0], v[1]])
+}
+
+/// A 1-D array (a scalar counts as length 1) with its length checked against `n` if given.
+pub fn vector<T>(
+    (v, shape): (Vec<T>, Vec<usize>),
+    name: &str,
+    n: Option<usize>,
+) -> PyResult<Vec<T>> {
+    if shape.len() > 1 {
+        return Err(invalid_argument(format!(
+            "{name}: expected a scalar or a 1-D array, got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    if let Some(n) = n {
+        if v.len() != n {
+            return Err(invalid_argument(format!(
+                "{name}: expected length {n}, got length {}",
+                v.len()
+            )));
+        }
+    }
+    Ok(v)
+}
+
+/// Refuses NaN and infinity, naming the first bad element.
+pub fn finite(v: &[f64], name: &str) -> PyResult<()> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(invalid_argument(format!(
+            "{name}: expected finite values, got {} at flat index {i}",
+            v[i]
+        )));
+    }
+    Ok(())
+}
+
+/// Cell indices `(ix, iy)` checked against a `width x height` map.
+pub fn cells(ix: &[i64], iy: &[i64], width: usize, height: usize) -> PyResult<Vec<[usize; 2]>> {
+    ix.iter()
+        .zip(iy)
+        .map(|(&x, &y)| {
+            if x < 0 || y < 0 || x as u64 >= width as u64 || y as u64 >= height as u64 {
+                Err(crate::errors::grid_error(
+                    sogm_core::grid::GridError::CellOutOfRange {
+                        ix: x,
+                        iy: y,
+                        width,
+                        height,
+                    },
+                ))
+            } else {
+                Ok([x as usize, y as usize])
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,74 @@
+//! The one place where core errors become Python exceptions.
+//!
+//! The exception classes live in `sogm.errors` (Python, so that they can inherit from both
+//! `SogmError` and the matching built-in: `ValueError`, `KeyError`, `IndexError`,
+//! `TypeError`); they are looked up once and cached.
+
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyType;
+use sogm_core::grid::GridError;
+
+static INVALID_ARGUMENT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static GEOMETRY_MISMATCH: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static UNKNOWN_LAYER: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static OUT_OF_MAP: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static FILE_FORMAT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static UNSUPPORTED_VERSION: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static ARGUMENT_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn raise(py: Python<'_>, cell: &'static PyOnceLock<Py<PyType>>, name: &str, msg: String) -> PyErr {
+    match cell.import(py, "sogm.errors", name) {
+        Ok(ty) => PyErr::from_type(ty.clone(), msg),
+        Err(e) => e,
+    }
+}
+
+/// A `sogm.errors.InvalidArgumentError` (a `ValueError`).
+pub fn invalid_argument(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg.into()))
+}
+
+/// A `sogm.errors.ArgumentTypeError` (a `TypeError`).
+pub fn argument_type(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| raise(py, &ARGUMENT_TYPE, "ArgumentTypeError", msg.into()))
+}
+
+/// Converts a grid error into the matching Python exception.
+pub fn grid_error(err: GridError) -> PyErr {
+    let msg = err.to_string();
+    Python::attach(|py| match err {
+        GridError::GeometryMismatch { .. } => {
+            raise(py, &GEOMETRY_MISMATCH, "GeometryMismatchError", msg)
+        }
+        GridError::UnknownLayer { .. } | GridError::LayerIndexOutOfRange { .. } => {
+            raise(py, &UNKNOWN_LAYER, "UnknownLayerError", msg)
+        }
+        GridError::CellOutOfRange { .. } | GridError::PointOutsideMap { .. } => {
+            raise(py, &OUT_OF_MAP, "OutOfMapError", msg)
+        }
+        GridError::Format { .. } => raise(py, &FILE_FORMAT, "FileFormatError", msg),
+        GridError::UnsupportedVersion { .. } => {
+            raise(py, &UNSUPPORTED_VERSION, "UnsupportedVersionError", msg)
+        }
+        GridError::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),
+            _ => PyOSError::new_err(msg),
+        },
+        _ => raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg),
+    })
+}
+
+/// `Result<T, GridError>` into `PyResult<T>`.
+pub trait IntoPy<T> {
+    /// Maps the error with [`grid_error`].
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> IntoPy<T> for Result<T, GridError> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(grid_error)
+    }
+}

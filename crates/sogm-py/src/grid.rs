@@ -1,0 +1,723 @@
+//! `sogm._core.SemanticGrid` and `sogm._core.InverseSensorModel`.
+
+use crate::convert;
+use crate::errors::{IntoPy, argument_type, invalid_argument};
+use numpy::ndarray::{ArrayView3, ShapeBuilder};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use sogm_core::grid::ros::{self, MapMode};
+use sogm_core::grid::{GridGeometry, InverseSensorModel, Layer, LayerModel, SemanticGrid};
+use std::path::PathBuf;
+
+/// An inverse sensor model: the log-odds a ray adds to the cells it passes and to the
+/// cell where it hit something.
+///
+/// Parameters
+/// ----------
+/// pass_log_odds : float
+///     Log-odds added to every cell a ray passes (usually negative).
+/// hit_log_odds : float
+///     Log-odds added to the end cell of a ray that hit something (usually positive).
+#[pyclass(
+    name = "InverseSensorModel",
+    module = "sogm._core",
+    frozen,
+    eq,
+    from_py_object
+)]
+#[derive(Clone, PartialEq)]
+pub struct PyInverseSensorModel {
+    inner: InverseSensorModel,
+}
+
+#[pymethods]
+impl PyInverseSensorModel {
+    #[new]
+    fn new(pass_log_odds: f32, hit_log_odds: f32) -> PyResult<Self> {
+        Ok(Self {
+            inner: InverseSensorModel::new(pass_log_odds, hit_log_odds).py()?,
+        })
+    }
+
+    /// A model from the probabilities ``p(occupied | pass)`` and ``p(occupied | hit)``.
+    ///
+    /// Parameters
+    /// ----------
+    /// p_pass, p_hit : float
+    ///     Probabilities strictly between 0 and 1 (OctoMap's defaults: 0.4 and 0.7).
+    #[staticmethod]
+    fn from_probabilities(p_pass: f64, p_hit: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: InverseSensorModel::from_probabilities(p_pass, p_hit).py()?,
+        })
+    }
+
+    /// Log-odds added to a passed cell.
+    #[getter]
+    fn pass_log_odds(&self) -> f32 {
+        self.inner.pass
+    }
+
+    /// Log-odds added to a hit cell.
+    #[getter]
+    fn hit_log_odds(&self) -> f32 {
+        self.inner.hit
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "InverseSensorModel(pass_log_odds={}, hit_log_odds={})",
+            self.inner.pass, self.inner.hit
+        )
+    }
+}
+
+/// A semantic occupancy grid map: one log-odds layer per classifier over a regular grid.
+///
+/// Arrays are row-major ``(H, W, N)``, channel-last; cell ``(0, 0)`` lies at ``origin``
+/// and ``ix = floor((x - origin_x) / resolution)``.
+///
+/// Parameters
+/// ----------
+/// width, height : int
+///     Number of cells along x and y (both >= 1).
+/// resolution : float
+///     Cell edge length in metres (> 0).
+/// origin : (float, float), default (0.0, 0.0)
+///     World coordinates of the lower-left corner of cell ``(0, 0)``.
+/// layers : sequence of str, default ("anomaly", "corner", "obstacle")
+///     Unique layer names.
+/// clamp : (float, float) or sequence of (float, float), default (-2.0, 3.5)
+///     Log-odds clamping bounds, one pair for every layer or one pair per layer
+///     (``min < 0 < max``). The defaults are OctoMap's.
+#[pyclass(name = "SemanticGrid", module = "sogm._core", eq)]
+#[derive(PartialEq)]
+pub struct PySemanticGrid {
+    inner: SemanticGrid,
+}
+
+/// A layer given by name or index.
+fn layer_arg(grid: &SemanticGrid, layer: &Bound<'_, PyAny>) -> PyResult<usize> {
+    if let Ok(name) = layer.extract::<String>() {
+        return grid.layer_index(&name).py();
+    }
+    if let Ok(index) = layer.extract::<i64>() {
+        let n = grid.n_layers() as i64;
+        if (0..n).contains(&index) {
+            return Ok(index as usize);
+        }
+        return Err(crate::errors::grid_error(
+            sogm_core::grid::GridError::LayerIndexOutOfRange {
+                index: index.max(0) as usize,
+                n_layers: n as usize,
+            },
+        ));
+    }
+    Err(argument_type(format!(
+        "layer: expected a layer name (str) or index (int), got {}",
+        layer.get_type().name()?
+    )))
+}
+
+fn layers_arg(layers: &Bound<'_, PyAny>, clamp: &Bound<'_, PyAny>) -> PyResult<Vec<Layer>> {
+    if layers.is_instance_of::<pyo3::types::PyString>() {
+        return Err(argument_type(
+            "layers: expected a sequence of layer names, got a single str",
+        ));
+    }
+    let names: Vec<String> = layers
+        .extract()
+        .map_err(|_| argument_type("layers: expected a sequence of layer names (str)"))?;
+    let (bounds, shape) = convert::floats(clamp, "clamp")?;
+    let pairs: Vec<(f32, f32)> = match shape[..] {
+        [2] => vec![(bounds[0] as f32, bounds[1] as f32); names.len()],
+        [n, 2] if n == names.len() => bounds
+            .chunks_exact(2)
+            .map(|c| (c[0] as f32, c[1] as f32))
+            .collect(),
+        _ => {
+            return Err(invalid_argument(format!(
+                "clamp: expected (min, max) or an array of shape ({}, 2), got shape {:?}",
+                names.len(),
+                shape
+            )));
+        }
+    };
+    Ok(names
+        .into_iter()
+        .zip(pairs)
+        .map(|(name, (lo, hi))| Layer::with_clamp(name, lo, hi))
+        .collect())
+}
+
+/// `{layer: InverseSensorModel or (pass, hit)}` into layer models.
+fn models_arg(grid: &SemanticGrid, models: &Bound<'_, PyAny>) -> PyResult<Vec<LayerModel>> {
+    let dict = models.cast::<PyDict>().map_err(|_| {
+        argument_type(
+            "models: expected a dict {layer: InverseSensorModel or (pass_log_odds, hit_log_odds)}",
+        )
+    })?;
+    let mut out = Vec::with_capacity(dict.len());
+    for (key, value) in dict.iter() {
+        let layer = layer_arg(grid, &key)?;
+        let model = if let Ok(m) = value.extract::<PyInverseSensorModel>() {
+            m.inner
+        } else if let Ok((pass, hit)) = value.extract::<(f32, f32)>() {
+            InverseSensorModel::new(pass, hit).py()?
+        } else {
+            return Err(argument_type(format!(
+                "models[{}]: expected an InverseSensorModel or a (pass_log_odds, hit_log_odds) pair",
+                key.repr()?
+            )));
+        };
+        out.push(LayerModel::new(layer, model));
+    }
+    Ok(out)
+}
+
+fn mode_arg(mode: &str) -> PyResult<MapMode> {
+    match MapMode::parse(mode).py()? {
+        MapMode::Raw => Err(invalid_argument(
+            "mode: expected 'trinary' or 'scale' for export, got 'raw'",
+        )),
+        m => Ok(m),
+    }
+}
+
+#[pymethods]
+impl PySemanticGrid {
+    #[new]
+    #[pyo3(
+        signature = (width, height, resolution, origin = (0.0, 0.0), layers = None, clamp = None),
+        text_signature = "(width, height, resolution, origin=(0.0, 0.0), layers=None, clamp=None)"
+    )]
+    fn new(
+        py: Python<'_>,
+        width: i64,
+        height: i64,
+        resolution: f64,
+        origin: (f64, f64),
+        layers: Option<&Bound<'_, PyAny>>,
+        clamp: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        if width < 1 || height < 1 {
+            return Err(invalid_argument(format!(
+                "width/height: expected at least 1 cell in each direction, got width={width}, height={height}"
+            )));
+        }
+        let default_layers = PyTuple::new(py, sogm_sim::DEFAULT_LAYERS)?;
+        let default_clamp = PyTuple::new(
+            py,
+            [
+                sogm_core::grid::DEFAULT_CLAMP_MIN,
+                sogm_core::grid::DEFAULT_CLAMP_MAX,
+            ],
+        )?;
+        let layers = layers_arg(
+            layers.unwrap_or(default_layers.as_any()),
+            clamp.unwrap_or(default_clamp.as_any()),
+        )?;
+        let geometry = GridGeometry::new(
+            width as usize,
+            height as usize,
+            resolution,
+            [origin.0, origin.1],
+        )
+        .py()?;
+        let inner = py.detach(|| SemanticGrid::new(geometry, layers)).py()?;
+        Ok(Self { inner })
+    }
+
+    /// Number of cells along x.
+    #[getter]
+    fn width(&self) -> usize {
+        self.inner.geometry().width
+    }
+
+    /// Number of cells along y.
+    #[getter]
+    fn height(&self) -> usize {
+        self.inner.geometry().height
+    }
+
+    /// Cell edge length in metres.
+    #[getter]
+    fn resolution(&self) -> f64 {
+        self.inner.geometry().resolution
+    }
+
+    /// World coordinates ``(x, y)`` of the lower-left corner of cell ``(0, 0)``.
+    #[getter]
+    fn origin(&self) -> (f64, f64) {
+        let o = self.inner.geometry().origin;
+        (o[0], o[1])
+    }
+
+    /// Layer names, in storage order.
+    #[getter]
+    fn layers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.inner.layer_names())
+    }
+
+    /// The array shape ``(H, W, N)``.
+    #[getter]
+    fn shape(&self) -> (usize, usize, usize) {
+        let [h, w, n] = self.inner.shape();
+        (h, w, n)
+    }
+
+    /// Clamping bounds, ``(N, 2)`` float32: ``[min, max]`` log-odds per layer.
+    #[getter]
+    fn clamp<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let v: Vec<f32> = self
+            .inner
+            .layers()
+            .iter()
+            .flat_map(|l| [l.clamp_min, l.clamp_max])
+            .collect();
+        Ok(PyArray1::from_vec(py, v).reshape([self.inner.n_layers(), 2])?)
+    }
+
+    /// The log-odds, ``(H, W, N)`` float32: a zero-copy, read-only view of the grid's
+    /// memory. It shows later updates of the grid; copy it to keep a snapshot.
+    #[getter]
+    fn log_odds(slf: Bound<'_, Self>) -> PyResult<Bound<'_, PyArray3<f32>>> {
+        let array = {
+            let this = slf.borrow();
+            let [h, w, n] = this.inner.shape();
+            let view =
+                ArrayView3::from_shape((h, w, n).strides((w * n, n, 1)), this.inner.log_odds())
+                    .map_err(|e| invalid_argument(e.to_string()))?;
+            // SAFETY: the view borrows the grid's log-odds buffer, which lives as long as
+            // `slf` (the array's base object) and is never reallocated: no method replaces
+            // or resizes it after construction.
+            #[allow(unsafe_code)]
+            unsafe {
+                PyArray3::borrow_from_array(&view, slf.clone().into_any())
+            }
+        };
+        let kwargs = PyDict::new(slf.py());
+        kwargs.set_item("write", false)?;
+        array.call_method("setflags", (), Some(&kwargs))?;
+        Ok(array)
+    }
+
+    /// Observation counts, ``(H, W, N)`` uint32 (a copy): updates per cell and layer.
+    #[getter]
+    fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u32>>> {
+        let [h, w, n] = self.inner.shape();
+        Ok(PyArray1::from_vec(py, self.inner.counts().to_vec()).reshape([h, w, n])?)
+    }
+
+    /// Whether each cell was observed in any layer, ``(H, W)`` bool.
+    #[getter]
+    fn observed<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let [h, w, n] = self.inner.shape();
+        let v: Vec<bool> = self
+            .inner
+            .counts()
+            .chunks_exact(n)
+            .map(|c| c.iter().any(|&x| x > 0))
+            .collect();
+        Ok(PyArray1::from_vec(py, v).reshape([h, w])?)
+    }
+
+    /// Probabilities ``1 / (1 + exp(-L))``.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(H, W, N)`` float64 (a new array).
+    fn probabilities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let [h, w, n] = self.inner.shape();
+        let inner = &self.inner;
+        let v = py.detach(|| inner.probabilities());
+        Ok(PyArray1::from_vec(py, v).reshape([h, w, n])?)
+    }
+
+    /// Index of the layer called ``name``.
+    fn layer_index(&self, name: &str) -> PyResult<usize> {
+        self.inner.layer_index(name).py()
+    }
+
+    /// Adds log-odds to cells of one layer, clamping and counting each update.
+    ///
+    /// Parameters
+    /// ----------
+    /// ix, iy : int or array_like of int, shape (n,)
+    ///     Cell columns and rows.
+    /// layer : str or int
+    ///     Layer name or index.
+    /// value : float or array_like of float, shape (n,)
+    ///     Log-odds to add (one for all cells, or one per cell). A cell listed twice is
+    ///     updated twice, in order.
+    fn add_log_odds(
+        &mut self,
+        py: Python<'_>,
+        ix: &Bound<'_, PyAny>,
+        iy: &Bound<'_, PyAny>,
+        layer: &Bound<'_, PyAny>,
+        value: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let layer = layer_arg(&self.inner, layer)?;
+        let ix = convert::vector(convert::ints(ix, "ix")?, "ix", None)?;
+        let iy = convert::vector(convert::ints(iy, "iy")?, "iy", Some(ix.len()))?;
+        let mut values = convert::vector(convert::floats(value, "value")?, "value", None)?;
+        if values.len() == 1 && ix.len() != 1 {
+            values = vec![values[0]; ix.len()];
+        }
+        let values = convert::vector((values, vec![0]), "value", Some(ix.len()))?;
+        convert::finite(&values, "value")?;
+        let g = self.inner.geometry();
+        let cells = convert::cells(&ix, &iy, g.width, g.height)?;
+        let (ix, iy): (Vec<usize>, Vec<usize>) = cells.iter().map(|c| (c[0], c[1])).unzip();
+        let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+        let inner = &mut self.inner;
+        py.detach(|| inner.add_log_odds_many(&ix, &iy, layer, &values))
+            .py()
+    }
+
+    /// Integrates one ray from ``start`` to ``end`` (world coordinates).
+    ///
+    /// The cells the ray passes get each model's pass log-odds; if ``hit``, the end cell
+    /// gets its hit log-odds (a max-range ray leaves its end cell alone). Cells outside
+    /// the map are skipped; a hit outside the map is dropped.
+    ///
+    /// Parameters
+    /// ----------
+    /// start, end : (float, float)
+    ///     World points.
+    /// hit : bool
+    ///     Whether the ray hit something at ``end``.
+    /// models : dict
+    ///     ``{layer: InverseSensorModel or (pass_log_odds, hit_log_odds)}``.
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     ``{"passed_cells": int, "hit_cells": int, "dropped_hits": int}``.
+    fn integrate_ray<'py>(
+        &mut self,
+        py: Python<'py>,
+        start: &Bound<'py, PyAny>,
+        end: &Bound<'py, PyAny>,
+        hit: bool,
+        models: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let start = convert::point(start, "start")?;
+        let end = convert::point(end, "end")?;
+        let models = models_arg(&self.inner, models)?;
+        let inner = &mut self.inner;
+        let u = py
+            .detach(|| inner.integrate_ray(start, end, hit, &models))
+            .py()?;
+        update_dict(py, u)
+    }
+
+    /// Integrates a scan: rays from ``origin`` to every end point, each cell updated at
+    /// most once per scan and a hit winning over a pass (OctoMap's rule).
+    ///
+    /// Parameters
+    /// ----------
+    /// origin : (float, float)
+    ///     Sensor position in world coordinates.
+    /// endpoints : array_like of float, shape (n, 2)
+    ///     Measured points in world coordinates.
+    /// hits : array_like of bool, shape (n,)
+    ///     Whether each ray hit something (False: max-range reading).
+    /// models : dict
+    ///     ``{layer: InverseSensorModel or (pass_log_odds, hit_log_odds)}``.
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     ``{"passed_cells": int, "hit_cells": int, "dropped_hits": int}``.
+    fn integrate_scan<'py>(
+        &mut self,
+        py: Python<'py>,
+        origin: &Bound<'py, PyAny>,
+        endpoints: &Bound<'py, PyAny>,
+        hits: &Bound<'py, PyAny>,
+        models: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let origin = convert::point(origin, "origin")?;
+        let ends = convert::points(endpoints, "endpoints")?;
+        let hits = convert::vector(convert::bools(hits, "hits")?, "hits", Some(ends.len()))?;
+        let models = models_arg(&self.inner, models)?;
+        let inner = &mut self.inner;
+        let u = py
+            .detach(|| inner.integrate_scan(origin, &ends, &hits, &models))
+            .py()?;
+        update_dict(py, u)
+    }
+
+    /// Cells ``(ix, iy)`` of world points: ``floor((p - origin) / resolution)``, not
+    /// checked against the map (see ``contains``).
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like of float, shape (n, 2)
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(n, 2)`` int64.
+    fn world_to_cell<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let pts = convert::points(points, "points")?;
+        let g = *self.inner.geometry();
+        let v: Vec<i64> = pts
+            .iter()
+            .flat_map(|p| {
+                let (ix, iy) = g.world_to_cell_unbounded(p[0], p[1]);
+                [ix, iy]
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, v).reshape([pts.len(), 2])?)
+    }
+
+    /// World coordinates of cell centres.
+    ///
+    /// Parameters
+    /// ----------
+    /// cells : array_like of int, shape (n, 2)
+    ///     ``(ix, iy)`` pairs (not checked against the map).
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(n, 2)`` float64.
+    fn cell_to_world<'py>(
+        &self,
+        py: Python<'py>,
+        cells: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (v, shape) = convert::ints(cells, "cells")?;
+        if shape.len() != 2 || shape[1] != 2 {
+            return Err(invalid_argument(format!(
+                "cells: expected an array of shape (n, 2), got shape {shape:?}"
+            )));
+        }
+        let g = self.inner.geometry();
+        let out: Vec<f64> = v
+            .chunks_exact(2)
+            .flat_map(|c| g.cell_center(c[0], c[1]))
+            .collect();
+        Ok(PyArray1::from_vec(py, out).reshape([shape[0], 2])?)
+    }
+
+    /// Whether world points lie in the map, ``(n,)`` bool.
+    fn contains<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let pts = convert::points(points, "points")?;
+        let g = self.inner.geometry();
+        let v: Vec<bool> = pts
+            .iter()
+            .map(|p| g.world_to_cell(p[0], p[1]).is_some())
+            .collect();
+        Ok(PyArray1::from_vec(py, v))
+    }
+
+    /// Probabilities of every layer at world points.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like of float, shape (n, 2)
+    ///     World points inside the map.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(n, N)`` float64.
+    fn probabilities_at<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pts = convert::points(points, "points")?;
+        let inner = &self.inner;
+        let v = py.detach(|| inner.probabilities_at(&pts)).py()?;
+        Ok(PyArray1::from_vec(py, v).reshape([pts.len(), self.inner.n_layers()])?)
+    }
+
+    /// Fuses another grid's evidence into this one (log-odds add, clamped; counts add).
+    /// Both grids must have the same geometry and layers.
+    fn fuse(&mut self, py: Python<'_>, other: PyRef<'_, PySemanticGrid>) -> PyResult<()> {
+        let inner = &mut self.inner;
+        let other = &other.inner;
+        py.detach(|| inner.fuse(other)).py()
+    }
+
+    /// A deep copy.
+    fn copy(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+        }
+    }
+
+    /// A copy of a window of cells.
+    ///
+    /// Parameters
+    /// ----------
+    /// ix, iy : int
+    ///     Lower-left cell of the window.
+    /// width, height : int
+    ///     Window size in cells; the window must lie inside the map.
+    fn crop(&self, ix: i64, iy: i64, width: i64, height: i64) -> PyResult<Self> {
+        if ix < 0 || iy < 0 || width < 1 || height < 1 {
+            return Err(invalid_argument(format!(
+                "window: expected a non-empty window inside the map, got ix={ix}, iy={iy}, width={width}, height={height}"
+            )));
+        }
+        Ok(Self {
+            inner: self
+                .inner
+                .crop(ix as usize, iy as usize, width as usize, height as usize)
+                .py()?,
+        })
+    }
+
+    /// Saves the grid as a self-describing ``.npz`` file (readable with
+    /// ``numpy.load(path, allow_pickle=False)``).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let inner = &self.inner;
+        py.detach(|| inner.save_npz(&path)).py()
+    }
+
+    /// Loads a grid saved by ``save``; refuses truncated, foreign or newer files.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let inner = py.detach(|| SemanticGrid::load_npz(&path)).py()?;
+        Ok(Self { inner })
+    }
+
+    /// One layer as ``nav_msgs/OccupancyGrid``.
+    ///
+    /// Returns
+    /// -------
+    /// data : numpy.ndarray
+    ///     ``(H * W,)`` int8, row-major from the origin cell: -1 unknown, else 0..100.
+    /// info : dict
+    ///     ``width``, ``height``, ``resolution``, ``origin`` (x, y, yaw).
+    fn to_occupancy_grid<'py>(
+        &self,
+        py: Python<'py>,
+        layer: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<i8>>, Bound<'py, PyDict>)> {
+        let layer = layer_arg(&self.inner, layer)?;
+        let data = self.inner.occupancy_grid_data(layer).py()?;
+        let g = self.inner.geometry();
+        let info = PyDict::new(py);
+        info.set_item("width", g.width)?;
+        info.set_item("height", g.height)?;
+        info.set_item("resolution", g.resolution)?;
+        info.set_item("origin", (g.origin[0], g.origin[1], 0.0))?;
+        Ok((PyArray1::from_vec(py, data), info))
+    }
+
+    /// Writes one layer as a ROS ``map_server`` pair: the YAML at ``yaml_path`` and a PGM
+    /// with the same stem beside it.
+    ///
+    /// Parameters
+    /// ----------
+    /// layer : str or int
+    /// yaml_path : str or os.PathLike
+    /// mode : {"trinary", "scale"}, default "trinary"
+    /// occupied_thresh, free_thresh : float, default 0.65, 0.196
+    ///     ``map_saver``'s thresholds, ``0 <= free_thresh < occupied_thresh <= 1``.
+    #[pyo3(signature = (layer, yaml_path, mode = "trinary", occupied_thresh = 0.65, free_thresh = 0.196))]
+    fn save_map_server(
+        &self,
+        py: Python<'_>,
+        layer: &Bound<'_, PyAny>,
+        yaml_path: PathBuf,
+        mode: &str,
+        occupied_thresh: f64,
+        free_thresh: f64,
+    ) -> PyResult<()> {
+        let layer = layer_arg(&self.inner, layer)?;
+        let mode = mode_arg(mode)?;
+        let inner = &self.inner;
+        py.detach(|| inner.save_map_server(layer, &yaml_path, mode, occupied_thresh, free_thresh))
+            .py()
+    }
+
+    /// Makes a ROS ``map_server`` map (YAML + PGM) the prior of one layer: known cells get
+    /// ``logit(occupancy / 100)`` (clipped to ``[eps, 1 - eps]`` and the layer's bounds)
+    /// and count as observed once; unknown cells are reset. The map must have this grid's
+    /// geometry.
+    #[pyo3(
+        signature = (layer, yaml_path, eps = sogm_core::logodds::DEFAULT_EPS),
+        text_signature = "(self, /, layer, yaml_path, eps=1e-06)"
+    )]
+    fn set_prior_from_map_server(
+        &mut self,
+        py: Python<'_>,
+        layer: &Bound<'_, PyAny>,
+        yaml_path: PathBuf,
+        eps: f64,
+    ) -> PyResult<()> {
+        let layer = layer_arg(&self.inner, layer)?;
+        let map = py.detach(|| ros::load_map_server(&yaml_path)).py()?;
+        self.inner.set_map_server_prior(layer, &map, eps).py()
+    }
+
+    /// A new grid with the geometry of a ROS ``map_server`` map and that map as the prior
+    /// of ``layer``.
+    #[staticmethod]
+    #[pyo3(
+        signature = (yaml_path, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
+        text_signature = "(yaml_path, layer='obstacle', layers=None, clamp=None, eps=1e-06)"
+    )]
+    fn from_map_server(
+        py: Python<'_>,
+        yaml_path: PathBuf,
+        layer: &str,
+        layers: Option<&Bound<'_, PyAny>>,
+        clamp: Option<&Bound<'_, PyAny>>,
+        eps: f64,
+    ) -> PyResult<Self> {
+        let map = py.detach(|| ros::load_map_server(&yaml_path)).py()?;
+        let g = map.geometry;
+        let mut grid = Self::new(
+            py,
+            g.width as i64,
+            g.height as i64,
+            g.resolution,
+            (g.origin[0], g.origin[1]),
+            layers,
+            clamp,
+        )?;
+        let k = grid.inner.layer_index(layer).py()?;
+        grid.inner.set_map_server_prior(k, &map, eps).py()?;
+        Ok(grid)
+    }
+
+    fn __repr__(&self) -> String {
+        let g = self.inner.geometry();
+        format!(
+            "SemanticGrid(width={}, height={}, resolution={:?}, origin=({:?}, {:?}), layers={:?})",
+            g.width,
+            g.height,
+            g.resolution,
+            g.origin[0],
+            g.origin[1],
+            self.inner.layer_names()
+        )
+    }
+}
+
+fn update_dict(py: Python<'_>, u: sogm_core::grid::ScanUpdate) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("passed_cells", u.passed_cells)?;
+    d.set_item("hit_cells", u.hit_cells)?;
+    d.set_item("dropped_hits", u.dropped_hits)?;
+    Ok(d)
+}

@@ -1,0 +1,48 @@
+"""sogm: semantic occupancy grid maps and path decoding.
+
+Build semantic occupancy grid maps (one log-odds layer per classifier) from a robot's
+observations, and read, fuse, crop, save and export them.
+
+>>> import sogm
+>>> grid = sogm.SemanticGrid(200, 200, 0.01)
+>>> grid.layers
+('anomaly', 'corner', 'obstacle')
+"""
+
+from __future__ import annotations
+
+from . import errors
+from ._core import (
+    DEFAULT_EPS,
+    GRID_FORMAT_VERSION,
+    InverseSensorModel,
+    SemanticGrid,
+    __version__,
+)
+from .errors import (
+    ArgumentTypeError,
+    FileFormatError,
+    GeometryMismatchError,
+    InvalidArgumentError,
+    OutOfMapError,
+    SogmError,
+    UnknownLayerError,
+    UnsupportedVersionError,
+)
+
+__all__ = [
+    "DEFAULT_EPS",
+    "GRID_FORMAT_VERSION",
+    "ArgumentTypeError",
+    "FileFormatError",
+    "GeometryMismatchError",
+    "InvalidArgumentError",
+    "InverseSensorModel",
+    "OutOfMapError",
+    "SemanticGrid",
+    "SogmError",
+    "UnknownLayerError",
+    "UnsupportedVersionError",
+    "__version__",
+    "errors",
+]

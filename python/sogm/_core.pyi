@@ -1,0 +1,140 @@
+# Type stubs of the compiled module sogm._core (crates/sogm-py). Checked against the
+# module by `python -m mypy.stubtest sogm._core` in the test command.
+import os
+from collections.abc import Mapping, Sequence
+from typing import Literal, TypedDict, final, type_check_only
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "DEFAULT_EPS",
+    "GRID_FORMAT_VERSION",
+    "MAX_VALUES",
+    "InverseSensorModel",
+    "SemanticGrid",
+    "__version__",
+]
+__version__: str
+DEFAULT_EPS: float
+GRID_FORMAT_VERSION: int
+MAX_VALUES: int
+
+_Layer = str | int
+_Path = str | os.PathLike[str]
+
+@type_check_only
+class ScanUpdate(TypedDict):
+    passed_cells: int
+    hit_cells: int
+    dropped_hits: int
+
+@type_check_only
+class OccupancyGridInfo(TypedDict):
+    width: int
+    height: int
+    resolution: float
+    origin: tuple[float, float, float]
+
+@final
+class InverseSensorModel:
+    def __new__(cls, pass_log_odds: float, hit_log_odds: float) -> InverseSensorModel: ...
+    @staticmethod
+    def from_probabilities(p_pass: float, p_hit: float) -> InverseSensorModel: ...
+    @property
+    def pass_log_odds(self) -> float: ...
+    @property
+    def hit_log_odds(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __ne__(self, value: object, /) -> bool: ...
+
+_Model = InverseSensorModel | tuple[float, float]
+
+@final
+class SemanticGrid:
+    def __new__(
+        cls,
+        width: int,
+        height: int,
+        resolution: float,
+        origin: tuple[float, float] = (0.0, 0.0),
+        layers: Sequence[str] | None = None,
+        clamp: npt.ArrayLike | None = None,
+    ) -> SemanticGrid: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def origin(self) -> tuple[float, float]: ...
+    @property
+    def layers(self) -> tuple[str, ...]: ...
+    @property
+    def shape(self) -> tuple[int, int, int]: ...
+    @property
+    def clamp(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def log_odds(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def counts(self) -> npt.NDArray[np.uint32]: ...
+    @property
+    def observed(self) -> npt.NDArray[np.bool_]: ...
+    def probabilities(self) -> npt.NDArray[np.float64]: ...
+    def layer_index(self, name: str) -> int: ...
+    def add_log_odds(
+        self,
+        ix: npt.ArrayLike,
+        iy: npt.ArrayLike,
+        layer: _Layer,
+        value: npt.ArrayLike,
+    ) -> None: ...
+    def integrate_ray(
+        self,
+        start: npt.ArrayLike,
+        end: npt.ArrayLike,
+        hit: bool,
+        models: Mapping[_Layer, _Model],
+    ) -> ScanUpdate: ...
+    def integrate_scan(
+        self,
+        origin: npt.ArrayLike,
+        endpoints: npt.ArrayLike,
+        hits: npt.ArrayLike,
+        models: Mapping[_Layer, _Model],
+    ) -> ScanUpdate: ...
+    def world_to_cell(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]: ...
+    def cell_to_world(self, cells: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def contains(self, points: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...
+    def probabilities_at(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def fuse(self, other: SemanticGrid) -> None: ...
+    def copy(self) -> SemanticGrid: ...
+    def crop(self, ix: int, iy: int, width: int, height: int) -> SemanticGrid: ...
+    def save(self, path: _Path) -> None: ...
+    @staticmethod
+    def load(path: _Path) -> SemanticGrid: ...
+    def to_occupancy_grid(
+        self, layer: _Layer
+    ) -> tuple[npt.NDArray[np.int8], OccupancyGridInfo]: ...
+    def save_map_server(
+        self,
+        layer: _Layer,
+        yaml_path: _Path,
+        mode: Literal["trinary", "scale"] = "trinary",
+        occupied_thresh: float = 0.65,
+        free_thresh: float = 0.196,
+    ) -> None: ...
+    def set_prior_from_map_server(
+        self, /, layer: _Layer, yaml_path: _Path, eps: float = 1e-06
+    ) -> None: ...
+    @staticmethod
+    def from_map_server(
+        yaml_path: _Path,
+        layer: str = "obstacle",
+        layers: Sequence[str] | None = None,
+        clamp: npt.ArrayLike | None = None,
+        eps: float = 1e-06,
+    ) -> SemanticGrid: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __ne__(self, value: object, /) -> bool: ...

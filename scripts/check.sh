@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs sogm with its test dependencies and runs every check, in the order CI runs them:
+# Rust formatting, lints and tests (without Python), the extension's lints, Python lints
+# and formatting, the stub check against the compiled module, mypy, and pytest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "install sogm and its test dependencies (release build of the extension)"
+python -m pip install --quiet --disable-pip-version-check ".[test]"
+
+step "cargo fmt --check"
+cargo fmt --all --check
+step "cargo clippy (workspace default members, then the bindings)"
+cargo clippy --all-targets -- -D warnings
+cargo clippy -p sogm-py --all-targets -- -D warnings
+step "cargo test"
+cargo test
+step "ruff check / ruff format --check"
+ruff check .
+ruff format --check .
+step "stub check against the compiled module"
+python -m mypy.stubtest sogm._core
+step "mypy --strict on the package"
+python -m mypy python/sogm
+step "pytest"
+python -m pytest

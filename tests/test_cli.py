@@ -1,0 +1,54 @@
+"""The ``sogm`` command line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sogm
+from sogm.cli import main
+
+
+def test_demo_writes_a_grid_that_loads_and_shows_the_obstacle(tmp_path: Path, capsys) -> None:
+    assert main(["demo", "--out", str(tmp_path), "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "scans of 683 beams" in out
+    grid = sogm.SemanticGrid.load(tmp_path / "grid.npz")
+    k = grid.layer_index("obstacle")
+    # The disc of radius 0.1 m at (1.4, 1.0): its rim is occupied, its surroundings free.
+    rim = grid.probabilities_at([[1.4 - 0.095, 1.0], [1.4, 1.0 + 0.095]])[:, k]
+    assert (rim > 0.65).all()
+    assert grid.probabilities_at([[0.9, 1.0]])[0, k] < 0.35
+    assert (tmp_path / "obstacle.pgm").exists() and (tmp_path / "obstacle.yaml").exists()
+    back = sogm.SemanticGrid.from_map_server(tmp_path / "obstacle.yaml")
+    data, _ = grid.to_occupancy_grid("obstacle")
+    assert np.array_equal(
+        back.counts[..., k].ravel() > 0, (data >= 65) | ((data >= 0) & (data <= 19))
+    )
+
+
+def test_demo_is_deterministic_for_a_seed(tmp_path: Path) -> None:
+    main(["demo", "--out", str(tmp_path / "a"), "--seed", "1"])
+    main(["demo", "--out", str(tmp_path / "b"), "--seed", "1"])
+    main(["demo", "--out", str(tmp_path / "c"), "--seed", "2"])
+    a, b, c = (sogm.SemanticGrid.load(tmp_path / d / "grid.npz") for d in "abc")
+    assert a == b
+    assert a != c
+
+
+def test_the_console_script_has_help() -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "sogm.cli", "demo", "--help"], capture_output=True, text=True
+    )
+    assert result.returncode == 0
+    assert "map_server" in result.stdout
+
+
+def test_unknown_command_fails() -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["fly"])
+    assert info.value.code == 2
