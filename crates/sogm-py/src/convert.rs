@@ -116,13 +116,13 @@ pub fn vector<T>(
             shape_text(&shape)
         )));
     }
-    if let Some(n) = n {
-        if v.len() != n {
-            return Err(invalid_argument(format!(
-                "{name}: expected length {n}, got length {}",
-                v.len()
-            )));
-        }
+    if let Some(n) = n
+        && v.len() != n
+    {
+        return Err(invalid_argument(format!(
+            "{name}: expected length {n}, got length {}",
+            v.len()
+        )));
     }
     Ok(v)
 }

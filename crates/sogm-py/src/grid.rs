@@ -276,7 +276,7 @@ impl PySemanticGrid {
             .iter()
             .flat_map(|l| [l.clamp_min, l.clamp_max])
             .collect();
-        Ok(PyArray1::from_vec(py, v).reshape([self.inner.n_layers(), 2])?)
+        PyArray1::from_vec(py, v).reshape([self.inner.n_layers(), 2])
     }
 
     /// The log-odds, ``(H, W, N)`` float32: a zero-copy, read-only view of the grid's
@@ -307,7 +307,7 @@ impl PySemanticGrid {
     #[getter]
     fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u32>>> {
         let [h, w, n] = self.inner.shape();
-        Ok(PyArray1::from_vec(py, self.inner.counts().to_vec()).reshape([h, w, n])?)
+        PyArray1::from_vec(py, self.inner.counts().to_vec()).reshape([h, w, n])
     }
 
     /// Whether each cell was observed in any layer, ``(H, W)`` bool.
@@ -320,7 +320,7 @@ impl PySemanticGrid {
             .chunks_exact(n)
             .map(|c| c.iter().any(|&x| x > 0))
             .collect();
-        Ok(PyArray1::from_vec(py, v).reshape([h, w])?)
+        PyArray1::from_vec(py, v).reshape([h, w])
     }
 
     /// Probabilities ``1 / (1 + exp(-L))``.
@@ -333,7 +333,7 @@ impl PySemanticGrid {
         let [h, w, n] = self.inner.shape();
         let inner = &self.inner;
         let v = py.detach(|| inner.probabilities());
-        Ok(PyArray1::from_vec(py, v).reshape([h, w, n])?)
+        PyArray1::from_vec(py, v).reshape([h, w, n])
     }
 
     /// Index of the layer called ``name``.
@@ -477,7 +477,7 @@ impl PySemanticGrid {
                 [ix, iy]
             })
             .collect();
-        Ok(PyArray1::from_vec(py, v).reshape([pts.len(), 2])?)
+        PyArray1::from_vec(py, v).reshape([pts.len(), 2])
     }
 
     /// World coordinates of cell centres.
@@ -507,7 +507,7 @@ impl PySemanticGrid {
             .chunks_exact(2)
             .flat_map(|c| g.cell_center(c[0], c[1]))
             .collect();
-        Ok(PyArray1::from_vec(py, out).reshape([shape[0], 2])?)
+        PyArray1::from_vec(py, out).reshape([shape[0], 2])
     }
 
     /// Whether world points lie in the map, ``(n,)`` bool.
@@ -544,7 +544,7 @@ impl PySemanticGrid {
         let pts = convert::points(points, "points")?;
         let inner = &self.inner;
         let v = py.detach(|| inner.probabilities_at(&pts)).py()?;
-        Ok(PyArray1::from_vec(py, v).reshape([pts.len(), self.inner.n_layers()])?)
+        PyArray1::from_vec(py, v).reshape([pts.len(), self.inner.n_layers()])
     }
 
     /// Fuses another grid's evidence into this one (log-odds add, clamped; counts add).
