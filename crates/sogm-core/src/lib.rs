@@ -14,6 +14,8 @@
 //! - [`grid`]: the semantic grid — geometry, log-odds layers with clamping, observation
 //!   counts, exact ray traversal, scan integration with an inverse sensor model, fusion,
 //!   cropping, and files (`.npz`, ROS `nav_msgs/OccupancyGrid`, `map_server` PGM + YAML).
+//! - [`hmm`]: HMMs with sparse transitions (the paper's hierarchical Bakis topology) and
+//!   Gaussian-mixture emissions; scaled forward–backward and Viterbi.
 //!
 //! ## Example: integrate one laser scan
 //!
@@ -35,4 +37,5 @@
 #![warn(missing_docs)]
 
 pub mod grid;
+pub mod hmm;
 pub mod logodds;

@@ -1,0 +1,268 @@
+//! Inference: emission log-likelihoods, scaled forward–backward, score, state posteriors,
+//! and Viterbi over the sparse structure.
+
+use super::{DiagGmm, HmmError, Transitions};
+
+/// An HMM: start probabilities, sparse transitions, diagonal-GMM emissions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hmm {
+    start: Vec<f64>,
+    transitions: Transitions,
+    emissions: DiagGmm,
+}
+
+/// The result of forward–backward on one sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Posteriors {
+    /// `ln P(O | model)`.
+    pub log_likelihood: f64,
+    /// State posteriors `P(s_t = i | O)`, `(T, n)` row-major.
+    pub gamma: Vec<f64>,
+}
+
+impl Hmm {
+    /// Checks and builds a model.
+    ///
+    /// # Errors
+    /// `start` not a distribution of the right length, or transitions and emissions with
+    /// different numbers of states.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{DiagGmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.1, 0.1])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
+    /// let (_, path) = hmm.viterbi(&[-1.0, -0.9, 1.1, 0.8])?;
+    /// assert_eq!(path, vec![0, 0, 1, 1]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn new(
+        start: Vec<f64>,
+        transitions: Transitions,
+        emissions: DiagGmm,
+    ) -> Result<Self, HmmError> {
+        let n = transitions.n_states();
+        if emissions.n_states() != n {
+            return Err(HmmError::LengthMismatch {
+                argument: "emissions",
+                expected: n,
+                got: emissions.n_states(),
+            });
+        }
+        if start.len() != n {
+            return Err(HmmError::LengthMismatch {
+                argument: "startprob",
+                expected: n,
+                got: start.len(),
+            });
+        }
+        let sum: f64 = start.iter().sum();
+        if start.iter().any(|p| !p.is_finite() || *p < 0.0)
+            || (sum - 1.0).abs() > super::topology::ROW_SUM_TOLERANCE
+        {
+            return Err(HmmError::NotStochastic {
+                argument: "startprob",
+                row: 0,
+                sum,
+            });
+        }
+        Ok(Self {
+            start,
+            transitions,
+            emissions,
+        })
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.start.len()
+    }
+
+    /// Start probabilities.
+    pub fn start(&self) -> &[f64] {
+        &self.start
+    }
+
+    /// The transition structure.
+    pub fn transitions(&self) -> &Transitions {
+        &self.transitions
+    }
+
+    /// The emission mixtures.
+    pub fn emissions(&self) -> &DiagGmm {
+        &self.emissions
+    }
+
+    /// Checks a sequence `(T, F)` row-major and returns `T`.
+    fn check(&self, x: &[f64]) -> Result<usize, HmmError> {
+        let f = self.emissions.n_features();
+        if x.is_empty() {
+            return Err(HmmError::EmptySequence);
+        }
+        if !x.len().is_multiple_of(f) {
+            return Err(HmmError::InvalidArgument {
+                argument: "X",
+                expected: format!("rows of {f} features"),
+                got: format!("{} values", x.len()),
+            });
+        }
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(HmmError::NonFinite {
+                argument: "X",
+                index: i,
+            });
+        }
+        Ok(x.len() / f)
+    }
+
+    /// Emission log-likelihoods `(T, n)` row-major of a sequence `(T, F)` row-major.
+    pub fn emission_log_likelihoods(&self, x: &[f64]) -> Result<Vec<f64>, HmmError> {
+        let t_len = self.check(x)?;
+        let (n, f) = (self.n_states(), self.emissions.n_features());
+        let mut out = vec![0.0; t_len * n];
+        for t in 0..t_len {
+            self.emissions
+                .log_likelihoods(&x[t * f..(t + 1) * f], &mut out[t * n..(t + 1) * n]);
+        }
+        Ok(out)
+    }
+
+    /// `ln P(O | model)` by the scaled forward recursion.
+    pub fn score(&self, x: &[f64]) -> Result<f64, HmmError> {
+        Ok(self.forward_backward_impl(x, false)?.log_likelihood)
+    }
+
+    /// Forward–backward: the log-likelihood and the state posteriors.
+    pub fn posteriors(&self, x: &[f64]) -> Result<Posteriors, HmmError> {
+        self.forward_backward_impl(x, true)
+    }
+
+    fn forward_backward_impl(&self, x: &[f64], want_gamma: bool) -> Result<Posteriors, HmmError> {
+        let logb = self.emission_log_likelihoods(x)?;
+        let n = self.n_states();
+        let t_len = logb.len() / n;
+        // Scaled emissions b'_t = exp(logb_t - max_t); ln P adds max_t back.
+        let mut b = logb;
+        let mut offset = 0.0;
+        for t in 0..t_len {
+            let row = &mut b[t * n..(t + 1) * n];
+            let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            if m == f64::NEG_INFINITY {
+                return Err(HmmError::ImpossibleSequence { step: t });
+            }
+            offset += m;
+            row.iter_mut().for_each(|v| *v = (*v - m).exp());
+        }
+        let mut alpha = vec![0.0; t_len * n];
+        let mut scale = vec![0.0; t_len];
+        for i in 0..n {
+            alpha[i] = self.start[i] * b[i];
+        }
+        for t in 0..t_len {
+            if t > 0 {
+                let (prev, cur) = alpha.split_at_mut(t * n);
+                let prev = &prev[(t - 1) * n..];
+                let cur = &mut cur[..n];
+                for (j, c) in cur.iter_mut().enumerate() {
+                    let s: f64 = self
+                        .transitions
+                        .predecessors(j)
+                        .map(|(i, p)| prev[i] * p)
+                        .sum();
+                    *c = s * b[t * n + j];
+                }
+            }
+            let row = &mut alpha[t * n..(t + 1) * n];
+            let c: f64 = row.iter().sum();
+            if c <= 0.0 || !c.is_finite() {
+                return Err(HmmError::ImpossibleSequence { step: t });
+            }
+            row.iter_mut().for_each(|v| *v /= c);
+            scale[t] = c;
+        }
+        let log_likelihood = offset + scale.iter().map(|c| c.ln()).sum::<f64>();
+        if !want_gamma {
+            return Ok(Posteriors {
+                log_likelihood,
+                gamma: Vec::new(),
+            });
+        }
+        // Backward with the same scaling: beta_t = sum_j a_ij b_{t+1}(j) beta_{t+1}(j) / c_{t+1}.
+        let mut gamma = alpha;
+        let mut beta_next = vec![1.0; n];
+        let mut beta = vec![0.0; n];
+        for t in (0..t_len.saturating_sub(1)).rev() {
+            let c = scale[t + 1];
+            for (i, bi) in beta.iter_mut().enumerate() {
+                *bi = self
+                    .transitions
+                    .successors(i)
+                    .map(|(j, p)| p * b[(t + 1) * n + j] * beta_next[j])
+                    .sum::<f64>()
+                    / c;
+            }
+            let row = &mut gamma[t * n..(t + 1) * n];
+            row.iter_mut().zip(&beta).for_each(|(g, bb)| *g *= bb);
+            let s: f64 = row.iter().sum();
+            row.iter_mut().for_each(|g| *g /= s);
+            std::mem::swap(&mut beta, &mut beta_next);
+        }
+        Ok(Posteriors {
+            log_likelihood,
+            gamma,
+        })
+    }
+
+    /// The most probable state path and its log-probability `ln P(O, path)`, in log space
+    /// over the sparse predecessor lists (ties go to the lowest predecessor index).
+    pub fn viterbi(&self, x: &[f64]) -> Result<(f64, Vec<usize>), HmmError> {
+        let logb = self.emission_log_likelihoods(x)?;
+        let n = self.n_states();
+        let t_len = logb.len() / n;
+        let log_start: Vec<f64> = self.start.iter().map(|p| p.ln()).collect();
+        let mut delta: Vec<f64> = (0..n).map(|i| log_start[i] + logb[i]).collect();
+        let mut next = vec![f64::NEG_INFINITY; n];
+        let mut back = vec![0u32; t_len * n];
+        let log_edges: Vec<Vec<(usize, f64)>> = (0..n)
+            .map(|j| {
+                self.transitions
+                    .predecessors(j)
+                    .map(|(i, p)| (i, p.ln()))
+                    .collect()
+            })
+            .collect();
+        for t in 1..t_len {
+            for j in 0..n {
+                let mut best = f64::NEG_INFINITY;
+                let mut arg = 0usize;
+                for &(i, lp) in &log_edges[j] {
+                    let v = delta[i] + lp;
+                    if v > best {
+                        best = v;
+                        arg = i;
+                    }
+                }
+                next[j] = best + logb[t * n + j];
+                back[t * n + j] = arg as u32;
+            }
+            std::mem::swap(&mut delta, &mut next);
+        }
+        let (mut state, &best) =
+            delta
+                .iter()
+                .enumerate()
+                .fold((0, &f64::NEG_INFINITY), |acc, (i, v)| {
+                    if *v > *acc.1 { (i, v) } else { acc }
+                });
+        if best == f64::NEG_INFINITY {
+            return Err(HmmError::ImpossibleSequence { step: t_len - 1 });
+        }
+        let mut path = vec![0usize; t_len];
+        for t in (0..t_len).rev() {
+            path[t] = state;
+            state = back[t * n + state] as usize;
+        }
+        Ok((best, path))
+    }
+}

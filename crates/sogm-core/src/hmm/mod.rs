@@ -1,0 +1,26 @@
+//! Hidden Markov models with sparse transitions and Gaussian-mixture emissions.
+//!
+//! The paper decodes the class of every step along a path with a *hierarchical*
+//! left-right HMM: each class is a Bakis chain of `J` states (self, next, skip-one), and
+//! the last state of a chain may pass to the first state of another class's chain
+//! ([`Transitions::bakis`]). Emissions are Gaussian mixtures over the layers' logits
+//! ([`DiagGmm`]).
+//!
+//! Transitions are stored sparsely (successor and predecessor lists over one edge array),
+//! so structural zeros cost nothing: the forward–backward recursions and Viterbi cost
+//! `O(T (edges + n M F))`, not `O(T n²)`. All inference is numerically stable for very long
+//! sequences: forward–backward is scaled per step (emissions are exponentiated relative to
+//! their per-step maximum), Viterbi works in log space.
+//!
+//! This module currently provides the model and inference ([`infer`]); EM training,
+//! online decoding and model files build on it.
+
+mod error;
+pub mod gmm;
+pub mod infer;
+pub mod topology;
+
+pub use error::HmmError;
+pub use gmm::DiagGmm;
+pub use infer::{Hmm, Posteriors};
+pub use topology::Transitions;

@@ -1,0 +1,223 @@
+//! Sparse transition structure: an edge list with successor and predecessor indices, and
+//! the paper's hierarchical Bakis topology.
+
+use super::HmmError;
+
+/// Sparse transition probabilities between `n` states.
+///
+/// Edges are stored once, sorted by source state; `succ` indexes them by source and
+/// `pred` by target, so both recursions of forward–backward walk only real edges.
+/// Missing edges are structural zeros: they are never stored, so they stay exactly zero.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::Transitions;
+/// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+/// assert_eq!(t.n_edges(), 3);
+/// assert_eq!(t.prob(0, 1), 0.1);
+/// assert_eq!(t.prob(1, 0), 0.0);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transitions {
+    n: usize,
+    from: Vec<usize>,
+    to: Vec<usize>,
+    prob: Vec<f64>,
+    succ_offsets: Vec<usize>,
+    pred_offsets: Vec<usize>,
+    pred_edges: Vec<usize>,
+}
+
+/// Tolerance on row sums of stochastic matrices.
+pub const ROW_SUM_TOLERANCE: f64 = 1e-8;
+
+impl Transitions {
+    /// Builds the structure from `(from, to, probability)` edges. Every row must sum to
+    /// one; zero-probability edges are kept as edges (they can become non-zero in EM only
+    /// if present, so pass only the structure you want).
+    ///
+    /// # Errors
+    /// A state index `>= n`, a duplicate edge, a negative or non-finite probability, or a
+    /// row that does not sum to one.
+    pub fn from_edges(n: usize, edges: &[(usize, usize, f64)]) -> Result<Self, HmmError> {
+        if n == 0 {
+            return Err(HmmError::InvalidArgument {
+                argument: "n_states",
+                expected: "at least one state".into(),
+                got: "0".into(),
+            });
+        }
+        let mut sorted: Vec<(usize, usize, f64)> = edges.to_vec();
+        for (k, &(i, j, p)) in sorted.iter().enumerate() {
+            if i >= n || j >= n {
+                return Err(HmmError::InvalidArgument {
+                    argument: "edges",
+                    expected: format!("state indices below {n}"),
+                    got: format!("edge {k}: {i} -> {j}"),
+                });
+            }
+            if !p.is_finite() || p < 0.0 {
+                return Err(HmmError::InvalidArgument {
+                    argument: "edges",
+                    expected: "finite non-negative probabilities".into(),
+                    got: format!("edge {k}: {i} -> {j} with {p}"),
+                });
+            }
+        }
+        sorted.sort_by_key(|&(i, j, _)| (i, j));
+        if let Some(w) = sorted
+            .windows(2)
+            .find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+        {
+            return Err(HmmError::InvalidArgument {
+                argument: "edges",
+                expected: "each edge once".into(),
+                got: format!("{} -> {} twice", w[0].0, w[0].1),
+            });
+        }
+        let mut succ_offsets = vec![0usize; n + 1];
+        for &(i, _, _) in &sorted {
+            succ_offsets[i + 1] += 1;
+        }
+        for i in 0..n {
+            succ_offsets[i + 1] += succ_offsets[i];
+        }
+        let from: Vec<usize> = sorted.iter().map(|e| e.0).collect();
+        let to: Vec<usize> = sorted.iter().map(|e| e.1).collect();
+        let prob: Vec<f64> = sorted.iter().map(|e| e.2).collect();
+        for row in 0..n {
+            let sum: f64 = prob[succ_offsets[row]..succ_offsets[row + 1]].iter().sum();
+            if (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
+                return Err(HmmError::NotStochastic {
+                    argument: "transitions",
+                    row,
+                    sum,
+                });
+            }
+        }
+        let mut pred_edges: Vec<usize> = (0..to.len()).collect();
+        pred_edges.sort_by_key(|&e| (to[e], from[e]));
+        let mut pred_offsets = vec![0usize; n + 1];
+        for &j in &to {
+            pred_offsets[j + 1] += 1;
+        }
+        for j in 0..n {
+            pred_offsets[j + 1] += pred_offsets[j];
+        }
+        Ok(Self {
+            n,
+            from,
+            to,
+            prob,
+            succ_offsets,
+            pred_offsets,
+            pred_edges,
+        })
+    }
+
+    /// The paper's hierarchical topology: `n_classes` left-right Bakis chains of
+    /// `n_per_class` states each. Within a chain, state `s` moves to `s, s + 1, …,
+    /// s + max_jump` (capped at the chain's last state), with equal probabilities; the
+    /// last state stays with probability `1 - exit` and moves to the first state of every
+    /// *other* class's chain with `exit / (n_classes - 1)`. State `c * n_per_class + s` is
+    /// state `s` of class `c`.
+    ///
+    /// # Errors
+    /// Zero classes or states, `exit` outside `[0, 1)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::bakis(3, 30, 2, 0.1)?; // self, next, skip-one
+    /// assert_eq!(t.n_states(), 90);
+    /// assert!((t.prob(0, 2) - 1.0 / 3.0).abs() < 1e-12);
+    /// assert!((t.prob(29, 30) - 0.05).abs() < 1e-12); // last of class 0 -> first of class 1
+    /// assert_eq!(t.prob(29, 0), 0.0);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn bakis(
+        n_classes: usize,
+        n_per_class: usize,
+        max_jump: usize,
+        exit: f64,
+    ) -> Result<Self, HmmError> {
+        if n_classes == 0 || n_per_class == 0 {
+            return Err(HmmError::InvalidArgument {
+                argument: "n_classes/n_states",
+                expected: "at least one class of at least one state".into(),
+                got: format!("{n_classes} classes of {n_per_class} states"),
+            });
+        }
+        if !(0.0..1.0).contains(&exit) || (n_classes == 1 && exit != 0.0) {
+            return Err(HmmError::InvalidArgument {
+                argument: "exit",
+                expected: "0 <= exit < 1 (and 0 with a single class)".into(),
+                got: format!("{exit}"),
+            });
+        }
+        let mut edges = Vec::new();
+        for c in 0..n_classes {
+            let base = c * n_per_class;
+            for s in 0..n_per_class {
+                if s + 1 < n_per_class {
+                    let last = (s + max_jump).min(n_per_class - 1);
+                    let p = 1.0 / (last - s + 1) as f64;
+                    for t in s..=last {
+                        edges.push((base + s, base + t, p));
+                    }
+                } else {
+                    edges.push((base + s, base + s, 1.0 - exit));
+                    if n_classes > 1 && exit > 0.0 {
+                        for other in (0..n_classes).filter(|&o| o != c) {
+                            edges.push((
+                                base + s,
+                                other * n_per_class,
+                                exit / (n_classes - 1) as f64,
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        Self::from_edges(n_classes * n_per_class, &edges)
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.n
+    }
+
+    /// Number of stored edges.
+    pub fn n_edges(&self) -> usize {
+        self.prob.len()
+    }
+
+    /// Probability of the edge `i -> j` (0 if it is a structural zero).
+    pub fn prob(&self, i: usize, j: usize) -> f64 {
+        self.successors(i)
+            .find(|&(t, _)| t == j)
+            .map_or(0.0, |(_, p)| p)
+    }
+
+    /// `(to, probability)` of the edges leaving `i`.
+    pub fn successors(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        (self.succ_offsets[i]..self.succ_offsets[i + 1]).map(move |e| (self.to[e], self.prob[e]))
+    }
+
+    /// `(from, probability)` of the edges entering `j`.
+    pub fn predecessors(&self, j: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.pred_edges[self.pred_offsets[j]..self.pred_offsets[j + 1]]
+            .iter()
+            .map(move |&e| (self.from[e], self.prob[e]))
+    }
+
+    /// The dense `n x n` matrix (row-major), for inspection and tests.
+    pub fn to_dense(&self) -> Vec<f64> {
+        let mut m = vec![0.0; self.n * self.n];
+        for e in 0..self.prob.len() {
+            m[self.from[e] * self.n + self.to[e]] = self.prob[e];
+        }
+        m
+    }
+}

@@ -1,0 +1,136 @@
+//! Forward–backward, score and Viterbi against enumeration of every state path on small
+//! random models with structural zeros.
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sogm_core::hmm::{DiagGmm, Hmm, HmmError, Transitions};
+
+fn random_distribution(rng: &mut ChaCha8Rng, k: usize) -> Vec<f64> {
+    let v: Vec<f64> = (0..k).map(|_| rng.random_range(0.05..1.0)).collect();
+    let s: f64 = v.iter().sum();
+    v.into_iter().map(|x| x / s).collect()
+}
+
+fn random_model(rng: &mut ChaCha8Rng, n: usize, m: usize, f: usize) -> Hmm {
+    let mut edges = Vec::new();
+    for i in 0..n {
+        // Each row keeps a random subset of targets (always itself): structural zeros.
+        let targets: Vec<usize> = (0..n).filter(|&j| j == i || rng.random_bool(0.5)).collect();
+        let p = random_distribution(rng, targets.len());
+        edges.extend(targets.into_iter().zip(p).map(|(j, p)| (i, j, p)));
+    }
+    let t = Transitions::from_edges(n, &edges).expect("transitions");
+    let weights: Vec<f64> = (0..n).flat_map(|_| random_distribution(rng, m)).collect();
+    let means: Vec<f64> = (0..n * m * f)
+        .map(|_| rng.random_range(-2.0..2.0))
+        .collect();
+    let vars: Vec<f64> = (0..n * m * f).map(|_| rng.random_range(0.2..1.5)).collect();
+    let e = DiagGmm::new(n, m, f, weights, means, vars).expect("emissions");
+    let mut start = random_distribution(rng, n);
+    start[n - 1] = 0.0; // a structural zero in the start too
+    let s: f64 = start.iter().sum();
+    start.iter_mut().for_each(|p| *p /= s);
+    Hmm::new(start, t, e).expect("model")
+}
+
+/// ln P(O, path) for every path, by enumeration.
+fn all_paths(hmm: &Hmm, x: &[f64], t_len: usize) -> Vec<(Vec<usize>, f64)> {
+    let n = hmm.n_states();
+    let logb = hmm.emission_log_likelihoods(x).expect("emissions");
+    let a = hmm.transitions().to_dense();
+    let mut out = Vec::new();
+    for code in 0..n.pow(t_len as u32) {
+        let path: Vec<usize> = (0..t_len).map(|t| (code / n.pow(t as u32)) % n).collect();
+        let mut lp = hmm.start()[path[0]].ln() + logb[path[0]];
+        for t in 1..t_len {
+            lp += a[path[t - 1] * n + path[t]].ln() + logb[t * n + path[t]];
+        }
+        out.push((path, lp));
+    }
+    out
+}
+
+#[test]
+fn score_posteriors_and_viterbi_equal_enumeration() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..40 {
+        let (n, m, f, t_len) = (4, 2, 2, 5);
+        let hmm = random_model(&mut rng, n, m, f);
+        let x: Vec<f64> = (0..t_len * f)
+            .map(|_| rng.random_range(-3.0..3.0))
+            .collect();
+        let paths = all_paths(&hmm, &x, t_len);
+        let max = paths.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let total = max + paths.iter().map(|p| (p.1 - max).exp()).sum::<f64>().ln();
+        let score = hmm.score(&x).expect("score");
+        assert!(
+            (score - total).abs() <= 1e-10 * total.abs().max(1.0),
+            "{score} vs {total}"
+        );
+        let post = hmm.posteriors(&x).expect("posteriors");
+        assert!((post.log_likelihood - total).abs() <= 1e-10 * total.abs().max(1.0));
+        for t in 0..t_len {
+            let row = &post.gamma[t * n..(t + 1) * n];
+            assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            for (i, g) in row.iter().enumerate() {
+                let want: f64 = paths
+                    .iter()
+                    .filter(|p| p.0[t] == i)
+                    .map(|p| (p.1 - total).exp())
+                    .sum();
+                assert!((g - want).abs() < 1e-10, "gamma[{t},{i}] {g} vs {want}");
+            }
+        }
+        let (lp, path) = hmm.viterbi(&x).expect("viterbi");
+        let best = paths
+            .iter()
+            .max_by(|a, b| a.1.partial_cmp(&b.1).expect("finite or -inf"))
+            .expect("paths");
+        assert!((lp - best.1).abs() <= 1e-10 * best.1.abs().max(1.0));
+        assert_eq!(path, best.0);
+    }
+}
+
+#[test]
+fn a_million_steps_score_finite_on_a_bakis_model() {
+    let t = Transitions::bakis(3, 4, 2, 0.2).expect("topology");
+    let n = t.n_states();
+    let means: Vec<f64> = (0..n).map(|s| (s / 4) as f64 - 1.0).collect();
+    let e = DiagGmm::new(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("emissions");
+    let mut start = vec![0.0; n];
+    for c in 0..3 {
+        start[c * 4] = 1.0 / 3.0;
+    }
+    let hmm = Hmm::new(start, t, e).expect("model");
+    let x: Vec<f64> = (0..1_000_000)
+        .map(|i| (((i / 5000) % 3) as f64) - 1.0)
+        .collect();
+    let score = hmm.score(&x).expect("score");
+    assert!(score.is_finite() && score < 0.0 + 1e9);
+    let (lp, path) = hmm.viterbi(&x).expect("viterbi");
+    assert!(lp.is_finite() && lp <= score);
+    // The decoded class follows the data's blocks.
+    assert_eq!(path[2500] / 4, 0);
+    assert_eq!(path[7500] / 4, 1);
+    assert_eq!(path[12500] / 4, 2);
+}
+
+#[test]
+fn bad_models_and_sequences_are_refused() {
+    assert!(matches!(
+        Transitions::from_edges(2, &[(0, 0, 0.5), (1, 1, 1.0)]),
+        Err(HmmError::NotStochastic { row: 0, .. })
+    ));
+    assert!(Transitions::from_edges(2, &[(0, 2, 1.0), (1, 1, 1.0)]).is_err());
+    assert!(Transitions::from_edges(1, &[(0, 0, 0.5), (0, 0, 0.5)]).is_err());
+    assert!(DiagGmm::new(1, 1, 1, vec![1.0], vec![0.0], vec![0.0]).is_err());
+    assert!(DiagGmm::new(1, 2, 1, vec![0.5, 0.6], vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
+    let t = Transitions::from_edges(1, &[(0, 0, 1.0)]).expect("transitions");
+    let e = DiagGmm::new(1, 1, 1, vec![1.0], vec![0.0], vec![1.0]).expect("emissions");
+    assert!(Hmm::new(vec![0.5], t.clone(), e.clone()).is_err());
+    let hmm = Hmm::new(vec![1.0], t, e).expect("model");
+    assert!(matches!(hmm.score(&[]), Err(HmmError::EmptySequence)));
+    assert!(matches!(
+        hmm.score(&[0.0, f64::NAN]),
+        Err(HmmError::NonFinite { index: 1, .. })
+    ));
+}
