@@ -138,23 +138,39 @@ pub fn finite(v: &[f64], name: &str) -> PyResult<()> {
     Ok(())
 }
 
-/// Cell indices `(ix, iy)` checked against a `width x height` map.
-pub fn cells(ix: &[i64], iy: &[i64], width: usize, height: usize) -> PyResult<Vec<[usize; 2]>> {
-    ix.iter()
-        .zip(iy)
-        .map(|(&x, &y)| {
-            if x < 0 || y < 0 || x as u64 >= width as u64 || y as u64 >= height as u64 {
-                Err(crate::errors::grid_error(
-                    sogm_core::grid::GridError::CellOutOfRange {
-                        ix: x,
-                        iy: y,
-                        width,
-                        height,
-                    },
-                ))
-            } else {
-                Ok([x as usize, y as usize])
-            }
-        })
-        .collect()
+/// One value for every element (a length-1 vector is repeated `n` times) or one each.
+pub fn broadcast<T: Copy>(v: Vec<T>, n: usize, name: &str) -> PyResult<Vec<T>> {
+    match v.len() {
+        len if len == n => Ok(v),
+        1 => Ok(vec![v[0]; n]),
+        len => Err(invalid_argument(format!(
+            "{name}: expected one value or {n} values, got {len}"
+        ))),
+    }
+}
+
+/// Cell indices `(ix, iy)` as `usize`, checked against a `width x height` map (so that a
+/// negative index is reported as outside the map, like any other).
+pub fn cells(
+    ix: &[i64],
+    iy: &[i64],
+    width: usize,
+    height: usize,
+) -> PyResult<(Vec<usize>, Vec<usize>)> {
+    let mut out = (Vec::with_capacity(ix.len()), Vec::with_capacity(iy.len()));
+    for (&x, &y) in ix.iter().zip(iy) {
+        if x < 0 || y < 0 || x as u64 >= width as u64 || y as u64 >= height as u64 {
+            return Err(crate::errors::grid_error(
+                sogm_core::grid::GridError::CellOutOfRange {
+                    ix: x,
+                    iy: y,
+                    width,
+                    height,
+                },
+            ));
+        }
+        out.0.push(x as usize);
+        out.1.push(y as usize);
+    }
+    Ok(out)
 }

@@ -363,15 +363,11 @@ impl PySemanticGrid {
         let layer = layer_arg(&self.inner, layer)?;
         let ix = convert::vector(convert::ints(ix, "ix")?, "ix", None)?;
         let iy = convert::vector(convert::ints(iy, "iy")?, "iy", Some(ix.len()))?;
-        let mut values = convert::vector(convert::floats(value, "value")?, "value", None)?;
-        if values.len() == 1 && ix.len() != 1 {
-            values = vec![values[0]; ix.len()];
-        }
-        let values = convert::vector((values, vec![0]), "value", Some(ix.len()))?;
+        let values = convert::vector(convert::floats(value, "value")?, "value", None)?;
+        let values = convert::broadcast(values, ix.len(), "value")?;
         convert::finite(&values, "value")?;
         let g = self.inner.geometry();
-        let cells = convert::cells(&ix, &iy, g.width, g.height)?;
-        let (ix, iy): (Vec<usize>, Vec<usize>) = cells.iter().map(|c| (c[0], c[1])).unzip();
+        let (ix, iy) = convert::cells(&ix, &iy, g.width, g.height)?;
         let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
         let inner = &mut self.inner;
         py.detach(|| inner.add_log_odds_many(&ix, &iy, layer, &values))

@@ -163,11 +163,6 @@ impl GridGeometry {
             self.origin[1] + (iy as f64 + 0.5) * self.resolution,
         ]
     }
-
-    /// Whether two geometries describe the same cells (same size, resolution and origin).
-    pub fn same_as(&self, other: &GridGeometry) -> bool {
-        self == other
-    }
 }
 
 impl std::fmt::Display for GridGeometry {
