@@ -141,6 +141,23 @@ impl DiagGmm {
         &self.vars
     }
 
+    /// Log of `weight * N(x | mean, var)` of each component of state `s`, into `out`
+    /// (length `n_mix`).
+    pub fn component_log_likelihoods(&self, x: &[f64], s: usize, out: &mut [f64]) {
+        let (m, f) = (self.n_mix, self.n_features);
+        for (k, c) in out.iter_mut().enumerate().take(m) {
+            let idx = s * m + k;
+            let mu = &self.means[idx * f..(idx + 1) * f];
+            let iv = &self.inv_vars[idx * f..(idx + 1) * f];
+            let mut q = 0.0;
+            for ((xi, mi), vi) in x.iter().zip(mu).zip(iv) {
+                let d = xi - mi;
+                q += d * d * vi;
+            }
+            *c = self.log_norm[idx] - 0.5 * q;
+        }
+    }
+
     /// Log-likelihood of one observation `x` (length `F`) under every state's mixture,
     /// written to `out` (length `n_states`), by log-sum-exp over the components.
     pub fn log_likelihoods(&self, x: &[f64], out: &mut [f64]) {

@@ -11,6 +11,26 @@ pub struct Hmm {
     emissions: DiagGmm,
 }
 
+/// The scaled forward lattice of one sequence (see [`Hmm::forward`]).
+#[derive(Debug, Clone)]
+pub(crate) struct Lattice {
+    pub(crate) n: usize,
+    /// Scaled emissions `(T, n)`.
+    pub(crate) b: Vec<f64>,
+    /// Normalised forward variables `(T, n)`.
+    pub(crate) alpha: Vec<f64>,
+    /// Per-step normalisers `c_t`.
+    pub(crate) scale: Vec<f64>,
+    /// Sum of the per-step emission maxima.
+    pub(crate) offset: f64,
+}
+
+impl Lattice {
+    pub(crate) fn log_likelihood(&self) -> f64 {
+        self.offset + self.scale.iter().map(|c| c.ln()).sum::<f64>()
+    }
+}
+
 /// The result of forward–backward on one sequence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Posteriors {
@@ -130,20 +150,32 @@ impl Hmm {
 
     /// `ln P(O | model)` by the scaled forward recursion.
     pub fn score(&self, x: &[f64]) -> Result<f64, HmmError> {
-        Ok(self.forward_backward_impl(x, false)?.log_likelihood)
+        Ok(self.forward(x)?.log_likelihood())
     }
 
     /// Forward–backward: the log-likelihood and the state posteriors.
     pub fn posteriors(&self, x: &[f64]) -> Result<Posteriors, HmmError> {
-        self.forward_backward_impl(x, true)
+        let lattice = self.forward(x)?;
+        let n = self.n_states();
+        let mut gamma = lattice.alpha.clone();
+        self.backward(&lattice, |t, beta, _| {
+            let row = &mut gamma[t * n..(t + 1) * n];
+            row.iter_mut().zip(beta).for_each(|(g, b)| *g *= b);
+            let s: f64 = row.iter().sum();
+            row.iter_mut().for_each(|g| *g /= s);
+        });
+        Ok(Posteriors {
+            log_likelihood: lattice.log_likelihood(),
+            gamma,
+        })
     }
 
-    fn forward_backward_impl(&self, x: &[f64], want_gamma: bool) -> Result<Posteriors, HmmError> {
-        let logb = self.emission_log_likelihoods(x)?;
+    /// The scaled forward pass: emissions `b'_t = exp(ln b_t - max_t)`, normalised
+    /// `alpha_t` and the scales `c_t`, so that `ln P(O) = sum_t (max_t + ln c_t)`.
+    pub(crate) fn forward(&self, x: &[f64]) -> Result<Lattice, HmmError> {
+        let mut b = self.emission_log_likelihoods(x)?;
         let n = self.n_states();
-        let t_len = logb.len() / n;
-        // Scaled emissions b'_t = exp(logb_t - max_t); ln P adds max_t back.
-        let mut b = logb;
+        let t_len = b.len() / n;
         let mut offset = 0.0;
         for t in 0..t_len {
             let row = &mut b[t * n..(t + 1) * n];
@@ -163,8 +195,7 @@ impl Hmm {
             if t > 0 {
                 let (prev, cur) = alpha.split_at_mut(t * n);
                 let prev = &prev[(t - 1) * n..];
-                let cur = &mut cur[..n];
-                for (j, c) in cur.iter_mut().enumerate() {
+                for (j, c) in cur[..n].iter_mut().enumerate() {
                     let s: f64 = self
                         .transitions
                         .predecessors(j)
@@ -181,37 +212,38 @@ impl Hmm {
             row.iter_mut().for_each(|v| *v /= c);
             scale[t] = c;
         }
-        let log_likelihood = offset + scale.iter().map(|c| c.ln()).sum::<f64>();
-        if !want_gamma {
-            return Ok(Posteriors {
-                log_likelihood,
-                gamma: Vec::new(),
-            });
-        }
-        // Backward with the same scaling: beta_t = sum_j a_ij b_{t+1}(j) beta_{t+1}(j) / c_{t+1}.
-        let mut gamma = alpha;
+        Ok(Lattice {
+            n,
+            b,
+            alpha,
+            scale,
+            offset,
+        })
+    }
+
+    /// The scaled backward pass, from the last step to the first: calls
+    /// `f(t, beta_t, beta_{t+1})` (`beta_{t+1}` is all ones at the last step), where
+    /// `alpha_t * beta_t` are the state posteriors at `t`.
+    pub(crate) fn backward(&self, lattice: &Lattice, mut f: impl FnMut(usize, &[f64], &[f64])) {
+        let n = lattice.n;
+        let t_len = lattice.scale.len();
         let mut beta_next = vec![1.0; n];
-        let mut beta = vec![0.0; n];
-        for t in (0..t_len.saturating_sub(1)).rev() {
-            let c = scale[t + 1];
+        let mut beta = vec![1.0; n];
+        f(t_len - 1, &beta, &beta_next);
+        for t in (0..t_len - 1).rev() {
+            std::mem::swap(&mut beta, &mut beta_next);
+            let c = lattice.scale[t + 1];
+            let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
             for (i, bi) in beta.iter_mut().enumerate() {
                 *bi = self
                     .transitions
                     .successors(i)
-                    .map(|(j, p)| p * b[(t + 1) * n + j] * beta_next[j])
+                    .map(|(j, p)| p * b_next[j] * beta_next[j])
                     .sum::<f64>()
                     / c;
             }
-            let row = &mut gamma[t * n..(t + 1) * n];
-            row.iter_mut().zip(&beta).for_each(|(g, bb)| *g *= bb);
-            let s: f64 = row.iter().sum();
-            row.iter_mut().for_each(|g| *g /= s);
-            std::mem::swap(&mut beta, &mut beta_next);
+            f(t, &beta, &beta_next);
         }
-        Ok(Posteriors {
-            log_likelihood,
-            gamma,
-        })
     }
 
     /// The most probable state path and its log-probability `ln P(O, path)`, in log space

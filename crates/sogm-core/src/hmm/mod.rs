@@ -12,15 +12,17 @@
 //! sequences: forward–backward is scaled per step (emissions are exponentiated relative to
 //! their per-step maximum), Viterbi works in log space.
 //!
-//! This module currently provides the model and inference ([`infer`]); EM training,
-//! online decoding and model files build on it.
+//! This module provides the model, inference ([`infer`]) and Baum–Welch training
+//! ([`train`]); online decoding and model files build on it.
 
 mod error;
 pub mod gmm;
 pub mod infer;
 pub mod topology;
+pub mod train;
 
 pub use error::HmmError;
 pub use gmm::DiagGmm;
 pub use infer::{Hmm, Posteriors};
 pub use topology::Transitions;
+pub use train::{FitReport, ParamSet, SufficientStats, TrainOptions};

@@ -212,6 +212,42 @@ impl Transitions {
             .map(move |&e| (self.from[e], self.prob[e]))
     }
 
+    /// Edge probabilities, in edge order (sorted by source, then target).
+    pub fn probs(&self) -> &[f64] {
+        &self.prob
+    }
+
+    /// Source and target of every edge, in edge order.
+    pub fn edges(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.from.iter().copied().zip(self.to.iter().copied())
+    }
+
+    /// Index range (into [`probs`](Self::probs)) of the edges leaving `i`.
+    pub fn row(&self, i: usize) -> std::ops::Range<usize> {
+        self.succ_offsets[i]..self.succ_offsets[i + 1]
+    }
+
+    /// Replaces the edge probabilities (same structure, edge order).
+    ///
+    /// # Errors
+    /// A wrong length, negative or non-finite values, rows that do not sum to one.
+    pub fn set_probs(&mut self, prob: Vec<f64>) -> Result<(), HmmError> {
+        if prob.len() != self.prob.len() {
+            return Err(HmmError::LengthMismatch {
+                argument: "transitions",
+                expected: self.prob.len(),
+                got: prob.len(),
+            });
+        }
+        let edges: Vec<(usize, usize, f64)> = self
+            .edges()
+            .zip(&prob)
+            .map(|((i, j), &p)| (i, j, p))
+            .collect();
+        *self = Self::from_edges(self.n, &edges)?;
+        Ok(())
+    }
+
     /// The dense `n x n` matrix (row-major), for inspection and tests.
     pub fn to_dense(&self) -> Vec<f64> {
         let mut m = vec![0.0; self.n * self.n];

@@ -1,0 +1,459 @@
+//! Baum–Welch (EM) training over many sequences.
+//!
+//! **E-step.** For each sequence, the scaled forward–backward pass gives the state
+//! posteriors `gamma_t(i)` and the edge posteriors `xi_t(i, j)` (only over stored edges,
+//! so structural zeros stay exactly zero), and each state's mixture splits `gamma_t(i)`
+//! over its components. Sequences are processed in parallel with the `rayon` feature; the
+//! per-sequence statistics are then summed in sequence order, so the result does not
+//! depend on the number of threads.
+//!
+//! **M-step** (each group only if its letter is in [`ParamSet`]):
+//!
+//! - `s`: `pi_i ∝ max(gamma_0(i) + a - 1, 0)` with the Dirichlet prior `a`
+//!   (`startprob_prior`);
+//! - `t`: `a_ij ∝ max(sum_t xi_t(i, j) + a - 1, 0)` over the stored edges of row `i`;
+//! - `w`: `w_ik = (R_ik + a - 1) / (R_i + M (a - 1))`, `R_ik` the component's summed
+//!   responsibility (negative values clipped to 0);
+//! - `m`: `mu_ik = sum_t r_t x_t / R_ik`;
+//! - `c`: `var_ik = sum_t r_t (x_t - mu_ik)^2 / R_ik`, centred on the **new** means (the
+//!   standard update), then floored at `min_covar`. hmmlearn's `GMMHMM` centres on the
+//!   means of the previous iteration instead; both converge to the same fixed points, but
+//!   single steps differ.
+//!
+//! A row, state or component that received no responsibility keeps its previous
+//! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
+//! of all states of a group are pooled and every state of the group gets the same mixture.
+
+use super::{DiagGmm, Hmm, HmmError};
+
+/// Which parameter groups EM updates (or initialises), in hmmlearn's letters: `s` start
+/// probabilities, `t` transitions, `m` means, `c` covariances, `w` mixture weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParamSet {
+    /// `s`
+    pub start: bool,
+    /// `t`
+    pub trans: bool,
+    /// `m`
+    pub means: bool,
+    /// `c`
+    pub covars: bool,
+    /// `w`
+    pub weights: bool,
+}
+
+impl ParamSet {
+    /// Every group (`"stmcw"`).
+    pub fn all() -> Self {
+        Self {
+            start: true,
+            trans: true,
+            means: true,
+            covars: true,
+            weights: true,
+        }
+    }
+
+    /// Parses letters from `"stmcw"`.
+    ///
+    /// # Example
+    /// ```
+    /// let p = sogm_core::hmm::ParamSet::parse("mc")?;
+    /// assert!(p.means && p.covars && !p.start);
+    /// assert!(sogm_core::hmm::ParamSet::parse("x").is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn parse(letters: &str) -> Result<Self, HmmError> {
+        if let Some(c) = letters.chars().find(|c| !"stmcw".contains(*c)) {
+            return Err(HmmError::InvalidArgument {
+                argument: "params",
+                expected: "letters from \"stmcw\"".into(),
+                got: format!("{letters:?} (with {c:?})"),
+            });
+        }
+        Ok(Self {
+            start: letters.contains('s'),
+            trans: letters.contains('t'),
+            means: letters.contains('m'),
+            covars: letters.contains('c'),
+            weights: letters.contains('w'),
+        })
+    }
+}
+
+/// Settings of [`Hmm::fit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainOptions {
+    /// Most EM iterations.
+    pub n_iter: usize,
+    /// Stop when the log-likelihood improves by less than this.
+    pub tol: f64,
+    /// Groups to update.
+    pub params: ParamSet,
+    /// Dirichlet prior of the start probabilities (1: none).
+    pub startprob_prior: f64,
+    /// Dirichlet prior of every transition row (1: none).
+    pub transmat_prior: f64,
+    /// Dirichlet prior of the mixture weights (1: none).
+    pub weights_prior: f64,
+    /// Floor of every variance after each M-step.
+    pub min_covar: f64,
+    /// Emission tying: `tie[state]` is the state's group; `None` ties nothing.
+    pub tie: Option<Vec<usize>>,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        Self {
+            n_iter: 10,
+            tol: 1e-2,
+            params: ParamSet::all(),
+            startprob_prior: 1.0,
+            transmat_prior: 1.0,
+            weights_prior: 1.0,
+            min_covar: 1e-3,
+            tie: None,
+        }
+    }
+}
+
+/// Expected sufficient statistics of sequences under a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SufficientStats {
+    /// Summed log-likelihood of the sequences.
+    pub log_likelihood: f64,
+    /// `sum gamma_0(i)`, `(n,)`.
+    pub start: Vec<f64>,
+    /// `sum_t xi_t(e)` per stored edge, in edge order.
+    pub trans: Vec<f64>,
+    /// `sum_t gamma_t(i)`, `(n,)`.
+    pub post: Vec<f64>,
+    /// Summed component responsibilities, `(n, M)`.
+    pub post_mix: Vec<f64>,
+    /// Responsibility-weighted sums of `x`, `(n, M, F)`.
+    pub sum_x: Vec<f64>,
+    /// Responsibility-weighted sums of `x^2`, `(n, M, F)`.
+    pub sum_x2: Vec<f64>,
+}
+
+impl SufficientStats {
+    fn zeros(hmm: &Hmm) -> Self {
+        let e = hmm.emissions();
+        let (n, m, f) = (hmm.n_states(), e.n_mix(), e.n_features());
+        Self {
+            log_likelihood: 0.0,
+            start: vec![0.0; n],
+            trans: vec![0.0; hmm.transitions().n_edges()],
+            post: vec![0.0; n],
+            post_mix: vec![0.0; n * m],
+            sum_x: vec![0.0; n * m * f],
+            sum_x2: vec![0.0; n * m * f],
+        }
+    }
+
+    fn add(&mut self, o: &SufficientStats) {
+        self.log_likelihood += o.log_likelihood;
+        for (a, b) in [
+            (&mut self.start, &o.start),
+            (&mut self.trans, &o.trans),
+            (&mut self.post, &o.post),
+            (&mut self.post_mix, &o.post_mix),
+            (&mut self.sum_x, &o.sum_x),
+            (&mut self.sum_x2, &o.sum_x2),
+        ] {
+            a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+        }
+    }
+}
+
+/// What [`Hmm::fit`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitReport {
+    /// Log-likelihood of the training data before each M-step.
+    pub history: Vec<f64>,
+    /// Whether the improvement fell below `tol` (not merely `n_iter` reached).
+    pub converged: bool,
+}
+
+impl Hmm {
+    /// Expected sufficient statistics of one sequence `(T, F)` row-major.
+    pub fn sequence_stats(&self, x: &[f64]) -> Result<SufficientStats, HmmError> {
+        let lattice = self.forward(x)?;
+        let mut stats = SufficientStats::zeros(self);
+        stats.log_likelihood = lattice.log_likelihood();
+        let e = self.emissions();
+        let (n, m, f) = (self.n_states(), e.n_mix(), e.n_features());
+        let t_len = lattice.scale.len();
+        let probs = self.transitions().probs();
+        let targets: Vec<usize> = self.transitions().edges().map(|(_, j)| j).collect();
+        let rows: Vec<std::ops::Range<usize>> = (0..n).map(|i| self.transitions().row(i)).collect();
+        let mut gamma = vec![0.0; n];
+        let mut comp = vec![0.0; m];
+        self.backward(&lattice, |t, beta, beta_next| {
+            let alpha = &lattice.alpha[t * n..(t + 1) * n];
+            gamma
+                .iter_mut()
+                .zip(alpha.iter().zip(beta))
+                .for_each(|(g, (a, b))| *g = a * b);
+            let norm: f64 = gamma.iter().sum();
+            gamma.iter_mut().for_each(|g| *g /= norm);
+            if t == 0 {
+                stats
+                    .start
+                    .iter_mut()
+                    .zip(&gamma)
+                    .for_each(|(s, g)| *s += g);
+            }
+            if t + 1 < t_len {
+                let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
+                let c = lattice.scale[t + 1] * norm;
+                for (i, row) in rows.iter().enumerate() {
+                    let a = alpha[i] / c;
+                    if a == 0.0 {
+                        continue;
+                    }
+                    for edge in row.clone() {
+                        let j = targets[edge];
+                        stats.trans[edge] += a * probs[edge] * b_next[j] * beta_next[j];
+                    }
+                }
+            }
+            let xt = &x[t * f..(t + 1) * f];
+            for (i, &g) in gamma.iter().enumerate() {
+                if g == 0.0 {
+                    continue;
+                }
+                stats.post[i] += g;
+                if m == 1 {
+                    comp[0] = 1.0;
+                } else {
+                    e.component_log_likelihoods(xt, i, &mut comp);
+                    let best = comp.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                    let mut s = 0.0;
+                    for c in comp.iter_mut() {
+                        *c = (*c - best).exp();
+                        s += *c;
+                    }
+                    comp.iter_mut().for_each(|c| *c /= s);
+                }
+                for (k, &rk) in comp.iter().enumerate() {
+                    let r = g * rk;
+                    let idx = i * m + k;
+                    stats.post_mix[idx] += r;
+                    let sx = &mut stats.sum_x[idx * f..(idx + 1) * f];
+                    sx.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v);
+                    let sx2 = &mut stats.sum_x2[idx * f..(idx + 1) * f];
+                    sx2.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v * v);
+                }
+            }
+        });
+        Ok(stats)
+    }
+
+    /// The E-step over many sequences: statistics summed in sequence order (in parallel
+    /// with the `rayon` feature; the result is the same for any number of threads).
+    pub fn expectation(&self, sequences: &[&[f64]]) -> Result<SufficientStats, HmmError> {
+        if sequences.is_empty() {
+            return Err(HmmError::EmptySequence);
+        }
+        #[cfg(feature = "rayon")]
+        let per: Vec<Result<SufficientStats, HmmError>> = {
+            use rayon::prelude::*;
+            sequences
+                .par_iter()
+                .map(|x| self.sequence_stats(x))
+                .collect()
+        };
+        #[cfg(not(feature = "rayon"))]
+        let per: Vec<Result<SufficientStats, HmmError>> =
+            sequences.iter().map(|x| self.sequence_stats(x)).collect();
+        let mut total = SufficientStats::zeros(self);
+        for s in per {
+            total.add(&s?);
+        }
+        Ok(total)
+    }
+
+    /// The M-step (see the [module docs](self)).
+    ///
+    /// # Errors
+    /// Invalid options (negative floor, a tie map of the wrong length); the model is then
+    /// unchanged.
+    pub fn maximize(
+        &mut self,
+        stats: &SufficientStats,
+        opts: &TrainOptions,
+    ) -> Result<(), HmmError> {
+        check_options(self, opts)?;
+        let e = self.emissions().clone();
+        let (n, m, f) = (self.n_states(), e.n_mix(), e.n_features());
+        let mut start = self.start().to_vec();
+        if opts.params.start {
+            dirichlet_update(&mut start, &stats.start, opts.startprob_prior);
+        }
+        let mut probs = self.transitions().probs().to_vec();
+        if opts.params.trans {
+            for i in 0..n {
+                let r = self.transitions().row(i);
+                dirichlet_update(&mut probs[r.clone()], &stats.trans[r], opts.transmat_prior);
+            }
+        }
+        // Pool emission statistics by tie group.
+        let group: Vec<usize> = match &opts.tie {
+            Some(t) => t.clone(),
+            None => (0..n).collect(),
+        };
+        let n_groups = group.iter().max().map_or(0, |g| g + 1);
+        let mut post = vec![0.0; n_groups];
+        let mut post_mix = vec![0.0; n_groups * m];
+        let mut sum_x = vec![0.0; n_groups * m * f];
+        let mut sum_x2 = vec![0.0; n_groups * m * f];
+        for (i, &g) in group.iter().enumerate() {
+            post[g] += stats.post[i];
+            for k in 0..m {
+                post_mix[g * m + k] += stats.post_mix[i * m + k];
+                for d in 0..f {
+                    sum_x[(g * m + k) * f + d] += stats.sum_x[(i * m + k) * f + d];
+                    sum_x2[(g * m + k) * f + d] += stats.sum_x2[(i * m + k) * f + d];
+                }
+            }
+        }
+        let mut weights = e.weights().to_vec();
+        let mut means = e.means().to_vec();
+        let mut vars = e.vars().to_vec();
+        for i in 0..n {
+            let g = group[i];
+            if post[g] <= 0.0 {
+                continue;
+            }
+            if opts.params.weights {
+                let a1 = opts.weights_prior - 1.0;
+                let w: Vec<f64> = (0..m)
+                    .map(|k| (post_mix[g * m + k] + a1).max(0.0))
+                    .collect();
+                let s: f64 = w.iter().sum();
+                if s > 0.0 {
+                    for k in 0..m {
+                        weights[i * m + k] = w[k] / s;
+                    }
+                }
+            }
+            for k in 0..m {
+                let r = post_mix[g * m + k];
+                if r <= 0.0 {
+                    continue;
+                }
+                for d in 0..f {
+                    let (gi, si) = ((g * m + k) * f + d, (i * m + k) * f + d);
+                    let ex = sum_x[gi] / r;
+                    if opts.params.means {
+                        means[si] = ex;
+                    }
+                    if opts.params.covars {
+                        let mu = means[si];
+                        let var = sum_x2[gi] / r - 2.0 * mu * ex + mu * mu;
+                        vars[si] = var.max(opts.min_covar);
+                    }
+                }
+            }
+        }
+        let emissions = DiagGmm::new(n, m, f, weights, means, vars)?;
+        let mut transitions = self.transitions().clone();
+        transitions.set_probs(probs)?;
+        *self = Hmm::new(start, transitions, emissions)?;
+        Ok(())
+    }
+
+    /// Baum–Welch: up to `n_iter` EM iterations over the sequences, stopping when the
+    /// log-likelihood improves by less than `tol` (as hmmlearn, the M-step of the last
+    /// iteration is applied).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{DiagGmm, Hmm, TrainOptions, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+    /// let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![-0.5, 0.5], vec![1.0, 1.0])?;
+    /// let mut hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
+    /// let x: Vec<f64> = (0..200).map(|i| if (i / 20) % 2 == 0 { -2.0 } else { 2.0 }).collect();
+    /// let report = hmm.fit(&[&x], &TrainOptions::default())?;
+    /// assert!(report.history.windows(2).all(|w| w[1] >= w[0] - 1e-9));
+    /// assert!(hmm.transitions().prob(0, 0) > 0.9);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn fit(
+        &mut self,
+        sequences: &[&[f64]],
+        opts: &TrainOptions,
+    ) -> Result<FitReport, HmmError> {
+        check_options(self, opts)?;
+        let mut history = Vec::with_capacity(opts.n_iter);
+        let mut converged = false;
+        for _ in 0..opts.n_iter {
+            let stats = self.expectation(sequences)?;
+            self.maximize(&stats, opts)?;
+            history.push(stats.log_likelihood);
+            let k = history.len();
+            if k >= 2 && history[k - 1] - history[k - 2] < opts.tol {
+                converged = true;
+                break;
+            }
+        }
+        Ok(FitReport { history, converged })
+    }
+}
+
+/// `p ∝ max(counts + prior - 1, 0)`; a row with nothing left keeps its old values.
+fn dirichlet_update(p: &mut [f64], counts: &[f64], prior: f64) {
+    let new: Vec<f64> = counts.iter().map(|c| (c + prior - 1.0).max(0.0)).collect();
+    let s: f64 = new.iter().sum();
+    if s > 0.0 && s.is_finite() {
+        p.iter_mut().zip(new).for_each(|(x, v)| *x = v / s);
+    }
+}
+
+fn check_options(hmm: &Hmm, opts: &TrainOptions) -> Result<(), HmmError> {
+    if !(opts.min_covar.is_finite() && opts.min_covar > 0.0) {
+        return Err(HmmError::InvalidArgument {
+            argument: "min_covar",
+            expected: "a finite number > 0".into(),
+            got: format!("{}", opts.min_covar),
+        });
+    }
+    for (argument, v) in [
+        ("startprob_prior", opts.startprob_prior),
+        ("transmat_prior", opts.transmat_prior),
+        ("weights_prior", opts.weights_prior),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(HmmError::InvalidArgument {
+                argument,
+                expected: "a finite Dirichlet concentration > 0".into(),
+                got: format!("{v}"),
+            });
+        }
+    }
+    if opts.tol.is_nan() {
+        return Err(HmmError::InvalidArgument {
+            argument: "tol",
+            expected: "a number (-inf never stops early)".into(),
+            got: format!("{}", opts.tol),
+        });
+    }
+    if let Some(t) = &opts.tie {
+        if t.len() != hmm.n_states() {
+            return Err(HmmError::LengthMismatch {
+                argument: "tie",
+                expected: hmm.n_states(),
+                got: t.len(),
+            });
+        }
+        if let Some(&g) = t.iter().find(|&&g| g >= hmm.n_states()) {
+            return Err(HmmError::InvalidArgument {
+                argument: "tie",
+                expected: format!("group indices below {}", hmm.n_states()),
+                got: format!("{g}"),
+            });
+        }
+    }
+    Ok(())
+}
