@@ -11,7 +11,7 @@ observations, and read, fuse, crop, save and export them.
 
 from __future__ import annotations
 
-from . import errors
+from . import errors, hmm
 from ._core import (
     DEFAULT_EPS,
     GRID_FORMAT_VERSION,
@@ -29,12 +29,15 @@ from .errors import (
     UnknownLayerError,
     UnsupportedVersionError,
 )
+from .hmm import GMMHMM, GaussianHMM
 
 __all__ = [
     "DEFAULT_EPS",
+    "GMMHMM",
     "GRID_FORMAT_VERSION",
     "ArgumentTypeError",
     "FileFormatError",
+    "GaussianHMM",
     "GeometryMismatchError",
     "InvalidArgumentError",
     "InverseSensorModel",
@@ -45,4 +48,5 @@ __all__ = [
     "UnsupportedVersionError",
     "__version__",
     "errors",
+    "hmm",
 ]

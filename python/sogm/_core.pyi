@@ -11,9 +11,11 @@ __all__ = [
     "DEFAULT_EPS",
     "GRID_FORMAT_VERSION",
     "MAX_VALUES",
+    "Hmm",
     "InverseSensorModel",
     "SemanticGrid",
     "__version__",
+    "kmeans",
 ]
 __version__: str
 DEFAULT_EPS: float
@@ -138,3 +140,56 @@ class SemanticGrid:
     ) -> SemanticGrid: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __ne__(self, value: object, /) -> bool: ...
+
+_F64 = npt.NDArray[np.float64]
+_I64 = npt.NDArray[np.int64]
+
+@final
+class Hmm:
+    def __new__(
+        cls,
+        startprob: npt.ArrayLike,
+        transmat: npt.ArrayLike,
+        weights: npt.ArrayLike,
+        means: npt.ArrayLike,
+        covars: npt.ArrayLike,
+        transform: Literal["identity", "logit"] = "identity",
+        eps: float = 1e-06,
+    ) -> Hmm: ...
+    @property
+    def n_states(self) -> int: ...
+    @property
+    def startprob(self) -> _F64: ...
+    @property
+    def transmat(self) -> _F64: ...
+    @property
+    def weights(self) -> _F64: ...
+    @property
+    def means(self) -> _F64: ...
+    @property
+    def covars(self) -> _F64: ...
+    def score(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float: ...
+    def score_samples(
+        self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
+    ) -> tuple[float, _F64]: ...
+    def viterbi(
+        self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
+    ) -> tuple[float, _I64]: ...
+    def sample(self, n: int, seed: int) -> tuple[_F64, _I64]: ...
+    def fit(
+        self,
+        X: npt.ArrayLike,
+        lengths: npt.ArrayLike | None = None,
+        n_iter: int = 10,
+        tol: float = 0.01,
+        params: str = "stmcw",
+        startprob_prior: float = 1.0,
+        transmat_prior: float = 1.0,
+        weights_prior: float = 1.0,
+        min_covar: float = 0.001,
+        tie: Sequence[int] | None = None,
+    ) -> tuple[list[float], bool]: ...
+
+def kmeans(
+    data: npt.ArrayLike, init: npt.ArrayLike, max_iter: int, tol: float
+) -> tuple[_F64, _I64, float]: ...

@@ -15,7 +15,8 @@
 //!   counts, exact ray traversal, scan integration with an inverse sensor model, fusion,
 //!   cropping, and files (`.npz`, ROS `nav_msgs/OccupancyGrid`, `map_server` PGM + YAML).
 //! - [`hmm`]: HMMs with sparse transitions (the paper's hierarchical Bakis topology) and
-//!   Gaussian-mixture emissions; scaled forward–backward and Viterbi.
+//!   Gaussian-mixture emissions; scaled forward–backward, Viterbi, Baum–Welch, sampling.
+//! - [`kmeans`]: deterministic Lloyd's k-means from given centres.
 //!
 //! ## Example: integrate one laser scan
 //!
@@ -38,4 +39,5 @@
 
 pub mod grid;
 pub mod hmm;
+pub mod kmeans;
 pub mod logodds;

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyType;
 use sogm_core::grid::GridError;
+use sogm_core::hmm::HmmError;
 
 static INVALID_ARGUMENT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static GEOMETRY_MISMATCH: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -61,14 +62,26 @@ pub fn grid_error(err: GridError) -> PyErr {
     })
 }
 
-/// `Result<T, GridError>` into `PyResult<T>`.
+/// Converts an HMM error into the matching Python exception.
+pub fn hmm_error(err: HmmError) -> PyErr {
+    let msg = err.to_string();
+    Python::attach(|py| raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg))
+}
+
+/// `Result<T, E>` of a core module into `PyResult<T>`.
 pub trait IntoPy<T> {
-    /// Maps the error with [`grid_error`].
+    /// Maps the error with the module's conversion.
     fn py(self) -> PyResult<T>;
 }
 
 impl<T> IntoPy<T> for Result<T, GridError> {
     fn py(self) -> PyResult<T> {
         self.map_err(grid_error)
+    }
+}
+
+impl<T> IntoPy<T> for Result<T, HmmError> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(hmm_error)
     }
 }

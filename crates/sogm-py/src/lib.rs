@@ -7,6 +7,7 @@
 mod convert;
 mod errors;
 mod grid;
+mod hmm;
 
 use pyo3::prelude::*;
 
@@ -19,5 +20,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_VALUES", sogm_core::grid::MAX_VALUES)?;
     m.add_class::<grid::PySemanticGrid>()?;
     m.add_class::<grid::PyInverseSensorModel>()?;
+    m.add_class::<hmm::PyHmm>()?;
+    m.add_function(wrap_pyfunction!(hmm::kmeans, m)?)?;
     Ok(())
 }

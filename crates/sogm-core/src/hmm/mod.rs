@@ -18,11 +18,14 @@
 mod error;
 pub mod gmm;
 pub mod infer;
+pub mod sample;
 pub mod topology;
 pub mod train;
+pub mod transform;
 
 pub use error::HmmError;
 pub use gmm::DiagGmm;
 pub use infer::{Hmm, Posteriors};
 pub use topology::Transitions;
 pub use train::{FitReport, ParamSet, SufficientStats, TrainOptions};
+pub use transform::InputTransform;

@@ -1,0 +1,66 @@
+//! Drawing sequences from a model, reproducibly from a seed (ChaCha8).
+
+use super::Hmm;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// Index drawn from the distribution `p` (entries summing to one) by inversion.
+fn categorical(rng: &mut ChaCha8Rng, p: impl Iterator<Item = (usize, f64)>) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    let mut last = 0;
+    for (i, w) in p {
+        if w <= 0.0 {
+            continue;
+        }
+        acc += w;
+        last = i;
+        if u < acc {
+            return i;
+        }
+    }
+    last
+}
+
+impl Hmm {
+    /// Draws `n` observations (`(n, F)` row-major, in the emissions' feature space) and
+    /// their states. The same seed gives the same sequence on every platform.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{DiagGmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 1, 1.0), (1, 0, 1.0)])?;
+    /// let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![-5.0, 5.0], vec![0.01, 0.01])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
+    /// let (x, states) = hmm.sample(4, 7);
+    /// assert_eq!(states, vec![0, 1, 0, 1]);
+    /// assert!(x[0] < 0.0 && x[1] > 0.0);
+    /// assert_eq!(hmm.sample(4, 7), (x, states));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn sample(&self, n: usize, seed: u64) -> (Vec<f64>, Vec<usize>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let e = self.emissions();
+        let (m, f) = (e.n_mix(), e.n_features());
+        let mut x = Vec::with_capacity(n * f);
+        let mut states = Vec::with_capacity(n);
+        let mut s = categorical(&mut rng, self.start().iter().copied().enumerate());
+        for t in 0..n {
+            if t > 0 {
+                s = categorical(&mut rng, self.transitions().successors(s));
+            }
+            states.push(s);
+            let k = categorical(
+                &mut rng,
+                e.weights()[s * m..(s + 1) * m].iter().copied().enumerate(),
+            );
+            let idx = s * m + k;
+            for d in 0..f {
+                let z: f64 = rng.sample(StandardNormal);
+                x.push(e.means()[idx * f + d] + z * e.vars()[idx * f + d].sqrt());
+            }
+        }
+        (x, states)
+    }
+}

@@ -1,0 +1,390 @@
+//! `sogm._core.Hmm`: a Gaussian-mixture HMM with sparse transitions and an input
+//! transform, in hmmlearn's array shapes. The estimators of `sogm.hmm` build one from
+//! their attributes for every call.
+
+use crate::convert;
+use crate::errors::{IntoPy, invalid_argument};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use sogm_core::hmm::{DiagGmm, Hmm, InputTransform, ParamSet, TrainOptions, Transitions};
+
+/// Observations `(n, F)` and states `(n,)`.
+type Sample<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>);
+/// Centres `(k, F)`, labels `(N,)`, inertia.
+type Clusters<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>, f64);
+
+/// A Gaussian-mixture HMM (diagonal covariances) with sparse transitions: only the
+/// non-zero entries of ``transmat`` are edges, and they alone can change in training.
+///
+/// Parameters
+/// ----------
+/// startprob : array_like, shape (n,)
+/// transmat : array_like, shape (n, n)
+///     Rows sum to 1; zeros are structural.
+/// weights : array_like, shape (n, n_mix)
+/// means : array_like, shape (n, n_mix, n_features)
+/// covars : array_like, shape (n, n_mix, n_features)
+///     Diagonal variances.
+/// transform : {"identity", "logit"}, default "identity"
+///     ``"logit"``: observations are probabilities, modelled on ``logit(clip(p, eps, 1 - eps))``.
+/// eps : float, default 1e-6
+#[pyclass(name = "Hmm", module = "sogm._core")]
+pub struct PyHmm {
+    hmm: Hmm,
+    transform: InputTransform,
+}
+
+fn shaped(obj: &Bound<'_, PyAny>, name: &str, ndim: usize) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let (v, shape) = convert::floats(obj, name)?;
+    if shape.len() != ndim {
+        return Err(invalid_argument(format!(
+            "{name}: expected a {ndim}-D array, got shape {shape:?}"
+        )));
+    }
+    convert::finite(&v, name)?;
+    Ok((v, shape))
+}
+
+/// Splits `(T, F)` row-major data into sequences by `lengths` (all of it when `None`).
+fn sequences(
+    x: &[f64],
+    n_samples: usize,
+    n_features: usize,
+    lengths: Option<Vec<i64>>,
+) -> PyResult<Vec<&[f64]>> {
+    let lengths = match lengths {
+        None => vec![n_samples as i64],
+        Some(l) => l,
+    };
+    if lengths.is_empty() {
+        return Err(invalid_argument(
+            "lengths: expected at least one sequence, got none",
+        ));
+    }
+    if let Some(&bad) = lengths.iter().find(|&&l| l <= 0) {
+        return Err(invalid_argument(format!(
+            "lengths: expected positive sequence lengths, got {bad}"
+        )));
+    }
+    let total: i64 = lengths.iter().sum();
+    if total != n_samples as i64 {
+        return Err(invalid_argument(format!(
+            "lengths: expected lengths summing to len(X) = {n_samples}, got a sum of {total}"
+        )));
+    }
+    let mut out = Vec::with_capacity(lengths.len());
+    let mut at = 0usize;
+    for l in lengths {
+        let l = l as usize;
+        out.push(&x[at * n_features..(at + l) * n_features]);
+        at += l;
+    }
+    Ok(out)
+}
+
+impl PyHmm {
+    /// `X` as a transformed `(T, F)` row-major buffer and its sequences' lengths.
+    fn observations(
+        &self,
+        x: &Bound<'_, PyAny>,
+        lengths: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(Vec<f64>, usize, Option<Vec<i64>>)> {
+        let (v, shape) = convert::floats(x, "X")?;
+        let f = self.hmm.emissions().n_features();
+        if shape.len() != 2 || shape[1] != f || shape[0] == 0 {
+            return Err(invalid_argument(format!(
+                "X: expected a non-empty array of shape (n_samples, {f}), got shape {shape:?}"
+            )));
+        }
+        let v = self.transform.apply(&v).py()?.into_owned();
+        let lengths = match lengths {
+            None => None,
+            Some(l) if l.is_none() => None,
+            Some(l) => Some(convert::vector(
+                convert::ints(l, "lengths")?,
+                "lengths",
+                None,
+            )?),
+        };
+        Ok((v, shape[0], lengths))
+    }
+}
+
+#[pymethods]
+impl PyHmm {
+    #[new]
+    #[pyo3(signature = (startprob, transmat, weights, means, covars, transform = "identity", eps = 1e-6))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        startprob: &Bound<'_, PyAny>,
+        transmat: &Bound<'_, PyAny>,
+        weights: &Bound<'_, PyAny>,
+        means: &Bound<'_, PyAny>,
+        covars: &Bound<'_, PyAny>,
+        transform: &str,
+        eps: f64,
+    ) -> PyResult<Self> {
+        let (start, _) = shaped(startprob, "startprob", 1)?;
+        let (trans, tshape) = shaped(transmat, "transmat", 2)?;
+        let (w, wshape) = shaped(weights, "weights", 2)?;
+        let (mu, mshape) = shaped(means, "means", 3)?;
+        let (var, cshape) = shaped(covars, "covars", 3)?;
+        let n = start.len();
+        if tshape != [n, n] {
+            return Err(invalid_argument(format!(
+                "transmat: expected shape ({n}, {n}), got {tshape:?}"
+            )));
+        }
+        let (m, f) = (mshape[1], mshape[2]);
+        if wshape != [n, m] || mshape[0] != n || cshape != mshape {
+            return Err(invalid_argument(format!(
+                "weights/means/covars: expected shapes ({n}, {m}), ({n}, {m}, {f}), ({n}, {m}, {f}); got {wshape:?}, {mshape:?}, {cshape:?}"
+            )));
+        }
+        let edges: Vec<(usize, usize, f64)> = (0..n * n)
+            .filter(|&k| trans[k] != 0.0)
+            .map(|k| (k / n, k % n, trans[k]))
+            .collect();
+        let transitions = Transitions::from_edges(n, &edges).py()?;
+        let emissions = DiagGmm::new(n, m, f, w, mu, var).py()?;
+        let hmm = Hmm::new(start, transitions, emissions).py()?;
+        let transform = match transform {
+            "identity" => InputTransform::Identity,
+            "logit" => InputTransform::Logit { eps },
+            other => {
+                return Err(invalid_argument(format!(
+                    "transform: expected \"identity\" or \"logit\", got {other:?}"
+                )));
+            }
+        };
+        transform.validate().py()?;
+        Ok(Self { hmm, transform })
+    }
+
+    /// Number of states.
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.hmm.n_states()
+    }
+
+    /// Start probabilities, ``(n,)``.
+    #[getter]
+    fn startprob<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.hmm.start().to_vec())
+    }
+
+    /// Dense transition matrix, ``(n, n)``.
+    #[getter]
+    fn transmat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.hmm.n_states();
+        PyArray1::from_vec(py, self.hmm.transitions().to_dense()).reshape([n, n])
+    }
+
+    /// Mixture weights, ``(n, n_mix)``.
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let e = self.hmm.emissions();
+        PyArray1::from_vec(py, e.weights().to_vec()).reshape([e.n_states(), e.n_mix()])
+    }
+
+    /// Means, ``(n, n_mix, n_features)``.
+    #[getter]
+    fn means<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let e = self.hmm.emissions();
+        PyArray1::from_vec(py, e.means().to_vec()).reshape([
+            e.n_states(),
+            e.n_mix(),
+            e.n_features(),
+        ])
+    }
+
+    /// Diagonal variances, ``(n, n_mix, n_features)``.
+    #[getter]
+    fn covars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let e = self.hmm.emissions();
+        PyArray1::from_vec(py, e.vars().to_vec()).reshape([e.n_states(), e.n_mix(), e.n_features()])
+    }
+
+    /// Summed log-likelihood of the sequences in ``X``.
+    #[pyo3(signature = (X, lengths = None))]
+    #[allow(non_snake_case)]
+    fn score(
+        &self,
+        py: Python<'_>,
+        X: &Bound<'_, PyAny>,
+        lengths: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
+        let (x, t, lengths) = self.observations(X, lengths)?;
+        let f = self.hmm.emissions().n_features();
+        let seqs = sequences(&x, t, f, lengths)?;
+        let hmm = &self.hmm;
+        py.detach(|| seqs.iter().map(|s| hmm.score(s)).sum::<Result<f64, _>>())
+            .py()
+    }
+
+    /// Summed log-likelihood and state posteriors ``(T, n)``.
+    #[pyo3(signature = (X, lengths = None))]
+    #[allow(non_snake_case)]
+    fn score_samples<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        lengths: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(f64, Bound<'py, PyArray2<f64>>)> {
+        let (x, t, lengths) = self.observations(X, lengths)?;
+        let f = self.hmm.emissions().n_features();
+        let seqs = sequences(&x, t, f, lengths)?;
+        let hmm = &self.hmm;
+        let (ll, gamma) = py
+            .detach(|| {
+                let mut ll = 0.0;
+                let mut gamma = Vec::with_capacity(t * hmm.n_states());
+                for s in &seqs {
+                    let p = hmm.posteriors(s)?;
+                    ll += p.log_likelihood;
+                    gamma.extend(p.gamma);
+                }
+                Ok::<_, sogm_core::hmm::HmmError>((ll, gamma))
+            })
+            .py()?;
+        Ok((
+            ll,
+            PyArray1::from_vec(py, gamma).reshape([t, self.hmm.n_states()])?,
+        ))
+    }
+
+    /// Viterbi path: summed ``ln P(X, path)`` and the states ``(T,)`` int64.
+    #[pyo3(signature = (X, lengths = None))]
+    #[allow(non_snake_case)]
+    fn viterbi<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        lengths: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(f64, Bound<'py, PyArray1<i64>>)> {
+        let (x, t, lengths) = self.observations(X, lengths)?;
+        let f = self.hmm.emissions().n_features();
+        let seqs = sequences(&x, t, f, lengths)?;
+        let hmm = &self.hmm;
+        let (lp, path) = py
+            .detach(|| {
+                let mut lp = 0.0;
+                let mut path = Vec::with_capacity(t);
+                for s in &seqs {
+                    let (l, p) = hmm.viterbi(s)?;
+                    lp += l;
+                    path.extend(p.into_iter().map(|v| v as i64));
+                }
+                Ok::<_, sogm_core::hmm::HmmError>((lp, path))
+            })
+            .py()?;
+        Ok((lp, PyArray1::from_vec(py, path)))
+    }
+
+    /// Draws ``n`` observations (after the inverse transform) and their states, seeded.
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        n: usize,
+        seed: u64,
+    ) -> PyResult<Sample<'py>> {
+        let hmm = &self.hmm;
+        let transform = self.transform;
+        let (x, states) = py.detach(|| {
+            let (mut x, s) = hmm.sample(n, seed);
+            transform.invert(&mut x);
+            (x, s)
+        });
+        let f = self.hmm.emissions().n_features();
+        let states: Vec<i64> = states.into_iter().map(|s| s as i64).collect();
+        Ok((
+            PyArray1::from_vec(py, x).reshape([n, f])?,
+            PyArray1::from_vec(py, states),
+        ))
+    }
+
+    /// Baum–Welch over the sequences in ``X``; updates the model in place.
+    ///
+    /// Returns
+    /// -------
+    /// history : list of float
+    ///     Log-likelihood before each M-step.
+    /// converged : bool
+    ///     Whether the improvement fell below ``tol``.
+    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn fit(
+        &mut self,
+        py: Python<'_>,
+        X: &Bound<'_, PyAny>,
+        lengths: Option<&Bound<'_, PyAny>>,
+        n_iter: usize,
+        tol: f64,
+        params: &str,
+        startprob_prior: f64,
+        transmat_prior: f64,
+        weights_prior: f64,
+        min_covar: f64,
+        tie: Option<Vec<usize>>,
+    ) -> PyResult<(Vec<f64>, bool)> {
+        let (x, t, lengths) = self.observations(X, lengths)?;
+        let f = self.hmm.emissions().n_features();
+        let seqs = sequences(&x, t, f, lengths)?;
+        let opts = TrainOptions {
+            n_iter,
+            tol,
+            params: ParamSet::parse(params).py()?,
+            startprob_prior,
+            transmat_prior,
+            weights_prior,
+            min_covar,
+            tie,
+        };
+        // Train a copy, so that a failure leaves the model as it was.
+        let mut hmm = self.hmm.clone();
+        let report = py.detach(|| hmm.fit(&seqs, &opts)).py()?;
+        self.hmm = hmm;
+        Ok((report.history, report.converged))
+    }
+}
+
+/// Lloyd's k-means from given initial centres (deterministic).
+///
+/// Parameters
+/// ----------
+/// data : array_like, shape (N, F)
+/// init : array_like, shape (k, F)
+/// max_iter : int
+/// tol : float
+///     Stop when no centre moves farther than this.
+///
+/// Returns
+/// -------
+/// centres : ndarray, shape (k, F)
+/// labels : ndarray of int64, shape (N,)
+/// inertia : float
+#[pyfunction]
+pub fn kmeans<'py>(
+    py: Python<'py>,
+    data: &Bound<'py, PyAny>,
+    init: &Bound<'py, PyAny>,
+    max_iter: usize,
+    tol: f64,
+) -> PyResult<Clusters<'py>> {
+    let (x, xs) = shaped(data, "data", 2)?;
+    let (c, cs) = shaped(init, "init", 2)?;
+    if xs[1] != cs[1] || xs[0] == 0 || cs[0] == 0 {
+        return Err(invalid_argument(format!(
+            "data/init: expected non-empty (N, F) and (k, F) arrays, got {xs:?} and {cs:?}"
+        )));
+    }
+    let r = py
+        .detach(|| sogm_core::kmeans::kmeans(&x, xs[1], &c, max_iter, tol))
+        .map_err(|e| invalid_argument(e.to_string()))?;
+    let labels: Vec<i64> = r.labels.iter().map(|&l| l as i64).collect();
+    Ok((
+        PyArray1::from_vec(py, r.centres).reshape([cs[0], cs[1]])?,
+        PyArray1::from_vec(py, labels),
+        r.inertia,
+    ))
+}

@@ -1,0 +1,136 @@
+"""Properties of the GMM-HMM: EM monotone, structural zeros, determinism, bad input."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import sogm
+from sogm.hmm import NotFittedError
+
+
+def blocks(rng: np.random.Generator, n: int = 600) -> np.ndarray:
+    levels = np.repeat(rng.integers(0, 3, size=n // 30), 30).astype(float)
+    return np.column_stack([levels, -levels]) + rng.normal(0, 0.3, size=(n, 2))
+
+
+def test_em_never_decreases_the_likelihood_and_keeps_structural_zeros(
+    rng: np.random.Generator,
+) -> None:
+    X = blocks(rng)
+    model = sogm.GMMHMM(3, n_mix=2, n_iter=30, tol=-np.inf, random_state=1, init_params="mcw")
+    model.startprob_ = np.array([0.5, 0.5, 0.0])
+    model.transmat_ = np.array([[0.8, 0.2, 0.0], [0.0, 0.8, 0.2], [0.2, 0.0, 0.8]])
+    model.fit(X, [200, 250, 150])
+    h = np.array(model.monitor_.history)
+    assert len(h) == 30 and not model.monitor_.converged
+    assert np.all(np.diff(h) >= -1e-9 * np.abs(h[1:]))
+    np.testing.assert_array_equal(model.transmat_[[0, 1, 2], [2, 0, 1]], 0.0)
+    assert model.startprob_[2] == 0.0
+    np.testing.assert_allclose(model.transmat_.sum(axis=1), 1.0)
+    assert (model.covars_ >= 1e-3).all()
+
+
+def test_convergence_monitor_stops_at_tol(rng: np.random.Generator) -> None:
+    model = sogm.GMMHMM(2, n_iter=200, tol=1e-3, random_state=0).fit(blocks(rng))
+    assert model.monitor_.converged
+    assert model.monitor_.iter < 200
+    assert model.monitor_.history[-1] - model.monitor_.history[-2] < 1e-3
+
+
+def test_same_seed_same_model_and_sampling_is_reproducible(rng: np.random.Generator) -> None:
+    X = blocks(rng)
+    a = sogm.GMMHMM(3, n_mix=2, random_state=4).fit(X)
+    b = sogm.GMMHMM(3, n_mix=2, random_state=4).fit(X)
+    for attr in ("startprob_", "transmat_", "weights_", "means_", "covars_"):
+        np.testing.assert_array_equal(getattr(a, attr), getattr(b, attr))
+    x1, s1 = a.sample(50, random_state=3)
+    x2, s2 = a.sample(50, random_state=3)
+    np.testing.assert_array_equal(x1, x2)
+    np.testing.assert_array_equal(s1, s2)
+    assert x1.shape == (50, 2) and s1.shape == (50,)
+
+
+FIT_SCRIPT = textwrap.dedent(
+    """
+    import numpy as np, sogm
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(4000, 3)) + np.repeat(rng.integers(0, 4, 200), 20)[:, None]
+    m = sogm.GMMHMM(4, n_mix=2, n_iter=5, random_state=0).fit(X, [400] * 10)
+    print(repr((m.monitor_.history, m.means_.tolist(), m.transmat_.tolist())))
+    """
+)
+
+
+def test_fit_is_identical_with_one_and_two_threads() -> None:
+    out = []
+    for threads in ("1", "2"):
+        env = dict(os.environ, RAYON_NUM_THREADS=threads)
+        r = subprocess.run(
+            [sys.executable, "-c", FIT_SCRIPT], capture_output=True, text=True, env=env, check=True
+        )
+        out.append(r.stdout)
+    assert out[0] == out[1]
+
+
+def test_estimator_contract(rng: np.random.Generator) -> None:
+    model = sogm.GMMHMM(3, n_mix=2)
+    params = model.get_params()
+    assert params["n_components"] == 3 and params["init_params"] == "stmcw"
+    assert model.set_params(n_iter=3, tol=0.5) is model and model.n_iter == 3
+    with pytest.raises(sogm.InvalidArgumentError, match="unknown parameter"):
+        model.set_params(n_states=3)
+    X = blocks(rng)
+    model.fit(X)
+    assert model.n_features == 2
+    assert model.aic(X) < model.bic(X)
+    log_prob, states = model.decode(X, algorithm="map")
+    assert log_prob == pytest.approx(model.score(X))
+    np.testing.assert_array_equal(states, model.predict_proba(X).argmax(axis=1))
+    assert "GMMHMM(n_components=3" in repr(model)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda m, X: m.fit(X, [100, 100]), "lengths"),
+        (lambda m, X: m.fit(X, [600, 0]), "lengths"),
+        (lambda m, X: m.fit(X[:0]), "non-empty"),
+        (lambda m, X: m.fit(X[:, 0]), "shape"),
+        (lambda m, X: m.fit(np.where(X > 2, np.nan, X)), "finite"),
+        (lambda m, X: m.fit(X.astype(str)), "real numbers"),
+        (lambda m, X: m.fit(X, [600.0]), "integers"),
+        (lambda m, X: m.set_params(params="stx").fit(X), "params"),
+        (lambda m, X: m.set_params(algorithm="fast").fit(X), "algorithm"),
+        (lambda m, X: m.set_params(covariance_type="full").fit(X), "covariance_type"),
+        (lambda m, X: m.set_params(n_components=0).fit(X), "n_components"),
+        (lambda m, X: m.set_params(min_covar=-1.0).fit(X), "min_covar"),
+    ],
+)
+def test_bad_input_raises_clearly_and_leaves_the_model(call, match, rng) -> None:
+    X = blocks(rng)
+    model = sogm.GMMHMM(3, random_state=0).fit(X)
+    before = {a: getattr(model, a).copy() for a in ("startprob_", "transmat_", "means_")}
+    with pytest.raises(sogm.SogmError, match=match):
+        call(model, X)
+    for a, v in before.items():
+        np.testing.assert_array_equal(getattr(model, a), v)
+
+
+def test_rows_not_summing_to_one_and_unfitted_models_are_refused(rng: np.random.Generator) -> None:
+    X = blocks(rng)
+    with pytest.raises(NotFittedError, match="not fitted"):
+        sogm.GMMHMM(3).decode(X)
+    model = sogm.GMMHMM(2, random_state=0).fit(X)
+    model.transmat_ = np.array([[0.5, 0.4], [0.5, 0.5]])
+    with pytest.raises(sogm.InvalidArgumentError, match="row 0"):
+        model.score(X)
+    model.transmat_ = np.array([[0.5, 0.5], [0.5, 0.5]])
+    model.covars_ = -model.covars_
+    with pytest.raises(sogm.InvalidArgumentError, match="covars"):
+        model.predict(X)
