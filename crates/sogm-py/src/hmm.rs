@@ -282,12 +282,7 @@ impl PyHmm {
     }
 
     /// Draws ``n`` observations (after the inverse transform) and their states, seeded.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        n: usize,
-        seed: u64,
-    ) -> PyResult<Sample<'py>> {
+    fn sample<'py>(&self, py: Python<'py>, n: usize, seed: u64) -> PyResult<Sample<'py>> {
         let hmm = &self.hmm;
         let transform = self.transform;
         let (x, states) = py.detach(|| {
