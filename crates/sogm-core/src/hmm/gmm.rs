@@ -28,6 +28,22 @@ pub struct DiagGmm {
     /// Per component: `ln w - 0.5 (F ln 2 pi + sum ln var)`.
     log_norm: Vec<f64>,
     inv_vars: Vec<f64>,
+    /// The quadratic form expanded for all `K = n M` components at once, feature-major
+    /// so that the inner loop runs over components: `ln(w N(x)) = konst[k] +
+    /// sum_d (quad[d][k] x_d^2 + lin[d][k] x_d)`.
+    konst: Vec<f64>,
+    quad: Vec<f64>,
+    lin: Vec<f64>,
+}
+
+/// `ln w - 0.5 (F ln 2 pi + sum ln var)` of every component.
+fn log_norm_vec(weights: &[f64], vars: &[f64], f: usize) -> Vec<f64> {
+    (0..weights.len())
+        .map(|c| {
+            let v = &vars[c * f..(c + 1) * f];
+            weights[c].ln() - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>())
+        })
+        .collect()
 }
 
 impl DiagGmm {
@@ -98,7 +114,18 @@ impl DiagGmm {
                     - 0.5 * (n_features as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>())
             })
             .collect();
-        let inv_vars = vars.iter().map(|v| 1.0 / v).collect();
+        let inv_vars: Vec<f64> = vars.iter().map(|v| 1.0 / v).collect();
+        let mut konst: Vec<f64> = log_norm_vec(&weights, &vars, n_features);
+        let mut quad = vec![0.0; sm * n_features];
+        let mut lin = vec![0.0; sm * n_features];
+        for c in 0..sm {
+            for d in 0..n_features {
+                let (iv, mu) = (inv_vars[c * n_features + d], means[c * n_features + d]);
+                quad[d * sm + c] = -0.5 * iv;
+                lin[d * sm + c] = iv * mu;
+                konst[c] -= 0.5 * iv * mu * mu;
+            }
+        }
         Ok(Self {
             n_states,
             n_mix,
@@ -108,6 +135,9 @@ impl DiagGmm {
             vars,
             log_norm,
             inv_vars,
+            konst,
+            quad,
+            lin,
         })
     }
 
@@ -158,39 +188,52 @@ impl DiagGmm {
         }
     }
 
+    /// `ln(w_k N(x | mu_k, var_k))` of all `n M` components at once into `out`
+    /// (length `n M`, state-major): the quadratic form expanded so that the loop over
+    /// components vectorises.
+    #[inline]
+    pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
+        let k = self.konst.len();
+        out[..k].copy_from_slice(&self.konst);
+        for (d, &xd) in x.iter().enumerate().take(self.n_features) {
+            let (x2, quad, lin) = (
+                xd * xd,
+                &self.quad[d * k..(d + 1) * k],
+                &self.lin[d * k..(d + 1) * k],
+            );
+            for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
+                *o += q * x2 + l * xd;
+            }
+        }
+    }
+
+    /// Log-likelihoods of one observation under every state's mixture (see
+    /// [`log_likelihoods`](Self::log_likelihoods)), with a caller-provided buffer of
+    /// length `n M` for the components.
+    #[inline]
+    pub fn log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
+        let m = self.n_mix;
+        self.all_component_log_likelihoods(x, comps);
+        if m == 1 {
+            out[..self.n_states].copy_from_slice(&comps[..self.n_states]);
+            return;
+        }
+        for (o, c) in out.iter_mut().zip(comps.chunks_exact(m)) {
+            let best = c.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            *o = if best == f64::NEG_INFINITY {
+                best
+            } else if m == 2 {
+                best + (-(c[0] - c[1]).abs()).exp().ln_1p()
+            } else {
+                best + c.iter().map(|v| (v - best).exp()).sum::<f64>().ln()
+            };
+        }
+    }
+
     /// Log-likelihood of one observation `x` (length `F`) under every state's mixture,
     /// written to `out` (length `n_states`), by log-sum-exp over the components.
     pub fn log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
-        let (m, f) = (self.n_mix, self.n_features);
-        let mut comp = [0.0f64; 16];
-        let mut heap;
-        let comp: &mut [f64] = if m <= 16 {
-            &mut comp[..m]
-        } else {
-            heap = vec![0.0; m];
-            &mut heap
-        };
-        for (s, o) in out.iter_mut().enumerate().take(self.n_states) {
-            let mut best = f64::NEG_INFINITY;
-            for (k, c) in comp.iter_mut().enumerate() {
-                let idx = s * m + k;
-                let mu = &self.means[idx * f..(idx + 1) * f];
-                let iv = &self.inv_vars[idx * f..(idx + 1) * f];
-                let mut q = 0.0;
-                for ((xi, mi), vi) in x.iter().zip(mu).zip(iv) {
-                    let d = xi - mi;
-                    q += d * d * vi;
-                }
-                *c = self.log_norm[idx] - 0.5 * q;
-                best = best.max(*c);
-            }
-            *o = if m == 1 {
-                comp[0]
-            } else if best == f64::NEG_INFINITY {
-                best
-            } else {
-                best + comp.iter().map(|c| (c - best).exp()).sum::<f64>().ln()
-            };
-        }
+        let mut comps = vec![0.0; self.n_states * self.n_mix];
+        self.log_likelihoods_with(x, out, &mut comps);
     }
 }

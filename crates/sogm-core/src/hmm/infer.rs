@@ -141,9 +141,9 @@ impl Hmm {
         let t_len = self.check(x)?;
         let (n, f) = (self.n_states(), self.emissions.n_features());
         let mut out = vec![0.0; t_len * n];
-        for t in 0..t_len {
-            self.emissions
-                .log_likelihoods(&x[t * f..(t + 1) * f], &mut out[t * n..(t + 1) * n]);
+        let mut comps = vec![0.0; n * self.emissions.n_mix()];
+        for (xt, o) in x.chunks_exact(f).zip(out.chunks_exact_mut(n)) {
+            self.emissions.log_likelihoods_with(xt, o, &mut comps);
         }
         Ok(out)
     }
@@ -173,44 +173,63 @@ impl Hmm {
     /// The scaled forward pass: emissions `b'_t = exp(ln b_t - max_t)`, normalised
     /// `alpha_t` and the scales `c_t`, so that `ln P(O) = sum_t (max_t + ln c_t)`.
     pub(crate) fn forward(&self, x: &[f64]) -> Result<Lattice, HmmError> {
-        let mut b = self.emission_log_likelihoods(x)?;
+        let t_len = self.check(x)?;
         let n = self.n_states();
-        let t_len = b.len() / n;
-        let mut offset = 0.0;
-        for t in 0..t_len {
-            let row = &mut b[t * n..(t + 1) * n];
-            let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            if m == f64::NEG_INFINITY {
-                return Err(HmmError::ImpossibleSequence { step: t });
-            }
-            offset += m;
-            row.iter_mut().for_each(|v| *v = (*v - m).exp());
-        }
+        let e = &self.emissions;
+        let (m, f) = (e.n_mix(), e.n_features());
+        let mut b = vec![0.0; t_len * n];
         let mut alpha = vec![0.0; t_len * n];
         let mut scale = vec![0.0; t_len];
-        for i in 0..n {
-            alpha[i] = self.start[i] * b[i];
-        }
+        let mut offset = 0.0;
+        let mut comps = vec![0.0; n * m];
+        let mut best = vec![0.0; n];
+        let mut pred = self.start.clone();
         for t in 0..t_len {
             if t > 0 {
-                let (prev, cur) = alpha.split_at_mut(t * n);
-                let prev = &prev[(t - 1) * n..];
-                for (j, c) in cur[..n].iter_mut().enumerate() {
-                    let s: f64 = self
+                let prev = &alpha[(t - 1) * n..t * n];
+                for (j, pj) in pred.iter_mut().enumerate() {
+                    *pj = self
                         .transitions
                         .predecessors(j)
                         .map(|(i, p)| prev[i] * p)
                         .sum();
-                    *c = s * b[t * n + j];
                 }
             }
-            let row = &mut alpha[t * n..(t + 1) * n];
-            let c: f64 = row.iter().sum();
-            if c <= 0.0 || !c.is_finite() {
+            // Emissions relative to the best component among the states the chain can be
+            // in now, so that the scaled values cannot all underflow, without a logarithm.
+            e.all_component_log_likelihoods(&x[t * f..(t + 1) * f], &mut comps);
+            let mut top = f64::NEG_INFINITY;
+            for (j, c) in comps.chunks_exact(m).enumerate() {
+                best[j] = c.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                if pred[j] > 0.0 {
+                    top = top.max(best[j]);
+                }
+            }
+            if top == f64::NEG_INFINITY {
                 return Err(HmmError::ImpossibleSequence { step: t });
             }
-            row.iter_mut().for_each(|v| *v /= c);
-            scale[t] = c;
+            offset += top;
+            let bt = &mut b[t * n..(t + 1) * n];
+            let at = &mut alpha[t * n..(t + 1) * n];
+            let mut c_t = 0.0;
+            for j in 0..n {
+                if pred[j] > 0.0 {
+                    let cj = &comps[j * m..(j + 1) * m];
+                    let bj = if m == 1 {
+                        (cj[0] - top).exp()
+                    } else {
+                        cj.iter().map(|v| (v - top).exp()).sum()
+                    };
+                    bt[j] = bj;
+                    at[j] = pred[j] * bj;
+                    c_t += at[j];
+                }
+            }
+            if c_t <= 0.0 || !c_t.is_finite() {
+                return Err(HmmError::ImpossibleSequence { step: t });
+            }
+            at.iter_mut().for_each(|v| *v /= c_t);
+            scale[t] = c_t;
         }
         Ok(Lattice {
             n,
