@@ -55,4 +55,13 @@ pub enum HmmError {
         /// The first step at which every path has probability zero.
         step: usize,
     },
+    /// The operating system refused to read or write a model file.
+    #[error("I/O error on {path}: {source}")]
+    Io {
+        /// The file's path.
+        path: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
 }

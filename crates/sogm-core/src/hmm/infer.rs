@@ -31,6 +31,22 @@ impl Lattice {
     }
 }
 
+/// Buffers of [`Hmm::forward_step`], allocated once per sequence or stream.
+#[derive(Debug, Clone)]
+pub(crate) struct ForwardScratch {
+    comps: Vec<f64>,
+    pred: Vec<f64>,
+}
+
+impl ForwardScratch {
+    pub(crate) fn new(hmm: &Hmm) -> Self {
+        Self {
+            comps: vec![0.0; hmm.n_states() * hmm.emissions().n_mix()],
+            pred: vec![0.0; hmm.n_states()],
+        }
+    }
+}
+
 /// The result of forward–backward on one sequence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Posteriors {
@@ -115,7 +131,7 @@ impl Hmm {
     }
 
     /// Checks a sequence `(T, F)` row-major and returns `T`.
-    fn check(&self, x: &[f64]) -> Result<usize, HmmError> {
+    pub(crate) fn check(&self, x: &[f64]) -> Result<usize, HmmError> {
         let f = self.emissions.n_features();
         if x.is_empty() {
             return Err(HmmError::EmptySequence);
@@ -175,61 +191,26 @@ impl Hmm {
     pub(crate) fn forward(&self, x: &[f64]) -> Result<Lattice, HmmError> {
         let t_len = self.check(x)?;
         let n = self.n_states();
-        let e = &self.emissions;
-        let (m, f) = (e.n_mix(), e.n_features());
+        let f = self.emissions.n_features();
         let mut b = vec![0.0; t_len * n];
         let mut alpha = vec![0.0; t_len * n];
         let mut scale = vec![0.0; t_len];
         let mut offset = 0.0;
-        let mut comps = vec![0.0; n * m];
-        let mut best = vec![0.0; n];
-        let mut pred = self.start.clone();
+        let mut scratch = ForwardScratch::new(self);
         for t in 0..t_len {
-            if t > 0 {
-                let prev = &alpha[(t - 1) * n..t * n];
-                for (j, pj) in pred.iter_mut().enumerate() {
-                    *pj = self
-                        .transitions
-                        .predecessors(j)
-                        .map(|(i, p)| prev[i] * p)
-                        .sum();
-                }
-            }
-            // Emissions relative to the best component among the states the chain can be
-            // in now, so that the scaled values cannot all underflow, without a logarithm.
-            e.all_component_log_likelihoods(&x[t * f..(t + 1) * f], &mut comps);
-            let mut top = f64::NEG_INFINITY;
-            for (j, c) in comps.chunks_exact(m).enumerate() {
-                best[j] = c.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-                if pred[j] > 0.0 {
-                    top = top.max(best[j]);
-                }
-            }
-            if top == f64::NEG_INFINITY {
-                return Err(HmmError::ImpossibleSequence { step: t });
-            }
+            let (prev, cur) = alpha.split_at_mut(t * n);
+            let prev = (t > 0).then(|| &prev[(t - 1) * n..]);
+            let (top, c) = self
+                .forward_step(
+                    prev,
+                    &x[t * f..(t + 1) * f],
+                    &mut scratch,
+                    &mut b[t * n..(t + 1) * n],
+                    &mut cur[..n],
+                )
+                .map_err(|_| HmmError::ImpossibleSequence { step: t })?;
             offset += top;
-            let bt = &mut b[t * n..(t + 1) * n];
-            let at = &mut alpha[t * n..(t + 1) * n];
-            let mut c_t = 0.0;
-            for j in 0..n {
-                if pred[j] > 0.0 {
-                    let cj = &comps[j * m..(j + 1) * m];
-                    let bj = if m == 1 {
-                        (cj[0] - top).exp()
-                    } else {
-                        cj.iter().map(|v| (v - top).exp()).sum()
-                    };
-                    bt[j] = bj;
-                    at[j] = pred[j] * bj;
-                    c_t += at[j];
-                }
-            }
-            if c_t <= 0.0 || !c_t.is_finite() {
-                return Err(HmmError::ImpossibleSequence { step: t });
-            }
-            at.iter_mut().for_each(|v| *v /= c_t);
-            scale[t] = c_t;
+            scale[t] = c;
         }
         Ok(Lattice {
             n,
@@ -238,6 +219,71 @@ impl Hmm {
             scale,
             offset,
         })
+    }
+
+    /// One step of the scaled forward recursion: from the normalised `alpha_{t-1}`
+    /// (`None` at the first step) and the observation `x_t` (already transformed), writes
+    /// the scaled emissions `b_t` and the normalised `alpha_t`, and returns the emission
+    /// offset and the normaliser `c_t`, so that `ln P(x_t | x_<t) = offset + ln c_t`.
+    ///
+    /// Emissions are taken relative to the best component among the states the chain can
+    /// be in at `t`, so that the scaled values cannot all underflow when unreachable
+    /// states explain the data better; no logarithm per state is needed.
+    pub(crate) fn forward_step(
+        &self,
+        prev: Option<&[f64]>,
+        x_t: &[f64],
+        scratch: &mut ForwardScratch,
+        b_t: &mut [f64],
+        alpha_t: &mut [f64],
+    ) -> Result<(f64, f64), HmmError> {
+        let n = self.n_states();
+        let m = self.emissions.n_mix();
+        let ForwardScratch { comps, pred } = scratch;
+        match prev {
+            None => pred.copy_from_slice(&self.start),
+            Some(prev) => {
+                for (j, pj) in pred.iter_mut().enumerate() {
+                    *pj = self
+                        .transitions
+                        .predecessors(j)
+                        .map(|(i, p)| prev[i] * p)
+                        .sum();
+                }
+            }
+        }
+        self.emissions.all_component_log_likelihoods(x_t, comps);
+        let mut top = f64::NEG_INFINITY;
+        for (j, c) in comps.chunks_exact(m).enumerate() {
+            if pred[j] > 0.0 {
+                top = c.iter().cloned().fold(top, f64::max);
+            }
+        }
+        if top == f64::NEG_INFINITY {
+            return Err(HmmError::ImpossibleSequence { step: 0 });
+        }
+        let mut c_t = 0.0;
+        for j in 0..n {
+            if pred[j] > 0.0 {
+                let cj = &comps[j * m..(j + 1) * m];
+                let bj: f64 = if m == 1 {
+                    (cj[0] - top).exp()
+                } else {
+                    cj.iter().map(|v| (v - top).exp()).sum()
+                };
+                b_t[j] = bj;
+                alpha_t[j] = pred[j] * bj;
+                c_t += alpha_t[j];
+            } else {
+                b_t[j] = 0.0;
+                alpha_t[j] = 0.0;
+            }
+        }
+        if c_t <= 0.0 || !c_t.is_finite() {
+            return Err(HmmError::ImpossibleSequence { step: 0 });
+        }
+        alpha_t.iter_mut().for_each(|v| *v /= c_t);
+        Ok((top, c_t))
     }
 
     /// The scaled backward pass, from the last step to the first: calls

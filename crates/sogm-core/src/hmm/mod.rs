@@ -12,12 +12,17 @@
 //! sequences: forward–backward is scaled per step (emissions are exponentiated relative to
 //! their per-step maximum), Viterbi works in log space.
 //!
-//! This module provides the model, inference ([`infer`]) and Baum–Welch training
-//! ([`train`]); online decoding and model files build on it.
+//! Layout: [`topology`] (sparse transitions, Bakis chains), [`gmm`] (emissions),
+//! [`transform`] (logit input), [`infer`] (forward–backward, Viterbi), [`train`]
+//! (Baum–Welch), [`sample`], [`model`] (states grouped into classes: the path decoder),
+//! [`online`] (streaming and fixed-lag decoding), [`file`] (JSON model files).
 
 mod error;
+pub mod file;
 pub mod gmm;
 pub mod infer;
+pub mod model;
+pub mod online;
 pub mod sample;
 pub mod topology;
 pub mod train;
@@ -26,6 +31,8 @@ pub mod transform;
 pub use error::HmmError;
 pub use gmm::DiagGmm;
 pub use infer::{Hmm, Posteriors};
+pub use model::{ClassModel, Decoding};
+pub use online::{LaggedDecision, OnlineDecoder};
 pub use topology::Transitions;
 pub use train::{FitReport, ParamSet, SufficientStats, TrainOptions};
 pub use transform::InputTransform;

@@ -1,0 +1,178 @@
+//! Streaming decoding for an onboard controller: push one observation at a time.
+//!
+//! After every push the decoder knows the **filtered** class posterior
+//! `P(w_t | o_1..o_t)` (the normalised forward variable summed per class). With a lag
+//! `L > 0` it also gives **fixed-lag smoothed** decisions: when observation `t` arrives,
+//! the posterior of step `t - L` given everything up to `t`, by a backward pass over the
+//! last `L + 1` steps. The cost per push is `O(edges + n M F)` plus `O(L edges)` for the
+//! smoothing. At the last step of a stream the filtered posterior equals the offline
+//! posterior of that step.
+
+use super::infer::ForwardScratch;
+use super::model::argmax;
+use super::{ClassModel, HmmError};
+use std::collections::VecDeque;
+
+/// A decision of the fixed-lag smoother.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaggedDecision {
+    /// The step the decision is about.
+    pub step: usize,
+    /// The most probable class of that step.
+    pub class: usize,
+    /// The class posterior of that step given the observations up to `step + lag`.
+    pub posterior: Vec<f64>,
+}
+
+/// The streaming decoder of a [`ClassModel`].
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{ClassModel, DiagGmm, InputTransform, OnlineDecoder};
+/// let e = DiagGmm::new(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+/// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 2, 1, 0.2, e,
+///     InputTransform::Identity)?;
+/// let mut online = OnlineDecoder::new(m, 1);
+/// assert!(online.push(&[-2.1])?.is_none()); // no lagged decision yet
+/// let d = online.push(&[-1.9])?.expect("a decision about step 0");
+/// assert_eq!((d.step, d.class), (0, 0));
+/// online.push(&[2.0])?;
+/// assert!(online.filtered()[1] > 0.9);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct OnlineDecoder {
+    model: ClassModel,
+    lag: usize,
+    scratch: ForwardScratch,
+    /// The last `lag + 1` steps: (normalised alpha, scaled emissions, normaliser).
+    window: VecDeque<(Vec<f64>, Vec<f64>, f64)>,
+    steps: usize,
+    log_likelihood: f64,
+}
+
+impl OnlineDecoder {
+    /// A decoder at the start of a stream, smoothing with `lag` steps (0: filtering only).
+    pub fn new(model: ClassModel, lag: usize) -> Self {
+        let scratch = ForwardScratch::new(model.hmm());
+        Self {
+            model,
+            lag,
+            scratch,
+            window: VecDeque::with_capacity(lag + 1),
+            steps: 0,
+            log_likelihood: 0.0,
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &ClassModel {
+        &self.model
+    }
+
+    /// Observations pushed so far.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// The smoothing lag.
+    pub fn lag(&self) -> usize {
+        self.lag
+    }
+
+    /// `ln P(o_1..o_t)` of the observations pushed so far.
+    pub fn log_likelihood(&self) -> f64 {
+        self.log_likelihood
+    }
+
+    /// Forgets the stream and starts again.
+    pub fn reset(&mut self) {
+        self.window.clear();
+        self.steps = 0;
+        self.log_likelihood = 0.0;
+    }
+
+    /// Pushes one observation (`F` values, before the transform). Returns the lagged
+    /// decision about step `t - lag` once `lag` further observations have arrived.
+    ///
+    /// # Errors
+    /// A wrong length, NaN, values outside `[0, 1]` with the logit transform, or an
+    /// observation impossible under the model; the decoder is then unchanged.
+    pub fn push(&mut self, x: &[f64]) -> Result<Option<LaggedDecision>, HmmError> {
+        let hmm = self.model.hmm();
+        let f = hmm.emissions().n_features();
+        if x.len() != f {
+            return Err(HmmError::LengthMismatch {
+                argument: "x",
+                expected: f,
+                got: x.len(),
+            });
+        }
+        let z = self.model.transform().apply(x)?;
+        let n = hmm.n_states();
+        let (mut alpha, mut b) = (vec![0.0; n], vec![0.0; n]);
+        let prev = self.window.back().map(|w| w.0.as_slice());
+        let result = hmm.forward_step(prev, &z, &mut self.scratch, &mut b, &mut alpha);
+        let (top, c) = match result {
+            Ok(v) => v,
+            Err(_) => {
+                return Err(HmmError::ImpossibleSequence { step: self.steps });
+            }
+        };
+        self.log_likelihood += top + c.ln();
+        self.window.push_back((alpha, b, c));
+        if self.window.len() > self.lag + 1 {
+            self.window.pop_front();
+        }
+        self.steps += 1;
+        if self.steps <= self.lag {
+            return Ok(None);
+        }
+        let posterior = self.smoothed_oldest();
+        Ok(Some(LaggedDecision {
+            step: self.steps - 1 - self.lag,
+            class: argmax(&posterior),
+            posterior,
+        }))
+    }
+
+    /// The filtered class posterior `P(w_t | o_1..o_t)` of the last step (uniform before
+    /// the first push).
+    pub fn filtered(&self) -> Vec<f64> {
+        let c = self.model.classes().len();
+        match self.window.back() {
+            None => vec![1.0 / c as f64; c],
+            Some((alpha, _, _)) => self.model.to_classes(alpha),
+        }
+    }
+
+    /// The most probable class of the last step under the filtered posterior.
+    pub fn filtered_class(&self) -> usize {
+        argmax(&self.filtered())
+    }
+
+    /// The class posterior of the oldest step in the window given all steps in it.
+    fn smoothed_oldest(&self) -> Vec<f64> {
+        let hmm = self.model.hmm();
+        let n = hmm.n_states();
+        let t = hmm.transitions();
+        let mut beta = vec![1.0; n];
+        let mut next = vec![0.0; n];
+        for k in (1..self.window.len()).rev() {
+            let (_, b_next, c_next) = &self.window[k];
+            for (i, bi) in next.iter_mut().enumerate() {
+                *bi = t
+                    .successors(i)
+                    .map(|(j, p)| p * b_next[j] * beta[j])
+                    .sum::<f64>()
+                    / c_next;
+            }
+            std::mem::swap(&mut beta, &mut next);
+        }
+        let alpha = &self.window[0].0;
+        let mut gamma: Vec<f64> = alpha.iter().zip(&beta).map(|(a, b)| a * b).collect();
+        let s: f64 = gamma.iter().sum();
+        gamma.iter_mut().for_each(|g| *g /= s);
+        self.model.to_classes(&gamma)
+    }
+}

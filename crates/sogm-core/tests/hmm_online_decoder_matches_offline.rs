@@ -1,0 +1,123 @@
+//! The streaming decoder against offline forward–backward, and model files round trips.
+use sogm_core::hmm::{ClassModel, Decoding, DiagGmm, InputTransform, OnlineDecoder};
+
+fn model() -> ClassModel {
+    // Three classes of three states, two features, two components; probabilities in.
+    let n = 9;
+    let class_means = [[-2.0, -1.5], [0.0, 1.0], [2.0, -0.5]];
+    let mut means = Vec::new();
+    for s in 0..n {
+        for k in 0..2 {
+            let c = class_means[s / 3];
+            means.extend([c[0] + 0.1 * k as f64, c[1] - 0.05 * (s % 3) as f64]);
+        }
+    }
+    let e = DiagGmm::new(n, 2, 2, vec![0.5; n * 2], means, vec![0.4; n * 4]).expect("gmm");
+    ClassModel::bakis(
+        vec!["ground".into(), "table".into(), "object".into()],
+        3,
+        2,
+        0.15,
+        e,
+        InputTransform::logit(),
+    )
+    .expect("model")
+}
+
+fn stream() -> Vec<f64> {
+    let p = |l: f64| 1.0 / (1.0 + (-l).exp());
+    (0..60)
+        .flat_map(|t| {
+            let c = [[-2.0, -1.5], [0.0, 1.0], [2.0, -0.5]][(t / 12) % 3];
+            let wobble = ((t * 37 % 11) as f64 / 11.0 - 0.5) * 0.8;
+            [p(c[0] + wobble), p(c[1] - wobble)]
+        })
+        .collect()
+}
+
+#[test]
+fn the_filtered_posterior_at_the_last_step_equals_the_offline_posterior() {
+    let m = model();
+    let x = stream();
+    let mut online = OnlineDecoder::new(m.clone(), 0);
+    for (t, obs) in x.chunks_exact(2).enumerate() {
+        online.push(obs).expect("push");
+        let (ll, post) = m.class_posteriors(&x[..2 * (t + 1)]).expect("offline");
+        let last = &post[3 * t..3 * t + 3];
+        for (a, b) in online.filtered().iter().zip(last) {
+            assert!((a - b).abs() < 1e-10, "step {t}: {a} vs {b}");
+        }
+        assert!((online.log_likelihood() - ll).abs() < 1e-9 * ll.abs().max(1.0));
+    }
+}
+
+#[test]
+fn fixed_lag_decisions_equal_the_offline_posterior_of_the_prefix() {
+    let m = model();
+    let x = stream();
+    let lag = 4;
+    let mut online = OnlineDecoder::new(m.clone(), lag);
+    for (t, obs) in x.chunks_exact(2).enumerate() {
+        let decision = online.push(obs).expect("push");
+        if t < lag {
+            assert!(decision.is_none());
+            continue;
+        }
+        let d = decision.expect("decision");
+        assert_eq!(d.step, t - lag);
+        let (_, post) = m.class_posteriors(&x[..2 * (t + 1)]).expect("offline");
+        let want = &post[3 * d.step..3 * d.step + 3];
+        for (a, b) in d.posterior.iter().zip(want) {
+            assert!((a - b).abs() < 1e-10);
+        }
+    }
+    // The decoded classes follow the stream's blocks of 12 steps.
+    let classes = m.decode_classes(&x, Decoding::Viterbi).expect("decode");
+    assert_eq!(classes[5], 0);
+    assert_eq!(classes[17], 1);
+    assert_eq!(classes[29], 2);
+    assert_eq!(classes, m.decode_classes(&x, Decoding::Map).expect("map"));
+}
+
+#[test]
+fn bad_pushes_leave_the_decoder_unchanged() {
+    let mut online = OnlineDecoder::new(model(), 2);
+    online.push(&[0.1, 0.2]).expect("push");
+    let before = (online.steps(), online.filtered(), online.log_likelihood());
+    assert!(online.push(&[0.1]).is_err());
+    assert!(online.push(&[0.1, 1.5]).is_err());
+    assert!(online.push(&[f64::NAN, 0.5]).is_err());
+    assert_eq!(
+        before,
+        (online.steps(), online.filtered(), online.log_likelihood())
+    );
+}
+
+#[test]
+fn save_load_decode_is_identical() {
+    let m = model();
+    let dir = std::env::temp_dir().join(format!("sogm-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("model.json");
+    let meta = serde_json::json!({"trained_on": "test"});
+    m.save(&path, Some(meta.clone())).expect("save");
+    let (back, back_meta) = ClassModel::load(&path).expect("load");
+    assert_eq!(back, m);
+    assert_eq!(back_meta, Some(meta));
+    let x = stream();
+    assert_eq!(
+        back.decode_classes(&x, Decoding::Viterbi).expect("decode"),
+        m.decode_classes(&x, Decoding::Viterbi).expect("decode")
+    );
+    let text = std::fs::read_to_string(&path).expect("read");
+    for broken in [
+        text.replace("sogm.class_hmm", "other.format"),
+        text.replace("\"version\": 1", "\"version\": 7"),
+        text.replace("\"n_mix\": 2", "\"n_mix\": 2, \"surprise\": 1"),
+        text[..text.len() / 2].to_string(),
+        text.replace("\"startprob\": [", "\"startprob\": [0.5, "),
+    ] {
+        assert!(ClassModel::from_json(&broken).is_err());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
