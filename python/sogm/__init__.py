@@ -29,13 +29,14 @@ from .errors import (
     UnknownLayerError,
     UnsupportedVersionError,
 )
-from .hmm import GMMHMM, GaussianHMM
+from .hmm import GMMHMM, BakisHMM, GaussianHMM
 
 __all__ = [
     "DEFAULT_EPS",
     "GMMHMM",
     "GRID_FORMAT_VERSION",
     "ArgumentTypeError",
+    "BakisHMM",
     "FileFormatError",
     "GaussianHMM",
     "GeometryMismatchError",

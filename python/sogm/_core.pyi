@@ -11,11 +11,14 @@ __all__ = [
     "DEFAULT_EPS",
     "GRID_FORMAT_VERSION",
     "MAX_VALUES",
+    "ClassModel",
     "Hmm",
     "InverseSensorModel",
+    "OnlineDecoder",
     "SemanticGrid",
     "__version__",
     "kmeans",
+    "transform",
 ]
 __version__: str
 DEFAULT_EPS: float
@@ -193,3 +196,67 @@ class Hmm:
 def kmeans(
     data: npt.ArrayLike, init: npt.ArrayLike, max_iter: int, tol: float
 ) -> tuple[_F64, _I64, float]: ...
+def transform(
+    X: npt.ArrayLike, kind: Literal["identity", "logit"] = "logit", eps: float = 1e-06
+) -> _F64: ...
+
+@final
+class ClassModel:
+    def __new__(
+        cls,
+        startprob: npt.ArrayLike,
+        transmat: npt.ArrayLike,
+        weights: npt.ArrayLike,
+        means: npt.ArrayLike,
+        covars: npt.ArrayLike,
+        classes: Sequence[str],
+        state_class: Sequence[int],
+        transform: Literal["identity", "logit"] = "logit",
+        eps: float = 1e-06,
+    ) -> ClassModel: ...
+    @property
+    def classes(self) -> list[str]: ...
+    @property
+    def state_class(self) -> list[int]: ...
+    @property
+    def transform(self) -> Literal["identity", "logit"]: ...
+    @property
+    def eps(self) -> float: ...
+    @property
+    def startprob(self) -> _F64: ...
+    @property
+    def transmat(self) -> _F64: ...
+    @property
+    def weights(self) -> _F64: ...
+    @property
+    def means(self) -> _F64: ...
+    @property
+    def covars(self) -> _F64: ...
+    def class_posteriors(
+        self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
+    ) -> tuple[float, _F64]: ...
+    def decode_classes(
+        self,
+        X: npt.ArrayLike,
+        lengths: npt.ArrayLike | None = None,
+        algorithm: str = "viterbi",
+    ) -> _I64: ...
+    def save(self, path: _Path, metadata: str | None = None) -> None: ...
+    @staticmethod
+    def load(path: _Path) -> tuple[ClassModel, str | None]: ...
+    def online(self, lag: int = 0) -> OnlineDecoder: ...
+
+@final
+class OnlineDecoder:
+    def push(self, x: npt.ArrayLike) -> tuple[int, int, _F64] | None: ...
+    @property
+    def filtered(self) -> _F64: ...
+    @property
+    def filtered_class(self) -> int: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def lag(self) -> int: ...
+    @property
+    def log_likelihood(self) -> float: ...
+    def reset(self) -> None: ...

@@ -22,6 +22,9 @@ Differences from hmmlearn, on purpose:
 from __future__ import annotations
 
 import inspect
+import json
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -31,7 +34,15 @@ import numpy.typing as npt
 from . import _core
 from .errors import InvalidArgumentError, SogmError
 
-__all__ = ["GMMHMM", "ConvergenceMonitor", "GaussianHMM", "NotFittedError"]
+__all__ = [
+    "GMMHMM",
+    "BakisHMM",
+    "ConvergenceMonitor",
+    "GaussianHMM",
+    "NotFittedError",
+    "OnlineDecoder",
+    "bakis_transmat",
+]
 
 _LETTERS = "stmcw"
 
@@ -457,3 +468,374 @@ class GaussianHMM(GMMHMM):
         if not hasattr(self, "weights_"):
             self.weights_ = np.ones((self._means.shape[0], 1))
         return _core.Hmm(self.startprob_, self.transmat_, self.weights_, self._means, self._covars)
+
+
+class OnlineDecoder:
+    """Streaming class decoder of a fitted :class:`BakisHMM` (see ``BakisHMM.online``).
+
+    Push one observation (probabilities, ``(F,)``) at a time; read the filtered class
+    posterior of the last step, and, with ``lag > 0``, the fixed-lag smoothed decision
+    about step ``t - lag``.
+    """
+
+    def __init__(self, core: _core.OnlineDecoder, classes: Sequence[str]) -> None:
+        self._core = core
+        self.classes_ = list(classes)
+
+    def push(self, x: npt.ArrayLike) -> tuple[int, str, npt.NDArray[np.float64]] | None:
+        """Adds an observation; returns ``(step, class name, posterior (C,))`` or None."""
+        d = self._core.push(np.asarray(x, dtype=np.float64))
+        if d is None:
+            return None
+        step, cls, post = d
+        return step, self.classes_[cls], post
+
+    @property
+    def filtered(self) -> npt.NDArray[np.float64]:
+        """Filtered class posterior ``P(w_t | o_1..o_t)``, ``(C,)``."""
+        return self._core.filtered
+
+    @property
+    def filtered_class(self) -> str:
+        """Most probable class of the last step."""
+        return self.classes_[self._core.filtered_class]
+
+    @property
+    def steps(self) -> int:
+        """Observations pushed so far."""
+        return self._core.steps
+
+    @property
+    def log_likelihood(self) -> float:
+        """``ln P`` of the observations pushed so far."""
+        return self._core.log_likelihood
+
+    def reset(self) -> None:
+        """Forgets the stream."""
+        self._core.reset()
+
+
+class BakisHMM(GMMHMM):
+    """The paper's hierarchical left-right HMM over path classes.
+
+    Each class is a Bakis chain of ``n_states`` states (self, next, and up to ``skip``
+    states skipped); the last state of a chain stays with ``1 - exit_prob`` and passes to
+    the first state of every other class's chain. Emissions are Gaussian mixtures on the
+    logits of the observed probabilities (``transform="logit"``), initialised at the
+    hand-chosen ``class_means`` with variance ``init_var`` (the paper: 0.1) and a small
+    seeded jitter that breaks the symmetry across a chain's states and components.
+
+    Parameters
+    ----------
+    classes : sequence of str
+        Class names, for example ``("ground", "table", "object")``.
+    n_states : int, default 10
+        Bakis length ``J`` (states per class).
+    n_mix : int, default 1
+    skip : int, default 1
+        States a transition may skip (1: self, next, skip-one).
+    class_means : mapping or array_like, shape (C, F), optional
+        Initial mean of each class in observation space (probabilities when
+        ``transform="logit"``). Without it, k-means on the data initialises the means and
+        clusters are given to classes in the order of their first feature.
+    init_var : float, default 0.1
+        Initial variance of every component (in the transformed space).
+    transform : {"logit", "identity"}, default "logit"
+    tie : {"state", "class"}, default "state"
+        ``"class"``: all states of a class share one mixture.
+    exit_prob : float, default 0.1
+        Initial probability of leaving a chain's last state.
+    jitter : float, default 0.1
+        Scale of the symmetry-breaking noise, in standard deviations ``sqrt(init_var)``.
+    eps : float, default 1e-6
+        Probabilities are clipped to ``[eps, 1 - eps]`` before the logit.
+    min_covar, startprob_prior, transmat_prior, weights_prior, algorithm, random_state,
+    n_iter, tol, params, init_params
+        As in :class:`GMMHMM`.
+
+    Attributes
+    ----------
+    classes_ : list of str
+    state_class_ : ndarray of int, shape (n,)
+        The class of every state.
+    startprob_, transmat_, weights_, means_, covars_, monitor_
+        As in :class:`GMMHMM`; ``means_`` and ``covars_`` live in the transformed space.
+    """
+
+    def __init__(
+        self,
+        classes: Sequence[str] = ("ground", "table", "object"),
+        n_states: int = 10,
+        n_mix: int = 1,
+        skip: int = 1,
+        class_means: Any = None,
+        init_var: float = 0.1,
+        transform: str = "logit",
+        tie: str = "state",
+        exit_prob: float = 0.1,
+        jitter: float = 0.1,
+        eps: float = 1e-6,
+        min_covar: float = 1e-3,
+        startprob_prior: float = 1.0,
+        transmat_prior: float = 1.0,
+        weights_prior: float = 1.0,
+        algorithm: str = "viterbi",
+        random_state: int | None = None,
+        n_iter: int = 10,
+        tol: float = 1e-2,
+        params: str = "stmcw",
+        init_params: str = "stmcw",
+    ) -> None:
+        self.classes = classes
+        self.n_states = n_states
+        self.skip = skip
+        self.class_means = class_means
+        self.init_var = init_var
+        self.transform = transform
+        self.tie = tie
+        self.exit_prob = exit_prob
+        self.jitter = jitter
+        self.eps = eps
+        super().__init__(
+            n_components=1,
+            n_mix=n_mix,
+            min_covar=min_covar,
+            startprob_prior=startprob_prior,
+            transmat_prior=transmat_prior,
+            weights_prior=weights_prior,
+            algorithm=algorithm,
+            random_state=random_state,
+            n_iter=n_iter,
+            tol=tol,
+            params=params,
+            init_params=init_params,
+        )
+
+    @property
+    def n_components(self) -> int:
+        """Number of states, ``len(classes) * n_states``."""
+        return len(self.classes) * int(self.n_states)
+
+    @n_components.setter
+    def n_components(self, value: int) -> None:
+        pass  # derived from classes and n_states
+
+    @property
+    def covariance_type(self) -> str:
+        """Always ``"diag"``."""
+        return "diag"
+
+    @covariance_type.setter
+    def covariance_type(self, value: str) -> None:
+        pass
+
+    @property
+    def _transform(self) -> Literal["identity", "logit"]:  # type: ignore[override]
+        return "logit" if self.transform == "logit" else "identity"
+
+    def _check_hyper(self) -> None:
+        if isinstance(self.classes, str) or len(self.classes) < 1:
+            raise InvalidArgumentError(
+                f"classes: expected a sequence of class names, got {self.classes!r}"
+            )
+        if len(set(self.classes)) != len(self.classes):
+            raise InvalidArgumentError(f"classes: expected unique names, got {self.classes!r}")
+        if not isinstance(self.n_states, (int, np.integer)) or self.n_states < 1:
+            raise InvalidArgumentError(f"n_states: expected an integer >= 1, got {self.n_states!r}")
+        if not isinstance(self.skip, (int, np.integer)) or self.skip < 0:
+            raise InvalidArgumentError(f"skip: expected an integer >= 0, got {self.skip!r}")
+        if self.transform not in ("logit", "identity"):
+            raise InvalidArgumentError(
+                f"transform: expected 'logit' or 'identity', got {self.transform!r}"
+            )
+        if self.tie not in ("state", "class"):
+            raise InvalidArgumentError(f"tie: expected 'state' or 'class', got {self.tie!r}")
+        if not (np.isfinite(self.init_var) and self.init_var > 0):
+            raise InvalidArgumentError(f"init_var: expected a number > 0, got {self.init_var!r}")
+        n_classes = len(self.classes)
+        if not (0 <= self.exit_prob < 1) or (n_classes == 1 and self.exit_prob != 0):
+            raise InvalidArgumentError(
+                f"exit_prob: expected 0 <= exit_prob < 1 (0 with one class), got {self.exit_prob!r}"
+            )
+        super()._check_hyper()
+
+    @property
+    def classes_(self) -> list[str]:
+        """Class names, in index order."""
+        return list(self.classes)
+
+    @property
+    def state_class_(self) -> npt.NDArray[np.int64]:
+        """The class of every state."""
+        return np.repeat(np.arange(len(self.classes)), int(self.n_states)).astype(np.int64)
+
+    def _features(self, X: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        return np.asarray(_core.transform(X, self._transform, float(self.eps)))
+
+    def _tie(self) -> list[int] | None:
+        return self.state_class_.tolist() if self.tie == "class" else None
+
+    def _class_means(self, Z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """Initial class means in the transformed space, ``(C, F)``."""
+        f = Z.shape[1]
+        c = len(self.classes)
+        given = self.class_means
+        if given is None:
+            rng = np.random.default_rng(self.random_state)
+            init = Z[rng.choice(Z.shape[0], size=c, replace=Z.shape[0] < c)]
+            centres = _core.kmeans(Z, init, 100, 1e-8)[0]
+            return centres[np.argsort(centres[:, 0], kind="stable")]
+        if isinstance(given, dict):
+            unknown = sorted(set(given) - set(self.classes))
+            missing = [k for k in self.classes if k not in given]
+            if unknown or missing:
+                raise InvalidArgumentError(
+                    f"class_means: expected one mean per class {list(self.classes)}, "
+                    f"unknown {unknown}, missing {missing}"
+                )
+            given = [given[k] for k in self.classes]
+        arr = np.asarray(given, dtype=np.float64)
+        if arr.shape != (c, f):
+            raise InvalidArgumentError(f"class_means: expected shape ({c}, {f}), got {arr.shape}")
+        return np.asarray(_core.transform(arr, self._transform, float(self.eps)))
+
+    def _init(self, X: npt.NDArray[np.float64]) -> None:
+        c, j, m = len(self.classes), int(self.n_states), int(self.n_mix)
+        n = c * j
+        Z = self._features(X)
+        f = Z.shape[1]
+        rng = np.random.default_rng(self.random_state)
+        if "s" in self.init_params or not hasattr(self, "startprob_"):
+            start = np.zeros(n)
+            start[::j] = 1.0 / c
+            self.startprob_ = start
+        if "t" in self.init_params or not hasattr(self, "transmat_"):
+            self.transmat_ = bakis_transmat(c, j, int(self.skip) + 1, float(self.exit_prob))
+        if "w" in self.init_params or not hasattr(self, "weights_"):
+            self.weights_ = np.full((n, m), 1.0 / m)
+        if "m" in self.init_params or not hasattr(self, "means_"):
+            base = np.repeat(self._class_means(Z), j, axis=0)[:, None, :]
+            sd = np.sqrt(self.init_var) * self.jitter
+            if self.tie == "class":
+                # Tied states share a mixture: jitter the components, not the states.
+                noise = np.repeat(rng.normal(0, sd, size=(c, 1, m, f)), j, axis=1)
+                noise = noise.reshape(n, m, f)
+            else:
+                noise = rng.normal(0, sd, size=(n, m, f))
+            self.means_ = base + noise
+        if "c" in self.init_params or not hasattr(self, "covars_"):
+            self.covars_ = np.full((n, m, f), float(self.init_var))
+
+    def _class_model(self) -> _core.ClassModel:
+        model = self._core_model()  # checks fitted parameters
+        return _core.ClassModel(
+            model.startprob,
+            model.transmat,
+            model.weights,
+            model.means,
+            model.covars,
+            list(self.classes),
+            self.state_class_.tolist(),
+            transform=self._transform,
+            eps=float(self.eps),
+        )
+
+    def predict_class_proba(
+        self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
+    ) -> npt.NDArray[np.float64]:
+        """Class posteriors ``P(w_t = c | X)``, ``(n_samples, C)``."""
+        X = _as_2d(X)
+        return self._class_model().class_posteriors(X, _lengths(lengths, X.shape[0]))[1]
+
+    def predict_classes(
+        self,
+        X: npt.ArrayLike,
+        lengths: npt.ArrayLike | None = None,
+        algorithm: str | None = None,
+    ) -> npt.NDArray[np.int64]:
+        """The class index of every step, ``(n_samples,)`` (names: ``classes_[i]``).
+
+        ``algorithm="viterbi"`` takes the classes of the most probable state path,
+        ``"map"`` the most probable class of each step.
+        """
+        algorithm = self.algorithm if algorithm is None else algorithm
+        X = _as_2d(X)
+        return self._class_model().decode_classes(
+            X, _lengths(lengths, X.shape[0]), algorithm=algorithm
+        )
+
+    def online(self, lag: int = 0) -> OnlineDecoder:
+        """A streaming decoder; ``lag`` steps of fixed-lag smoothing (0: filtering)."""
+        if not isinstance(lag, (int, np.integer)) or lag < 0:
+            raise InvalidArgumentError(f"lag: expected an integer >= 0, got {lag!r}")
+        return OnlineDecoder(self._class_model().online(int(lag)), self.classes)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the fitted model as a versioned JSON model file (readable in Rust by
+        ``sogm_core::hmm::ClassModel::load``), with the hyper-parameters as metadata."""
+        params = self.get_params()
+        params["classes"] = list(params["classes"])
+        cm = params["class_means"]
+        if cm is not None and not isinstance(cm, dict):
+            params["class_means"] = np.asarray(cm, dtype=float).tolist()
+        elif isinstance(cm, dict):
+            params["class_means"] = {k: np.asarray(v, dtype=float).tolist() for k, v in cm.items()}
+        meta = {"estimator": "sogm.BakisHMM", "params": params, "sogm_version": _core.__version__}
+        if hasattr(self, "monitor_"):
+            meta["monitor"] = {
+                "history": self.monitor_.history,
+                "converged": self.monitor_.converged,
+            }
+        self._class_model().save(os.fspath(path), json.dumps(meta))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> BakisHMM:
+        """Reads a model file written by :meth:`save` (or by Rust)."""
+        core, meta_text = _core.ClassModel.load(os.fspath(path))
+        meta = json.loads(meta_text) if meta_text else {}
+        params = dict(meta.get("params", {}))
+        params["classes"] = tuple(core.classes)
+        params["transform"] = core.transform
+        params["eps"] = core.eps
+        counts = np.bincount(np.asarray(core.state_class))
+        if not (counts == counts[0]).all():
+            raise InvalidArgumentError(
+                "model file: a BakisHMM needs the same number of states per class"
+            )
+        params["n_states"] = int(counts[0])
+        params["n_mix"] = int(core.means.shape[1])
+        valid = set(cls._param_names())
+        model = cls(**{k: v for k, v in params.items() if k in valid})
+        model.startprob_ = core.startprob
+        model.transmat_ = core.transmat
+        model.weights_ = core.weights
+        model.means_ = core.means
+        model.covars_ = core.covars
+        model.n_features = int(core.means.shape[2])
+        if "monitor" in meta:
+            model.monitor_ = ConvergenceMonitor(
+                float(model.tol),
+                int(model.n_iter),
+                list(meta["monitor"]["history"]),
+                bool(meta["monitor"]["converged"]),
+            )
+        return model
+
+
+def bakis_transmat(
+    n_classes: int, n_per_class: int, max_jump: int, exit_prob: float
+) -> npt.NDArray[np.float64]:
+    """The hierarchical Bakis transition matrix ``(C J, C J)`` (see :class:`BakisHMM`)."""
+    n = n_classes * n_per_class
+    t = np.zeros((n, n))
+    for c in range(n_classes):
+        b = c * n_per_class
+        for s in range(n_per_class - 1):
+            last = min(s + max_jump, n_per_class - 1)
+            t[b + s, b + s : b + last + 1] = 1.0 / (last - s + 1)
+        end = b + n_per_class - 1
+        t[end, end] = 1.0 - exit_prob if n_classes > 1 else 1.0
+        for o in range(n_classes):
+            if o != c and exit_prob > 0:
+                t[end, o * n_per_class] = exit_prob / (n_classes - 1)
+    return t

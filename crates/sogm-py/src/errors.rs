@@ -64,8 +64,29 @@ pub fn grid_error(err: GridError) -> PyErr {
 
 /// Converts an HMM error into the matching Python exception.
 pub fn hmm_error(err: HmmError) -> PyErr {
+    if matches!(err, HmmError::Io { .. }) {
+        return hmm_io_error(err);
+    }
     let msg = err.to_string();
     Python::attach(|py| raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg))
+}
+
+/// A `sogm.errors.FileFormatError`.
+pub fn file_format(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| raise(py, &FILE_FORMAT, "FileFormatError", msg.into()))
+}
+
+/// An I/O error of a model file as the matching `OSError`.
+pub fn hmm_io_error(err: HmmError) -> PyErr {
+    let msg = err.to_string();
+    match err {
+        HmmError::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),
+            _ => PyOSError::new_err(msg),
+        },
+        other => hmm_error(other),
+    }
 }
 
 /// `Result<T, E>` of a core module into `PyResult<T>`.

@@ -148,16 +148,7 @@ impl PyHmm {
         let transitions = Transitions::from_edges(n, &edges).py()?;
         let emissions = DiagGmm::new(n, m, f, w, mu, var).py()?;
         let hmm = Hmm::new(start, transitions, emissions).py()?;
-        let transform = match transform {
-            "identity" => InputTransform::Identity,
-            "logit" => InputTransform::Logit { eps },
-            other => {
-                return Err(invalid_argument(format!(
-                    "transform: expected \"identity\" or \"logit\", got {other:?}"
-                )));
-            }
-        };
-        transform.validate().py()?;
+        let transform = crate::class_model::transform_arg(transform, eps)?;
         Ok(Self { hmm, transform })
     }
 

@@ -4,6 +4,7 @@
 //! converts the result back.
 #![warn(missing_docs)]
 
+mod class_model;
 mod convert;
 mod errors;
 mod grid;
@@ -22,5 +23,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<grid::PyInverseSensorModel>()?;
     m.add_class::<hmm::PyHmm>()?;
     m.add_function(wrap_pyfunction!(hmm::kmeans, m)?)?;
+    m.add_function(wrap_pyfunction!(class_model::transform, m)?)?;
+    m.add_class::<class_model::PyClassModel>()?;
+    m.add_class::<class_model::PyOnlineDecoder>()?;
     Ok(())
 }

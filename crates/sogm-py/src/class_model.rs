@@ -1,0 +1,386 @@
+//! `sogm._core.ClassModel` (the path decoder), `sogm._core.OnlineDecoder`, and the input
+//! transform as a function.
+
+use crate::convert;
+use crate::errors::{IntoPy, invalid_argument};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use sogm_core::hmm::{
+    ClassModel, Decoding, DiagGmm, Hmm, InputTransform, OnlineDecoder, Transitions,
+};
+use std::path::PathBuf;
+
+pub(crate) fn transform_arg(kind: &str, eps: f64) -> PyResult<InputTransform> {
+    let t = match kind {
+        "identity" => InputTransform::Identity,
+        "logit" => InputTransform::Logit { eps },
+        other => {
+            return Err(invalid_argument(format!(
+                "transform: expected \"identity\" or \"logit\", got {other:?}"
+            )));
+        }
+    };
+    t.validate().py()?;
+    Ok(t)
+}
+
+/// Applies an input transform to observations of any shape.
+///
+/// Parameters
+/// ----------
+/// X : array_like
+/// kind : {"identity", "logit"}
+/// eps : float
+///     Clipping of probabilities to ``[eps, 1 - eps]`` before the logit.
+///
+/// Returns
+/// -------
+/// numpy.ndarray
+///     float64, the shape of ``X``.
+#[pyfunction]
+#[pyo3(signature = (X, kind = "logit", eps = 1e-6))]
+#[allow(non_snake_case)]
+pub fn transform<'py>(
+    py: Python<'py>,
+    X: &Bound<'py, PyAny>,
+    kind: &str,
+    eps: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let t = transform_arg(kind, eps)?;
+    let (v, shape) = convert::floats(X, "X")?;
+    let z = t.apply(&v).py()?.into_owned();
+    Ok(PyArray1::from_vec(py, z).reshape(shape)?.into_any())
+}
+
+/// The path decoder: an HMM whose states belong to classes, with its input transform.
+///
+/// Parameters
+/// ----------
+/// startprob, transmat, weights, means, covars : array_like
+///     As ``sogm._core.Hmm`` (zeros of ``transmat`` are structural).
+/// classes : sequence of str, length C
+/// state_class : sequence of int, length n
+///     The class of every state.
+/// transform : {"identity", "logit"}, default "logit"
+/// eps : float, default 1e-6
+#[pyclass(name = "ClassModel", module = "sogm._core")]
+pub struct PyClassModel {
+    inner: ClassModel,
+}
+
+fn f64s(obj: &Bound<'_, PyAny>, name: &str, ndim: usize) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let (v, shape) = convert::floats(obj, name)?;
+    if shape.len() != ndim {
+        return Err(invalid_argument(format!(
+            "{name}: expected a {ndim}-D array, got shape {shape:?}"
+        )));
+    }
+    convert::finite(&v, name)?;
+    Ok((v, shape))
+}
+
+impl PyClassModel {
+    fn sequences(
+        &self,
+        x: &Bound<'_, PyAny>,
+        lengths: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(Vec<f64>, Vec<usize>)> {
+        let (v, shape) = convert::floats(x, "X")?;
+        let f = self.inner.hmm().emissions().n_features();
+        if shape.len() != 2 || shape[1] != f || shape[0] == 0 {
+            return Err(invalid_argument(format!(
+                "X: expected a non-empty array of shape (n_samples, {f}), got shape {shape:?}"
+            )));
+        }
+        let lens = match lengths {
+            Some(l) if !l.is_none() => {
+                convert::vector(convert::ints(l, "lengths")?, "lengths", None)?
+            }
+            _ => vec![shape[0] as i64],
+        };
+        if lens.is_empty()
+            || lens.iter().any(|&l| l <= 0)
+            || lens.iter().sum::<i64>() != shape[0] as i64
+        {
+            return Err(invalid_argument(format!(
+                "lengths: expected positive lengths summing to len(X) = {}, got {lens:?}",
+                shape[0]
+            )));
+        }
+        Ok((v, lens.into_iter().map(|l| l as usize * f).collect()))
+    }
+}
+
+#[pymethods]
+impl PyClassModel {
+    #[new]
+    #[pyo3(signature = (startprob, transmat, weights, means, covars, classes, state_class, transform = "logit", eps = 1e-6))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        startprob: &Bound<'_, PyAny>,
+        transmat: &Bound<'_, PyAny>,
+        weights: &Bound<'_, PyAny>,
+        means: &Bound<'_, PyAny>,
+        covars: &Bound<'_, PyAny>,
+        classes: Vec<String>,
+        state_class: Vec<usize>,
+        transform: &str,
+        eps: f64,
+    ) -> PyResult<Self> {
+        let (start, _) = f64s(startprob, "startprob", 1)?;
+        let (trans, tshape) = f64s(transmat, "transmat", 2)?;
+        let (w, wshape) = f64s(weights, "weights", 2)?;
+        let (mu, mshape) = f64s(means, "means", 3)?;
+        let (var, cshape) = f64s(covars, "covars", 3)?;
+        let n = start.len();
+        let (m, f) = (mshape[1], mshape[2]);
+        if tshape != [n, n] || wshape != [n, m] || mshape[0] != n || cshape != mshape {
+            return Err(invalid_argument(format!(
+                "startprob/transmat/weights/means/covars: expected shapes ({n},), ({n}, {n}), ({n}, {m}), ({n}, {m}, {f}), ({n}, {m}, {f}); got {tshape:?}, {wshape:?}, {mshape:?}, {cshape:?}"
+            )));
+        }
+        let edges: Vec<(usize, usize, f64)> = (0..n * n)
+            .filter(|&k| trans[k] != 0.0)
+            .map(|k| (k / n, k % n, trans[k]))
+            .collect();
+        let hmm = Hmm::new(
+            start,
+            Transitions::from_edges(n, &edges).py()?,
+            DiagGmm::new(n, m, f, w, mu, var).py()?,
+        )
+        .py()?;
+        let inner =
+            ClassModel::new(hmm, classes, state_class, transform_arg(transform, eps)?).py()?;
+        Ok(Self { inner })
+    }
+
+    /// Class names.
+    #[getter]
+    fn classes(&self) -> Vec<String> {
+        self.inner.classes().to_vec()
+    }
+
+    /// Class of every state.
+    #[getter]
+    fn state_class(&self) -> Vec<usize> {
+        self.inner.state_class().to_vec()
+    }
+
+    /// ``"identity"`` or ``"logit"``.
+    #[getter]
+    fn transform(&self) -> &'static str {
+        match self.inner.transform() {
+            InputTransform::Identity => "identity",
+            InputTransform::Logit { .. } => "logit",
+        }
+    }
+
+    /// The logit clipping constant (``DEFAULT_EPS`` for the identity transform).
+    #[getter]
+    fn eps(&self) -> f64 {
+        match self.inner.transform() {
+            InputTransform::Identity => sogm_core::logodds::DEFAULT_EPS,
+            InputTransform::Logit { eps } => eps,
+        }
+    }
+
+    /// Start probabilities ``(n,)``.
+    #[getter]
+    fn startprob<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.hmm().start().to_vec())
+    }
+
+    /// Dense transitions ``(n, n)``.
+    #[getter]
+    fn transmat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.hmm().n_states();
+        PyArray1::from_vec(py, self.inner.hmm().transitions().to_dense()).reshape([n, n])
+    }
+
+    /// Mixture weights ``(n, M)``.
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let e = self.inner.hmm().emissions();
+        PyArray1::from_vec(py, e.weights().to_vec()).reshape([e.n_states(), e.n_mix()])
+    }
+
+    /// Means ``(n, M, F)`` in the transformed space.
+    #[getter]
+    fn means<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let e = self.inner.hmm().emissions();
+        PyArray1::from_vec(py, e.means().to_vec()).reshape([
+            e.n_states(),
+            e.n_mix(),
+            e.n_features(),
+        ])
+    }
+
+    /// Diagonal variances ``(n, M, F)``.
+    #[getter]
+    fn covars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let e = self.inner.hmm().emissions();
+        PyArray1::from_vec(py, e.vars().to_vec()).reshape([e.n_states(), e.n_mix(), e.n_features()])
+    }
+
+    /// Summed log-likelihood and class posteriors ``(n_samples, C)``.
+    #[pyo3(signature = (X, lengths = None))]
+    #[allow(non_snake_case)]
+    fn class_posteriors<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        lengths: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(f64, Bound<'py, PyArray2<f64>>)> {
+        let (x, sizes) = self.sequences(X, lengths)?;
+        let inner = &self.inner;
+        let (ll, post) = py
+            .detach(|| {
+                let (mut ll, mut post) = (0.0, Vec::new());
+                let mut at = 0;
+                for s in sizes {
+                    let (l, p) = inner.class_posteriors(&x[at..at + s])?;
+                    ll += l;
+                    post.extend(p);
+                    at += s;
+                }
+                Ok::<_, sogm_core::hmm::HmmError>((ll, post))
+            })
+            .py()?;
+        let c = self.inner.classes().len();
+        let rows = post.len() / c;
+        Ok((ll, PyArray1::from_vec(py, post).reshape([rows, c])?))
+    }
+
+    /// The class of every step, ``(n_samples,)`` int64.
+    #[pyo3(signature = (X, lengths = None, algorithm = "viterbi"))]
+    #[allow(non_snake_case)]
+    fn decode_classes<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        lengths: Option<&Bound<'py, PyAny>>,
+        algorithm: &str,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let decoding = match algorithm {
+            "viterbi" => Decoding::Viterbi,
+            "map" => Decoding::Map,
+            other => {
+                return Err(invalid_argument(format!(
+                    "algorithm: expected \"viterbi\" or \"map\", got {other:?}"
+                )));
+            }
+        };
+        let (x, sizes) = self.sequences(X, lengths)?;
+        let inner = &self.inner;
+        let classes = py
+            .detach(|| {
+                let mut out = Vec::new();
+                let mut at = 0;
+                for s in sizes {
+                    out.extend(inner.decode_classes(&x[at..at + s], decoding)?);
+                    at += s;
+                }
+                Ok::<_, sogm_core::hmm::HmmError>(out)
+            })
+            .py()?;
+        Ok(PyArray1::from_vec(
+            py,
+            classes.into_iter().map(|c| c as i64).collect(),
+        ))
+    }
+
+    /// Writes the model file (versioned JSON); ``metadata`` is a JSON text or None.
+    #[pyo3(signature = (path, metadata = None))]
+    fn save(&self, path: PathBuf, metadata: Option<&str>) -> PyResult<()> {
+        let meta = match metadata {
+            None => None,
+            Some(text) => Some(
+                serde_json::from_str(text)
+                    .map_err(|e| invalid_argument(format!("metadata: expected JSON text: {e}")))?,
+            ),
+        };
+        self.inner.save(&path, meta).py()
+    }
+
+    /// Reads a model file: ``(model, metadata JSON text or None)``.
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<(Self, Option<String>)> {
+        let (inner, meta) = ClassModel::load(&path).map_err(|e| match e {
+            sogm_core::hmm::HmmError::Io { .. } => crate::errors::hmm_io_error(e),
+            other => crate::errors::file_format(other.to_string()),
+        })?;
+        Ok((Self { inner }, meta.map(|m| m.to_string())))
+    }
+
+    /// A streaming decoder at the start of a stream; ``lag`` steps of smoothing.
+    #[pyo3(signature = (lag = 0))]
+    fn online(&self, lag: usize) -> PyOnlineDecoder {
+        PyOnlineDecoder {
+            inner: OnlineDecoder::new(self.inner.clone(), lag),
+        }
+    }
+}
+
+/// A lagged decision: step, class, class posterior.
+type Decision<'py> = (usize, usize, Bound<'py, PyArray1<f64>>);
+
+/// Streaming decoder: push one observation at a time (see ``ClassModel.online``).
+#[pyclass(name = "OnlineDecoder", module = "sogm._core")]
+pub struct PyOnlineDecoder {
+    inner: OnlineDecoder,
+}
+
+#[pymethods]
+impl PyOnlineDecoder {
+    /// Pushes one observation ``(F,)``; returns ``None`` or the lagged decision
+    /// ``(step, class, posterior (C,))`` about step ``t - lag``.
+    fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Option<Decision<'py>>> {
+        let (v, shape) = convert::floats(x, "x")?;
+        if shape.len() != 1 {
+            return Err(invalid_argument(format!(
+                "x: expected one observation of shape (n_features,), got shape {shape:?}"
+            )));
+        }
+        let d = self.inner.push(&v).py()?;
+        Ok(d.map(|d| (d.step, d.class, PyArray1::from_vec(py, d.posterior))))
+    }
+
+    /// Filtered class posterior of the last step, ``(C,)``.
+    #[getter]
+    fn filtered<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.filtered())
+    }
+
+    /// Most probable class of the last step (filtered).
+    #[getter]
+    fn filtered_class(&self) -> usize {
+        self.inner.filtered_class()
+    }
+
+    /// Observations pushed so far.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps()
+    }
+
+    /// The smoothing lag.
+    #[getter]
+    fn lag(&self) -> usize {
+        self.inner.lag()
+    }
+
+    /// ``ln P`` of the observations pushed so far.
+    #[getter]
+    fn log_likelihood(&self) -> f64 {
+        self.inner.log_likelihood()
+    }
+
+    /// Forgets the stream.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}

@@ -1,0 +1,159 @@
+"""BakisHMM: the paper's hierarchical model over path classes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sogm
+from sogm.hmm import NotFittedError, bakis_transmat
+
+CLASS_MEANS = {"ground": [0.3, 0.8, 0.7], "table": [0.2, 0.2, 0.15], "object": [0.85, 0.6, 0.9]}
+
+
+def paths(rng: np.random.Generator, n: int = 1000) -> tuple[np.ndarray, np.ndarray]:
+    cls = np.repeat(rng.integers(0, 3, n // 25), 25)
+    levels = np.array(list(CLASS_MEANS.values()))
+    return np.clip(levels[cls] + rng.normal(0, 0.08, (n, 3)), 0, 1), cls
+
+
+@pytest.fixture
+def fitted(rng: np.random.Generator) -> tuple[sogm.BakisHMM, np.ndarray, np.ndarray]:
+    X, y = paths(rng)
+    model = sogm.BakisHMM(n_states=5, class_means=CLASS_MEANS, random_state=0)
+    return model.fit(X, [500, 500]), X, y
+
+
+def test_bakis_topology_and_its_zeros_survive_training(fitted) -> None:
+    model, _, _ = fitted
+    structure = bakis_transmat(3, 5, 2, 0.1) > 0
+    np.testing.assert_array_equal(model.transmat_ > 0, structure)
+    assert model.transmat_.shape == (15, 15)
+    # Paths start at the beginning of a stretch: only first states of chains.
+    assert set(np.nonzero(model.startprob_)[0]) <= {0, 5, 10}
+    np.testing.assert_array_equal(model.state_class_, np.repeat([0, 1, 2], 5))
+    # State 0 of a chain: self, next, skip-one.
+    assert np.count_nonzero(bakis_transmat(3, 5, 2, 0.1)[0]) == 3
+
+
+def test_decodes_the_classes_of_synthetic_paths(fitted) -> None:
+    model, X, y = fitted
+    pred = model.predict_classes(X, [500, 500])
+    assert (pred == y).mean() > 0.97
+    proba = model.predict_class_proba(X, [500, 500])
+    assert proba.shape == (1000, 3)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    map_pred = model.predict_classes(X, [500, 500], algorithm="map")
+    assert (map_pred == proba.argmax(axis=1)).all()
+    assert model.classes_ == ["ground", "table", "object"]
+
+
+def test_initialisation_follows_the_class_means_and_init_var(rng) -> None:
+    X, _ = paths(rng)
+    model = sogm.BakisHMM(n_states=4, class_means=CLASS_MEANS, init_var=0.1, n_iter=0)
+    model.fit(X)
+    logits = np.log(
+        np.array(list(CLASS_MEANS.values())) / (1 - np.array(list(CLASS_MEANS.values())))
+    )
+    np.testing.assert_allclose(model.means_[:, 0].reshape(3, 4, 3).mean(axis=1), logits, atol=0.1)
+    np.testing.assert_array_equal(model.covars_, 0.1)
+    # Symmetry broken, reproducibly.
+    assert len({tuple(m) for m in model.means_[:4, 0]}) == 4
+    again = sogm.BakisHMM(n_states=4, class_means=CLASS_MEANS, n_iter=0, random_state=None).fit(X)
+    assert again.means_.shape == model.means_.shape
+
+
+def test_class_tying_shares_one_mixture_per_class(rng) -> None:
+    X, _ = paths(rng)
+    model = sogm.BakisHMM(n_states=4, n_mix=2, class_means=CLASS_MEANS, tie="class", random_state=1)
+    model.fit(X)
+    means = model.means_.reshape(3, 4, 2, 3)
+    for c in range(3):
+        for s in range(1, 4):
+            np.testing.assert_array_equal(means[c, s], means[c, 0])
+
+
+def test_online_decoder_matches_the_offline_posteriors(fitted) -> None:
+    model, X, _ = fitted
+    x = X[:80]
+    online = model.online()
+    for t in range(80):
+        online.push(x[t])
+        if t in (0, 10, 79):
+            offline = model.predict_class_proba(x[: t + 1])
+            np.testing.assert_allclose(online.filtered, offline[-1], atol=1e-10)
+    assert online.steps == 80
+    assert online.filtered_class == model.classes_[int(model.predict_class_proba(x)[-1].argmax())]
+    assert online.log_likelihood == pytest.approx(model.score(x), rel=1e-9)
+    lagged = model.online(lag=3)
+    decisions = [lagged.push(v) for v in x[:20]]
+    assert decisions[:3] == [None, None, None]
+    step, name, post = decisions[19]
+    assert step == 16
+    np.testing.assert_allclose(post, model.predict_class_proba(x[:20])[16], atol=1e-10)
+    assert name in model.classes_
+
+
+def test_save_load_decode_is_identical(fitted, tmp_path: Path) -> None:
+    model, X, _ = fitted
+    path = tmp_path / "model.json"
+    model.save(path)
+    text = json.loads(path.read_text())
+    assert text["format"] == "sogm.class_hmm" and text["version"] == 1
+    back = sogm.BakisHMM.load(path)
+    np.testing.assert_array_equal(back.predict_classes(X), model.predict_classes(X))
+    assert back.score(X) == model.score(X)  # bit-identical parameters
+    for attr in ("startprob_", "transmat_", "weights_", "means_", "covars_"):
+        np.testing.assert_array_equal(getattr(back, attr), getattr(model, attr))
+    assert back.get_params()["n_states"] == 5 and back.monitor_.history == model.monitor_.history
+    for broken in (
+        path.read_text().replace('"version": 1', '"version": 2'),
+        path.read_text()[:100],
+        path.read_text().replace('"n_mix": 1', '"n_mix": 1, "extra": 0'),
+    ):
+        (tmp_path / "bad.json").write_text(broken)
+        with pytest.raises(sogm.FileFormatError):
+            sogm.BakisHMM.load(tmp_path / "bad.json")
+    with pytest.raises(FileNotFoundError):
+        sogm.BakisHMM.load(tmp_path / "missing.json")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"class_means": {"ground": [0.3, 0.8, 0.7], "sky": [0, 0, 0]}}, "unknown"),
+        ({"class_means": [[0.3, 0.8, 0.7]]}, "shape"),
+        ({"classes": ("a", "a")}, "unique"),
+        ({"classes": "ground"}, "sequence"),
+        ({"n_states": 0}, "n_states"),
+        ({"tie": "layer"}, "tie"),
+        ({"transform": "probit"}, "transform"),
+        ({"init_var": 0.0}, "init_var"),
+        ({"exit_prob": 1.0}, "exit_prob"),
+    ],
+)
+def test_bad_hyper_parameters(kwargs, match, rng) -> None:
+    X, _ = paths(rng, 200)
+    with pytest.raises(sogm.InvalidArgumentError, match=match):
+        sogm.BakisHMM(**{"n_states": 3, **kwargs}).fit(X)
+
+
+def test_bad_observations_and_unfitted_models(fitted) -> None:
+    model, X, _ = fitted
+    with pytest.raises(NotFittedError):
+        sogm.BakisHMM().predict_classes(X)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"\[0, 1\]"):
+        model.predict_classes(X + 1.0)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"\[0, 1\]"):
+        model.online().push([0.5, 0.5, 1.5])
+    with pytest.raises(sogm.InvalidArgumentError, match="length 2, expected 3"):
+        model.online().push([0.5, 0.5])
+    with pytest.raises(sogm.InvalidArgumentError, match="lengths"):
+        model.predict_class_proba(X, [10, 10])
+    before = model.means_.copy()
+    with pytest.raises(sogm.InvalidArgumentError):
+        model.fit(X - 1.0)
+    np.testing.assert_array_equal(model.means_, before)
