@@ -135,3 +135,69 @@ def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update() -> None:
     # hmmlearn's covars_ property expands diagonal variances to full matrices.
     np.testing.assert_allclose(ours.covars_, theirs._covars_, rtol=1e-7)
     assert ours.means_.shape == (4, 3) and ours.covars_.shape == (4, 3)
+
+
+def random_full(rng: np.random.Generator, n: int, m: int, f: int) -> np.ndarray:
+    a = rng.normal(size=(n, m, f, f))
+    return np.einsum("smij,smkj->smik", a, a) / f + 0.3 * np.eye(f)
+
+
+def standard_em_full(params: dict[str, np.ndarray], X: np.ndarray, post: np.ndarray) -> np.ndarray:
+    """One standard M-step of full covariances, centred on the new means."""
+    w, mu, cov = params["weights_"], params["means_"], params["covars_"]
+    d = X[:, None, None, :] - mu[None]
+    inv = np.linalg.inv(cov)
+    maha = np.einsum("tsmi,smij,tsmj->tsm", d, inv, d)
+    logdet = np.linalg.slogdet(cov)[1]
+    comp = np.log(w)[None] - 0.5 * (X.shape[1] * np.log(2 * np.pi) + logdet[None] + maha)
+    resp = post[:, :, None] * np.exp(comp - logsumexp(comp, axis=2, keepdims=True))
+    r = resp.sum(axis=0)
+    new_mu = np.einsum("tsm,tf->smf", resp, X) / r[..., None]
+    c = X[:, None, None, :] - new_mu[None]
+    return np.einsum("tsm,tsmi,tsmj->smij", resp, c, c) / r[..., None, None]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_full_covariances_equal_hmmlearn_and_the_standard_update(seed: int) -> None:
+    rng = np.random.default_rng(300 + seed)
+    params = random_model(rng, n=4, m=2, f=3)
+    params["covars_"] = random_full(rng, 4, 2, 3)
+    X = data(rng, 3)
+    ours = sogm.GMMHMM(4, n_mix=2, covariance_type="full", init_params="", n_iter=1, tol=-np.inf)
+    theirs = hmm.GMMHMM(
+        4, n_mix=2, covariance_type="full", init_params="", implementation="log", n_iter=1
+    )
+    for k, v in params.items():
+        setattr(ours, k, v.copy())
+        setattr(theirs, k, v.copy())
+    assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
+    np.testing.assert_allclose(
+        ours.predict_proba(X, LENGTHS), theirs.predict_proba(X, LENGTHS), atol=1e-8
+    )
+    lp, path = ours.decode(X, LENGTHS)
+    lp_h, path_h = theirs.decode(X, LENGTHS)
+    np.testing.assert_array_equal(path, path_h)
+    assert lp == pytest.approx(lp_h, rel=1e-9)
+    _, post = theirs.score_samples(X, LENGTHS)
+    ours.fit(X, LENGTHS)
+    theirs.fit(X, LENGTHS)
+    for attr in ("startprob_", "transmat_", "weights_", "means_"):
+        np.testing.assert_allclose(
+            getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
+        )
+    assert ours.covars_.shape == (4, 2, 3, 3)
+    np.testing.assert_allclose(ours.covars_, standard_em_full(params, X, post), rtol=1e-7)
+    # A sample from the fitted model has the model's shapes.
+    x, s = ours.sample(10, random_state=0)
+    assert x.shape == (10, 3) and s.shape == (10,)
+
+
+def test_full_covariance_floor_raises_small_eigenvalues() -> None:
+    rng = np.random.default_rng(5)
+    # Data on a line: the scatter matrix is singular, the floor keeps it positive definite.
+    t = rng.normal(size=400)
+    X = np.column_stack([t, 2 * t, -t])
+    model = sogm.GMMHMM(2, covariance_type="full", min_covar=1e-3, random_state=0, n_iter=5)
+    model.fit(X)
+    eig = np.linalg.eigvalsh(model.covars_.reshape(-1, 3, 3))
+    assert (eig >= 1e-3 * (1 - 1e-9)).all()

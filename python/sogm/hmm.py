@@ -16,7 +16,8 @@ Differences from hmmlearn, on purpose:
   (hmmlearn returns the sum of the maximal posteriors).
 - ``monitor_.converged`` is true only if the improvement fell below ``tol`` (hmmlearn also
   reports convergence when ``n_iter`` is reached).
-- Only ``covariance_type="diag"`` is implemented so far.
+- ``covariance_type`` is ``"diag"`` or ``"full"`` (hmmlearn also has ``"spherical"`` and
+  ``"tied"``). For ``"full"``, ``min_covar`` floors every eigenvalue.
 """
 
 from __future__ import annotations
@@ -140,7 +141,7 @@ class GMMHMM(_Estimator):
         Number of states ``n``.
     n_mix : int, default 1
         Mixture components per state ``M``.
-    covariance_type : {"diag"}, default "diag"
+    covariance_type : {"diag", "full"}, default "diag"
     min_covar : float, default 1e-3
         Floor of every variance after each M-step.
     startprob_prior, transmat_prior, weights_prior : float, default 1.0
@@ -161,7 +162,7 @@ class GMMHMM(_Estimator):
     transmat_ : ndarray, shape (n, n)
     weights_ : ndarray, shape (n, M)
     means_ : ndarray, shape (n, M, F)
-    covars_ : ndarray, shape (n, M, F)
+    covars_ : ndarray, shape (n, M, F) (diagonal) or (n, M, F, F) (full)
     monitor_ : ConvergenceMonitor
     n_features : int
     """
@@ -207,10 +208,9 @@ class GMMHMM(_Estimator):
             )
         if not isinstance(self.n_mix, (int, np.integer)) or self.n_mix < 1:
             raise InvalidArgumentError(f"n_mix: expected an integer >= 1, got {self.n_mix!r}")
-        if self.covariance_type != "diag":
+        if self.covariance_type not in ("diag", "full"):
             raise InvalidArgumentError(
-                f"covariance_type: expected 'diag' (the only one implemented so far), "
-                f"got {self.covariance_type!r}"
+                f"covariance_type: expected 'diag' or 'full', got {self.covariance_type!r}"
             )
         if self.algorithm not in ("viterbi", "map"):
             raise InvalidArgumentError(
@@ -277,8 +277,12 @@ class GMMHMM(_Estimator):
             centres = _core.kmeans(Z, Z[idx], 100, 1e-8)[0]
             self.means_ = centres.reshape(n, m, f)
         if "c" in self.init_params or not hasattr(self, "covars_"):
-            var = Z.var(axis=0) + self.min_covar
-            self.covars_ = np.broadcast_to(var, (n, m, f)).copy()
+            if self.covariance_type == "full":
+                cov = np.atleast_2d(np.cov(Z.T)) + self.min_covar * np.eye(f)
+                self.covars_ = np.broadcast_to(cov, (n, m, f, f)).copy()
+            else:
+                var = Z.var(axis=0) + self.min_covar
+                self.covars_ = np.broadcast_to(var, (n, m, f)).copy()
 
     # -- the estimator API ----------------------------------------------------------------
 
@@ -388,7 +392,8 @@ class GMMHMM(_Estimator):
         n, m, f = self._core_model().means.shape
         start = int(np.count_nonzero(self.startprob_)) - 1
         trans = int(np.sum(np.maximum(np.count_nonzero(self.transmat_, axis=1) - 1, 0)))
-        return int(start + trans + n * (m - 1) + 2 * n * m * f)
+        cov = f * (f + 1) // 2 if self.covariance_type == "full" else f
+        return int(start + trans + n * (m - 1) + n * m * (f + cov))
 
     def aic(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
         """Akaike information criterion, ``-2 ln L + 2 k``."""
@@ -444,13 +449,14 @@ class GaussianHMM(GMMHMM):
 
     @property
     def covars_(self) -> npt.NDArray[np.float64]:
-        """Diagonal variances ``(n, F)``."""
-        return self._covars[:, 0, :]
+        """Variances ``(n, F)`` (diagonal) or covariances ``(n, F, F)`` (full)."""
+        return self._covars[:, 0]
 
     @covars_.setter
     def covars_(self, value: npt.ArrayLike) -> None:
         v = np.asarray(value, dtype=np.float64)
-        self._covars = v[:, None, :] if v.ndim == 2 else v
+        per_state = 3 if self.covariance_type == "full" else 2
+        self._covars = v[:, None] if v.ndim == per_state else v
 
     @property
     def means_(self) -> npt.NDArray[np.float64]:

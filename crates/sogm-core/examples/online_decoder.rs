@@ -5,7 +5,7 @@
 //! `cargo run -p sogm-core --example online_decoder -- model.json`; without an argument it
 //! writes a small hand-made model to a temporary file first and loads that.
 
-use sogm_core::hmm::{ClassModel, DiagGmm, HmmError, InputTransform, OnlineDecoder};
+use sogm_core::hmm::{ClassModel, Gmm, HmmError, InputTransform, OnlineDecoder};
 
 fn hand_made_model(path: &std::path::Path) -> Result<(), HmmError> {
     // ground / table / object, 5 Bakis states each, layers (anomaly, corner, obstacle),
@@ -14,7 +14,7 @@ fn hand_made_model(path: &std::path::Path) -> Result<(), HmmError> {
     let class_means = [[-1.0, 1.0, 1.5], [-1.5, -1.5, -1.5], [1.5, 0.5, 2.0]];
     let j = 5;
     let means: Vec<f64> = (0..3 * j).flat_map(|s| class_means[s / j]).collect();
-    let e = DiagGmm::new(3 * j, 1, 3, vec![1.0; 3 * j], means, vec![0.5; 3 * j * 3])?;
+    let e = Gmm::diag(3 * j, 1, 3, vec![1.0; 3 * j], means, vec![0.5; 3 * j * 3])?;
     let model = ClassModel::bakis(
         classes.iter().map(|c| c.to_string()).collect(),
         j,

@@ -2,7 +2,7 @@
 //! random models with structural zeros.
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sogm_core::hmm::{DiagGmm, Hmm, HmmError, Transitions};
+use sogm_core::hmm::{Gmm, Hmm, HmmError, Transitions};
 
 fn random_distribution(rng: &mut ChaCha8Rng, k: usize) -> Vec<f64> {
     let v: Vec<f64> = (0..k).map(|_| rng.random_range(0.05..1.0)).collect();
@@ -24,7 +24,7 @@ fn random_model(rng: &mut ChaCha8Rng, n: usize, m: usize, f: usize) -> Hmm {
         .map(|_| rng.random_range(-2.0..2.0))
         .collect();
     let vars: Vec<f64> = (0..n * m * f).map(|_| rng.random_range(0.2..1.5)).collect();
-    let e = DiagGmm::new(n, m, f, weights, means, vars).expect("emissions");
+    let e = Gmm::diag(n, m, f, weights, means, vars).expect("emissions");
     let mut start = random_distribution(rng, n);
     start[n - 1] = 0.0; // a structural zero in the start too
     let s: f64 = start.iter().sum();
@@ -95,7 +95,7 @@ fn a_million_steps_score_finite_on_a_bakis_model() {
     let t = Transitions::bakis(3, 4, 2, 0.2).expect("topology");
     let n = t.n_states();
     let means: Vec<f64> = (0..n).map(|s| (s / 4) as f64 - 1.0).collect();
-    let e = DiagGmm::new(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("emissions");
+    let e = Gmm::diag(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("emissions");
     let mut start = vec![0.0; n];
     for c in 0..3 {
         start[c * 4] = 1.0 / 3.0;
@@ -122,10 +122,10 @@ fn bad_models_and_sequences_are_refused() {
     ));
     assert!(Transitions::from_edges(2, &[(0, 2, 1.0), (1, 1, 1.0)]).is_err());
     assert!(Transitions::from_edges(1, &[(0, 0, 0.5), (0, 0, 0.5)]).is_err());
-    assert!(DiagGmm::new(1, 1, 1, vec![1.0], vec![0.0], vec![0.0]).is_err());
-    assert!(DiagGmm::new(1, 2, 1, vec![0.5, 0.6], vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
+    assert!(Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![0.0]).is_err());
+    assert!(Gmm::diag(1, 2, 1, vec![0.5, 0.6], vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
     let t = Transitions::from_edges(1, &[(0, 0, 1.0)]).expect("transitions");
-    let e = DiagGmm::new(1, 1, 1, vec![1.0], vec![0.0], vec![1.0]).expect("emissions");
+    let e = Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0]).expect("emissions");
     assert!(Hmm::new(vec![0.5], t.clone(), e.clone()).is_err());
     let hmm = Hmm::new(vec![1.0], t, e).expect("model");
     assert!(matches!(hmm.score(&[]), Err(HmmError::EmptySequence)));

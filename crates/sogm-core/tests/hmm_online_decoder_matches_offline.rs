@@ -1,5 +1,5 @@
 //! The streaming decoder against offline forward–backward, and model files round trips.
-use sogm_core::hmm::{ClassModel, Decoding, DiagGmm, InputTransform, OnlineDecoder};
+use sogm_core::hmm::{ClassModel, Decoding, Gmm, InputTransform, OnlineDecoder};
 
 fn model() -> ClassModel {
     // Three classes of three states, two features, two components; probabilities in.
@@ -12,7 +12,7 @@ fn model() -> ClassModel {
             means.extend([c[0] + 0.1 * k as f64, c[1] - 0.05 * (s % 3) as f64]);
         }
     }
-    let e = DiagGmm::new(n, 2, 2, vec![0.5; n * 2], means, vec![0.4; n * 4]).expect("gmm");
+    let e = Gmm::diag(n, 2, 2, vec![0.5; n * 2], means, vec![0.4; n * 4]).expect("gmm");
     ClassModel::bakis(
         vec!["ground".into(), "table".into(), "object".into()],
         3,

@@ -2,7 +2,7 @@
 //! zeros, tying, and states without responsibility.
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sogm_core::hmm::{DiagGmm, Hmm, ParamSet, TrainOptions, Transitions};
+use sogm_core::hmm::{Gmm, Hmm, ParamSet, TrainOptions, Transitions};
 
 fn dist(rng: &mut ChaCha8Rng, k: usize) -> Vec<f64> {
     let v: Vec<f64> = (0..k).map(|_| rng.random_range(0.1..1.0)).collect();
@@ -26,7 +26,7 @@ fn model(rng: &mut ChaCha8Rng, n: usize, m: usize, f: usize) -> Hmm {
     Hmm::new(
         dist(rng, n),
         t,
-        DiagGmm::new(n, m, f, w, mu, var).expect("gmm"),
+        Gmm::diag(n, m, f, w, mu, var).expect("gmm"),
     )
     .expect("hmm")
 }
@@ -105,7 +105,7 @@ fn em_never_decreases_the_likelihood_and_keeps_structural_zeros() {
         }
         assert!(
             hmm.emissions()
-                .vars()
+                .covars()
                 .iter()
                 .all(|v| *v >= 1e-3 && v.is_finite())
         );
@@ -117,7 +117,7 @@ fn tied_states_share_one_mixture_and_untrained_groups_stay() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let t = Transitions::bakis(2, 3, 2, 0.2).expect("bakis");
     let means = vec![-1.2, -1.0, -0.8, 0.8, 1.0, 1.2];
-    let e = DiagGmm::new(6, 1, 1, vec![1.0; 6], means, vec![0.1; 6]).expect("gmm");
+    let e = Gmm::diag(6, 1, 1, vec![1.0; 6], means, vec![0.1; 6]).expect("gmm");
     let mut start = vec![0.0; 6];
     start[0] = 0.5;
     start[3] = 0.5;
@@ -146,12 +146,12 @@ fn tied_states_share_one_mixture_and_untrained_groups_stay() {
 fn a_state_without_responsibility_keeps_its_parameters() {
     // State 1 is unreachable: start 0 and no edge into it.
     let t = Transitions::from_edges(2, &[(0, 0, 1.0), (1, 0, 0.5), (1, 1, 0.5)]).expect("t");
-    let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![0.0, 5.0], vec![1.0, 2.0]).expect("gmm");
+    let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![0.0, 5.0], vec![1.0, 2.0]).expect("gmm");
     let mut hmm = Hmm::new(vec![1.0, 0.0], t, e).expect("hmm");
     let x = [0.1, -0.2, 0.3, 0.0];
     hmm.fit(&[&x], &TrainOptions::default()).expect("fit");
     assert_eq!(hmm.emissions().means()[1], 5.0);
-    assert_eq!(hmm.emissions().vars()[1], 2.0);
+    assert_eq!(hmm.emissions().covars()[1], 2.0);
     assert_eq!(hmm.transitions().prob(1, 0), 0.5);
     assert!(hmm.emissions().means().iter().all(|m| m.is_finite()));
 }

@@ -5,9 +5,7 @@ use crate::convert;
 use crate::errors::{IntoPy, invalid_argument};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use sogm_core::hmm::{
-    ClassModel, Decoding, DiagGmm, Hmm, InputTransform, OnlineDecoder, Transitions,
-};
+use sogm_core::hmm::{ClassModel, Decoding, InputTransform, OnlineDecoder};
 use std::path::PathBuf;
 
 pub(crate) fn transform_arg(kind: &str, eps: f64) -> PyResult<InputTransform> {
@@ -68,17 +66,6 @@ pub struct PyClassModel {
     inner: ClassModel,
 }
 
-fn f64s(obj: &Bound<'_, PyAny>, name: &str, ndim: usize) -> PyResult<(Vec<f64>, Vec<usize>)> {
-    let (v, shape) = convert::floats(obj, name)?;
-    if shape.len() != ndim {
-        return Err(invalid_argument(format!(
-            "{name}: expected a {ndim}-D array, got shape {shape:?}"
-        )));
-    }
-    convert::finite(&v, name)?;
-    Ok((v, shape))
-}
-
 impl PyClassModel {
     fn sequences(
         &self,
@@ -127,28 +114,7 @@ impl PyClassModel {
         transform: &str,
         eps: f64,
     ) -> PyResult<Self> {
-        let (start, _) = f64s(startprob, "startprob", 1)?;
-        let (trans, tshape) = f64s(transmat, "transmat", 2)?;
-        let (w, wshape) = f64s(weights, "weights", 2)?;
-        let (mu, mshape) = f64s(means, "means", 3)?;
-        let (var, cshape) = f64s(covars, "covars", 3)?;
-        let n = start.len();
-        let (m, f) = (mshape[1], mshape[2]);
-        if tshape != [n, n] || wshape != [n, m] || mshape[0] != n || cshape != mshape {
-            return Err(invalid_argument(format!(
-                "startprob/transmat/weights/means/covars: expected shapes ({n},), ({n}, {n}), ({n}, {m}), ({n}, {m}, {f}), ({n}, {m}, {f}); got {tshape:?}, {wshape:?}, {mshape:?}, {cshape:?}"
-            )));
-        }
-        let edges: Vec<(usize, usize, f64)> = (0..n * n)
-            .filter(|&k| trans[k] != 0.0)
-            .map(|k| (k / n, k % n, trans[k]))
-            .collect();
-        let hmm = Hmm::new(
-            start,
-            Transitions::from_edges(n, &edges).py()?,
-            DiagGmm::new(n, m, f, w, mu, var).py()?,
-        )
-        .py()?;
+        let hmm = crate::hmm::build_hmm(startprob, transmat, weights, means, covars)?;
         let inner =
             ClassModel::new(hmm, classes, state_class, transform_arg(transform, eps)?).py()?;
         Ok(Self { inner })
@@ -215,11 +181,10 @@ impl PyClassModel {
         ])
     }
 
-    /// Diagonal variances ``(n, M, F)``.
+    /// Covariances ``(n, M, F)`` (diagonal) or ``(n, M, F, F)`` (full).
     #[getter]
-    fn covars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let e = self.inner.hmm().emissions();
-        PyArray1::from_vec(py, e.vars().to_vec()).reshape([e.n_states(), e.n_mix(), e.n_features()])
+    fn covars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::hmm::covars_array(py, self.inner.hmm().emissions())
     }
 
     /// Summed log-likelihood and class posteriors ``(n_samples, C)``.

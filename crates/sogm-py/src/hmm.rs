@@ -6,7 +6,9 @@ use crate::convert;
 use crate::errors::{IntoPy, invalid_argument};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use sogm_core::hmm::{DiagGmm, Hmm, InputTransform, ParamSet, TrainOptions, Transitions};
+use sogm_core::hmm::{
+    CovarianceType, Gmm, Hmm, InputTransform, ParamSet, TrainOptions, Transitions,
+};
 
 /// Observations `(n, F)` and states `(n,)`.
 type Sample<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>);
@@ -34,7 +36,66 @@ pub struct PyHmm {
     transform: InputTransform,
 }
 
-fn shaped(obj: &Bound<'_, PyAny>, name: &str, ndim: usize) -> PyResult<(Vec<f64>, Vec<usize>)> {
+/// Builds the core HMM from hmmlearn-shaped arrays: `covars` `(n, M, F)` are diagonal
+/// variances, `(n, M, F, F)` full covariance matrices; the non-zero entries of the dense
+/// `transmat` are the edges.
+pub(crate) fn build_hmm(
+    startprob: &Bound<'_, PyAny>,
+    transmat: &Bound<'_, PyAny>,
+    weights: &Bound<'_, PyAny>,
+    means: &Bound<'_, PyAny>,
+    covars: &Bound<'_, PyAny>,
+) -> PyResult<Hmm> {
+    let (start, _) = shaped(startprob, "startprob", 1)?;
+    let (trans, tshape) = shaped(transmat, "transmat", 2)?;
+    let (w, wshape) = shaped(weights, "weights", 2)?;
+    let (mu, mshape) = shaped(means, "means", 3)?;
+    let (var, cshape) = convert::floats(covars, "covars")?;
+    convert::finite(&var, "covars")?;
+    let n = start.len();
+    let (m, f) = (mshape[1], mshape[2]);
+    let kind = match cshape.len() {
+        3 => CovarianceType::Diag,
+        4 => CovarianceType::Full,
+        _ => {
+            return Err(invalid_argument(format!(
+                "covars: expected shape ({n}, {m}, {f}) (diagonal) or ({n}, {m}, {f}, {f}) (full), got {cshape:?}"
+            )));
+        }
+    };
+    let want_c: Vec<usize> = match kind {
+        CovarianceType::Diag => vec![n, m, f],
+        CovarianceType::Full => vec![n, m, f, f],
+    };
+    if tshape != [n, n] || wshape != [n, m] || mshape[0] != n || cshape != want_c {
+        return Err(invalid_argument(format!(
+            "startprob/transmat/weights/means/covars: expected shapes ({n},), ({n}, {n}), ({n}, {m}), ({n}, {m}, {f}), {want_c:?}; got {tshape:?}, {wshape:?}, {mshape:?}, {cshape:?}"
+        )));
+    }
+    let edges: Vec<(usize, usize, f64)> = (0..n * n)
+        .filter(|&k| trans[k] != 0.0)
+        .map(|k| (k / n, k % n, trans[k]))
+        .collect();
+    let transitions = Transitions::from_edges(n, &edges).py()?;
+    let emissions = Gmm::new(kind, n, m, f, w, mu, var).py()?;
+    Hmm::new(start, transitions, emissions).py()
+}
+
+/// The covariances of `g` in hmmlearn's shape.
+pub(crate) fn covars_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, PyAny>> {
+    let (n, m, f) = (g.n_states(), g.n_mix(), g.n_features());
+    let v = PyArray1::from_vec(py, g.covars().to_vec());
+    Ok(match g.covariance_type() {
+        CovarianceType::Diag => v.reshape([n, m, f])?.into_any(),
+        CovarianceType::Full => v.reshape([n, m, f, f])?.into_any(),
+    })
+}
+
+pub(crate) fn shaped(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    ndim: usize,
+) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let (v, shape) = convert::floats(obj, name)?;
     if shape.len() != ndim {
         return Err(invalid_argument(format!(
@@ -124,30 +185,7 @@ impl PyHmm {
         transform: &str,
         eps: f64,
     ) -> PyResult<Self> {
-        let (start, _) = shaped(startprob, "startprob", 1)?;
-        let (trans, tshape) = shaped(transmat, "transmat", 2)?;
-        let (w, wshape) = shaped(weights, "weights", 2)?;
-        let (mu, mshape) = shaped(means, "means", 3)?;
-        let (var, cshape) = shaped(covars, "covars", 3)?;
-        let n = start.len();
-        if tshape != [n, n] {
-            return Err(invalid_argument(format!(
-                "transmat: expected shape ({n}, {n}), got {tshape:?}"
-            )));
-        }
-        let (m, f) = (mshape[1], mshape[2]);
-        if wshape != [n, m] || mshape[0] != n || cshape != mshape {
-            return Err(invalid_argument(format!(
-                "weights/means/covars: expected shapes ({n}, {m}), ({n}, {m}, {f}), ({n}, {m}, {f}); got {wshape:?}, {mshape:?}, {cshape:?}"
-            )));
-        }
-        let edges: Vec<(usize, usize, f64)> = (0..n * n)
-            .filter(|&k| trans[k] != 0.0)
-            .map(|k| (k / n, k % n, trans[k]))
-            .collect();
-        let transitions = Transitions::from_edges(n, &edges).py()?;
-        let emissions = DiagGmm::new(n, m, f, w, mu, var).py()?;
-        let hmm = Hmm::new(start, transitions, emissions).py()?;
+        let hmm = build_hmm(startprob, transmat, weights, means, covars)?;
         let transform = crate::class_model::transform_arg(transform, eps)?;
         Ok(Self { hmm, transform })
     }
@@ -189,11 +227,10 @@ impl PyHmm {
         ])
     }
 
-    /// Diagonal variances, ``(n, n_mix, n_features)``.
+    /// Covariances, ``(n, n_mix, n_features)`` (diagonal) or ``(n, n_mix, F, F)`` (full).
     #[getter]
-    fn covars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let e = self.hmm.emissions();
-        PyArray1::from_vec(py, e.vars().to_vec()).reshape([e.n_states(), e.n_mix(), e.n_features()])
+    fn covars<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        covars_array(py, self.hmm.emissions())
     }
 
     /// Summed log-likelihood of the sequences in ``X``.

@@ -8,12 +8,12 @@
 //!   "state_class": [0, 0, ...],            // class of every state
 //!   "transform": {"kind": "logit", "eps": 1e-6},   // or {"kind": "identity"}
 //!   "n_states": 30, "n_mix": 1, "n_features": 3,
-//!   "covariance_type": "diag",
+//!   "covariance_type": "diag",             // or "full"
 //!   "startprob": [...],                    // (n,)
 //!   "transitions": [[from, to, p], ...],   // the stored edges; all others are zero
 //!   "weights": [...],                      // (n, M) row-major
 //!   "means": [...],                        // (n, M, F) row-major
-//!   "covars": [...],                       // (n, M, F) row-major, diagonal variances
+//!   "covars": [...],                       // (n, M, F) variances or (n, M, F, F) matrices
 //!   "metadata": {...}                      // optional free-form provenance
 //! }
 //! ```
@@ -22,7 +22,7 @@
 //! everything [`ClassModel::new`](super::ClassModel::new) refuses (rows that do not sum
 //! to one, wrong sizes, ...), so a file either loads into a valid model or not at all.
 
-use super::{ClassModel, DiagGmm, Hmm, HmmError, InputTransform, Transitions};
+use super::{ClassModel, CovarianceType, Gmm, Hmm, HmmError, InputTransform, Transitions};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -90,7 +90,7 @@ impl ClassModel {
             n_states: hmm.n_states(),
             n_mix: e.n_mix(),
             n_features: e.n_features(),
-            covariance_type: "diag".into(),
+            covariance_type: e.covariance_type().as_str().into(),
             startprob: hmm.start().to_vec(),
             transitions: hmm
                 .transitions()
@@ -100,7 +100,7 @@ impl ClassModel {
                 .collect(),
             weights: e.weights().to_vec(),
             means: e.means().to_vec(),
-            covars: e.vars().to_vec(),
+            covars: e.covars().to_vec(),
             metadata,
         };
         serde_json::to_string_pretty(&file).unwrap_or_default()
@@ -110,8 +110,8 @@ impl ClassModel {
     ///
     /// # Example
     /// ```
-    /// use sogm_core::hmm::{ClassModel, DiagGmm, InputTransform};
-    /// let e = DiagGmm::new(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.1; 2])?;
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.1; 2])?;
     /// let m = ClassModel::bakis(vec!["a".into(), "b".into()], 1, 1, 0.1, e, InputTransform::logit())?;
     /// let text = m.to_json(None);
     /// assert_eq!(ClassModel::from_json(&text)?.0, m);
@@ -132,11 +132,11 @@ impl ClassModel {
         }
         let f: ModelFile =
             serde_json::from_str(text).map_err(|e| bad(format!("invalid content: {e}")))?;
-        if f.covariance_type != "diag" {
-            return Err(bad(format!("covariance_type {:?}", f.covariance_type)));
-        }
+        let kind = CovarianceType::parse(&f.covariance_type)
+            .map_err(|_| bad(format!("covariance_type {:?}", f.covariance_type)))?;
         let transitions = Transitions::from_edges(f.n_states, &f.transitions)?;
-        let emissions = DiagGmm::new(
+        let emissions = Gmm::new(
+            kind,
             f.n_states,
             f.n_mix,
             f.n_features,

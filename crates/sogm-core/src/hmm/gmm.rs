@@ -1,64 +1,178 @@
-//! Gaussian-mixture emissions with diagonal covariances.
+//! Gaussian-mixture emissions with diagonal or full covariances.
+//!
+//! Every state has a mixture of `M` components over `F` features. Arrays are row-major:
+//! `weights[s, m]`, `means[s, m, f]`, and `covars[s, m, f]` (diagonal variances) or
+//! `covars[s, m, f, f]` (full, symmetric positive definite).
+//!
+//! Diagonal components evaluate all `K = n M` log-densities at once from the expanded
+//! quadratic form, feature-major so that the loop over components vectorises. Full
+//! components use the Cholesky factor `L` of the covariance: `ln N(x) = -0.5 (F ln 2 pi +
+//! 2 sum ln L_ii + |L^-1 (x - mu)|^2)`.
 
 use super::HmmError;
 
 /// `ln(2 pi)`.
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
-/// One Gaussian mixture of `M` components over `F` features per state, diagonal
-/// covariances. Arrays are row-major: `weights[s, m]`, `means[s, m, f]`, `vars[s, m, f]`.
+/// The covariance structure of the components.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CovarianceType {
+    /// One variance per feature.
+    Diag,
+    /// A full symmetric positive definite matrix.
+    Full,
+}
+
+impl CovarianceType {
+    /// hmmlearn's spelling (`"diag"`, `"full"`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CovarianceType::Diag => "diag",
+            CovarianceType::Full => "full",
+        }
+    }
+
+    /// Parses hmmlearn's spelling.
+    pub fn parse(text: &str) -> Result<Self, HmmError> {
+        match text {
+            "diag" => Ok(CovarianceType::Diag),
+            "full" => Ok(CovarianceType::Full),
+            other => Err(HmmError::InvalidArgument {
+                argument: "covariance_type",
+                expected: "\"diag\" or \"full\"".into(),
+                got: format!("{other:?}"),
+            }),
+        }
+    }
+
+    /// Values per component's covariance: `F` or `F * F`.
+    pub fn len(&self, f: usize) -> usize {
+        match self {
+            CovarianceType::Diag => f,
+            CovarianceType::Full => f * f,
+        }
+    }
+}
+
+/// Gaussian mixtures, one per state.
 ///
 /// # Example
 /// ```
-/// use sogm_core::hmm::DiagGmm;
-/// let g = DiagGmm::new(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?;
+/// use sogm_core::hmm::Gmm;
+/// let g = Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?;
 /// let mut ll = vec![0.0];
 /// g.log_likelihoods(&[0.0], &mut ll);
 /// assert!((ll[0] + 0.5 * (2.0 * std::f64::consts::PI).ln()).abs() < 1e-12);
+/// let full = Gmm::full(1, 1, 2, vec![1.0], vec![0.0, 0.0], vec![1.0, 0.0, 0.0, 1.0])?;
+/// let mut ll2 = vec![0.0];
+/// full.log_likelihoods(&[0.0, 0.0], &mut ll2);
+/// assert!((ll2[0] + (2.0 * std::f64::consts::PI).ln()).abs() < 1e-12);
 /// # Ok::<(), sogm_core::hmm::HmmError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
-pub struct DiagGmm {
+pub struct Gmm {
+    kind: CovarianceType,
     n_states: usize,
     n_mix: usize,
     n_features: usize,
     weights: Vec<f64>,
     means: Vec<f64>,
-    vars: Vec<f64>,
-    /// Per component: `ln w - 0.5 (F ln 2 pi + sum ln var)`.
+    covars: Vec<f64>,
+    /// Per component: `ln w - 0.5 (F ln 2 pi + ln det)` (diagonal: folded into `konst`).
     log_norm: Vec<f64>,
-    inv_vars: Vec<f64>,
-    /// The quadratic form expanded for all `K = n M` components at once, feature-major
-    /// so that the inner loop runs over components: `ln(w N(x)) = konst[k] +
-    /// sum_d (quad[d][k] x_d^2 + lin[d][k] x_d)`.
+    /// Diagonal: the quadratic form expanded for all components, feature-major:
+    /// `ln(w N(x)) = konst[k] + sum_d (quad[d][k] x_d^2 + lin[d][k] x_d)`.
     konst: Vec<f64>,
     quad: Vec<f64>,
     lin: Vec<f64>,
+    /// Full: lower Cholesky factors of the covariances, `(K, F, F)` row-major.
+    chol: Vec<f64>,
 }
 
-/// `ln w - 0.5 (F ln 2 pi + sum ln var)` of every component.
-fn log_norm_vec(weights: &[f64], vars: &[f64], f: usize) -> Vec<f64> {
-    (0..weights.len())
-        .map(|c| {
-            let v = &vars[c * f..(c + 1) * f];
-            weights[c].ln() - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>())
-        })
-        .collect()
+/// Lower Cholesky factor of a symmetric `f x f` matrix, or `None` if it is not positive
+/// definite.
+pub(crate) fn cholesky(a: &[f64], f: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; f * f];
+    for i in 0..f {
+        for j in 0..=i {
+            let mut s = a[i * f + j];
+            for k in 0..j {
+                s -= l[i * f + k] * l[j * f + k];
+            }
+            if i == j {
+                if !(s > 0.0 && s.is_finite()) {
+                    return None;
+                }
+                l[i * f + i] = s.sqrt();
+            } else {
+                l[i * f + j] = s / l[j * f + j];
+            }
+        }
+    }
+    Some(l)
 }
 
-impl DiagGmm {
-    /// Checks and builds the mixtures.
+impl Gmm {
+    /// Mixtures with diagonal covariances (`vars`: `(n, M, F)`).
     ///
     /// # Errors
-    /// Sizes that do not match, weights that are not distributions, non-finite means,
-    /// non-positive variances.
-    pub fn new(
+    /// See [`Gmm::new`].
+    pub fn diag(
         n_states: usize,
         n_mix: usize,
         n_features: usize,
         weights: Vec<f64>,
         means: Vec<f64>,
         vars: Vec<f64>,
+    ) -> Result<Self, HmmError> {
+        Self::new(
+            CovarianceType::Diag,
+            n_states,
+            n_mix,
+            n_features,
+            weights,
+            means,
+            vars,
+        )
+    }
+
+    /// Mixtures with full covariances (`covars`: `(n, M, F, F)`).
+    ///
+    /// # Errors
+    /// See [`Gmm::new`].
+    pub fn full(
+        n_states: usize,
+        n_mix: usize,
+        n_features: usize,
+        weights: Vec<f64>,
+        means: Vec<f64>,
+        covars: Vec<f64>,
+    ) -> Result<Self, HmmError> {
+        Self::new(
+            CovarianceType::Full,
+            n_states,
+            n_mix,
+            n_features,
+            weights,
+            means,
+            covars,
+        )
+    }
+
+    /// Checks and builds the mixtures.
+    ///
+    /// # Errors
+    /// Sizes that do not match, weights that are not distributions, non-finite means,
+    /// variances that are not positive, full covariances that are not symmetric positive
+    /// definite.
+    pub fn new(
+        kind: CovarianceType,
+        n_states: usize,
+        n_mix: usize,
+        n_features: usize,
+        weights: Vec<f64>,
+        means: Vec<f64>,
+        covars: Vec<f64>,
     ) -> Result<Self, HmmError> {
         if n_states == 0 || n_mix == 0 || n_features == 0 {
             return Err(HmmError::InvalidArgument {
@@ -67,11 +181,13 @@ impl DiagGmm {
                 got: format!("{n_states} states, {n_mix} components, {n_features} features"),
             });
         }
-        let (sm, smf) = (n_states * n_mix, n_states * n_mix * n_features);
+        let f = n_features;
+        let k = n_states * n_mix;
+        let cl = kind.len(f);
         for (argument, len, expected) in [
-            ("weights", weights.len(), sm),
-            ("means", means.len(), smf),
-            ("covars", vars.len(), smf),
+            ("weights", weights.len(), k),
+            ("means", means.len(), k * f),
+            ("covars", covars.len(), k * cl),
         ] {
             if len != expected {
                 return Err(HmmError::LengthMismatch {
@@ -100,45 +216,80 @@ impl DiagGmm {
                 index: i,
             });
         }
-        if let Some(i) = vars.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(HmmError::InvalidArgument {
+        if let Some(i) = covars.iter().position(|v| !v.is_finite()) {
+            return Err(HmmError::NonFinite {
                 argument: "covars",
-                expected: "finite variances > 0".into(),
-                got: format!("{} at flat index {i}", vars[i]),
+                index: i,
             });
         }
-        let log_norm = (0..sm)
-            .map(|c| {
-                let v = &vars[c * n_features..(c + 1) * n_features];
-                weights[c].ln()
-                    - 0.5 * (n_features as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>())
-            })
-            .collect();
-        let inv_vars: Vec<f64> = vars.iter().map(|v| 1.0 / v).collect();
-        let mut konst: Vec<f64> = log_norm_vec(&weights, &vars, n_features);
-        let mut quad = vec![0.0; sm * n_features];
-        let mut lin = vec![0.0; sm * n_features];
-        for c in 0..sm {
-            for d in 0..n_features {
-                let (iv, mu) = (inv_vars[c * n_features + d], means[c * n_features + d]);
-                quad[d * sm + c] = -0.5 * iv;
-                lin[d * sm + c] = iv * mu;
-                konst[c] -= 0.5 * iv * mu * mu;
-            }
-        }
-        Ok(Self {
+        let mut g = Self {
+            kind,
             n_states,
             n_mix,
             n_features,
             weights,
             means,
-            vars,
-            log_norm,
-            inv_vars,
-            konst,
-            quad,
-            lin,
-        })
+            covars,
+            log_norm: vec![0.0; k],
+            konst: Vec::new(),
+            quad: Vec::new(),
+            lin: Vec::new(),
+            chol: Vec::new(),
+        };
+        match kind {
+            CovarianceType::Diag => {
+                if let Some(i) = g.covars.iter().position(|v| *v <= 0.0) {
+                    return Err(HmmError::InvalidArgument {
+                        argument: "covars",
+                        expected: "finite variances > 0".into(),
+                        got: format!("{} at flat index {i}", g.covars[i]),
+                    });
+                }
+                g.konst = vec![0.0; k];
+                g.quad = vec![0.0; k * f];
+                g.lin = vec![0.0; k * f];
+                for c in 0..k {
+                    let v = &g.covars[c * f..(c + 1) * f];
+                    g.log_norm[c] = g.weights[c].ln()
+                        - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>());
+                    g.konst[c] = g.log_norm[c];
+                    for (d, vd) in v.iter().enumerate() {
+                        let (iv, mu) = (1.0 / vd, g.means[c * f + d]);
+                        g.quad[d * k + c] = -0.5 * iv;
+                        g.lin[d * k + c] = iv * mu;
+                        g.konst[c] -= 0.5 * iv * mu * mu;
+                    }
+                }
+            }
+            CovarianceType::Full => {
+                g.chol = Vec::with_capacity(k * f * f);
+                for c in 0..k {
+                    let a = &g.covars[c * f * f..(c + 1) * f * f];
+                    let symmetric = (0..f).all(|i| {
+                        (0..i).all(|j| {
+                            (a[i * f + j] - a[j * f + i]).abs()
+                                <= 1e-10 * (a[i * f + i].abs() + a[j * f + j].abs())
+                        })
+                    });
+                    let l = cholesky(a, f).filter(|_| symmetric).ok_or_else(|| {
+                        HmmError::InvalidArgument {
+                            argument: "covars",
+                            expected: "symmetric positive definite matrices".into(),
+                            got: format!("component {c} (state {}, mix {})", c / n_mix, c % n_mix),
+                        }
+                    })?;
+                    let log_det: f64 = 2.0 * (0..f).map(|i| l[i * f + i].ln()).sum::<f64>();
+                    g.log_norm[c] = g.weights[c].ln() - 0.5 * (f as f64 * LN_2PI + log_det);
+                    g.chol.extend(l);
+                }
+            }
+        }
+        Ok(g)
+    }
+
+    /// The covariance structure.
+    pub fn covariance_type(&self) -> CovarianceType {
+        self.kind
     }
 
     /// Number of states.
@@ -156,59 +307,110 @@ impl DiagGmm {
         self.n_features
     }
 
-    /// Mixture weights `(n_states, n_mix)`.
+    /// Mixture weights `(n, M)`.
     pub fn weights(&self) -> &[f64] {
         &self.weights
     }
 
-    /// Means `(n_states, n_mix, n_features)`.
+    /// Means `(n, M, F)`.
     pub fn means(&self) -> &[f64] {
         &self.means
     }
 
-    /// Variances `(n_states, n_mix, n_features)`.
-    pub fn vars(&self) -> &[f64] {
-        &self.vars
+    /// Covariances: `(n, M, F)` variances or `(n, M, F, F)` matrices.
+    pub fn covars(&self) -> &[f64] {
+        &self.covars
     }
 
-    /// Log of `weight * N(x | mean, var)` of each component of state `s`, into `out`
-    /// (length `n_mix`).
-    pub fn component_log_likelihoods(&self, x: &[f64], s: usize, out: &mut [f64]) {
-        let (m, f) = (self.n_mix, self.n_features);
-        for (k, c) in out.iter_mut().enumerate().take(m) {
-            let idx = s * m + k;
-            let mu = &self.means[idx * f..(idx + 1) * f];
-            let iv = &self.inv_vars[idx * f..(idx + 1) * f];
-            let mut q = 0.0;
-            for ((xi, mi), vi) in x.iter().zip(mu).zip(iv) {
-                let d = xi - mi;
-                q += d * d * vi;
+    /// Lower Cholesky factor `(F, F)` of component `c`'s covariance (full only; for a
+    /// diagonal component, the square roots of its variances on the diagonal).
+    pub fn cholesky_factor(&self, c: usize) -> Vec<f64> {
+        let f = self.n_features;
+        match self.kind {
+            CovarianceType::Full => self.chol[c * f * f..(c + 1) * f * f].to_vec(),
+            CovarianceType::Diag => {
+                let mut l = vec![0.0; f * f];
+                for d in 0..f {
+                    l[d * f + d] = self.covars[c * f + d].sqrt();
+                }
+                l
             }
-            *c = self.log_norm[idx] - 0.5 * q;
         }
     }
 
-    /// `ln(w_k N(x | mu_k, var_k))` of all `n M` components at once into `out`
-    /// (length `n M`, state-major): the quadratic form expanded so that the loop over
-    /// components vectorises.
+    /// `ln(w_k N(x | mu_k, Sigma_k))` of component `c`.
+    #[inline]
+    fn component(&self, x: &[f64], c: usize) -> f64 {
+        let f = self.n_features;
+        let mu = &self.means[c * f..(c + 1) * f];
+        match self.kind {
+            CovarianceType::Diag => {
+                let v = &self.covars[c * f..(c + 1) * f];
+                let q: f64 = x
+                    .iter()
+                    .zip(mu)
+                    .zip(v)
+                    .map(|((xi, mi), vi)| (xi - mi) * (xi - mi) / vi)
+                    .sum();
+                self.log_norm[c] - 0.5 * q
+            }
+            CovarianceType::Full => {
+                let l = &self.chol[c * f * f..(c + 1) * f * f];
+                // Forward substitution L y = x - mu; q = |y|^2.
+                let mut y = [0.0f64; 16];
+                let mut heap;
+                let y: &mut [f64] = if f <= 16 {
+                    &mut y[..f]
+                } else {
+                    heap = vec![0.0; f];
+                    &mut heap
+                };
+                let mut q = 0.0;
+                for i in 0..f {
+                    let mut s = x[i] - mu[i];
+                    for j in 0..i {
+                        s -= l[i * f + j] * y[j];
+                    }
+                    y[i] = s / l[i * f + i];
+                    q += y[i] * y[i];
+                }
+                self.log_norm[c] - 0.5 * q
+            }
+        }
+    }
+
+    /// `ln(w_k N(x))` of each component of state `s`, into `out` (length `M`).
+    pub fn component_log_likelihoods(&self, x: &[f64], s: usize, out: &mut [f64]) {
+        for (k, o) in out.iter_mut().enumerate().take(self.n_mix) {
+            *o = self.component(x, s * self.n_mix + k);
+        }
+    }
+
+    /// `ln(w_k N(x))` of all `n M` components at once into `out` (state-major).
     #[inline]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
-        let k = self.konst.len();
-        out[..k].copy_from_slice(&self.konst);
-        for (d, &xd) in x.iter().enumerate().take(self.n_features) {
-            let (x2, quad, lin) = (
-                xd * xd,
-                &self.quad[d * k..(d + 1) * k],
-                &self.lin[d * k..(d + 1) * k],
-            );
-            for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
-                *o += q * x2 + l * xd;
+        let k = self.n_states * self.n_mix;
+        match self.kind {
+            CovarianceType::Diag => {
+                out[..k].copy_from_slice(&self.konst);
+                for (d, &xd) in x.iter().enumerate().take(self.n_features) {
+                    let x2 = xd * xd;
+                    let quad = &self.quad[d * k..(d + 1) * k];
+                    let lin = &self.lin[d * k..(d + 1) * k];
+                    for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
+                        *o += q * x2 + l * xd;
+                    }
+                }
+            }
+            CovarianceType::Full => {
+                for (c, o) in out[..k].iter_mut().enumerate() {
+                    *o = self.component(x, c);
+                }
             }
         }
     }
 
-    /// Log-likelihoods of one observation under every state's mixture (see
-    /// [`log_likelihoods`](Self::log_likelihoods)), with a caller-provided buffer of
+    /// Log-likelihoods of one observation under every state's mixture, with a buffer of
     /// length `n M` for the components.
     #[inline]
     pub fn log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
@@ -231,7 +433,7 @@ impl DiagGmm {
     }
 
     /// Log-likelihood of one observation `x` (length `F`) under every state's mixture,
-    /// written to `out` (length `n_states`), by log-sum-exp over the components.
+    /// written to `out` (length `n`), by log-sum-exp over the components.
     pub fn log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let mut comps = vec![0.0; self.n_states * self.n_mix];
         self.log_likelihoods_with(x, out, &mut comps);

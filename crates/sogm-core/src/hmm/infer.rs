@@ -1,14 +1,14 @@
 //! Inference: emission log-likelihoods, scaled forward–backward, score, state posteriors,
 //! and Viterbi over the sparse structure.
 
-use super::{DiagGmm, HmmError, Transitions};
+use super::{Gmm, HmmError, Transitions};
 
 /// An HMM: start probabilities, sparse transitions, diagonal-GMM emissions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hmm {
     start: Vec<f64>,
     transitions: Transitions,
-    emissions: DiagGmm,
+    emissions: Gmm,
 }
 
 /// The scaled forward lattice of one sequence (see [`Hmm::forward`]).
@@ -65,9 +65,9 @@ impl Hmm {
     ///
     /// # Example
     /// ```
-    /// use sogm_core::hmm::{DiagGmm, Hmm, Transitions};
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
     /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
-    /// let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.1, 0.1])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.1, 0.1])?;
     /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
     /// let (_, path) = hmm.viterbi(&[-1.0, -0.9, 1.1, 0.8])?;
     /// assert_eq!(path, vec![0, 0, 1, 1]);
@@ -76,7 +76,7 @@ impl Hmm {
     pub fn new(
         start: Vec<f64>,
         transitions: Transitions,
-        emissions: DiagGmm,
+        emissions: Gmm,
     ) -> Result<Self, HmmError> {
         let n = transitions.n_states();
         if emissions.n_states() != n {
@@ -126,7 +126,7 @@ impl Hmm {
     }
 
     /// The emission mixtures.
-    pub fn emissions(&self) -> &DiagGmm {
+    pub fn emissions(&self) -> &Gmm {
         &self.emissions
     }
 

@@ -4,7 +4,7 @@
 //! left-right HMM: each class is a Bakis chain of `J` states (self, next, skip-one), and
 //! the last state of a chain may pass to the first state of another class's chain
 //! ([`Transitions::bakis`]). Emissions are Gaussian mixtures over the layers' logits
-//! ([`DiagGmm`]).
+//! ([`Gmm`]).
 //!
 //! Transitions are stored sparsely (successor and predecessor lists over one edge array),
 //! so structural zeros cost nothing: the forward–backward recursions and Viterbi cost
@@ -29,7 +29,7 @@ pub mod train;
 pub mod transform;
 
 pub use error::HmmError;
-pub use gmm::DiagGmm;
+pub use gmm::{CovarianceType, Gmm};
 pub use infer::{Hmm, Posteriors};
 pub use model::{ClassModel, Decoding};
 pub use online::{LaggedDecision, OnlineDecoder};

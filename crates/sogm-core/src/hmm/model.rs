@@ -94,7 +94,7 @@ impl ClassModel {
         n_per_class: usize,
         max_jump: usize,
         exit: f64,
-        emissions: super::DiagGmm,
+        emissions: super::Gmm,
         transform: InputTransform,
     ) -> Result<Self, HmmError> {
         let c = classes.len();
@@ -164,8 +164,8 @@ impl ClassModel {
     ///
     /// # Example
     /// ```
-    /// use sogm_core::hmm::{ClassModel, Decoding, DiagGmm, InputTransform};
-    /// let e = DiagGmm::new(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+    /// use sogm_core::hmm::{ClassModel, Decoding, Gmm, InputTransform};
+    /// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
     /// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 2, 1, 0.2, e,
     ///     InputTransform::Logit { eps: 1e-6 })?;
     /// // Probabilities 0.1 (logit -2.2) then 0.9 (logit 2.2).

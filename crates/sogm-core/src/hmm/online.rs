@@ -28,8 +28,8 @@ pub struct LaggedDecision {
 ///
 /// # Example
 /// ```
-/// use sogm_core::hmm::{ClassModel, DiagGmm, InputTransform, OnlineDecoder};
-/// let e = DiagGmm::new(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+/// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+/// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
 /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 2, 1, 0.2, e,
 ///     InputTransform::Identity)?;
 /// let mut online = OnlineDecoder::new(m, 1);

@@ -29,9 +29,9 @@ impl Hmm {
     ///
     /// # Example
     /// ```
-    /// use sogm_core::hmm::{DiagGmm, Hmm, Transitions};
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
     /// let t = Transitions::from_edges(2, &[(0, 1, 1.0), (1, 0, 1.0)])?;
-    /// let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![-5.0, 5.0], vec![0.01, 0.01])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-5.0, 5.0], vec![0.01, 0.01])?;
     /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
     /// let (x, states) = hmm.sample(4, 7);
     /// assert_eq!(states, vec![0, 1, 0, 1]);
@@ -56,9 +56,11 @@ impl Hmm {
                 e.weights()[s * m..(s + 1) * m].iter().copied().enumerate(),
             );
             let idx = s * m + k;
+            let l = e.cholesky_factor(idx);
+            let z: Vec<f64> = (0..f).map(|_| rng.sample(StandardNormal)).collect();
             for d in 0..f {
-                let z: f64 = rng.sample(StandardNormal);
-                x.push(e.means()[idx * f + d] + z * e.vars()[idx * f + d].sqrt());
+                let lz: f64 = (0..=d).map(|j| l[d * f + j] * z[j]).sum();
+                x.push(e.means()[idx * f + d] + lz);
             }
         }
         (x, states)

@@ -15,8 +15,9 @@
 //! - `w`: `w_ik = (R_ik + a - 1) / (R_i + M (a - 1))`, `R_ik` the component's summed
 //!   responsibility (negative values clipped to 0);
 //! - `m`: `mu_ik = sum_t r_t x_t / R_ik`;
-//! - `c`: `var_ik = sum_t r_t (x_t - mu_ik)^2 / R_ik`, centred on the **new** means (the
-//!   standard update), then floored at `min_covar`. hmmlearn's `GMMHMM` centres on the
+//! - `c`: `var_ik = sum_t r_t (x_t - mu_ik)^2 / R_ik` (full: the weighted scatter
+//!   matrix), centred on the **new** means (the standard update), then floored at
+//!   `min_covar` (full: every eigenvalue raised to at least `min_covar`). hmmlearn's `GMMHMM` centres on the
 //!   means of the previous iteration instead; both converge to the same fixed points, but
 //!   single steps differ.
 //!
@@ -24,7 +25,7 @@
 //! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
 //! of all states of a group are pooled and every state of the group gets the same mixture.
 
-use super::{DiagGmm, Hmm, HmmError};
+use super::{CovarianceType, Gmm, Hmm, HmmError};
 
 /// Which parameter groups EM updates (or initialises), in hmmlearn's letters: `s` start
 /// probabilities, `t` transitions, `m` means, `c` covariances, `w` mixture weights.
@@ -132,14 +133,16 @@ pub struct SufficientStats {
     pub post_mix: Vec<f64>,
     /// Responsibility-weighted sums of `x`, `(n, M, F)`.
     pub sum_x: Vec<f64>,
-    /// Responsibility-weighted sums of `x^2`, `(n, M, F)`.
-    pub sum_x2: Vec<f64>,
+    /// Responsibility-weighted sums of `x^2`, `(n, M, F)` (diagonal covariances), or of
+    /// the outer products `x x^T`, `(n, M, F, F)` (full covariances).
+    pub sum_xx: Vec<f64>,
 }
 
 impl SufficientStats {
     fn zeros(hmm: &Hmm) -> Self {
         let e = hmm.emissions();
         let (n, m, f) = (hmm.n_states(), e.n_mix(), e.n_features());
+        let cl = e.covariance_type().len(f);
         Self {
             log_likelihood: 0.0,
             start: vec![0.0; n],
@@ -147,7 +150,7 @@ impl SufficientStats {
             post: vec![0.0; n],
             post_mix: vec![0.0; n * m],
             sum_x: vec![0.0; n * m * f],
-            sum_x2: vec![0.0; n * m * f],
+            sum_xx: vec![0.0; n * m * cl],
         }
     }
 
@@ -159,7 +162,7 @@ impl SufficientStats {
             (&mut self.post, &o.post),
             (&mut self.post_mix, &o.post_mix),
             (&mut self.sum_x, &o.sum_x),
-            (&mut self.sum_x2, &o.sum_x2),
+            (&mut self.sum_xx, &o.sum_xx),
         ] {
             a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
         }
@@ -189,6 +192,7 @@ impl Hmm {
         let rows: Vec<std::ops::Range<usize>> = (0..n).map(|i| self.transitions().row(i)).collect();
         let mut gamma = vec![0.0; n];
         let mut comp = vec![0.0; m];
+        let full = e.covariance_type() == CovarianceType::Full;
         self.backward(&lattice, |t, beta, beta_next| {
             let alpha = &lattice.alpha[t * n..(t + 1) * n];
             gamma
@@ -242,8 +246,18 @@ impl Hmm {
                     stats.post_mix[idx] += r;
                     let sx = &mut stats.sum_x[idx * f..(idx + 1) * f];
                     sx.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v);
-                    let sx2 = &mut stats.sum_x2[idx * f..(idx + 1) * f];
-                    sx2.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v * v);
+                    if full {
+                        let sxx = &mut stats.sum_xx[idx * f * f..(idx + 1) * f * f];
+                        for a in 0..f {
+                            let ra = r * xt[a];
+                            for b in 0..f {
+                                sxx[a * f + b] += ra * xt[b];
+                            }
+                        }
+                    } else {
+                        let sx2 = &mut stats.sum_xx[idx * f..(idx + 1) * f];
+                        sx2.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v * v);
+                    }
                 }
             }
         });
@@ -299,6 +313,8 @@ impl Hmm {
             }
         }
         // Pool emission statistics by tie group.
+        let kind = e.covariance_type();
+        let cl = kind.len(f);
         let group: Vec<usize> = match &opts.tie {
             Some(t) => t.clone(),
             None => (0..n).collect(),
@@ -307,20 +323,23 @@ impl Hmm {
         let mut post = vec![0.0; n_groups];
         let mut post_mix = vec![0.0; n_groups * m];
         let mut sum_x = vec![0.0; n_groups * m * f];
-        let mut sum_x2 = vec![0.0; n_groups * m * f];
+        let mut sum_xx = vec![0.0; n_groups * m * cl];
         for (i, &g) in group.iter().enumerate() {
             post[g] += stats.post[i];
             for k in 0..m {
-                post_mix[g * m + k] += stats.post_mix[i * m + k];
+                let (gi, si) = (g * m + k, i * m + k);
+                post_mix[gi] += stats.post_mix[si];
                 for d in 0..f {
-                    sum_x[(g * m + k) * f + d] += stats.sum_x[(i * m + k) * f + d];
-                    sum_x2[(g * m + k) * f + d] += stats.sum_x2[(i * m + k) * f + d];
+                    sum_x[gi * f + d] += stats.sum_x[si * f + d];
+                }
+                for d in 0..cl {
+                    sum_xx[gi * cl + d] += stats.sum_xx[si * cl + d];
                 }
             }
         }
         let mut weights = e.weights().to_vec();
         let mut means = e.means().to_vec();
-        let mut vars = e.vars().to_vec();
+        let mut covars = e.covars().to_vec();
         for i in 0..n {
             let g = group[i];
             if post[g] <= 0.0 {
@@ -339,25 +358,44 @@ impl Hmm {
                 }
             }
             for k in 0..m {
-                let r = post_mix[g * m + k];
+                let (gi, si) = (g * m + k, i * m + k);
+                let r = post_mix[gi];
                 if r <= 0.0 {
                     continue;
                 }
-                for d in 0..f {
-                    let (gi, si) = ((g * m + k) * f + d, (i * m + k) * f + d);
-                    let ex = sum_x[gi] / r;
-                    if opts.params.means {
-                        means[si] = ex;
-                    }
-                    if opts.params.covars {
-                        let mu = means[si];
-                        let var = sum_x2[gi] / r - 2.0 * mu * ex + mu * mu;
-                        vars[si] = var.max(opts.min_covar);
+                let ex: Vec<f64> = (0..f).map(|d| sum_x[gi * f + d] / r).collect();
+                if opts.params.means {
+                    means[si * f..(si + 1) * f].copy_from_slice(&ex);
+                }
+                if opts.params.covars {
+                    // Centred on the current means: the new ones when `m` is trained.
+                    let mu = &means[si * f..(si + 1) * f];
+                    match kind {
+                        CovarianceType::Diag => {
+                            for d in 0..f {
+                                let var =
+                                    sum_xx[gi * f + d] / r - 2.0 * mu[d] * ex[d] + mu[d] * mu[d];
+                                covars[si * f + d] = var.max(opts.min_covar);
+                            }
+                        }
+                        CovarianceType::Full => {
+                            let mut c = vec![0.0; f * f];
+                            for a in 0..f {
+                                for b in 0..f {
+                                    c[a * f + b] = sum_xx[gi * f * f + a * f + b] / r
+                                        - mu[a] * ex[b]
+                                        - ex[a] * mu[b]
+                                        + mu[a] * mu[b];
+                                }
+                            }
+                            floor_eigenvalues(&mut c, f, opts.min_covar);
+                            covars[si * f * f..(si + 1) * f * f].copy_from_slice(&c);
+                        }
                     }
                 }
             }
         }
-        let emissions = DiagGmm::new(n, m, f, weights, means, vars)?;
+        let emissions = Gmm::new(kind, n, m, f, weights, means, covars)?;
         let mut transitions = self.transitions().clone();
         transitions.set_probs(probs)?;
         *self = Hmm::new(start, transitions, emissions)?;
@@ -370,9 +408,9 @@ impl Hmm {
     ///
     /// # Example
     /// ```
-    /// use sogm_core::hmm::{DiagGmm, Hmm, TrainOptions, Transitions};
+    /// use sogm_core::hmm::{Gmm, Hmm, TrainOptions, Transitions};
     /// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
-    /// let e = DiagGmm::new(2, 1, 1, vec![1.0, 1.0], vec![-0.5, 0.5], vec![1.0, 1.0])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-0.5, 0.5], vec![1.0, 1.0])?;
     /// let mut hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
     /// let x: Vec<f64> = (0..200).map(|i| if (i / 20) % 2 == 0 { -2.0 } else { 2.0 }).collect();
     /// let report = hmm.fit(&[&x], &TrainOptions::default())?;
@@ -399,6 +437,75 @@ impl Hmm {
             }
         }
         Ok(FitReport { history, converged })
+    }
+}
+
+/// Symmetrises `a` (`f x f`) and raises every eigenvalue below `floor` to `floor`: the
+/// full-covariance form of the `min_covar` floor (cyclic Jacobi rotations; `f` is small).
+pub(crate) fn floor_eigenvalues(a: &mut [f64], f: usize, floor: f64) {
+    for i in 0..f {
+        for j in 0..i {
+            let v = 0.5 * (a[i * f + j] + a[j * f + i]);
+            a[i * f + j] = v;
+            a[j * f + i] = v;
+        }
+    }
+    let mut d = a.to_vec();
+    let mut v = vec![0.0; f * f];
+    for i in 0..f {
+        v[i * f + i] = 1.0;
+    }
+    for _sweep in 0..64 {
+        let off: f64 = (0..f)
+            .flat_map(|i| (0..f).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| d[i * f + j] * d[i * f + j])
+            .sum();
+        let scale: f64 = (0..f)
+            .map(|i| d[i * f + i] * d[i * f + i])
+            .sum::<f64>()
+            .max(1e-300);
+        if off <= 1e-30 * scale {
+            break;
+        }
+        for p in 0..f {
+            for q in p + 1..f {
+                let apq = d[p * f + q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (d[q * f + q] - d[p * f + p]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..f {
+                    let (dkp, dkq) = (d[k * f + p], d[k * f + q]);
+                    d[k * f + p] = c * dkp - s * dkq;
+                    d[k * f + q] = s * dkp + c * dkq;
+                }
+                for k in 0..f {
+                    let (dpk, dqk) = (d[p * f + k], d[q * f + k]);
+                    d[p * f + k] = c * dpk - s * dqk;
+                    d[q * f + k] = s * dpk + c * dqk;
+                }
+                for k in 0..f {
+                    let (vkp, vkq) = (v[k * f + p], v[k * f + q]);
+                    v[k * f + p] = c * vkp - s * vkq;
+                    v[k * f + q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    let eig: Vec<f64> = (0..f).map(|i| d[i * f + i]).collect();
+    if eig.iter().all(|&e| e >= floor) {
+        return;
+    }
+    for i in 0..f {
+        for j in 0..f {
+            a[i * f + j] = (0..f)
+                .map(|k| v[i * f + k] * eig[k].max(floor) * v[j * f + k])
+                .sum();
+        }
     }
 }
 
