@@ -107,7 +107,7 @@ def test_estimator_contract(rng: np.random.Generator) -> None:
         (lambda m, X: m.fit(X, [600.0]), "integers"),
         (lambda m, X: m.set_params(params="stx").fit(X), "params"),
         (lambda m, X: m.set_params(algorithm="fast").fit(X), "algorithm"),
-        (lambda m, X: m.set_params(covariance_type="full").fit(X), "covariance_type"),
+        (lambda m, X: m.set_params(covariance_type="tied").fit(X), "covariance_type"),
         (lambda m, X: m.set_params(n_components=0).fit(X), "n_components"),
         (lambda m, X: m.set_params(min_covar=-1.0).fit(X), "min_covar"),
     ],
