@@ -23,6 +23,9 @@ pub(crate) struct Lattice {
     pub(crate) scale: Vec<f64>,
     /// Sum of the per-step emission maxima.
     pub(crate) offset: f64,
+    /// Scaled component densities `(T, n M)` (only from
+    /// [`Hmm::forward_keeping_components`]; empty otherwise).
+    pub(crate) comp_exp: Vec<f64>,
 }
 
 impl Lattice {
@@ -189,6 +192,17 @@ impl Hmm {
     /// The scaled forward pass: emissions `b'_t = exp(ln b_t - max_t)`, normalised
     /// `alpha_t` and the scales `c_t`, so that `ln P(O) = sum_t (max_t + ln c_t)`.
     pub(crate) fn forward(&self, x: &[f64]) -> Result<Lattice, HmmError> {
+        self.forward_impl(x, false)
+    }
+
+    /// The forward pass that also keeps every component's scaled density
+    /// `exp(ln(w N) - offset_t)` (`(T, n M)`), from which EM reads the component
+    /// responsibilities without evaluating a density or an exponential again.
+    pub(crate) fn forward_keeping_components(&self, x: &[f64]) -> Result<Lattice, HmmError> {
+        self.forward_impl(x, true)
+    }
+
+    fn forward_impl(&self, x: &[f64], keep: bool) -> Result<Lattice, HmmError> {
         let t_len = self.check(x)?;
         let n = self.n_states();
         let f = self.emissions.n_features();
@@ -197,9 +211,16 @@ impl Hmm {
         let mut scale = vec![0.0; t_len];
         let mut offset = 0.0;
         let mut scratch = ForwardScratch::new(self);
+        let k = n * self.emissions.n_mix();
+        let mut comp_exp = if keep {
+            vec![0.0; t_len * k]
+        } else {
+            Vec::new()
+        };
         for t in 0..t_len {
             let (prev, cur) = alpha.split_at_mut(t * n);
             let prev = (t > 0).then(|| &prev[(t - 1) * n..]);
+            let keep_t = keep.then(|| &mut comp_exp[t * k..(t + 1) * k]);
             let (top, c) = self
                 .forward_step(
                     prev,
@@ -207,6 +228,7 @@ impl Hmm {
                     &mut scratch,
                     &mut b[t * n..(t + 1) * n],
                     &mut cur[..n],
+                    keep_t,
                 )
                 .map_err(|_| HmmError::ImpossibleSequence { step: t })?;
             offset += top;
@@ -218,6 +240,7 @@ impl Hmm {
             alpha,
             scale,
             offset,
+            comp_exp,
         })
     }
 
@@ -236,6 +259,7 @@ impl Hmm {
         scratch: &mut ForwardScratch,
         b_t: &mut [f64],
         alpha_t: &mut [f64],
+        mut comp_exp: Option<&mut [f64]>,
     ) -> Result<(f64, f64), HmmError> {
         let n = self.n_states();
         let m = self.emissions.n_mix();
@@ -266,10 +290,18 @@ impl Hmm {
         for j in 0..n {
             if pred[j] > 0.0 {
                 let cj = &comps[j * m..(j + 1) * m];
-                let bj: f64 = if m == 1 {
-                    (cj[0] - top).exp()
-                } else {
-                    cj.iter().map(|v| (v - top).exp()).sum()
+                let bj: f64 = match comp_exp.as_deref_mut() {
+                    Some(out) => {
+                        let o = &mut out[j * m..(j + 1) * m];
+                        let mut sum = 0.0;
+                        for (ok, ck) in o.iter_mut().zip(cj) {
+                            *ok = (ck - top).exp();
+                            sum += *ok;
+                        }
+                        sum
+                    }
+                    None if m == 1 => (cj[0] - top).exp(),
+                    None => cj.iter().map(|v| (v - top).exp()).sum(),
                 };
                 b_t[j] = bj;
                 alpha_t[j] = pred[j] * bj;

@@ -112,7 +112,7 @@ impl OnlineDecoder {
         let n = hmm.n_states();
         let (mut alpha, mut b) = (vec![0.0; n], vec![0.0; n]);
         let prev = self.window.back().map(|w| w.0.as_slice());
-        let result = hmm.forward_step(prev, &z, &mut self.scratch, &mut b, &mut alpha);
+        let result = hmm.forward_step(prev, &z, &mut self.scratch, &mut b, &mut alpha, None);
         let (top, c) = match result {
             Ok(v) => v,
             Err(_) => {

@@ -181,7 +181,7 @@ pub struct FitReport {
 impl Hmm {
     /// Expected sufficient statistics of one sequence `(T, F)` row-major.
     pub fn sequence_stats(&self, x: &[f64]) -> Result<SufficientStats, HmmError> {
-        let lattice = self.forward(x)?;
+        let lattice = self.forward_keeping_components(x)?;
         let mut stats = SufficientStats::zeros(self);
         stats.log_likelihood = lattice.log_likelihood();
         let e = self.emissions();
@@ -231,14 +231,10 @@ impl Hmm {
                 if m == 1 {
                     comp[0] = 1.0;
                 } else {
-                    e.component_log_likelihoods(xt, i, &mut comp);
-                    let best = comp.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-                    let mut s = 0.0;
-                    for c in comp.iter_mut() {
-                        *c = (*c - best).exp();
-                        s += *c;
-                    }
-                    comp.iter_mut().for_each(|c| *c /= s);
+                    // Responsibilities from the forward pass's scaled densities.
+                    let ce = &lattice.comp_exp[(t * n + i) * m..(t * n + i + 1) * m];
+                    let bj = lattice.b[t * n + i];
+                    comp.iter_mut().zip(ce).for_each(|(c, v)| *c = v / bj);
                 }
                 for (k, &rk) in comp.iter().enumerate() {
                     let r = g * rk;
