@@ -1,4 +1,4 @@
-"""The README's Python example runs as written."""
+"""The README's Python examples run as written."""
 
 from __future__ import annotations
 
@@ -6,19 +6,32 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-def test_readme_python_example_runs(tmp_path: Path) -> None:
+def run_blocks(tmp_path: Path) -> list[dict[str, object]]:
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
-    assert blocks, "the README has a Python example"
+    assert len(blocks) >= 2, "the README has its Python examples"
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:
-        namespace: dict[str, object] = {}
-        exec(compile(blocks[0], str(README), "exec"), namespace)
+        spaces = []
+        for block in blocks:
+            namespace: dict[str, object] = {}
+            exec(compile(block, str(README), "exec"), namespace)
+            spaces.append(namespace)
+        return spaces
     finally:
         os.chdir(cwd)
+
+
+def test_readme_python_examples_run(tmp_path: Path) -> None:
+    grid_ns, hmm_ns = run_blocks(tmp_path)[:2]
     assert (tmp_path / "map.npz").exists() and (tmp_path / "map.pgm").exists()
-    window = namespace["window"]
-    assert window.shape == (100, 100, 3)  # type: ignore[attr-defined]
+    assert grid_ns["window"].shape == (100, 100, 3)  # type: ignore[attr-defined]
+    truth = np.asarray(hmm_ns["truth"])
+    assert (np.asarray(hmm_ns["classes"]) == truth).mean() > 0.95
+    assert (tmp_path / "bakis.json").exists()
+    assert hmm_ns["decision"] is None
