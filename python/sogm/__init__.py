@@ -11,7 +11,7 @@ observations, and read, fuse, crop, save and export them.
 
 from __future__ import annotations
 
-from . import errors, hmm
+from . import errors, hmm, supercell
 from ._core import (
     DEFAULT_EPS,
     GRID_FORMAT_VERSION,
@@ -30,6 +30,7 @@ from .errors import (
     UnsupportedVersionError,
 )
 from .hmm import GMMHMM, BakisHMM, GaussianHMM
+from .supercell import slic
 
 __all__ = [
     "DEFAULT_EPS",
@@ -50,4 +51,6 @@ __all__ = [
     "__version__",
     "errors",
     "hmm",
+    "slic",
+    "supercell",
 ]

@@ -18,6 +18,7 @@ __all__ = [
     "SemanticGrid",
     "__version__",
     "kmeans",
+    "slic",
     "transform",
 ]
 __version__: str
@@ -260,3 +261,18 @@ class OnlineDecoder:
     @property
     def log_likelihood(self) -> float: ...
     def reset(self) -> None: ...
+
+def slic(
+    image: npt.ArrayLike,
+    n_segments: int,
+    compactness: float,
+    max_num_iter: int,
+    spacing: tuple[float, float],
+    feature_weights: Sequence[float] | None,
+    slic_zero: bool,
+    enforce_connectivity: bool,
+    min_size_factor: float,
+    max_size_factor: float,
+    tol: float,
+    mask: npt.ArrayLike | None,
+) -> tuple[_I64, int]: ...

@@ -17,6 +17,7 @@
 //! - [`hmm`]: HMMs with sparse transitions (the paper's hierarchical Bakis topology) and
 //!   Gaussian-mixture emissions; scaled forward–backward, Viterbi, Baum–Welch, sampling.
 //! - [`kmeans`]: deterministic Lloyd's k-means from given centres.
+//! - [`supercell`]: multi-channel SLIC with masks, SLICO and connectivity enforcement.
 //!
 //! ## Example: integrate one laser scan
 //!
@@ -41,3 +42,4 @@ pub mod grid;
 pub mod hmm;
 pub mod kmeans;
 pub mod logodds;
+pub mod supercell;

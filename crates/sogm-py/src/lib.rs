@@ -9,6 +9,7 @@ mod convert;
 mod errors;
 mod grid;
 mod hmm;
+mod supercell;
 
 use pyo3::prelude::*;
 
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hmm::kmeans, m)?)?;
     m.add_function(wrap_pyfunction!(class_model::transform, m)?)?;
     m.add_class::<class_model::PyClassModel>()?;
+    m.add_function(wrap_pyfunction!(supercell::slic, m)?)?;
     m.add_class::<class_model::PyOnlineDecoder>()?;
     Ok(())
 }

@@ -1,0 +1,147 @@
+//! Connectivity enforcement: every label one 4-connected piece of bounded size.
+//!
+//! Cells are visited in raster order; each unvisited cell grows a piece by breadth-first
+//! search over 4-neighbours of the same original label, stopping at `max_size` cells.
+//! A piece smaller than `min_size` joins the neighbouring piece it shares the most
+//! border with (among pieces already final), otherwise it becomes a label of its own.
+//! Masked cells (label `-1`) are left alone. Labels are renumbered `0..L` in raster
+//! order of their first cell.
+
+use std::collections::VecDeque;
+
+/// Enforces connectivity in place and returns the number of labels.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::connectivity::enforce_connectivity;
+/// // Label 0 in two pieces, and a one-cell piece of label 1.
+/// let mut l = vec![0, 1, 0, 0, 0, 0];
+/// let n = enforce_connectivity(&mut l, 2, 3, 2, 10);
+/// assert_eq!(n, 1); // the single cell joined its neighbour
+/// assert!(l.iter().all(|&v| v == 0));
+/// ```
+pub fn enforce_connectivity(
+    labels: &mut [i32],
+    h: usize,
+    w: usize,
+    min_size: usize,
+    max_size: usize,
+) -> usize {
+    let n = h * w;
+    let mut out = vec![-1i32; n];
+    let mut queue = VecDeque::new();
+    let mut piece: Vec<usize> = Vec::new();
+    let mut next = 0i32;
+    let neighbours = |i: usize| {
+        let (y, x) = (i / w, i % w);
+        let mut v = [usize::MAX; 4];
+        if x > 0 {
+            v[0] = i - 1;
+        }
+        if x + 1 < w {
+            v[1] = i + 1;
+        }
+        if y > 0 {
+            v[2] = i - w;
+        }
+        if y + 1 < h {
+            v[3] = i + w;
+        }
+        v
+    };
+    for start in 0..n {
+        if labels[start] < 0 || out[start] >= 0 {
+            continue;
+        }
+        let original = labels[start];
+        piece.clear();
+        queue.clear();
+        out[start] = next;
+        queue.push_back(start);
+        piece.push(start);
+        while let Some(i) = queue.pop_front() {
+            for j in neighbours(i) {
+                if j == usize::MAX || out[j] >= 0 || labels[j] != original {
+                    continue;
+                }
+                if piece.len() >= max_size {
+                    break;
+                }
+                out[j] = next;
+                queue.push_back(j);
+                piece.push(j);
+            }
+            if piece.len() >= max_size {
+                break;
+            }
+        }
+        if piece.len() < min_size {
+            // Join the final neighbour piece with the longest shared border.
+            let mut border: Vec<(i32, usize)> = Vec::new();
+            for &i in &piece {
+                for j in neighbours(i) {
+                    if j == usize::MAX {
+                        continue;
+                    }
+                    let l = out[j];
+                    if l >= 0 && l != next {
+                        match border.iter_mut().find(|b| b.0 == l) {
+                            Some(b) => b.1 += 1,
+                            None => border.push((l, 1)),
+                        }
+                    }
+                }
+            }
+            if let Some(&(target, _)) = border
+                .iter()
+                .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+            {
+                for &i in &piece {
+                    out[i] = target;
+                }
+                continue;
+            }
+        }
+        next += 1;
+    }
+    // Pieces that stayed below the minimum because nothing was final next to them yet
+    // (the first pieces in raster order) join a neighbour now.
+    let mut sizes = vec![0usize; next.max(0) as usize];
+    for &l in out.iter().filter(|&&l| l >= 0) {
+        sizes[l as usize] += 1;
+    }
+    for small in 0..sizes.len() {
+        if sizes[small] == 0 || sizes[small] >= min_size {
+            continue;
+        }
+        let mut border: Vec<(i32, usize)> = Vec::new();
+        for i in 0..n {
+            if out[i] != small as i32 {
+                continue;
+            }
+            for j in neighbours(i) {
+                if j != usize::MAX && out[j] >= 0 && out[j] != small as i32 {
+                    let l = out[j];
+                    match border.iter_mut().find(|b| b.0 == l) {
+                        Some(b) => b.1 += 1,
+                        None => border.push((l, 1)),
+                    }
+                }
+            }
+        }
+        if let Some(&(target, _)) = border
+            .iter()
+            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+        {
+            for l in out.iter_mut() {
+                if *l == small as i32 {
+                    *l = target;
+                }
+            }
+            sizes[target as usize] += sizes[small];
+            sizes[small] = 0;
+        }
+    }
+    labels.copy_from_slice(&out);
+    super::slic::compact_labels(labels)
+}

@@ -1,0 +1,17 @@
+//! Supercells: segmentation of a semantic grid into compact regions whose cells do not
+//! contradict each other.
+//!
+//! SOGMs are noisy, sparse, and their layers are mis-registered against each other; the
+//! paper groups neighbouring cells into supercells and lets each cell read its
+//! supercell's statistics. [`slic`] is multi-channel SLIC over any number of float
+//! features (the caller chooses the feature space; for SOGMs the logits of the layer
+//! probabilities) with a mask of cells to leave out (never-observed cells), SLICO, early
+//! stopping and connectivity enforcement; [`connectivity`] makes every label one
+//! connected piece of a bounded size.
+
+pub mod connectivity;
+mod error;
+pub mod slic;
+
+pub use error::SupercellError;
+pub use slic::{Segmentation, SlicParams, slic};

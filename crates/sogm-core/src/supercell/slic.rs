@@ -1,0 +1,519 @@
+//! Multi-channel SLIC (simple linear iterative clustering) over an `(H, W, C)` grid.
+//!
+//! The algorithm of Achanta et al. (2012), with scikit-image's meaning of `compactness`
+//! so that values carry over (the features are first rescaled jointly to `[0, 1]` over
+//! the unmasked cells, as scikit-image does):
+//!
+//! 1. **Seeds** on a regular grid of step `S = sqrt(N / K)` (`N` unmasked cells, `K` =
+//!    `n_segments`); each seed moves to the lowest-gradient unmasked cell of its 3 x 3
+//!    neighbourhood (gradient `|f(x+1) - f(x-1)|^2 + |f(y+1) - f(y-1)|^2`).
+//! 2. **Assignment**: every cell within the original `2S x 2S` window around a centre
+//!    (±S) takes the centre with the smallest distance
+//!    `D = sum_c w_c (f_c - mu_c)^2 / m^2 + ((dy sy)^2 + (dx sx)^2) / S^2`
+//!    (`m` = `compactness`, `w` optional per-feature weights, `sy, sx` the spacing). With
+//!    SLICO (`slic_zero`) the colour term of each centre is divided by the largest colour
+//!    distance it saw in the previous iteration instead of `m^2`. Ties go to the centre
+//!    created first.
+//! 3. **Update**: each centre moves to the mean position and features of its cells (a
+//!    centre without cells stays). Stop after `max_num_iter` iterations or when no centre
+//!    moved more than `tol` cells.
+//! 4. **Connectivity** ([`enforce_connectivity`](super::connectivity::enforce_connectivity)):
+//!    every label becomes one 4-connected piece, pieces under `min_size_factor * N / K`
+//!    cells join a neighbour, pieces stop growing at `max_size_factor * N / K`.
+//!
+//! Masked cells (`mask[i] == false`) take part in nothing and get the label `-1`.
+//! Features are stored planar internally so that the inner loop over a window row
+//! vectorises. The result is deterministic.
+
+use super::SupercellError;
+use super::connectivity::enforce_connectivity;
+
+/// Settings of [`slic`] (scikit-image's names).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlicParams {
+    /// Approximate number of supercells `K`.
+    pub n_segments: usize,
+    /// Balance of feature similarity and space: larger is more compact (`m`).
+    pub compactness: f64,
+    /// Most k-means iterations (at least one assignment always runs).
+    pub max_num_iter: usize,
+    /// Cell spacing along `(y, x)`.
+    pub spacing: [f64; 2],
+    /// Optional weight of each feature in the distance.
+    pub feature_weights: Option<Vec<f64>>,
+    /// SLICO: adapt the compactness of each supercell to its own colour spread.
+    pub slic_zero: bool,
+    /// Make every label one connected piece of bounded size.
+    pub enforce_connectivity: bool,
+    /// Pieces smaller than this times `N / K` join a neighbour.
+    pub min_size_factor: f64,
+    /// Pieces stop growing at this times `N / K`.
+    pub max_size_factor: f64,
+    /// Stop early when no centre moves more than this many cells (0: never).
+    pub tol: f64,
+}
+
+impl Default for SlicParams {
+    fn default() -> Self {
+        Self {
+            n_segments: 100,
+            compactness: 10.0,
+            max_num_iter: 10,
+            spacing: [1.0, 1.0],
+            feature_weights: None,
+            slic_zero: false,
+            enforce_connectivity: true,
+            min_size_factor: 0.5,
+            max_size_factor: 3.0,
+            tol: 0.0,
+        }
+    }
+}
+
+/// A label raster.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Segmentation {
+    /// Height in cells.
+    pub height: usize,
+    /// Width in cells.
+    pub width: usize,
+    /// Label of every cell, `(H, W)` row-major: `0..n_labels`, or `-1` for masked cells.
+    pub labels: Vec<i32>,
+    /// Number of labels.
+    pub n_labels: usize,
+    /// k-means iterations run.
+    pub iterations: usize,
+}
+
+/// One window row of the assignment step: distances of cells `x0..x0+len` of a row to
+/// one centre, kept where smaller than the best so far (branch-free, so it vectorises).
+struct RowJob<'a> {
+    planar: &'a [f64],
+    plane: usize,
+    base: usize,
+    len: usize,
+    x0: usize,
+    dy2: f64,
+    cx: f64,
+    sx2: f64,
+    mu: &'a [f64],
+    colour_scale: f64,
+    label: i64,
+}
+
+impl RowJob<'_> {
+    #[inline(always)]
+    fn assign<const C: usize>(&self, dist: &mut [f64], labels: &mut [i64]) {
+        let n = self.len;
+        let (dist, labels) = (&mut dist[..n], &mut labels[..n]);
+        let planes: [&[f64]; C] = std::array::from_fn(|k| {
+            let o = k * self.plane + self.base;
+            &self.planar[o..o + n]
+        });
+        let mu: [f64; C] = std::array::from_fn(|k| self.mu[k]);
+        let start = self.x0 as f64 - self.cx;
+        for j in 0..n {
+            let dx = start + j as f64;
+            let mut colour = 0.0;
+            for k in 0..C {
+                let e = planes[k][j] - mu[k];
+                colour += e * e;
+            }
+            let total = self.dy2 + dx * dx * self.sx2 + colour * self.colour_scale;
+            let better = total < dist[j];
+            dist[j] = if better { total } else { dist[j] };
+            labels[j] = if better { self.label } else { labels[j] };
+        }
+    }
+
+    fn assign_any(&self, dist: &mut [f64], labels: &mut [i64], colour: &mut [f64]) {
+        let colour = &mut colour[..self.len];
+        colour.iter_mut().for_each(|v| *v = 0.0);
+        for (k, m) in self.mu.iter().enumerate() {
+            let o = k * self.plane + self.base;
+            for (cv, v) in colour.iter_mut().zip(&self.planar[o..o + self.len]) {
+                let e = v - m;
+                *cv += e * e;
+            }
+        }
+        for (j, ((dd, ll), cv)) in dist
+            .iter_mut()
+            .zip(labels.iter_mut())
+            .zip(colour.iter())
+            .enumerate()
+        {
+            let dx = (self.x0 + j) as f64 - self.cx;
+            let total = self.dy2 + dx * dx * self.sx2 + cv * self.colour_scale;
+            let better = total < *dd;
+            *dd = if better { total } else { *dd };
+            *ll = if better { self.label } else { *ll };
+        }
+    }
+}
+
+struct Centre {
+    y: f64,
+    x: f64,
+    f: Vec<f64>,
+}
+
+fn check(
+    features: &[f64],
+    h: usize,
+    w: usize,
+    c: usize,
+    mask: Option<&[bool]>,
+    p: &SlicParams,
+) -> Result<usize, SupercellError> {
+    if h == 0 || w == 0 || c == 0 {
+        return Err(SupercellError::InvalidArgument {
+            argument: "image",
+            expected: "an (H, W, C) grid with H, W, C >= 1".into(),
+            got: format!("({h}, {w}, {c})"),
+        });
+    }
+    if features.len() != h * w * c {
+        return Err(SupercellError::LengthMismatch {
+            argument: "image",
+            expected: h * w * c,
+            got: features.len(),
+        });
+    }
+    if let Some(i) = features.iter().position(|v| !v.is_finite()) {
+        return Err(SupercellError::NonFinite {
+            argument: "image",
+            index: i,
+        });
+    }
+    let n = match mask {
+        Some(m) if m.len() != h * w => {
+            return Err(SupercellError::LengthMismatch {
+                argument: "mask",
+                expected: h * w,
+                got: m.len(),
+            });
+        }
+        Some(m) => m.iter().filter(|&&v| v).count(),
+        None => h * w,
+    };
+    if p.n_segments == 0 || p.n_segments > n.max(1) {
+        return Err(SupercellError::InvalidArgument {
+            argument: "n_segments",
+            expected: format!("1 <= n_segments <= the number of unmasked cells ({n})"),
+            got: format!("{}", p.n_segments),
+        });
+    }
+    if !(p.compactness.is_finite() && p.compactness > 0.0) {
+        return Err(SupercellError::InvalidArgument {
+            argument: "compactness",
+            expected: "a finite number > 0".into(),
+            got: format!("{}", p.compactness),
+        });
+    }
+    if !p.spacing.iter().all(|s| s.is_finite() && *s > 0.0) {
+        return Err(SupercellError::InvalidArgument {
+            argument: "spacing",
+            expected: "finite positive (y, x) spacing".into(),
+            got: format!("{:?}", p.spacing),
+        });
+    }
+    if let Some(wts) = &p.feature_weights
+        && (wts.len() != c || !wts.iter().all(|v| v.is_finite() && *v >= 0.0))
+    {
+        return Err(SupercellError::InvalidArgument {
+            argument: "feature_weights",
+            expected: format!("{c} finite non-negative weights"),
+            got: format!("{wts:?}"),
+        });
+    }
+    if !(p.min_size_factor.is_finite()
+        && p.max_size_factor.is_finite()
+        && p.min_size_factor >= 0.0
+        && p.max_size_factor > p.min_size_factor)
+    {
+        return Err(SupercellError::InvalidArgument {
+            argument: "min_size_factor/max_size_factor",
+            expected: "0 <= min_size_factor < max_size_factor".into(),
+            got: format!("{} / {}", p.min_size_factor, p.max_size_factor),
+        });
+    }
+    if n == 0 {
+        return Err(SupercellError::InvalidArgument {
+            argument: "mask",
+            expected: "at least one unmasked cell".into(),
+            got: "none".into(),
+        });
+    }
+    Ok(n)
+}
+
+/// Segments an `(H, W, C)` row-major feature grid into supercells (see the
+/// [module docs](self)).
+///
+/// # Errors
+/// Empty or mismatched sizes, NaN or infinite features, `n_segments` outside
+/// `1..=` the number of unmasked cells, `compactness <= 0`, bad spacing or weights.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::{slic, SlicParams};
+/// // Two halves of different value: two supercells along the boundary.
+/// let (h, w) = (20, 40);
+/// let img: Vec<f64> = (0..h * w).map(|i| if i % w < 20 { 0.0 } else { 1.0 }).collect();
+/// let seg = slic(&img, h, w, 1, None, &SlicParams { n_segments: 2, compactness: 0.1, ..Default::default() })?;
+/// assert_eq!(seg.n_labels, 2);
+/// assert!(seg.labels[..20].iter().all(|&l| l == seg.labels[0]));
+/// assert_ne!(seg.labels[0], seg.labels[39]);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
+pub fn slic(
+    features: &[f64],
+    h: usize,
+    w: usize,
+    c: usize,
+    mask: Option<&[bool]>,
+    p: &SlicParams,
+) -> Result<Segmentation, SupercellError> {
+    let n_cells = check(features, h, w, c, mask, p)?;
+    let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
+    let weights: Vec<f64> = p.feature_weights.clone().unwrap_or_else(|| vec![1.0; c]);
+    // scikit-image's meaning of `compactness`: features are first rescaled jointly to
+    // [0, 1] over the unmasked cells, so that the value does not depend on their scale.
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in (0..h * w).filter(|&i| unmasked(i)) {
+        for v in &features[i * c..(i + 1) * c] {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+    }
+    let range = if hi > lo { hi - lo } else { 1.0 };
+    // Planar features, pre-scaled by sqrt(w_c) / m so that the colour term is a plain sum.
+    let inv_m = 1.0 / p.compactness;
+    let mut planar = vec![0.0; c * h * w];
+    for i in 0..h * w {
+        for k in 0..c {
+            planar[k * h * w + i] = (features[i * c + k] - lo) / range * weights[k].sqrt() * inv_m;
+        }
+    }
+    let step = (n_cells as f64 / p.n_segments as f64).sqrt();
+    let (sy2, sx2) = (
+        p.spacing[0] * p.spacing[0] / (step * step),
+        p.spacing[1] * p.spacing[1] / (step * step),
+    );
+
+    // 1. Seeds.
+    let ny = ((h as f64 / step).round() as usize).max(1);
+    let nx = ((w as f64 / step).round() as usize).max(1);
+    let gradient = |y: usize, x: usize| -> f64 {
+        let at = |yy: usize, xx: usize, k: usize| planar[k * h * w + yy * w + xx];
+        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+        (0..c)
+            .map(|k| (at(y, x1, k) - at(y, x0, k)).powi(2) + (at(y1, x, k) - at(y0, x, k)).powi(2))
+            .sum()
+    };
+    let mut centres: Vec<Centre> = Vec::with_capacity(ny * nx);
+    for gy in 0..ny {
+        for gx in 0..nx {
+            let cy = (((gy as f64 + 0.5) * h as f64 / ny as f64) as usize).min(h - 1);
+            let cx = (((gx as f64 + 0.5) * w as f64 / nx as f64) as usize).min(w - 1);
+            let mut best: Option<(f64, usize, usize)> = None;
+            for y in cy.saturating_sub(1)..=(cy + 1).min(h - 1) {
+                for x in cx.saturating_sub(1)..=(cx + 1).min(w - 1) {
+                    if !unmasked(y * w + x) {
+                        continue;
+                    }
+                    let g = gradient(y, x);
+                    if best.is_none_or(|b| g < b.0) {
+                        best = Some((g, y, x));
+                    }
+                }
+            }
+            if let Some((_, y, x)) = best {
+                let i = y * w + x;
+                centres.push(Centre {
+                    y: y as f64,
+                    x: x as f64,
+                    f: (0..c).map(|k| planar[k * h * w + i]).collect(),
+                });
+            }
+        }
+    }
+    if centres.is_empty() {
+        // A sparse mask missed every seed: seed at the first unmasked cell.
+        let i = (0..h * w).find(|&i| unmasked(i)).unwrap_or(0);
+        centres.push(Centre {
+            y: (i / w) as f64,
+            x: (i % w) as f64,
+            f: (0..c).map(|k| planar[k * h * w + i]).collect(),
+        });
+    }
+
+    // 2.-3. k-means restricted to windows.
+    let k_n = centres.len();
+    let radius = step.ceil() as i64;
+    // i64 labels beside f64 distances: same lane width, so the update below vectorises.
+    let mut labels64 = vec![-1i64; h * w];
+    let mut dist = vec![f64::INFINITY; h * w];
+    let mut max_colour = vec![1.0f64; k_n];
+    let mut iterations = 0;
+    let mut colour = vec![0.0; w];
+    // At least one assignment, so that every cell gets the label of a centre.
+    for _ in 0..p.max_num_iter.max(1) {
+        iterations += 1;
+        dist.iter_mut().for_each(|d| *d = f64::INFINITY);
+        for (k, ctr) in centres.iter().enumerate() {
+            let (cy, cx) = (ctr.y.round() as i64, ctr.x.round() as i64);
+            let (y0, y1) = (
+                (cy - radius).max(0) as usize,
+                ((cy + radius).min(h as i64 - 1)) as usize,
+            );
+            let (x0, x1) = (
+                (cx - radius).max(0) as usize,
+                ((cx + radius).min(w as i64 - 1)) as usize,
+            );
+            let colour_scale = if p.slic_zero {
+                1.0 / max_colour[k]
+            } else {
+                1.0
+            };
+            for y in y0..=y1 {
+                let dy2 = (y as f64 - ctr.y).powi(2) * sy2;
+                let base = y * w + x0;
+                let len = x1 - x0 + 1;
+                let row = RowJob {
+                    planar: &planar,
+                    plane: h * w,
+                    base,
+                    len,
+                    x0,
+                    dy2,
+                    cx: ctr.x,
+                    sx2,
+                    mu: &ctr.f,
+                    colour_scale,
+                    label: k as i64,
+                };
+                let (dist_row, label_row) =
+                    (&mut dist[base..base + len], &mut labels64[base..base + len]);
+                match c {
+                    1 => row.assign::<1>(dist_row, label_row),
+                    2 => row.assign::<2>(dist_row, label_row),
+                    3 => row.assign::<3>(dist_row, label_row),
+                    4 => row.assign::<4>(dist_row, label_row),
+                    _ => row.assign_any(dist_row, label_row, &mut colour),
+                }
+            }
+        }
+        if let Some(m) = mask {
+            for (l, &keep) in labels64.iter_mut().zip(m) {
+                if !keep {
+                    *l = -1;
+                }
+            }
+        }
+        // Update the centres.
+        let mut sum_y = vec![0.0; k_n];
+        let mut sum_x = vec![0.0; k_n];
+        let mut sum_f = vec![0.0; k_n * c];
+        let mut count = vec![0usize; k_n];
+        let mut new_max = vec![0.0f64; k_n];
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                let l = labels64[i];
+                if l < 0 {
+                    continue;
+                }
+                let l = l as usize;
+                count[l] += 1;
+                sum_y[l] += y as f64;
+                sum_x[l] += x as f64;
+                let mut col = 0.0;
+                for kk in 0..c {
+                    let v = planar[kk * h * w + i];
+                    sum_f[l * c + kk] += v;
+                    if p.slic_zero {
+                        col += (v - centres[l].f[kk]).powi(2);
+                    }
+                }
+                if p.slic_zero {
+                    new_max[l] = new_max[l].max(col);
+                }
+            }
+        }
+        let mut moved = 0.0f64;
+        for (k, ctr) in centres.iter_mut().enumerate() {
+            if count[k] == 0 {
+                continue;
+            }
+            let n = count[k] as f64;
+            let (ny_, nx_) = (sum_y[k] / n, sum_x[k] / n);
+            moved = moved.max(((ny_ - ctr.y).powi(2) + (nx_ - ctr.x).powi(2)).sqrt());
+            ctr.y = ny_;
+            ctr.x = nx_;
+            for kk in 0..c {
+                ctr.f[kk] = sum_f[k * c + kk] / n;
+            }
+            if p.slic_zero && new_max[k] > 0.0 {
+                max_colour[k] = new_max[k];
+            }
+        }
+        if p.tol > 0.0 && moved < p.tol {
+            break;
+        }
+    }
+    let mut labels: Vec<i32> = labels64.iter().map(|&l| l as i32).collect();
+    // Cells of no window (possible only far from every centre) take the nearest centre.
+    for (i, label) in labels.iter_mut().enumerate() {
+        if *label < 0 && unmasked(i) {
+            let (y, x) = ((i / w) as f64, (i % w) as f64);
+            let mut best = (f64::INFINITY, 0usize);
+            for (k, ctr) in centres.iter().enumerate() {
+                let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
+                if d < best.0 {
+                    best = (d, k);
+                }
+            }
+            *label = best.1 as i32;
+        }
+    }
+
+    let n_labels = if p.enforce_connectivity {
+        let segment = n_cells as f64 / p.n_segments as f64;
+        let min_size = (p.min_size_factor * segment) as usize;
+        let max_size = ((p.max_size_factor * segment) as usize).max(1);
+        enforce_connectivity(&mut labels, h, w, min_size, max_size)
+    } else {
+        compact_labels(&mut labels)
+    };
+    Ok(Segmentation {
+        height: h,
+        width: w,
+        labels,
+        n_labels,
+        iterations,
+    })
+}
+
+/// Renumbers the non-negative labels to `0..L` in order of first appearance.
+pub(crate) fn compact_labels(labels: &mut [i32]) -> usize {
+    let max = labels.iter().copied().max().unwrap_or(-1);
+    if max < 0 {
+        return 0;
+    }
+    let mut map = vec![-1i32; max as usize + 1];
+    let mut next = 0;
+    for l in labels.iter_mut() {
+        if *l < 0 {
+            continue;
+        }
+        let m = &mut map[*l as usize];
+        if *m < 0 {
+            *m = next;
+            next += 1;
+        }
+        *l = *m;
+    }
+    next as usize
+}

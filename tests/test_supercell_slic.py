@@ -1,0 +1,129 @@
+"""sogm.slic: coverage, connectivity, masks, determinism, quality against scikit-image."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import sogm
+
+skimage_seg = pytest.importorskip("skimage.segmentation")
+
+
+def sogm_like(
+    rng: np.random.Generator, h: int = 120, w: int = 160
+) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth-but-noisy 3-layer probability grid with a known class raster."""
+    truth = np.zeros((h, w), dtype=int)
+    truth[20:100, 30:130] = 1  # a table
+    yy, xx = np.mgrid[:h, :w]
+    for cy, cx, r in ((50, 60, 12), (70, 105, 9), (40, 110, 7)):
+        truth[(yy - cy) ** 2 + (xx - cx) ** 2 <= r * r] = 2  # objects
+    levels = np.array([[0.3, 0.8, 0.7], [0.2, 0.2, 0.15], [0.85, 0.6, 0.9]])
+    p = levels[truth] + rng.normal(0, 0.08, (h, w, 3))
+    return np.clip(p, 0.01, 0.99), truth
+
+
+def asa(labels: np.ndarray, truth: np.ndarray) -> float:
+    """Achievable segmentation accuracy: each segment votes for its majority class."""
+    total = 0
+    for s in np.unique(labels[labels >= 0]):
+        total += np.bincount(truth[labels == s]).max()
+    return total / (labels >= 0).sum()
+
+
+def test_labels_cover_every_cell_and_each_is_one_connected_piece(rng) -> None:
+    img, _ = sogm_like(rng)
+    labels = sogm.slic(img, n_segments=150, compactness=0.3)
+    assert labels.shape == img.shape[:2] and labels.dtype == np.int64
+    assert labels.min() == 0
+    ids = np.unique(labels)
+    np.testing.assert_array_equal(ids, np.arange(ids.size))
+    for s in ids:
+        _, pieces = ndimage.label(labels == s)
+        assert pieces == 1, f"label {s} in {pieces} pieces"
+    sizes = np.bincount(labels.ravel())
+    segment = img.shape[0] * img.shape[1] / 150
+    assert sizes.min() >= int(0.5 * segment)
+    assert sizes.max() <= int(3 * segment)
+
+
+def test_masked_cells_get_minus_one_and_take_no_part(rng) -> None:
+    img, _ = sogm_like(rng)
+    mask = np.ones(img.shape[:2], bool)
+    mask[:, :40] = False
+    labels = sogm.slic(img, n_segments=100, compactness=0.3, mask=mask, start_label=1)
+    assert (labels[~mask] == -1).all()
+    assert (labels[mask] >= 1).all()
+    changed = img.copy()
+    changed[~mask] = 0.5
+    np.testing.assert_array_equal(
+        sogm.slic(changed, n_segments=100, compactness=0.3, mask=mask, start_label=1), labels
+    )
+
+
+def test_deterministic_and_identical_across_runs(rng) -> None:
+    img, _ = sogm_like(rng)
+    a = sogm.slic(img, n_segments=80, compactness=0.2, slic_zero=True)
+    b = sogm.slic(
+        img.astype(np.float32).astype(np.float64), n_segments=80, compactness=0.2, slic_zero=True
+    )
+    np.testing.assert_array_equal(a, sogm.slic(img, n_segments=80, compactness=0.2, slic_zero=True))
+    assert a.shape == b.shape
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    img, truth = sogm_like(rng)
+    logits = np.log(img / (1 - img))
+    for n_segments, compactness in ((100, 1.0), (300, 0.5)):
+        ours = sogm.slic(logits, n_segments=n_segments, compactness=compactness)
+        theirs = skimage_seg.slic(
+            logits,
+            n_segments=n_segments,
+            compactness=compactness,
+            convert2lab=False,
+            channel_axis=-1,
+            start_label=0,
+        )
+        a_ours, a_theirs = asa(ours, truth), asa(theirs, truth)
+        print(f"n={n_segments} m={compactness}: ASA sogm {a_ours:.4f}, skimage {a_theirs:.4f}")
+        assert a_ours >= a_theirs - 0.02
+        # Similar numbers of segments.
+        assert 0.5 < (ours.max() + 1) / (theirs.max() + 1) < 2
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n_segments": 0}, "n_segments"),
+        ({"n_segments": 10**9}, "n_segments"),
+        ({"compactness": 0.0}, "compactness"),
+        ({"compactness": -1.0}, "compactness"),
+        ({"mask": np.ones((3, 3), bool)}, "mask"),
+        ({"spacing": (1.0,)}, "spacing"),
+        ({"feature_weights": [1.0, 2.0]}, "feature_weights"),
+        ({"min_size_factor": 5.0}, "size_factor"),
+    ],
+)
+def test_bad_input_is_refused(kwargs, match, rng) -> None:
+    img, _ = sogm_like(rng, 30, 40)
+    with pytest.raises(sogm.InvalidArgumentError, match=match):
+        sogm.slic(img, **{"n_segments": 20, **kwargs})
+
+
+def test_bad_images_are_refused(rng) -> None:
+    img, _ = sogm_like(rng, 30, 40)
+    bad = img.copy()
+    bad[3, 4, 1] = np.nan
+    with pytest.raises(sogm.InvalidArgumentError, match="finite"):
+        sogm.slic(bad)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"C >= 1|at least one channel"):
+        sogm.slic(np.zeros((10, 10, 0)))
+    with pytest.raises(sogm.InvalidArgumentError, match="shape"):
+        sogm.slic(np.zeros((10, 10)))
+    assert sogm.slic(img[..., 0], n_segments=10, channel_axis=None).shape == (30, 40)
+    with pytest.raises(sogm.InvalidArgumentError, match="real numbers"):
+        sogm.slic(np.full((5, 5, 1), "a"))
