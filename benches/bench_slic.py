@@ -16,7 +16,6 @@ import json
 import time
 
 import numpy as np
-from scipy import ndimage
 
 
 def make_grid(size: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -31,35 +30,6 @@ def make_grid(size: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     smooth = 0.05 * np.stack([np.sin(6 * xx), np.cos(5 * yy), np.sin(4 * (xx + yy))], -1)
     p = levels[truth] + smooth + rng.normal(0, 0.05, (size, size, 3))
     return np.clip(p, 0.01, 0.99), truth
-
-
-def asa(labels: np.ndarray, truth: np.ndarray) -> float:
-    n_t = truth.max() + 1
-    joint = np.bincount(labels.ravel() * n_t + truth.ravel(), minlength=(labels.max() + 1) * n_t)
-    joint = joint.reshape(-1, n_t)
-    return float(joint.max(axis=1).sum() / labels.size)
-
-
-def undersegmentation_error(labels: np.ndarray, truth: np.ndarray) -> float:
-    """Neubert & Protzel: sum over truth regions of min(in, out) overlap, over N."""
-    n_t = truth.max() + 1
-    joint = np.bincount(labels.ravel() * n_t + truth.ravel(), minlength=(labels.max() + 1) * n_t)
-    joint = joint.reshape(-1, n_t)
-    size = joint.sum(axis=1, keepdims=True)
-    return float(np.minimum(joint, size - joint)[joint > 0].sum() / labels.size)
-
-
-def boundaries(lab: np.ndarray) -> np.ndarray:
-    b = np.zeros(lab.shape, bool)
-    b[:, 1:] |= lab[:, 1:] != lab[:, :-1]
-    b[1:, :] |= lab[1:, :] != lab[:-1, :]
-    return b
-
-
-def boundary_recall(labels: np.ndarray, truth: np.ndarray, tol: int = 2) -> float:
-    tb = boundaries(truth)
-    sb = ndimage.binary_dilation(boundaries(labels), iterations=tol)
-    return float((tb & sb).sum() / max(tb.sum(), 1))
 
 
 def best_of(f, repeats: int):
@@ -90,14 +60,16 @@ def main() -> None:
     t_sk, theirs = best_of(
         lambda: sk_slic(features, convert2lab=False, channel_axis=-1, start_label=0, **kw), 1
     )
+    from sogm import metrics
+
     rows = {}
     for name, lab, t in (("sogm", ours, t_ours), ("skimage", theirs, t_sk)):
         rows[name] = {
             "seconds": t,
             "segments": int(lab.max() + 1),
-            "asa": asa(lab, truth),
-            "undersegmentation_error": undersegmentation_error(lab, truth),
-            "boundary_recall": boundary_recall(lab, truth),
+            "asa": metrics.achievable_segmentation_accuracy(lab, truth),
+            "undersegmentation_error": metrics.undersegmentation_error(lab, truth),
+            "boundary_recall": metrics.boundary_recall(lab, truth, tol=2),
         }
     print(f"W-SLIC: {args.size} x {args.size} x 3, {args.segments} segments, 10 iterations")
     print(f"{'':10s}{'time':>10s}{'segments':>10s}{'ASA':>8s}{'UE':>8s}{'BR':>8s}")

@@ -11,7 +11,7 @@ observations, and read, fuse, crop, save and export them.
 
 from __future__ import annotations
 
-from . import errors, hmm, supercell
+from . import errors, hmm, metrics, supercell
 from ._core import (
     DEFAULT_EPS,
     GRID_FORMAT_VERSION,
@@ -30,7 +30,7 @@ from .errors import (
     UnsupportedVersionError,
 )
 from .hmm import GMMHMM, BakisHMM, GaussianHMM
-from .supercell import slic
+from .supercell import Supercells, slic
 
 __all__ = [
     "DEFAULT_EPS",
@@ -46,11 +46,13 @@ __all__ = [
     "OutOfMapError",
     "SemanticGrid",
     "SogmError",
+    "Supercells",
     "UnknownLayerError",
     "UnsupportedVersionError",
     "__version__",
     "errors",
     "hmm",
+    "metrics",
     "slic",
     "supercell",
 ]

@@ -2,7 +2,7 @@
 # module by `python -m mypy.stubtest sogm._core` in the test command.
 import os
 from collections.abc import Mapping, Sequence
-from typing import Literal, TypedDict, final, type_check_only
+from typing import Any, Literal, TypedDict, final, type_check_only
 
 import numpy as np
 import numpy.typing as npt
@@ -18,7 +18,11 @@ __all__ = [
     "SemanticGrid",
     "__version__",
     "kmeans",
+    "nearest_points",
+    "refine",
+    "segmentation_metric",
     "slic",
+    "supercell_stats",
     "transform",
 ]
 __version__: str
@@ -276,3 +280,19 @@ def slic(
     tol: float,
     mask: npt.ArrayLike | None,
 ) -> tuple[_I64, int]: ...
+def supercell_stats(labels: npt.ArrayLike, features: npt.ArrayLike) -> dict[str, Any]: ...
+def nearest_points(points: npt.ArrayLike, queries: npt.ArrayLike) -> _I64: ...
+def refine(
+    labels: npt.ArrayLike,
+    features: npt.ArrayLike,
+    split_variance: float | None = None,
+    merge_difference: float | None = None,
+    max_rounds: int = 8,
+) -> _I64: ...
+def segmentation_metric(
+    name: str,
+    labels: npt.ArrayLike,
+    truth: npt.ArrayLike | None = None,
+    features: npt.ArrayLike | None = None,
+    tol: int = 2,
+) -> float: ...

@@ -120,3 +120,139 @@ def slic(
     if start_label:
         labels[labels >= 0] += int(start_label)
     return labels
+
+
+def _sigmoid(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    return np.asarray(0.5 * (1.0 + np.tanh(0.5 * z)))
+
+
+class Supercells:
+    """Supercells of a grid: per-supercell statistics, the clustered grid, the point cloud.
+
+    Parameters
+    ----------
+    labels : array_like of int, shape (H, W)
+        Labels ``0..L-1``; ``-1`` for cells outside every supercell (masked).
+    features : array_like, shape (H, W, F) or (H, W)
+        The features the statistics are taken of.
+    resolution : float, default 1.0
+        Metres per cell, for world coordinates.
+    origin : (float, float), default (0.0, 0.0)
+        World coordinates of the corner of cell ``(0, 0)``.
+    feature_space : {"logit", "probability", "other"}, default "logit"
+        What ``features`` are; with ``"logit"`` the statistics are also given as
+        probabilities (``mean_probability``, ``var_probability``: of the cells'
+        probabilities).
+
+    Attributes
+    ----------
+    n : int
+        Number of supercells ``L``.
+    size : ndarray of int64, shape (L,)
+    centroid : ndarray, shape (L, 2)
+        ``(x, y)`` in cell units (cell centres at ``+0.5``).
+    centroid_world : ndarray, shape (L, 2)
+    mean, var : ndarray, shape (L, F)
+    mean_probability, var_probability : ndarray, shape (L, F) or None
+    bbox : ndarray of int64, shape (L, 4)
+        ``[ix_min, iy_min, ix_max, iy_max]``, inclusive.
+    adjacency : list of list of int
+    """
+
+    def __init__(
+        self,
+        labels: npt.ArrayLike,
+        features: npt.ArrayLike,
+        resolution: float = 1.0,
+        origin: tuple[float, float] = (0.0, 0.0),
+        feature_space: str = "logit",
+    ) -> None:
+        lab = np.asarray(labels)
+        feat = np.asarray(features, dtype=np.float64)
+        if feat.ndim == 2:
+            feat = feat[..., None]
+        if lab.ndim != 2 or feat.ndim != 3 or feat.shape[:2] != lab.shape:
+            raise InvalidArgumentError(
+                f"labels/features: expected (H, W) and (H, W, F) of the same H, W, "
+                f"got {lab.shape} and {np.shape(features)}"
+            )
+        if feature_space not in ("logit", "probability", "other"):
+            raise InvalidArgumentError(
+                f"feature_space: expected 'logit', 'probability' or 'other', got {feature_space!r}"
+            )
+        if not (np.isfinite(resolution) and resolution > 0):
+            raise InvalidArgumentError(f"resolution: expected a number > 0, got {resolution!r}")
+        stats = _core.supercell_stats(lab, feat)
+        self.labels = np.asarray(lab, dtype=np.int64)
+        self.features = feat
+        self.resolution = float(resolution)
+        self.origin = (float(origin[0]), float(origin[1]))
+        self.feature_space = feature_space
+        self.size = stats["size"]
+        self.centroid = stats["centroid"]
+        self.mean = stats["mean"]
+        self.var = stats["var"]
+        self.bbox = stats["bbox"]
+        self.adjacency = stats["adjacency"]
+        self.n = int(self.size.shape[0])
+        self.centroid_world = np.asarray(self.origin) + self.centroid * self.resolution
+        self.mean_probability: npt.NDArray[np.float64] | None = None
+        self.var_probability: npt.NDArray[np.float64] | None = None
+        if feature_space == "logit":
+            pstats = _core.supercell_stats(lab, _sigmoid(feat))
+            self.mean_probability = pstats["mean"]
+            self.var_probability = pstats["var"]
+
+    @classmethod
+    def from_grid(
+        cls, grid: _core.SemanticGrid, labels: npt.ArrayLike, eps: float = _core.DEFAULT_EPS
+    ) -> Supercells:
+        """Supercells over a grid's layers, with the statistics taken of the logits of the
+        layer probabilities (clipped to ``[eps, 1 - eps]``) and world coordinates from
+        the grid's geometry."""
+        logits = _core.transform(grid.probabilities(), "logit", eps)
+        return cls(labels, logits, grid.resolution, grid.origin, "logit")
+
+    def clustered(self, fill: float = np.nan) -> npt.NDArray[np.float64]:
+        """Every cell's supercell mean, ``(H, W, F)``; ``fill`` outside every supercell."""
+        out = np.full(self.features.shape, fill, dtype=np.float64)
+        inside = self.labels >= 0
+        out[inside] = self.mean[self.labels[inside]]
+        return out
+
+    def point_cloud(self) -> dict[str, npt.NDArray[Any]]:
+        """One point per non-empty supercell: ``label``, ``xy`` (world), ``size``,
+        ``mean``, ``var`` (and the probability statistics for logit features)."""
+        keep = np.nonzero(self.size > 0)[0]
+        cloud: dict[str, npt.NDArray[Any]] = {
+            "label": keep,
+            "xy": self.centroid_world[keep],
+            "size": self.size[keep],
+            "mean": self.mean[keep],
+            "var": self.var[keep],
+        }
+        if self.mean_probability is not None and self.var_probability is not None:
+            cloud["mean_probability"] = self.mean_probability[keep]
+            cloud["var_probability"] = self.var_probability[keep]
+        return cloud
+
+    def nearest(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
+        """Label of the supercell whose centroid is nearest to each world point, ``(n,)``
+        (the point-cloud reading: it ignores the supercells' shapes)."""
+        keep = np.nonzero(self.size > 0)[0]
+        idx = _core.nearest_points(self.centroid_world[keep], np.asarray(points, dtype=float))
+        return np.asarray(keep[idx], dtype=np.int64)
+
+    def refine(
+        self,
+        split_variance: float | None = None,
+        merge_difference: float | None = None,
+        max_rounds: int = 8,
+    ) -> Supercells:
+        """Splits supercells whose variance exceeds ``split_variance`` in any feature and
+        merges adjacent ones whose means differ by less than ``merge_difference`` (see
+        ``sogm_core::supercell::refine``); returns new ``Supercells``."""
+        labels = _core.refine(
+            self.labels, self.features, split_variance, merge_difference, int(max_rounds)
+        )
+        return Supercells(labels, self.features, self.resolution, self.origin, self.feature_space)

@@ -27,6 +27,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(class_model::transform, m)?)?;
     m.add_class::<class_model::PyClassModel>()?;
     m.add_function(wrap_pyfunction!(supercell::slic, m)?)?;
+    m.add_function(wrap_pyfunction!(supercell::supercell_stats, m)?)?;
+    m.add_function(wrap_pyfunction!(supercell::nearest_points, m)?)?;
+    m.add_function(wrap_pyfunction!(supercell::refine, m)?)?;
+    m.add_function(wrap_pyfunction!(supercell::segmentation_metric, m)?)?;
     m.add_class::<class_model::PyOnlineDecoder>()?;
     Ok(())
 }

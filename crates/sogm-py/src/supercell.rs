@@ -76,3 +76,184 @@ pub fn slic<'py>(
         seg.iterations,
     ))
 }
+
+fn labels_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<i32>, usize, usize)> {
+    let (v, shape) = convert::ints(obj, "labels")?;
+    if shape.len() != 2 {
+        return Err(invalid_argument(format!(
+            "labels: expected an (H, W) integer array, got shape {shape:?}"
+        )));
+    }
+    if let Some(&bad) = v.iter().find(|&&l| l < -1 || l > i32::MAX as i64) {
+        return Err(invalid_argument(format!(
+            "labels: expected labels >= 0 (or -1 outside every supercell), got {bad}"
+        )));
+    }
+    Ok((
+        v.into_iter().map(|l| l as i32).collect(),
+        shape[0],
+        shape[1],
+    ))
+}
+
+fn features_arg(obj: &Bound<'_, PyAny>, h: usize, w: usize) -> PyResult<(Vec<f64>, usize)> {
+    let (v, shape) = convert::floats(obj, "features")?;
+    let c = match shape[..] {
+        [hh, ww] if (hh, ww) == (h, w) => 1,
+        [hh, ww, c] if (hh, ww) == (h, w) => c,
+        _ => {
+            return Err(invalid_argument(format!(
+                "features: expected shape ({h}, {w}, F) like the labels, got {shape:?}"
+            )));
+        }
+    };
+    Ok((v, c))
+}
+
+fn sc_err(e: sogm_core::supercell::SupercellError) -> PyErr {
+    invalid_argument(e.to_string())
+}
+
+/// Statistics of the supercells of ``labels`` over ``features``.
+///
+/// Returns
+/// -------
+/// dict
+///     ``size (L,)``, ``centroid (L, 2)`` as ``(x, y)`` in cell units, ``mean (L, F)``,
+///     ``var (L, F)``, ``bbox (L, 4)`` as ``[ix_min, iy_min, ix_max, iy_max]``,
+///     ``adjacency`` (list of lists).
+#[pyfunction]
+pub fn supercell_stats<'py>(
+    py: Python<'py>,
+    labels: &Bound<'py, PyAny>,
+    features: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let (l, h, w) = labels_arg(labels)?;
+    let (f, c) = features_arg(features, h, w)?;
+    let s = py
+        .detach(|| sogm_core::supercell::SupercellStats::compute(&l, h, w, &f, c))
+        .map_err(sc_err)?;
+    let n = s.n_labels;
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item(
+        "size",
+        PyArray1::from_vec(py, s.size.iter().map(|&v| v as i64).collect()),
+    )?;
+    d.set_item(
+        "centroid",
+        PyArray1::from_vec(py, s.centroid.iter().flatten().copied().collect()).reshape([n, 2])?,
+    )?;
+    d.set_item("mean", PyArray1::from_vec(py, s.mean).reshape([n, c])?)?;
+    d.set_item("var", PyArray1::from_vec(py, s.var).reshape([n, c])?)?;
+    d.set_item(
+        "bbox",
+        PyArray1::from_vec(py, s.bbox.iter().flatten().map(|&v| v as i64).collect())
+            .reshape([n, 4])?,
+    )?;
+    d.set_item("adjacency", s.adjacency)?;
+    Ok(d)
+}
+
+/// Index of the nearest of ``points`` ``(P, 2)`` for every query ``(Q, 2)``, ``(Q,)`` int64.
+#[pyfunction]
+pub fn nearest_points<'py>(
+    py: Python<'py>,
+    points: &Bound<'py, PyAny>,
+    queries: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let pts = convert::points(points, "points")?;
+    let qs = convert::points(queries, "points")?;
+    if pts.is_empty() {
+        return Err(invalid_argument(
+            "points: expected at least one supercell point, got none",
+        ));
+    }
+    let idx = py.detach(|| {
+        let n = pts.len();
+        let cloud = sogm_core::supercell::PointCloud::new(pts, (0..n).collect());
+        qs.iter()
+            .map(|q| cloud.nearest(*q).map_or(-1, |i| i as i64))
+            .collect::<Vec<i64>>()
+    });
+    Ok(PyArray1::from_vec(py, idx))
+}
+
+/// Variance-driven refinement; returns new labels ``(H, W)`` int64.
+#[pyfunction]
+#[pyo3(signature = (labels, features, split_variance = None, merge_difference = None, max_rounds = 8))]
+pub fn refine<'py>(
+    py: Python<'py>,
+    labels: &Bound<'py, PyAny>,
+    features: &Bound<'py, PyAny>,
+    split_variance: Option<f64>,
+    merge_difference: Option<f64>,
+    max_rounds: usize,
+) -> PyResult<Bound<'py, PyArray2<i64>>> {
+    let (mut l, h, w) = labels_arg(labels)?;
+    let (f, c) = features_arg(features, h, w)?;
+    let p = sogm_core::supercell::refine::RefineParams {
+        split_variance,
+        merge_difference,
+        max_rounds,
+    };
+    py.detach(|| sogm_core::supercell::refine::refine(&mut l, h, w, &f, c, &p))
+        .map_err(sc_err)?;
+    PyArray1::from_vec(py, l.into_iter().map(|v| v as i64).collect()).reshape([h, w])
+}
+
+/// A segmentation quality metric against a ground-truth raster: ``"asa"``, ``"ue"``,
+/// ``"boundary_recall"`` (with ``tol``), ``"compactness"`` or ``"explained_variation"``
+/// (with ``features``).
+#[pyfunction]
+#[pyo3(signature = (name, labels, truth = None, features = None, tol = 2))]
+pub fn segmentation_metric(
+    py: Python<'_>,
+    name: &str,
+    labels: &Bound<'_, PyAny>,
+    truth: Option<&Bound<'_, PyAny>>,
+    features: Option<&Bound<'_, PyAny>>,
+    tol: usize,
+) -> PyResult<f64> {
+    use sogm_core::supercell::metrics;
+    let (l, h, w) = labels_arg(labels)?;
+    let truth_arg = |t: Option<&Bound<'_, PyAny>>| -> PyResult<Vec<i32>> {
+        let t = t.ok_or_else(|| {
+            invalid_argument(format!("truth: {name} needs a ground-truth raster"))
+        })?;
+        let (v, shape) = convert::ints(t, "truth")?;
+        if shape != [h, w] {
+            return Err(invalid_argument(format!(
+                "truth: expected shape ({h}, {w}) like the labels, got {shape:?}"
+            )));
+        }
+        Ok(v.into_iter()
+            .map(|x| x.clamp(i32::MIN as i64, i32::MAX as i64) as i32)
+            .collect())
+    };
+    let r = match name {
+        "asa" => {
+            let t = truth_arg(truth)?;
+            py.detach(|| metrics::achievable_segmentation_accuracy(&l, &t, h, w))
+        }
+        "ue" => {
+            let t = truth_arg(truth)?;
+            py.detach(|| metrics::undersegmentation_error(&l, &t, h, w))
+        }
+        "boundary_recall" => {
+            let t = truth_arg(truth)?;
+            py.detach(|| metrics::boundary_recall(&l, &t, h, w, tol))
+        }
+        "compactness" => py.detach(|| metrics::compactness(&l, h, w)),
+        "explained_variation" => {
+            let f = features.ok_or_else(|| {
+                invalid_argument("features: explained_variation needs the features")
+            })?;
+            let (f, c) = features_arg(f, h, w)?;
+            py.detach(|| metrics::explained_variation(&l, h, w, &f, c))
+        }
+        other => {
+            return Err(invalid_argument(format!("name: unknown metric {other:?}")));
+        }
+    };
+    r.map_err(sc_err)
+}

@@ -7,11 +7,17 @@
 //! features (the caller chooses the feature space; for SOGMs the logits of the layer
 //! probabilities) with a mask of cells to leave out (never-observed cells), SLICO, early
 //! stopping and connectivity enforcement; [`connectivity`] makes every label one
-//! connected piece of a bounded size.
+//! connected piece of a bounded size; [`stats`] gives each supercell's statistics, the
+//! clustered grid and the topometric point cloud; [`refine`] splits and merges supercells
+//! by their variance; [`metrics`] scores a segmentation against ground truth.
 
 pub mod connectivity;
 mod error;
+pub mod metrics;
+pub mod refine;
 pub mod slic;
+pub mod stats;
 
 pub use error::SupercellError;
 pub use slic::{Segmentation, SlicParams, slic};
+pub use stats::{PointCloud, SupercellStats};

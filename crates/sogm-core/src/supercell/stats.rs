@@ -1,0 +1,331 @@
+//! Per-supercell statistics, the clustered grid, and the topometric point cloud.
+//!
+//! For every label `0..L` of a label raster over an `(H, W, F)` feature grid:
+//! size, centroid (in cell coordinates, the mean of the cell centres `(ix + 0.5,
+//! iy + 0.5)`), mean and population variance of each feature, bounding box, and the
+//! labels it touches (4-neighbour adjacency). Cells labelled `-1` are ignored.
+//!
+//! The **clustered grid** gives every cell its supercell's mean (the paper's "each cell
+//! reads its supercell's statistics"); the **point cloud** keeps one point per supercell
+//! (its centroid and statistics) and forgets the shape; [`PointCloud::nearest`] finds the
+//! supercell point closest to many query points through a uniform bucket grid.
+
+use super::SupercellError;
+
+/// Statistics of every supercell of a segmentation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupercellStats {
+    /// Number of supercells `L`.
+    pub n_labels: usize,
+    /// Features per cell `F`.
+    pub n_features: usize,
+    /// Cells per supercell, `(L,)`.
+    pub size: Vec<usize>,
+    /// Centroids `(x, y)` in cell units (cell centres at `+0.5`), `(L, 2)`.
+    pub centroid: Vec<[f64; 2]>,
+    /// Mean feature vectors, `(L, F)` row-major.
+    pub mean: Vec<f64>,
+    /// Population variances of the features, `(L, F)` row-major.
+    pub var: Vec<f64>,
+    /// Bounding boxes `[ix_min, iy_min, ix_max, iy_max]` (inclusive), `(L, 4)`.
+    pub bbox: Vec<[usize; 4]>,
+    /// Sorted labels of the 4-adjacent supercells of each supercell.
+    pub adjacency: Vec<Vec<usize>>,
+}
+
+pub(crate) fn check_labels(
+    labels: &[i32],
+    h: usize,
+    w: usize,
+    features: &[f64],
+    c: usize,
+) -> Result<usize, SupercellError> {
+    if h == 0 || w == 0 || c == 0 {
+        return Err(SupercellError::InvalidArgument {
+            argument: "features",
+            expected: "an (H, W, F) grid with H, W, F >= 1".into(),
+            got: format!("({h}, {w}, {c})"),
+        });
+    }
+    if labels.len() != h * w {
+        return Err(SupercellError::LengthMismatch {
+            argument: "labels",
+            expected: h * w,
+            got: labels.len(),
+        });
+    }
+    if features.len() != h * w * c {
+        return Err(SupercellError::LengthMismatch {
+            argument: "features",
+            expected: h * w * c,
+            got: features.len(),
+        });
+    }
+    if let Some(i) = labels.iter().position(|&l| l < -1) {
+        return Err(SupercellError::InvalidArgument {
+            argument: "labels",
+            expected: "labels >= 0, or -1 for cells outside every supercell".into(),
+            got: format!("{} at flat index {i}", labels[i]),
+        });
+    }
+    if let Some(i) = features.iter().position(|v| !v.is_finite()) {
+        return Err(SupercellError::NonFinite {
+            argument: "features",
+            index: i,
+        });
+    }
+    Ok(labels
+        .iter()
+        .copied()
+        .max()
+        .map_or(0, |m| (m + 1).max(0) as usize))
+}
+
+impl SupercellStats {
+    /// Computes the statistics of `labels` (`(H, W)`) over `features` (`(H, W, F)`).
+    ///
+    /// # Errors
+    /// Mismatched sizes, labels below `-1`, non-finite features.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::SupercellStats;
+    /// let labels = [0, 0, 1, 1];
+    /// let features = [1.0, 3.0, 10.0, 10.0];
+    /// let s = SupercellStats::compute(&labels, 1, 4, &features, 1)?;
+    /// assert_eq!((s.size.clone(), s.mean.clone(), s.var.clone()), (vec![2, 2], vec![2.0, 10.0], vec![1.0, 0.0]));
+    /// assert_eq!(s.centroid[1], [3.0, 0.5]);
+    /// assert_eq!(s.adjacency, vec![vec![1], vec![0]]);
+    /// # Ok::<(), sogm_core::supercell::SupercellError>(())
+    /// ```
+    pub fn compute(
+        labels: &[i32],
+        h: usize,
+        w: usize,
+        features: &[f64],
+        c: usize,
+    ) -> Result<Self, SupercellError> {
+        let l_n = check_labels(labels, h, w, features, c)?;
+        let mut size = vec![0usize; l_n];
+        let mut sx = vec![0.0; l_n];
+        let mut sy = vec![0.0; l_n];
+        let mut mean = vec![0.0; l_n * c];
+        let mut bbox = vec![[usize::MAX, usize::MAX, 0, 0]; l_n];
+        let mut adjacency: Vec<Vec<usize>> = vec![Vec::new(); l_n];
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                let l = labels[i];
+                if l < 0 {
+                    continue;
+                }
+                let l = l as usize;
+                size[l] += 1;
+                sx[l] += x as f64 + 0.5;
+                sy[l] += y as f64 + 0.5;
+                for k in 0..c {
+                    mean[l * c + k] += features[i * c + k];
+                }
+                let b = &mut bbox[l];
+                b[0] = b[0].min(x);
+                b[1] = b[1].min(y);
+                b[2] = b[2].max(x);
+                b[3] = b[3].max(y);
+                for j in [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)]
+                    .into_iter()
+                    .flatten()
+                {
+                    let o = labels[j];
+                    if o >= 0 && o as usize != l {
+                        adjacency[l].push(o as usize);
+                        adjacency[o as usize].push(l);
+                    }
+                }
+            }
+        }
+        for (l, &n) in size.iter().enumerate() {
+            if n > 0 {
+                for k in 0..c {
+                    mean[l * c + k] /= n as f64;
+                }
+            }
+        }
+        // Two-pass variance (numerically stable).
+        let mut var = vec![0.0; l_n * c];
+        for (i, &l) in labels.iter().enumerate() {
+            if l < 0 {
+                continue;
+            }
+            let l = l as usize;
+            for k in 0..c {
+                let d = features[i * c + k] - mean[l * c + k];
+                var[l * c + k] += d * d;
+            }
+        }
+        let centroid = (0..l_n)
+            .map(|l| {
+                if size[l] > 0 {
+                    let n = size[l] as f64;
+                    for k in 0..c {
+                        var[l * c + k] /= n;
+                    }
+                    [sx[l] / n, sy[l] / n]
+                } else {
+                    [f64::NAN, f64::NAN]
+                }
+            })
+            .collect();
+        for a in adjacency.iter_mut() {
+            a.sort_unstable();
+            a.dedup();
+        }
+        for b in bbox.iter_mut() {
+            if b[0] == usize::MAX {
+                *b = [0, 0, 0, 0];
+            }
+        }
+        Ok(Self {
+            n_labels: l_n,
+            n_features: c,
+            size,
+            centroid,
+            mean,
+            var,
+            bbox,
+            adjacency,
+        })
+    }
+
+    /// The clustered grid `(H, W, F)`: every cell carries its supercell's mean; cells
+    /// labelled `-1` get `fill`.
+    pub fn clustered(&self, labels: &[i32], fill: f64) -> Vec<f64> {
+        let c = self.n_features;
+        let mut out = Vec::with_capacity(labels.len() * c);
+        for &l in labels {
+            if l < 0 || l as usize >= self.n_labels {
+                out.extend(std::iter::repeat_n(fill, c));
+            } else {
+                out.extend_from_slice(&self.mean[l as usize * c..(l as usize + 1) * c]);
+            }
+        }
+        out
+    }
+
+    /// The topometric point cloud: one point per (non-empty) supercell at its centroid.
+    pub fn point_cloud(&self) -> PointCloud {
+        let labels: Vec<usize> = (0..self.n_labels).filter(|&l| self.size[l] > 0).collect();
+        let points: Vec<[f64; 2]> = labels.iter().map(|&l| self.centroid[l]).collect();
+        PointCloud::new(points, labels)
+    }
+}
+
+/// Points with a label each and a bucket grid for nearest-point queries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointCloud {
+    points: Vec<[f64; 2]>,
+    labels: Vec<usize>,
+    origin: [f64; 2],
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    buckets: Vec<Vec<u32>>,
+}
+
+impl PointCloud {
+    /// Builds the cloud and its bucket grid (about one point per bucket).
+    pub fn new(points: Vec<[f64; 2]>, labels: Vec<usize>) -> Self {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &points {
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        if points.is_empty() {
+            lo = [0.0; 2];
+            hi = [1.0; 2];
+        }
+        let extent = [(hi[0] - lo[0]).max(1e-9), (hi[1] - lo[1]).max(1e-9)];
+        let cell = ((extent[0] * extent[1]) / points.len().max(1) as f64)
+            .sqrt()
+            .max(extent[0].max(extent[1]) / 4096.0)
+            .max(1e-9);
+        let nx = ((extent[0] / cell).floor() as usize + 1).min(4096);
+        let ny = ((extent[1] / cell).floor() as usize + 1).min(4096);
+        let mut buckets = vec![Vec::new(); nx * ny];
+        for (i, p) in points.iter().enumerate() {
+            let bx = (((p[0] - lo[0]) / cell) as usize).min(nx - 1);
+            let by = (((p[1] - lo[1]) / cell) as usize).min(ny - 1);
+            buckets[by * nx + bx].push(i as u32);
+        }
+        Self {
+            points,
+            labels,
+            origin: lo,
+            cell,
+            nx,
+            ny,
+            buckets,
+        }
+    }
+
+    /// The points.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// The label of every point.
+    pub fn labels(&self) -> &[usize] {
+        &self.labels
+    }
+
+    /// Index (into [`points`](Self::points)) of the point nearest to `q` (lowest index on
+    /// ties), or `None` for an empty cloud. Searches rings of buckets outwards until no
+    /// closer point can remain.
+    pub fn nearest(&self, q: [f64; 2]) -> Option<usize> {
+        if self.points.is_empty() {
+            return None;
+        }
+        let bx = ((q[0] - self.origin[0]) / self.cell).floor();
+        let by = ((q[1] - self.origin[1]) / self.cell).floor();
+        let clamp = |v: f64, n: usize| v.clamp(0.0, (n - 1) as f64) as i64;
+        let (cx, cy) = (clamp(bx, self.nx), clamp(by, self.ny));
+        let mut best: Option<(f64, usize)> = None;
+        let max_ring = self.nx.max(self.ny) as i64;
+        for r in 0..=max_ring {
+            for yy in (cy - r)..=(cy + r) {
+                if yy < 0 || yy >= self.ny as i64 {
+                    continue;
+                }
+                for xx in (cx - r)..=(cx + r) {
+                    if xx < 0 || xx >= self.nx as i64 {
+                        continue;
+                    }
+                    if (yy - cy).abs() != r && (xx - cx).abs() != r {
+                        continue;
+                    }
+                    for &i in &self.buckets[yy as usize * self.nx + xx as usize] {
+                        let p = self.points[i as usize];
+                        let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                        let better = match best {
+                            None => true,
+                            Some((bd, bi)) => d < bd || (d == bd && (i as usize) < bi),
+                        };
+                        if better {
+                            best = Some((d, i as usize));
+                        }
+                    }
+                }
+            }
+            // Points not yet seen lie in rings beyond r: at least r buckets from q (q lies
+            // in, or projects onto, the centre bucket).
+            if let Some((bd, _)) = best {
+                let bound = r as f64 * self.cell;
+                if bd <= bound * bound {
+                    break;
+                }
+            }
+        }
+        best.map(|b| b.1)
+    }
+}
