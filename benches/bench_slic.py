@@ -1,5 +1,7 @@
 """W-SLIC: sogm.slic against skimage.segmentation.slic on a smooth-but-noisy grid.
 
+sogm runs in subprocesses with RAYON_NUM_THREADS=1 and 2 (scikit-image is single-threaded).
+
 A 1024 x 1024 x 3 probability grid (smooth fields over a piecewise-constant class
 raster, plus noise), 2 000 segments, 10 iterations, connectivity enforced; scikit-image
 with convert2lab=False in the same run. Prints times, the ratio, and the quality of each
@@ -13,6 +15,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -47,6 +52,7 @@ def main() -> None:
     parser.add_argument("--segments", type=int, default=2000)
     parser.add_argument("--compactness", type=float, default=0.1)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--sogm-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
 
     from skimage.segmentation import slic as sk_slic
@@ -56,7 +62,20 @@ def main() -> None:
     probs, truth = make_grid(args.size)
     features = np.log(probs / (1 - probs))
     kw = {"n_segments": args.segments, "compactness": args.compactness, "max_num_iter": 10}
-    t_ours, ours = best_of(lambda: sogm.slic(features, **kw), args.repeats)
+    if args.sogm_only:
+        t, _ = best_of(lambda: sogm.slic(features, **kw), args.repeats)
+        print(t)
+        return
+    threads = {}
+    for n in (1, 2):
+        env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+        argv = [sys.executable, __file__, "--sogm-only", "--size", str(args.size)]
+        argv += ["--segments", str(args.segments), "--compactness", str(args.compactness)]
+        argv += ["--repeats", str(args.repeats)]
+        r = subprocess.run(argv, capture_output=True, text=True, env=env, check=True)
+        threads[n] = float(r.stdout.strip().splitlines()[-1])
+    t_ours = threads[1]
+    ours = sogm.slic(features, **kw)
     t_sk, theirs = best_of(
         lambda: sk_slic(features, convert2lab=False, channel_axis=-1, start_label=0, **kw), 1
     )
@@ -79,8 +98,18 @@ def main() -> None:
             f"{r['undersegmentation_error']:>8.4f}{r['boundary_recall']:>8.4f}"
         )
     ratio = t_sk / t_ours
-    print(f"sogm is {ratio:.1f}x faster than scikit-image (one thread each)")
-    print(json.dumps({"workload": "W-SLIC", "ratio": ratio, **rows}))
+    print(f"sogm is {ratio:.1f}x faster than scikit-image on one thread each")
+    print(f"sogm with 2 threads: {threads[2]:.3f}s ({t_sk / threads[2]:.1f}x)")
+    print(
+        json.dumps(
+            {
+                "workload": "W-SLIC",
+                "ratio_1_thread": ratio,
+                "sogm_2_threads_seconds": threads[2],
+                **rows,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -127,3 +127,31 @@ def test_bad_images_are_refused(rng) -> None:
     assert sogm.slic(img[..., 0], n_segments=10, channel_axis=None).shape == (30, 40)
     with pytest.raises(sogm.InvalidArgumentError, match="real numbers"):
         sogm.slic(np.full((5, 5, 1), "a"))
+
+
+THREAD_SCRIPT = """
+import hashlib, numpy as np, sogm
+rng = np.random.default_rng(3)
+img = rng.normal(size=(300, 260, 3)).cumsum(axis=1) * 0.05
+labels = sogm.slic(img, n_segments=400, compactness=0.2, slic_zero=True)
+print(hashlib.sha256(labels.tobytes()).hexdigest(), labels.max())
+"""
+
+
+def test_identical_with_one_and_two_threads() -> None:
+    import os
+    import subprocess
+    import sys
+
+    out = []
+    for threads in ("1", "2"):
+        env = dict(os.environ, RAYON_NUM_THREADS=threads)
+        r = subprocess.run(
+            [sys.executable, "-c", THREAD_SCRIPT],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=True,
+        )
+        out.append(r.stdout)
+    assert out[0] == out[1]

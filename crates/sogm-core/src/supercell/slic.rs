@@ -23,7 +23,8 @@
 //!
 //! Masked cells (`mask[i] == false`) take part in nothing and get the label `-1`.
 //! Features are stored planar internally so that the inner loop over a window row
-//! vectorises. The result is deterministic.
+//! vectorises. Assignment and update run over fixed bands of rows (in parallel with the
+//! `rayon` feature), so the result is deterministic and the same for any thread count.
 
 use super::SupercellError;
 use super::connectivity::enforce_connectivity;
@@ -148,6 +149,54 @@ impl RowJob<'_> {
             *dd = if better { total } else { *dd };
             *ll = if better { self.label } else { *ll };
         }
+    }
+}
+
+/// Rows per band of the assignment and update steps (fixed, so that sums are added in
+/// the same order whatever the number of threads).
+const BAND: usize = 32;
+
+/// Per-band partial sums of the update step.
+struct BandSums {
+    count: Vec<usize>,
+    sum_y: Vec<f64>,
+    sum_x: Vec<f64>,
+    sum_f: Vec<f64>,
+    max_colour: Vec<f64>,
+}
+
+impl BandSums {
+    fn new(k: usize, c: usize) -> Self {
+        Self {
+            count: vec![0; k],
+            sum_y: vec![0.0; k],
+            sum_x: vec![0.0; k],
+            sum_f: vec![0.0; k * c],
+            max_colour: vec![0.0; k],
+        }
+    }
+
+    fn add(&mut self, o: &BandSums) {
+        self.count
+            .iter_mut()
+            .zip(&o.count)
+            .for_each(|(a, b)| *a += b);
+        self.sum_y
+            .iter_mut()
+            .zip(&o.sum_y)
+            .for_each(|(a, b)| *a += b);
+        self.sum_x
+            .iter_mut()
+            .zip(&o.sum_x)
+            .for_each(|(a, b)| *a += b);
+        self.sum_f
+            .iter_mut()
+            .zip(&o.sum_f)
+            .for_each(|(a, b)| *a += b);
+        self.max_colour
+            .iter_mut()
+            .zip(&o.max_colour)
+            .for_each(|(a, b)| *a = a.max(*b));
     }
 }
 
@@ -357,54 +406,75 @@ pub fn slic(
     let mut dist = vec![f64::INFINITY; h * w];
     let mut max_colour = vec![1.0f64; k_n];
     let mut iterations = 0;
-    let mut colour = vec![0.0; w];
     // At least one assignment, so that every cell gets the label of a centre.
     for _ in 0..p.max_num_iter.max(1) {
         iterations += 1;
         dist.iter_mut().for_each(|d| *d = f64::INFINITY);
-        for (k, ctr) in centres.iter().enumerate() {
-            let (cy, cx) = (ctr.y.round() as i64, ctr.x.round() as i64);
-            let (y0, y1) = (
-                (cy - radius).max(0) as usize,
-                ((cy + radius).min(h as i64 - 1)) as usize,
-            );
-            let (x0, x1) = (
-                (cx - radius).max(0) as usize,
-                ((cx + radius).min(w as i64 - 1)) as usize,
-            );
-            let colour_scale = if p.slic_zero {
-                1.0 / max_colour[k]
-            } else {
-                1.0
-            };
-            for y in y0..=y1 {
-                let dy2 = (y as f64 - ctr.y).powi(2) * sy2;
-                let base = y * w + x0;
-                let len = x1 - x0 + 1;
-                let row = RowJob {
-                    planar: &planar,
-                    plane: h * w,
-                    base,
-                    len,
-                    x0,
-                    dy2,
-                    cx: ctr.x,
-                    sx2,
-                    mu: &ctr.f,
-                    colour_scale,
-                    label: k as i64,
+        // Assignment, by bands of rows: each band takes every centre whose window
+        // reaches it, in centre order, so the result is the same however the bands are
+        // scheduled (in parallel with the `rayon` feature).
+        let assign_band = |b: usize, dist_band: &mut [f64], lab_band: &mut [i64]| {
+            let mut colour = vec![0.0; w];
+            let (ys, ye) = (b * BAND, ((b + 1) * BAND).min(h));
+            for (k, ctr) in centres.iter().enumerate() {
+                let (cy, cx) = (ctr.y.round() as i64, ctr.x.round() as i64);
+                let y0 = ((cy - radius).max(0) as usize).max(ys);
+                let y1 = (((cy + radius).min(h as i64 - 1)) as usize).min(ye - 1);
+                if y0 > y1 || cy + radius < ys as i64 {
+                    continue;
+                }
+                let (x0, x1) = (
+                    (cx - radius).max(0) as usize,
+                    ((cx + radius).min(w as i64 - 1)) as usize,
+                );
+                let colour_scale = if p.slic_zero {
+                    1.0 / max_colour[k]
+                } else {
+                    1.0
                 };
-                let (dist_row, label_row) =
-                    (&mut dist[base..base + len], &mut labels64[base..base + len]);
-                match c {
-                    1 => row.assign::<1>(dist_row, label_row),
-                    2 => row.assign::<2>(dist_row, label_row),
-                    3 => row.assign::<3>(dist_row, label_row),
-                    4 => row.assign::<4>(dist_row, label_row),
-                    _ => row.assign_any(dist_row, label_row, &mut colour),
+                for y in y0..=y1 {
+                    let len = x1 - x0 + 1;
+                    let row = RowJob {
+                        planar: &planar,
+                        plane: h * w,
+                        base: y * w + x0,
+                        len,
+                        x0,
+                        dy2: (y as f64 - ctr.y).powi(2) * sy2,
+                        cx: ctr.x,
+                        sx2,
+                        mu: &ctr.f,
+                        colour_scale,
+                        label: k as i64,
+                    };
+                    let local = (y - ys) * w + x0;
+                    let (dist_row, label_row) = (
+                        &mut dist_band[local..local + len],
+                        &mut lab_band[local..local + len],
+                    );
+                    match c {
+                        1 => row.assign::<1>(dist_row, label_row),
+                        2 => row.assign::<2>(dist_row, label_row),
+                        3 => row.assign::<3>(dist_row, label_row),
+                        4 => row.assign::<4>(dist_row, label_row),
+                        _ => row.assign_any(dist_row, label_row, &mut colour),
+                    }
                 }
             }
+        };
+        #[cfg(feature = "rayon")]
+        {
+            use rayon::prelude::*;
+            dist.par_chunks_mut(BAND * w)
+                .zip(labels64.par_chunks_mut(BAND * w))
+                .enumerate()
+                .for_each(|(b, (d, l))| assign_band(b, d, l));
         }
+        #[cfg(not(feature = "rayon"))]
+        dist.chunks_mut(BAND * w)
+            .zip(labels64.chunks_mut(BAND * w))
+            .enumerate()
+            .for_each(|(b, (d, l))| assign_band(b, d, l));
         if let Some(m) = mask {
             for (l, &keep) in labels64.iter_mut().zip(m) {
                 if !keep {
@@ -412,36 +482,54 @@ pub fn slic(
                 }
             }
         }
-        // Update the centres.
-        let mut sum_y = vec![0.0; k_n];
-        let mut sum_x = vec![0.0; k_n];
-        let mut sum_f = vec![0.0; k_n * c];
-        let mut count = vec![0usize; k_n];
-        let mut new_max = vec![0.0f64; k_n];
-        for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                let l = labels64[i];
-                if l < 0 {
-                    continue;
-                }
-                let l = l as usize;
-                count[l] += 1;
-                sum_y[l] += y as f64;
-                sum_x[l] += x as f64;
-                let mut col = 0.0;
-                for kk in 0..c {
-                    let v = planar[kk * h * w + i];
-                    sum_f[l * c + kk] += v;
+        // Update: partial sums per band, added in band order (thread-count independent).
+        let band_sums = |b: usize| -> BandSums {
+            let mut s = BandSums::new(k_n, c);
+            for y in b * BAND..((b + 1) * BAND).min(h) {
+                for x in 0..w {
+                    let i = y * w + x;
+                    let l = labels64[i];
+                    if l < 0 {
+                        continue;
+                    }
+                    let l = l as usize;
+                    s.count[l] += 1;
+                    s.sum_y[l] += y as f64;
+                    s.sum_x[l] += x as f64;
+                    let mut col = 0.0;
+                    for kk in 0..c {
+                        let v = planar[kk * h * w + i];
+                        s.sum_f[l * c + kk] += v;
+                        if p.slic_zero {
+                            col += (v - centres[l].f[kk]).powi(2);
+                        }
+                    }
                     if p.slic_zero {
-                        col += (v - centres[l].f[kk]).powi(2);
+                        s.max_colour[l] = s.max_colour[l].max(col);
                     }
                 }
-                if p.slic_zero {
-                    new_max[l] = new_max[l].max(col);
-                }
             }
+            s
+        };
+        let n_bands = h.div_ceil(BAND);
+        #[cfg(feature = "rayon")]
+        let partial: Vec<BandSums> = {
+            use rayon::prelude::*;
+            (0..n_bands).into_par_iter().map(band_sums).collect()
+        };
+        #[cfg(not(feature = "rayon"))]
+        let partial: Vec<BandSums> = (0..n_bands).map(band_sums).collect();
+        let mut total = BandSums::new(k_n, c);
+        for part in &partial {
+            total.add(part);
         }
+        let BandSums {
+            count,
+            sum_y,
+            sum_x,
+            sum_f,
+            max_colour: new_max,
+        } = total;
         let mut moved = 0.0f64;
         for (k, ctr) in centres.iter_mut().enumerate() {
             if count[k] == 0 {
