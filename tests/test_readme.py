@@ -28,10 +28,14 @@ def run_blocks(tmp_path: Path) -> list[dict[str, object]]:
 
 
 def test_readme_python_examples_run(tmp_path: Path) -> None:
-    grid_ns, hmm_ns = run_blocks(tmp_path)[:2]
+    grid_ns, hmm_ns, cells_ns = run_blocks(tmp_path)[:3]
     assert (tmp_path / "map.npz").exists() and (tmp_path / "map.pgm").exists()
     assert grid_ns["window"].shape == (100, 100, 3)  # type: ignore[attr-defined]
     truth = np.asarray(hmm_ns["truth"])
     assert (np.asarray(hmm_ns["classes"]) == truth).mean() > 0.95
     assert (tmp_path / "bakis.json").exists()
     assert hmm_ns["decision"] is None
+    assert cells_ns["clustered"].shape == (100, 120, 3)  # type: ignore[attr-defined]
+    labels = np.asarray(cells_ns["labels"])
+    assert (labels[~cells_ns["grid"].observed] == -1).all()  # type: ignore[attr-defined]
+    assert cells_ns["finer"].n >= cells_ns["cells"].n  # type: ignore[attr-defined]
