@@ -17,12 +17,14 @@ cargo clippy --all-targets -- -D warnings
 cargo clippy -p sogm-py --all-targets -- -D warnings
 step "cargo test"
 cargo test
+step "cargo doc (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p sogm-core -p sogm-sim
 step "ruff check / ruff format --check"
 ruff check .
 ruff format --check .
 step "stub check against the compiled module"
 python -m mypy.stubtest sogm._core
-step "mypy --strict on the package"
-python -m mypy python/sogm
+step "mypy --strict on the package and on a file that uses the public API"
+python -m mypy python/sogm tests/typing_public_api.py
 step "pytest"
 python -m pytest

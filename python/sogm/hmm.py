@@ -27,7 +27,7 @@ import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 _LETTERS = "stmcw"
+_Model = TypeVar("_Model", bound="GMMHMM")
 
 
 class NotFittedError(SogmError, AttributeError):
@@ -286,7 +287,7 @@ class GMMHMM(_Estimator):
 
     # -- the estimator API ----------------------------------------------------------------
 
-    def fit(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> GMMHMM:
+    def fit(self: _Model, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> _Model:
         """Estimates the parameters with Baum-Welch.
 
         Parameters

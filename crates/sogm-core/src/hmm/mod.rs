@@ -15,7 +15,7 @@
 //! Layout: [`topology`] (sparse transitions, Bakis chains), [`gmm`] (emissions),
 //! [`transform`] (logit input), [`infer`] (forward–backward, Viterbi), [`train`]
 //! (Baum–Welch), [`sample`], [`model`] (states grouped into classes: the path decoder),
-//! [`online`] (streaming and fixed-lag decoding), [`file`] (JSON model files).
+//! [`online`] (streaming and fixed-lag decoding), [`file`](mod@file) (JSON model files).
 
 mod error;
 pub mod file;

@@ -3,7 +3,7 @@
 //!
 //! SOGMs are noisy, sparse, and their layers are mis-registered against each other; the
 //! paper groups neighbouring cells into supercells and lets each cell read its
-//! supercell's statistics. [`slic`] is multi-channel SLIC over any number of float
+//! supercell's statistics. [`slic`](fn@slic) is multi-channel SLIC over any number of float
 //! features (the caller chooses the feature space; for SOGMs the logits of the layer
 //! probabilities) with a mask of cells to leave out (never-observed cells), SLICO, early
 //! stopping and connectivity enforcement; [`connectivity`] makes every label one

@@ -17,7 +17,7 @@
 //! 3. **Update**: each centre moves to the mean position and features of its cells (a
 //!    centre without cells stays). Stop after `max_num_iter` iterations or when no centre
 //!    moved more than `tol` cells.
-//! 4. **Connectivity** ([`enforce_connectivity`](super::connectivity::enforce_connectivity)):
+//! 4. **Connectivity** ([`super::connectivity::enforce_connectivity`]):
 //!    every label becomes one 4-connected piece, pieces under `min_size_factor * N / K`
 //!    cells join a neighbour, pieces stop growing at `max_size_factor * N / K`.
 //!

@@ -1,0 +1,314 @@
+"""Pictures of grids, supercells, paths and decoding results (matplotlib).
+
+Install with ``pip install sogm[plot]``. Every function draws into an existing ``ax``
+when given one (a new figure otherwise) and returns the matplotlib objects it made, as
+seaborn and scikit-image do, so that a notebook can restyle or save them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from .errors import InvalidArgumentError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+
+__all__ = [
+    "boxplots",
+    "grid_layer",
+    "grid_layers",
+    "path_profile",
+    "supercell_boundaries",
+    "trajectory",
+]
+
+#: Colours of the paper's classes (and of further classes, cycled).
+CLASS_COLOURS = ("#6b8e23", "#8b5a2b", "#d62728", "#1f77b4", "#9467bd", "#ff7f0e")
+
+
+def _plt() -> Any:
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("sogm.plot needs matplotlib: pip install 'sogm[plot]'") from exc
+    return plt
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    _, new = _plt().subplots()
+    return new  # type: ignore[no-any-return]
+
+
+def _extent(grid: _core.SemanticGrid) -> tuple[float, float, float, float]:
+    ox, oy = grid.origin
+    return (ox, ox + grid.width * grid.resolution, oy, oy + grid.height * grid.resolution)
+
+
+def grid_layer(
+    grid: _core.SemanticGrid,
+    layer: str | int,
+    *,
+    ax: Axes | None = None,
+    values: str = "probability",
+    cmap: str = "viridis",
+    colorbar: bool = True,
+    unobserved: str | None = "lightgrey",
+) -> dict[str, Any]:
+    """One layer of a grid in world coordinates, with a colour bar.
+
+    Parameters
+    ----------
+    grid : SemanticGrid
+    layer : str or int
+    ax : matplotlib Axes, optional
+    values : {"probability", "log_odds"}, default "probability"
+    cmap : str, default "viridis"
+    colorbar : bool, default True
+    unobserved : colour or None, default "lightgrey"
+        Colour of never-observed cells (None: draw their value).
+
+    Returns
+    -------
+    dict
+        ``{"ax", "image", "colorbar"}``.
+    """
+    if values not in ("probability", "log_odds"):
+        raise InvalidArgumentError(f"values: expected 'probability' or 'log_odds', got {values!r}")
+    k = layer if isinstance(layer, int) else grid.layer_index(layer)
+    if not 0 <= k < len(grid.layers):
+        raise InvalidArgumentError(f"layer: index {k} out of range for {len(grid.layers)} layers")
+    data = grid.probabilities()[..., k] if values == "probability" else grid.log_odds[..., k]
+    data = np.ma.masked_array(data, mask=~grid.observed) if unobserved else data
+    ax = _axes(ax)
+    cm = _plt().get_cmap(cmap)
+    if unobserved:
+        cm = cm.with_extremes(bad=unobserved)
+    lim = (
+        (0.0, 1.0)
+        if values == "probability"
+        else (float(grid.clamp[k, 0]), float(grid.clamp[k, 1]))
+    )
+    image = ax.imshow(data, origin="lower", extent=_extent(grid), cmap=cm, vmin=lim[0], vmax=lim[1])
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{grid.layers[k]}")
+    bar = ax.figure.colorbar(image, ax=ax, label=values.replace("_", "-")) if colorbar else None
+    return {"ax": ax, "image": image, "colorbar": bar}
+
+
+def grid_layers(grid: _core.SemanticGrid, **kwargs: Any) -> dict[str, Any]:
+    """Every layer of a grid side by side; keyword arguments go to :func:`grid_layer`.
+
+    Returns
+    -------
+    dict
+        ``{"figure", "axes", "images"}``.
+    """
+    plt = _plt()
+    n = len(grid.layers)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
+    images = [grid_layer(grid, k, ax=axes[0, k], **kwargs)["image"] for k in range(n)]
+    fig.tight_layout()
+    return {"figure": fig, "axes": list(axes[0]), "images": images}
+
+
+def supercell_boundaries(
+    grid: _core.SemanticGrid,
+    labels: npt.ArrayLike,
+    layer: str | int = 0,
+    *,
+    ax: Axes | None = None,
+    color: str = "white",
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """Supercell boundaries drawn over a layer.
+
+    Parameters
+    ----------
+    grid : SemanticGrid
+    labels : array_like of int, shape (H, W)
+    layer : str or int, default 0
+    ax : matplotlib Axes, optional
+    color : str, default "white"
+        Colour of the boundaries.
+
+    Returns
+    -------
+    dict
+        ``{"ax", "image", "boundaries"}`` (the boundary overlay image).
+    """
+    lab = np.asarray(labels)
+    if lab.shape != (grid.height, grid.width):
+        raise InvalidArgumentError(
+            f"labels: expected shape ({grid.height}, {grid.width}), got {lab.shape}"
+        )
+    out = grid_layer(grid, layer, ax=ax, **kwargs)
+    edge = np.zeros(lab.shape, bool)
+    edge[:, 1:] |= lab[:, 1:] != lab[:, :-1]
+    edge[1:, :] |= lab[1:, :] != lab[:-1, :]
+    from matplotlib.colors import to_rgba
+
+    overlay = np.zeros((*lab.shape, 4))
+    overlay[edge] = to_rgba(color)
+    boundaries = out["ax"].imshow(
+        overlay, origin="lower", extent=_extent(grid), interpolation="nearest"
+    )
+    return {"ax": out["ax"], "image": out["image"], "boundaries": boundaries}
+
+
+def trajectory(
+    grid: _core.SemanticGrid,
+    path: npt.ArrayLike,
+    true_classes: npt.ArrayLike | None = None,
+    decoded_classes: npt.ArrayLike | None = None,
+    *,
+    classes: Sequence[str] = ("ground", "table", "object"),
+    layer: str | int = 0,
+    ax: Axes | None = None,
+) -> dict[str, Any]:
+    """A trajectory over a map layer, its steps coloured by true and decoded class.
+
+    Parameters
+    ----------
+    grid : SemanticGrid
+    path : array_like, shape (T, 2)
+        World points of the steps.
+    true_classes, decoded_classes : array_like of int, shape (T,), optional
+        Drawn as a line of dots (true) and rings around them (decoded).
+    classes : sequence of str
+    layer : str or int, default 0
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    dict
+        ``{"ax", "image", "line", "true", "decoded"}``.
+    """
+    pts = np.asarray(path, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InvalidArgumentError(f"path: expected shape (T, 2), got {pts.shape}")
+    out = grid_layer(grid, layer, ax=ax, colorbar=False, cmap="Greys")
+    ax = out["ax"]
+    (line,) = ax.plot(pts[:, 0], pts[:, 1], "-", color="black", lw=1, label="path")
+    colours = np.array(CLASS_COLOURS * (len(classes) // len(CLASS_COLOURS) + 1))
+    true_art = decoded_art = None
+    if true_classes is not None:
+        t = np.asarray(true_classes, dtype=int)
+        true_art = ax.scatter(
+            pts[:, 0], pts[:, 1], c=colours[t], s=12, label="true class", zorder=3
+        )
+    if decoded_classes is not None:
+        d = np.asarray(decoded_classes, dtype=int)
+        decoded_art = ax.scatter(
+            pts[:, 0],
+            pts[:, 1],
+            facecolors="none",
+            edgecolors=colours[d],
+            s=60,
+            lw=1.2,
+            label="decoded class",
+            zorder=4,
+        )
+    ax.legend(loc="upper right", fontsize="small")
+    return {"ax": ax, "image": out["image"], "line": line, "true": true_art, "decoded": decoded_art}
+
+
+def path_profile(
+    observations: npt.ArrayLike,
+    class_posterior: npt.ArrayLike | None = None,
+    *,
+    layers: Sequence[str] = ("anomaly", "corner", "obstacle"),
+    classes: Sequence[str] = ("ground", "table", "object"),
+    distance: npt.ArrayLike | None = None,
+    axes: Sequence[Axes] | None = None,
+) -> dict[str, Any]:
+    """The layer probabilities along a path and, below, the class posterior (like the
+    paper's profile of the layers while approaching a mug).
+
+    Parameters
+    ----------
+    observations : array_like, shape (T, N)
+        Probabilities of the layers at each step.
+    class_posterior : array_like, shape (T, C), optional
+    layers, classes : sequence of str
+    distance : array_like, shape (T,), optional
+        Distance along the path (default: the step index).
+    axes : two matplotlib Axes, optional
+
+    Returns
+    -------
+    dict
+        ``{"figure", "axes", "layer_lines", "posterior"}``.
+    """
+    obs = np.asarray(observations, dtype=float)
+    if obs.ndim != 2 or obs.shape[1] != len(layers):
+        raise InvalidArgumentError(
+            f"observations: expected shape (T, {len(layers)}), got {obs.shape}"
+        )
+    x = np.arange(len(obs)) if distance is None else np.asarray(distance, dtype=float)
+    plt = _plt()
+    if axes is None:
+        n = 2 if class_posterior is not None else 1
+        fig, ax_arr = plt.subplots(n, 1, sharex=True, figsize=(7, 2.6 * n), squeeze=False)
+        axes = list(ax_arr[:, 0])
+    fig = axes[0].figure
+    layer_lines = [axes[0].plot(x, obs[:, k], label=name)[0] for k, name in enumerate(layers)]
+    axes[0].set_ylim(0, 1)
+    axes[0].set_ylabel("probability")
+    axes[0].legend(loc="upper left", fontsize="small")
+    posterior = None
+    if class_posterior is not None:
+        post = np.asarray(class_posterior, dtype=float)
+        if post.shape != (len(obs), len(classes)):
+            raise InvalidArgumentError(
+                f"class_posterior: expected shape ({len(obs)}, {len(classes)}), got {post.shape}"
+            )
+        colours = [CLASS_COLOURS[i % len(CLASS_COLOURS)] for i in range(len(classes))]
+        posterior = axes[1].stackplot(x, post.T, labels=list(classes), colors=colours)
+        axes[1].set_ylim(0, 1)
+        axes[1].set_ylabel("class posterior")
+        axes[1].legend(loc="upper left", fontsize="small")
+    axes[-1].set_xlabel("distance along the path [m]" if distance is not None else "step")
+    return {"figure": fig, "axes": list(axes), "layer_lines": layer_lines, "posterior": posterior}
+
+
+def boxplots(
+    scores: Mapping[str, npt.ArrayLike],
+    *,
+    reference_lines: Mapping[str, float] | None = None,
+    ax: Axes | None = None,
+    ylabel: str = "macro F1",
+) -> dict[str, Any]:
+    """Box plots of scores per condition (the experiment's figure), with optional
+    horizontal reference lines (for example the baselines' medians).
+
+    Returns
+    -------
+    dict
+        ``{"ax", "boxes", "lines"}``.
+    """
+    if not scores:
+        raise InvalidArgumentError("scores: expected at least one condition, got none")
+    ax = _axes(ax)
+    names = list(scores)
+    boxes = ax.boxplot([np.asarray(scores[k], dtype=float) for k in names], tick_labels=names)
+    lines = []
+    for i, (name, value) in enumerate((reference_lines or {}).items()):
+        lines.append(
+            ax.axhline(
+                value, ls="--", lw=1, color=CLASS_COLOURS[(i + 3) % len(CLASS_COLOURS)], label=name
+            )
+        )
+    if lines:
+        ax.legend(loc="lower right", fontsize="small")
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(0, 1)
+    return {"ax": ax, "boxes": boxes, "lines": lines}

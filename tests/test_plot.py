@@ -1,0 +1,88 @@
+"""sogm.plot renders what it says, on small grids, to PNG."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+
+import sogm  # noqa: E402
+from sogm import plot  # noqa: E402
+
+
+@pytest.fixture
+def mapped() -> sogm.SemanticGrid:
+    g = sogm.SemanticGrid(40, 30, 0.05, origin=(-1.0, 0.5))
+    rng = np.random.default_rng(0)
+    g.integrate_scan(
+        (0.0, 1.2),
+        rng.uniform([-1, 0.5], [1, 2], (80, 2)),
+        rng.random(80) < 0.6,
+        {"obstacle": (-0.4, 0.85), "corner": (-0.2, 0.5)},
+    )
+    return g
+
+
+def test_grid_layer_in_world_coordinates_with_colour_bar(mapped, tmp_path: Path) -> None:
+    out = plot.grid_layer(mapped, "obstacle")
+    ax = out["ax"]
+    assert ax.get_xlabel() == "x [m]" and ax.get_ylabel() == "y [m]"
+    assert ax.get_title() == "obstacle"
+    assert out["image"].get_extent() == pytest.approx([-1.0, 1.0, 0.5, 2.0])
+    assert out["colorbar"] is not None and out["colorbar"].ax.get_ylabel() == "probability"
+    ax.figure.savefig(tmp_path / "layer.png")
+    assert (tmp_path / "layer.png").stat().st_size > 1000
+    plt.close("all")
+
+
+def test_grid_layers_draws_every_layer(mapped) -> None:
+    out = plot.grid_layers(mapped, values="log_odds")
+    assert [a.get_title() for a in out["axes"]] == list(mapped.layers)
+    assert len(out["images"]) == 3
+    plt.close("all")
+
+
+def test_supercell_boundaries_overlay(mapped) -> None:
+    labels = sogm.slic(mapped.log_odds, n_segments=12, compactness=1.0)
+    _, ax = plt.subplots()
+    out = plot.supercell_boundaries(mapped, labels, "obstacle", ax=ax, color="red")
+    assert out["ax"] is ax
+    overlay = out["boundaries"].get_array()
+    assert overlay.shape == (30, 40, 4) and overlay[..., 3].sum() > 0
+    with pytest.raises(sogm.InvalidArgumentError, match="labels"):
+        plot.supercell_boundaries(mapped, labels[:5])
+    plt.close("all")
+
+
+def test_trajectory_with_true_and_decoded_classes(mapped) -> None:
+    path = np.column_stack([np.linspace(-0.9, 0.9, 20), np.full(20, 1.2)])
+    truth = np.repeat([0, 1, 2, 1], 5)
+    decoded = np.repeat([0, 1, 1, 1], 5)
+    out = plot.trajectory(mapped, path, truth, decoded)
+    assert len(out["true"].get_offsets()) == 20 and len(out["decoded"].get_offsets()) == 20
+    labels = [t.get_text() for t in out["ax"].get_legend().get_texts()]
+    assert labels == ["path", "true class", "decoded class"]
+    plt.close("all")
+
+
+def test_path_profile_and_boxplots() -> None:
+    obs = np.linspace(0.1, 0.9, 30)[:, None] * np.ones((1, 3))
+    post = np.full((30, 3), 1 / 3)
+    out = plot.path_profile(obs, post, distance=np.linspace(0, 0.3, 30))
+    assert len(out["layer_lines"]) == 3 and len(out["posterior"]) == 3
+    assert out["axes"][1].get_ylabel() == "class posterior"
+    box = plot.boxplots(
+        {"clustered": [0.6, 0.7, 0.65], "cell-wise": [0.4, 0.5, 0.45]},
+        reference_lines={"k-means": 0.58},
+    )
+    assert [t.get_text() for t in box["ax"].get_xticklabels()] == ["clustered", "cell-wise"]
+    assert len(box["lines"]) == 1
+    with pytest.raises(sogm.InvalidArgumentError):
+        plot.path_profile(obs[:, :2])
+    plt.close("all")

@@ -1,0 +1,31 @@
+"""Uses the public API with annotations; checked by `mypy --strict` in the test command
+(it is not a test module)."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+import sogm
+
+
+def build() -> sogm.SemanticGrid:
+    grid = sogm.SemanticGrid(50, 40, 0.02, origin=(0.0, 0.0))
+    model = sogm.InverseSensorModel.from_probabilities(0.4, 0.7)
+    update = grid.integrate_scan((0.5, 0.4), [[0.9, 0.4]], [True], {"obstacle": model})
+    passed: int = update["passed_cells"]
+    assert passed >= 0
+    return grid
+
+
+def decode(x: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+    model = sogm.BakisHMM(n_states=3, random_state=0).fit(x)
+    return model.predict_classes(x)
+
+
+def segment(grid: sogm.SemanticGrid) -> float:
+    labels = sogm.slic(grid.log_odds, n_segments=10, compactness=1.0)
+    cells = sogm.Supercells.from_grid(grid, labels)
+    nearest: npt.NDArray[np.int64] = cells.nearest([[0.1, 0.1]])
+    assert nearest.shape == (1,)
+    return sogm.metrics.compactness(labels)
