@@ -11,7 +11,7 @@ observations, and read, fuse, crop, save and export them.
 
 from __future__ import annotations
 
-from . import errors, hmm, metrics, supercell
+from . import baselines, errors, hmm, metrics, path, supercell
 from ._core import (
     DEFAULT_EPS,
     GRID_FORMAT_VERSION,
@@ -50,9 +50,11 @@ __all__ = [
     "UnknownLayerError",
     "UnsupportedVersionError",
     "__version__",
+    "baselines",
     "errors",
     "hmm",
     "metrics",
+    "path",
     "slic",
     "supercell",
 ]

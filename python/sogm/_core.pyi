@@ -17,11 +17,14 @@ __all__ = [
     "OnlineDecoder",
     "SemanticGrid",
     "__version__",
+    "classification_scores",
     "kmeans",
+    "majority_class",
     "nearest_points",
     "refine",
     "segmentation_metric",
     "slic",
+    "stratified_random",
     "supercell_stats",
     "transform",
 ]
@@ -146,6 +149,9 @@ class SemanticGrid:
         clamp: npt.ArrayLike | None = None,
         eps: float = 1e-06,
     ) -> SemanticGrid: ...
+    def traverse(
+        self, path: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __ne__(self, value: object, /) -> bool: ...
 
@@ -296,3 +302,8 @@ def segmentation_metric(
     features: npt.ArrayLike | None = None,
     tol: int = 2,
 ) -> float: ...
+def classification_scores(
+    truth: npt.ArrayLike, predicted: npt.ArrayLike, n_classes: int
+) -> dict[str, Any]: ...
+def majority_class(train: npt.ArrayLike, n_classes: int) -> int: ...
+def stratified_random(train: npt.ArrayLike, n_classes: int, n: int, seed: int) -> _I64: ...

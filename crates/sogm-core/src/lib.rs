@@ -17,7 +17,10 @@
 //! - [`hmm`]: HMMs with sparse transitions (the paper's hierarchical Bakis topology) and
 //!   Gaussian-mixture emissions; scaled forward–backward, Viterbi, Baum–Welch, sampling.
 //! - [`kmeans`]: deterministic Lloyd's k-means from given centres.
-//! - [`supercell`]: multi-channel SLIC with masks, SLICO and connectivity enforcement.
+//! - [`supercell`]: multi-channel SLIC with masks, SLICO and connectivity enforcement;
+//!   statistics, clustered grid, point cloud, refinement and quality metrics.
+//! - [`path`]: the cells of a planned path, in order, with their distance along it.
+//! - [`classify`]: F1 scores and the confusion matrix of a decoding; the baselines.
 //!
 //! ## Example: integrate one laser scan
 //!
@@ -38,8 +41,10 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod classify;
 pub mod grid;
 pub mod hmm;
 pub mod kmeans;
 pub mod logodds;
+pub mod path;
 pub mod supercell;

@@ -696,6 +696,42 @@ impl PySemanticGrid {
         Ok(grid)
     }
 
+    /// The cells a path (polyline of world points) passes, in order, with their distance
+    /// along the path.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : array_like of float, shape (P, 2)
+    ///     World points, all inside the map.
+    ///
+    /// Returns
+    /// -------
+    /// cells : numpy.ndarray
+    ///     ``(T, 2)`` int64, ``(ix, iy)`` of each step.
+    /// distance : numpy.ndarray
+    ///     ``(T,)`` float64, metres along the path.
+    fn traverse<'py>(
+        &self,
+        py: Python<'py>,
+        path: &Bound<'py, PyAny>,
+    ) -> PyResult<PathArrays<'py>> {
+        let pts = convert::points(path, "path")?;
+        let g = *self.inner.geometry();
+        let steps = py
+            .detach(|| sogm_core::path::traverse_path(&g, &pts))
+            .py()?;
+        let t = steps.cells.len();
+        let cells: Vec<i64> = steps
+            .cells
+            .iter()
+            .flat_map(|&(x, y)| [x as i64, y as i64])
+            .collect();
+        Ok((
+            PyArray1::from_vec(py, cells).reshape([t, 2])?,
+            PyArray1::from_vec(py, steps.distance),
+        ))
+    }
+
     fn __repr__(&self) -> String {
         let g = self.inner.geometry();
         format!(
@@ -709,6 +745,9 @@ impl PySemanticGrid {
         )
     }
 }
+
+/// Cells `(T, 2)` and distances `(T,)` of a path.
+type PathArrays<'py> = (Bound<'py, PyArray2<i64>>, Bound<'py, PyArray1<f64>>);
 
 fn update_dict(py: Python<'_>, u: sogm_core::grid::ScanUpdate) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);

@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 mod class_model;
+mod classify;
 mod convert;
 mod errors;
 mod grid;
@@ -27,6 +28,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(class_model::transform, m)?)?;
     m.add_class::<class_model::PyClassModel>()?;
     m.add_function(wrap_pyfunction!(supercell::slic, m)?)?;
+    m.add_function(wrap_pyfunction!(classify::classification_scores, m)?)?;
+    m.add_function(wrap_pyfunction!(classify::majority_class, m)?)?;
+    m.add_function(wrap_pyfunction!(classify::stratified_random, m)?)?;
     m.add_function(wrap_pyfunction!(supercell::supercell_stats, m)?)?;
     m.add_function(wrap_pyfunction!(supercell::nearest_points, m)?)?;
     m.add_function(wrap_pyfunction!(supercell::refine, m)?)?;
