@@ -11,7 +11,7 @@ observations, and read, fuse, crop, save and export them.
 
 from __future__ import annotations
 
-from . import baselines, errors, hmm, metrics, path, supercell
+from . import baselines, errors, hmm, metrics, path, sim, supercell
 from ._core import (
     DEFAULT_EPS,
     GRID_FORMAT_VERSION,
@@ -55,6 +55,7 @@ __all__ = [
     "hmm",
     "metrics",
     "path",
+    "sim",
     "slic",
     "supercell",
 ]

@@ -1,7 +1,7 @@
 # Type stubs of the compiled module sogm._core (crates/sogm-py). Checked against the
 # module by `python -m mypy.stubtest sogm._core` in the test command.
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal, TypedDict, final, type_check_only
 
 import numpy as np
@@ -15,14 +15,17 @@ __all__ = [
     "Hmm",
     "InverseSensorModel",
     "OnlineDecoder",
+    "Scene",
     "SemanticGrid",
     "__version__",
     "classification_scores",
     "kmeans",
     "majority_class",
     "nearest_points",
+    "random_paths",
     "refine",
     "segmentation_metric",
+    "simulate_mapping",
     "slic",
     "stratified_random",
     "supercell_stats",
@@ -307,3 +310,45 @@ def classification_scores(
 ) -> dict[str, Any]: ...
 def majority_class(train: npt.ArrayLike, n_classes: int) -> int: ...
 def stratified_random(train: npt.ArrayLike, n_classes: int, n: int, seed: int) -> _I64: ...
+
+@final
+class Scene:
+    @staticmethod
+    def random(
+        seed: int,
+        n_objects: int = 6,
+        table_size: tuple[float, float] = (1.2, 1.8),
+        table_height: float = 0.72,
+        floor_margin: float = 0.4,
+        clearance: float = 0.15,
+    ) -> Scene: ...
+    @staticmethod
+    def from_json(text: str) -> Scene: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_file(path: _Path) -> Scene: ...
+    def to_file(self, path: _Path) -> None: ...
+    @property
+    def n_objects(self) -> int: ...
+    @property
+    def table(self) -> dict[str, Any]: ...
+    def class_at(self, points: npt.ArrayLike) -> _I64: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __ne__(self, value: object, /) -> bool: ...
+
+def simulate_mapping(
+    scene: Scene,
+    resolution: float = 0.01,
+    seed: int = 0,
+    max_duration: float = 600.0,
+    row_spacing: float = 0.12,
+    odometry_noise: float = 0.005,
+    heading_noise: float = 0.002,
+    camera_calibration_error: tuple[float, float] = (0.01, -0.01),
+    beams: int = 683,
+    laser_noise: float = 0.01,
+    hit_rate: float = 0.85,
+    false_positive_rate: float = 0.03,
+    progress: Callable[[int, int], Any] | None = None,
+) -> tuple[SemanticGrid, npt.NDArray[np.uint8], dict[str, Any]]: ...
+def random_paths(scene: Scene, n: int, seed: int) -> npt.NDArray[np.float64]: ...

@@ -185,6 +185,13 @@ fn mode_arg(mode: &str) -> PyResult<MapMode> {
     }
 }
 
+impl PySemanticGrid {
+    /// Wraps a core grid (for the simulator's bindings).
+    pub(crate) fn from_core(inner: SemanticGrid) -> Self {
+        Self { inner }
+    }
+}
+
 #[pymethods]
 impl PySemanticGrid {
     #[new]

@@ -10,6 +10,7 @@ mod convert;
 mod errors;
 mod grid;
 mod hmm;
+mod sim;
 mod supercell;
 
 use pyo3::prelude::*;
@@ -24,6 +25,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<grid::PySemanticGrid>()?;
     m.add_class::<grid::PyInverseSensorModel>()?;
     m.add_class::<hmm::PyHmm>()?;
+    m.add_class::<sim::PyScene>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate_mapping, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::random_paths, m)?)?;
     m.add_function(wrap_pyfunction!(hmm::kmeans, m)?)?;
     m.add_function(wrap_pyfunction!(class_model::transform, m)?)?;
     m.add_class::<class_model::PyClassModel>()?;

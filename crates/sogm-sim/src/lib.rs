@@ -1,11 +1,33 @@
 //! # sogm-sim
 //!
-//! The table-top simulator of the AMiRo mini-robot that produces semantic occupancy grid
-//! maps and their ground truth for sogm. This crate is a skeleton for now: the scene, the
-//! robot, its sensors and inverse sensor models land with the simulator issue. It already
-//! fixes the boundary: the simulator writes into [`sogm_core::grid::SemanticGrid`] through
-//! its ray and scan API, and nothing in `sogm-core` depends on this crate.
+//! A fast, deterministic ray-cast simulator of the AMiRo mini-robot on a table top,
+//! replacing the paper's Gazebo recordings: it produces semantic occupancy grid maps and
+//! their ground truth in seconds.
+//!
+//! - [`scene`]: floor, table and objects (mugs, boxes, books), random or from JSON, each
+//!   with its ground-truth class.
+//! - [`world`]: the scene as rapier colliders; rays through rapier's BVH query pipeline.
+//! - [`amiro`]: the robot (size, differential-drive kinematics with limits) and a path
+//!   planner that keeps it on the table and off the objects.
+//! - [`sensors`]: the tilted Hokuyo-like laser scanner and the front camera with its
+//!   simulated anomaly detector.
+//! - [`ism`]: classifiers and inverse sensor models of the three layers (anomaly,
+//!   corner, obstacle), written through `sogm-core`'s scan API.
+//! - [`run`]: mapping runs (coverage at 10 Hz, odometry noise), the ground-truth raster,
+//!   evaluation paths.
+//!
+//! Nothing in `sogm-core` depends on this crate.
 #![warn(missing_docs)]
+
+pub mod amiro;
+mod error;
+pub mod ism;
+pub mod run;
+pub mod scene;
+pub mod sensors;
+pub mod world;
+
+pub use error::SimError;
 
 /// The layer names the simulator writes, in the default order of the paper's SOGM.
 ///

@@ -1,0 +1,221 @@
+//! `sogm._core.Scene`, `simulate_mapping` and `random_paths`: the AMiRo simulator.
+
+use crate::convert;
+use crate::errors::invalid_argument;
+use crate::grid::PySemanticGrid;
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sogm_sim::SimError;
+use sogm_sim::run::{MappingParams, random_paths as core_paths, simulate_mapping as core_map};
+use sogm_sim::scene::{Scene, SceneParams};
+use std::path::PathBuf;
+
+fn sim_err(e: SimError) -> PyErr {
+    match e {
+        SimError::Grid(g) => crate::errors::grid_error(g),
+        other => invalid_argument(other.to_string()),
+    }
+}
+
+/// A table-top scene: floor, table, objects (see ``sogm.sim``).
+#[pyclass(name = "Scene", module = "sogm._core", eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyScene {
+    inner: Scene,
+}
+
+#[pymethods]
+impl PyScene {
+    /// A random scene from a seed.
+    #[staticmethod]
+    #[pyo3(
+        signature = (seed, n_objects = 6, table_size = (1.2, 1.8), table_height = 0.72, floor_margin = 0.4, clearance = 0.15),
+        text_signature = "(seed, n_objects=6, table_size=(1.2, 1.8), table_height=0.72, floor_margin=0.4, clearance=0.15)"
+    )]
+    fn random(
+        seed: u64,
+        n_objects: i64,
+        table_size: (f64, f64),
+        table_height: f64,
+        floor_margin: f64,
+        clearance: f64,
+    ) -> PyResult<Self> {
+        if n_objects < 0 {
+            return Err(invalid_argument(format!(
+                "n_objects: expected a number >= 0, got {n_objects}"
+            )));
+        }
+        let p = SceneParams {
+            n_objects: n_objects as usize,
+            table_size: [table_size.0, table_size.1],
+            table_height,
+            floor_margin,
+            clearance,
+        };
+        Ok(Self {
+            inner: Scene::random(seed, &p).map_err(sim_err)?,
+        })
+    }
+
+    /// A scene from JSON text (see the format in ``sogm.sim``).
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scene::from_json(text).map_err(sim_err)?,
+        })
+    }
+
+    /// The scene as JSON text.
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// Reads a scene file.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("cannot read {}: {e}", path.display()))
+        })?;
+        Self::from_json(&text)
+    }
+
+    /// Writes the scene file.
+    fn to_file(&self, path: PathBuf) -> PyResult<()> {
+        std::fs::write(&path, self.inner.to_json()).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
+        })
+    }
+
+    /// Number of objects.
+    #[getter]
+    fn n_objects(&self) -> usize {
+        self.inner.objects.len()
+    }
+
+    /// The table's centre, size and height, as a dict.
+    #[getter]
+    fn table<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = &self.inner.table;
+        let d = PyDict::new(py);
+        d.set_item("center", (t.center[0], t.center[1]))?;
+        d.set_item("size", (t.size[0], t.size[1]))?;
+        d.set_item("height", t.height)?;
+        d.set_item("thickness", t.thickness)?;
+        Ok(d)
+    }
+
+    /// Ground-truth class (0 ground, 1 table, 2 object) of world points ``(n, 2)``.
+    fn class_at<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let pts = convert::points(points, "points")?;
+        Ok(PyArray1::from_vec(
+            py,
+            pts.iter()
+                .map(|p| self.inner.class_at(p[0], p[1]) as i64)
+                .collect(),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        let t = &self.inner.table;
+        format!(
+            "Scene(table {:.2} x {:.2} m at height {:.2} m, {} objects)",
+            t.size[0],
+            t.size[1],
+            t.height,
+            self.inner.objects.len()
+        )
+    }
+}
+
+/// Runs a mapping run of the AMiRo over a scene.
+///
+/// Returns ``(grid, truth, info)``: the SemanticGrid, the ``(H, W)`` uint8 class raster,
+/// and a dict with ``poses (T, 3)``, ``duration`` (simulated s) and ``rays``.
+#[pyfunction]
+#[pyo3(
+    signature = (scene, resolution = 0.01, seed = 0, max_duration = 600.0, row_spacing = 0.12, odometry_noise = 0.005, heading_noise = 0.002, camera_calibration_error = (0.01, -0.01), beams = 683, laser_noise = 0.01, hit_rate = 0.85, false_positive_rate = 0.03, progress = None),
+    text_signature = "(scene, resolution=0.01, seed=0, max_duration=600.0, row_spacing=0.12, odometry_noise=0.005, heading_noise=0.002, camera_calibration_error=(0.01, -0.01), beams=683, laser_noise=0.01, hit_rate=0.85, false_positive_rate=0.03, progress=None)"
+)]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_mapping<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    resolution: f64,
+    seed: u64,
+    max_duration: f64,
+    row_spacing: f64,
+    odometry_noise: f64,
+    heading_noise: f64,
+    camera_calibration_error: (f64, f64),
+    beams: i64,
+    laser_noise: f64,
+    hit_rate: f64,
+    false_positive_rate: f64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(PySemanticGrid, Bound<'py, PyArray2<u8>>, Bound<'py, PyDict>)> {
+    if beams <= 0 || beams > 100_000 {
+        return Err(invalid_argument(format!(
+            "beams: expected 1 to 100000 beams per scan, got {beams}"
+        )));
+    }
+    let mut p = MappingParams {
+        resolution,
+        seed,
+        max_duration,
+        row_spacing,
+        odometry_noise,
+        heading_noise,
+        camera_calibration_error: [camera_calibration_error.0, camera_calibration_error.1],
+        ..MappingParams::default()
+    };
+    p.laser.beams = beams as usize;
+    p.laser.noise = laser_noise;
+    p.camera.hit_rate = hit_rate;
+    p.camera.false_positive_rate = false_positive_rate;
+    let scene_inner = scene.inner.clone();
+    let result = py.detach(|| {
+        let mut report = |step: usize, steps: usize| {
+            if let Some(cb) = &progress
+                && (step.is_multiple_of(50) || step == steps)
+            {
+                Python::attach(|py| {
+                    let _ = cb.call1(py, (step, steps));
+                });
+            }
+        };
+        core_map(&scene_inner, &p, &mut report)
+    });
+    let m = result.map_err(sim_err)?;
+    let g = *m.grid.geometry();
+    let truth = PyArray1::from_vec(py, m.truth).reshape([g.height, g.width])?;
+    let info = PyDict::new(py);
+    let poses: Vec<f64> = m.poses.iter().flat_map(|q| [q.x, q.y, q.yaw]).collect();
+    info.set_item(
+        "poses",
+        PyArray1::from_vec(py, poses).reshape([m.poses.len(), 3])?,
+    )?;
+    info.set_item("duration", m.duration)?;
+    info.set_item("rays", m.rays)?;
+    Ok((PySemanticGrid::from_core(m.grid), truth, info))
+}
+
+/// ``n`` random evaluation paths, ``(n, 2, 2)``: start and end point of each.
+#[pyfunction]
+pub fn random_paths<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    n: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let paths = core_paths(&scene.inner, n, seed);
+    let flat: Vec<f64> = paths
+        .iter()
+        .flat_map(|p| [p[0][0], p[0][1], p[1][0], p[1][1]])
+        .collect();
+    PyArray1::from_vec(py, flat).reshape([n, 2, 2])
+}

@@ -1,0 +1,379 @@
+//! The AMiRo mini-robot: size, differential-drive kinematics, and a coverage planner that
+//! keeps it on the table and off the objects.
+
+use crate::SimError;
+use crate::scene::Scene;
+
+/// The robot's geometry and limits (metres, seconds, radians).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AmiroParams {
+    /// Body diameter: 0.099 m.
+    pub diameter: f64,
+    /// Distance between the wheels: 0.069 m.
+    pub wheel_separation: f64,
+    /// Body height: 0.084 m.
+    pub height: f64,
+    /// Largest forward speed in m/s.
+    pub max_speed: f64,
+    /// Largest turn rate in rad/s.
+    pub max_turn_rate: f64,
+    /// Extra distance the planner keeps from edges and objects, in metres.
+    pub safety_margin: f64,
+}
+
+impl Default for AmiroParams {
+    fn default() -> Self {
+        Self {
+            diameter: 0.099,
+            wheel_separation: 0.069,
+            height: 0.084,
+            max_speed: 0.15,
+            max_turn_rate: 2.0,
+            safety_margin: 0.04,
+        }
+    }
+}
+
+/// A planar pose: position `(x, y)` in metres and heading `yaw` in radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// x in metres.
+    pub x: f64,
+    /// y in metres.
+    pub y: f64,
+    /// Heading in radians (0 along +x).
+    pub yaw: f64,
+}
+
+/// One differential-drive step: wheel speeds `(left, right)` in m/s for `dt` seconds,
+/// clamped to the speed and turn-rate limits.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{drive, AmiroParams, Pose};
+/// let p = drive(&AmiroParams::default(), Pose { x: 0.0, y: 0.0, yaw: 0.0 }, 0.1, 0.1, 1.0);
+/// assert!((p.x - 0.1).abs() < 1e-12 && p.y == 0.0);
+/// ```
+pub fn drive(params: &AmiroParams, pose: Pose, left: f64, right: f64, dt: f64) -> Pose {
+    let v = (0.5 * (left + right)).clamp(-params.max_speed, params.max_speed);
+    let w = ((right - left) / params.wheel_separation)
+        .clamp(-params.max_turn_rate, params.max_turn_rate);
+    let yaw = pose.yaw + w * dt;
+    let mid = pose.yaw + 0.5 * w * dt;
+    Pose {
+        x: pose.x + v * dt * mid.cos(),
+        y: pose.y + v * dt * mid.sin(),
+        yaw,
+    }
+}
+
+/// Distance from point `p` to segment `a`-`b`.
+fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a[0] + t * dx - p[0]).powi(2) + (a[1] + t * dy - p[1]).powi(2)).sqrt()
+}
+
+/// Whether the robot can drive straight from `a` to `b`: its body stays on the table
+/// (with the safety margin from the edge) and off every object's footprint circle.
+pub fn segment_is_safe(scene: &Scene, params: &AmiroParams, a: [f64; 2], b: [f64; 2]) -> bool {
+    let r = 0.5 * params.diameter + params.safety_margin;
+    if !scene.on_table(a[0], a[1], r) || !scene.on_table(b[0], b[1], r) {
+        return false; // the table top is convex: both ends on it keeps the segment on it
+    }
+    scene
+        .objects
+        .iter()
+        .all(|o| point_segment(o.center(), a, b) >= o.footprint_radius() + r)
+}
+
+/// Checks a commanded path (waypoints driven in straight lines).
+///
+/// # Errors
+/// [`SimError::UnsafePath`] naming the first segment that would leave the table or
+/// enter an object.
+pub fn check_path(
+    scene: &Scene,
+    params: &AmiroParams,
+    waypoints: &[[f64; 2]],
+) -> Result<(), SimError> {
+    for (i, w) in waypoints.windows(2).enumerate() {
+        if !segment_is_safe(scene, params, w[0], w[1]) {
+            return Err(SimError::UnsafePath(format!(
+                "segment {i} from {:?} to {:?} would leave the table or hit an object",
+                w[0], w[1]
+            )));
+        }
+    }
+    if let Some(p) = waypoints.first()
+        && waypoints.len() == 1
+        && !segment_is_safe(scene, params, *p, *p)
+    {
+        return Err(SimError::UnsafePath(format!("waypoint {p:?} is not safe")));
+    }
+    Ok(())
+}
+
+/// A boustrophedon coverage path over the table: rows `spacing` apart, each split into
+/// the stretches that keep clear of the objects; consecutive stretches are joined by
+/// [`connect`] (straight when safe, around the obstacles otherwise), and a stretch that
+/// cannot be reached safely is left out. Every segment of the result
+/// passes [`check_path`].
+pub fn coverage_path(
+    scene: &Scene,
+    params: &AmiroParams,
+    spacing: f64,
+) -> Result<Vec<[f64; 2]>, SimError> {
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(SimError::InvalidArgument {
+            argument: "spacing",
+            expected: "a row spacing > 0 in metres".into(),
+            got: format!("{spacing}"),
+        });
+    }
+    let t = &scene.table;
+    let r = 0.5 * params.diameter + params.safety_margin + 1e-6;
+    let (hx, hy) = (0.5 * t.size[0] - r, 0.5 * t.size[1] - r);
+    if hx <= 0.0 || hy <= 0.0 {
+        return Err(SimError::UnsafePath(
+            "the table is too small for the robot".into(),
+        ));
+    }
+    let mut strokes: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    let rows = ((2.0 * hy) / spacing).floor() as usize + 1;
+    for k in 0..rows {
+        let y = t.center[1] - hy + (2.0 * hy) * k as f64 / (rows.max(2) - 1) as f64;
+        let mut free = vec![(t.center[0] - hx, t.center[0] + hx)];
+        for o in &scene.objects {
+            let c = o.center();
+            let rad = o.footprint_radius() + r;
+            let dy = (y - c[1]).abs();
+            if dy >= rad {
+                continue;
+            }
+            let dx = (rad * rad - dy * dy).sqrt();
+            let (lo, hi) = (c[0] - dx, c[0] + dx);
+            free = free
+                .into_iter()
+                .flat_map(|(a, b)| {
+                    let mut out = Vec::new();
+                    if lo > a {
+                        out.push((a, lo.min(b)));
+                    }
+                    if hi < b {
+                        out.push((hi.max(a), b));
+                    }
+                    out
+                })
+                .filter(|(a, b)| b - a > 1e-3)
+                .collect();
+        }
+        if k % 2 == 1 {
+            free.reverse();
+            strokes.extend(free.into_iter().map(|(a, b)| ([b, y], [a, y])));
+        } else {
+            strokes.extend(free.into_iter().map(|(a, b)| ([a, y], [b, y])));
+        }
+    }
+    // Start with the longest stroke (in the table's main free region, not in a pocket
+    // between objects and the edge), then take the rows in order from there.
+    let longest = strokes
+        .iter()
+        .enumerate()
+        .max_by(|x, y| {
+            let len = |s: &([f64; 2], [f64; 2])| (s.1[0] - s.0[0]).abs();
+            len(x.1).total_cmp(&len(y.1)).then(y.0.cmp(&x.0))
+        })
+        .map_or(0, |(i, _)| i);
+    strokes.rotate_left(longest);
+    let mut path: Vec<[f64; 2]> = Vec::new();
+    for (a, b) in strokes {
+        if !segment_is_safe(scene, params, a, b) {
+            continue;
+        }
+        match path.last().copied() {
+            None => path.extend([a, b]),
+            Some(last) => {
+                if let Some(route) = connect(scene, params, last, a) {
+                    path.extend(route);
+                    path.push(b);
+                }
+            }
+        }
+    }
+    check_path(scene, params, &path)?;
+    Ok(path)
+}
+
+/// A safe route from `a` to `b` (excluding `a`, ending at `b`): the straight segment when
+/// it is safe, otherwise a breadth-first search over a 2 cm grid of safe points on the
+/// table, shortened greedily to the fewest straight, safe segments. `None` when `b`
+/// cannot be reached.
+pub fn connect(
+    scene: &Scene,
+    params: &AmiroParams,
+    a: [f64; 2],
+    b: [f64; 2],
+) -> Option<Vec<[f64; 2]>> {
+    if segment_is_safe(scene, params, a, b) {
+        return Some(vec![b]);
+    }
+    let t = &scene.table;
+    let step = 0.02;
+    let (nx, ny) = (
+        (t.size[0] / step) as usize + 1,
+        (t.size[1] / step) as usize + 1,
+    );
+    let origin = [t.center[0] - 0.5 * t.size[0], t.center[1] - 0.5 * t.size[1]];
+    let centre = |i: usize| {
+        [
+            origin[0] + (i % nx) as f64 * step,
+            origin[1] + (i / nx) as f64 * step,
+        ]
+    };
+    let cell = |p: [f64; 2]| -> usize {
+        let ix = (((p[0] - origin[0]) / step).round() as usize).min(nx - 1);
+        let iy = (((p[1] - origin[1]) / step).round() as usize).min(ny - 1);
+        iy * nx + ix
+    };
+    let free: Vec<bool> = (0..nx * ny)
+        .map(|i| segment_is_safe(scene, params, centre(i), centre(i)))
+        .collect();
+    // Enter the grid from `a` and leave it to `b` through nearby free cells reachable in
+    // a straight, safe line (the end points themselves need not be grid points).
+    let near = |p: [f64; 2]| -> Vec<usize> {
+        let c = cell(p) as i64;
+        let (cx, cy) = (c % nx as i64, c / nx as i64);
+        let mut out = Vec::new();
+        for dy in -2..=2 {
+            for dx in -2..=2 {
+                let (x, y) = (cx + dx, cy + dy);
+                if x >= 0 && y >= 0 && x < nx as i64 && y < ny as i64 {
+                    out.push(y as usize * nx + x as usize);
+                }
+            }
+        }
+        out
+    };
+    let mut prev = vec![usize::MAX; nx * ny];
+    let mut queue = std::collections::VecDeque::new();
+    for j in near(a) {
+        if free[j] && segment_is_safe(scene, params, a, centre(j)) {
+            prev[j] = j;
+            queue.push_back(j);
+        }
+    }
+    let exits: Vec<usize> = near(b)
+        .into_iter()
+        .filter(|&j| free[j] && segment_is_safe(scene, params, centre(j), b))
+        .collect();
+    let mut goal = None;
+    while let Some(i) = queue.pop_front() {
+        if exits.contains(&i) {
+            goal = Some(i);
+            break;
+        }
+        let (x, y) = ((i % nx) as i64, (i / nx) as i64);
+        for (dx, dy) in [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ] {
+            let (xx, yy) = (x + dx, y + dy);
+            if xx < 0 || yy < 0 || xx >= nx as i64 || yy >= ny as i64 {
+                continue;
+            }
+            let j = yy as usize * nx + xx as usize;
+            if prev[j] == usize::MAX
+                && free[j]
+                && segment_is_safe(scene, params, centre(i), centre(j))
+            {
+                prev[j] = i;
+                queue.push_back(j);
+            }
+        }
+    }
+    let goal = goal?;
+    let mut cells = vec![goal];
+    while prev[*cells.last()?] != *cells.last()? {
+        let c = *cells.last()?;
+        cells.push(prev[c]);
+    }
+    cells.reverse();
+    let mut points: Vec<[f64; 2]> = vec![a];
+    points.extend(cells.iter().map(|&c| centre(c)));
+    points.push(b);
+    // Greedy shortcut: from each point, jump to the farthest point reachable straight.
+    let mut route = Vec::new();
+    let mut at = 0;
+    while at + 1 < points.len() {
+        let mut next = at + 1;
+        for j in (at + 1..points.len()).rev() {
+            if segment_is_safe(scene, params, points[at], points[j]) {
+                next = j;
+                break;
+            }
+        }
+        if !segment_is_safe(scene, params, points[at], points[next]) {
+            return None;
+        }
+        route.push(points[next]);
+        at = next;
+    }
+    Some(route)
+}
+
+/// Poses at `dt` seconds along waypoints: the robot turns on the spot towards the next
+/// waypoint at its turn-rate limit, then drives straight at its speed limit.
+pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose> {
+    let mut poses = Vec::new();
+    let Some(first) = waypoints.first() else {
+        return poses;
+    };
+    let mut pose = Pose {
+        x: first[0],
+        y: first[1],
+        yaw: waypoints
+            .get(1)
+            .map_or(0.0, |b| (b[1] - first[1]).atan2(b[0] - first[0])),
+    };
+    poses.push(pose);
+    for w in waypoints.windows(2) {
+        let (b, dx, dy) = (w[1], w[1][0] - pose.x, w[1][1] - pose.y);
+        let dist = (dx * dx + dy * dy).sqrt();
+        if dist < 1e-9 {
+            continue;
+        }
+        let target = dy.atan2(dx);
+        let mut turn = (target - pose.yaw + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        while turn.abs() > 1e-9 {
+            let step = turn.clamp(-params.max_turn_rate * dt, params.max_turn_rate * dt);
+            pose.yaw += step;
+            turn -= step;
+            poses.push(pose);
+        }
+        pose.yaw = target;
+        let n = (dist / (params.max_speed * dt)).ceil().max(1.0) as usize;
+        let start = (pose.x, pose.y);
+        for i in 1..=n {
+            let f = i as f64 / n as f64;
+            pose.x = start.0 + f * dx;
+            pose.y = start.1 + f * dy;
+            poses.push(pose);
+        }
+        pose.x = b[0];
+        pose.y = b[1];
+    }
+    poses
+}

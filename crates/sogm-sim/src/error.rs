@@ -1,0 +1,27 @@
+//! The errors of the simulator.
+
+/// Everything that can go wrong when building or running a simulation.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A scene that is not physically sensible (negative sizes, objects off the table,
+    /// overlapping objects) or a scene file with unknown or missing fields.
+    #[error("invalid scene: {0}")]
+    InvalidScene(String),
+    /// Sensor or run parameters out of range.
+    #[error("invalid {argument}: expected {expected}, got {got}")]
+    InvalidArgument {
+        /// The parameter's name.
+        argument: &'static str,
+        /// What it must be.
+        expected: String,
+        /// What it was.
+        got: String,
+    },
+    /// A commanded path that would leave the table or enter an object.
+    #[error("unsafe path: {0}")]
+    UnsafePath(String),
+    /// An error of the grid the simulator writes into.
+    #[error(transparent)]
+    Grid(#[from] sogm_core::grid::GridError),
+}

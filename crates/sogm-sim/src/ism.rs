@@ -1,0 +1,158 @@
+//! Classifiers and inverse sensor models of the three layers.
+//!
+//! The laser is tilted and the camera looks down, so a return measures the surface at its
+//! end point only: the cells its ray flies over (at some height) are not measured. Every
+//! classifier therefore updates the **end cells** of a scan, through `sogm-core`'s
+//! cell-update API with OctoMap's rule (each cell at most once per scan, a hit winning
+//! over a pass):
+//!
+//! | layer | classifier (hit) | end points that pass | log-odds pass / hit |
+//! |---|---|---|---|
+//! | obstacle | a laser return more than 1 cm above the table plane | every other return | −0.4 / +0.85 |
+//! | corner | a laser discontinuity: the nearer of two neighbouring returns whose ranges differ by more than 5 cm (the table edge where beams drop to the floor, object contours) | every other return | −0.2 / +1.2 |
+//! | anomaly | a camera ray where the anomaly detector fired | every other camera ray | −0.3 / +0.9 |
+//!
+//! Beams without a return carry no information here and are left out. Points are mapped
+//! with the robot's *estimated* pose (odometry), so that odometry drift mis-registers the
+//! map; the camera also has a fixed extrinsic calibration error, which mis-registers the
+//! anomaly layer against the laser layers.
+
+use crate::amiro::Pose;
+use crate::sensors::{Beam, Detection};
+use sogm_core::grid::{GridError, InverseSensorModel, SemanticGrid};
+
+/// Log-odds of the three layers' inverse sensor models and the classifiers' thresholds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IsmParams {
+    /// Obstacle layer (pass, hit).
+    pub obstacle: (f32, f32),
+    /// Corner layer (pass, hit).
+    pub corner: (f32, f32),
+    /// Anomaly layer (pass, hit).
+    pub anomaly: (f32, f32),
+    /// Height above the table plane from which a return is an obstacle (0.01 m).
+    pub obstacle_height: f64,
+    /// Range jump between neighbouring beams that marks a corner (0.05 m).
+    pub corner_jump: f64,
+}
+
+impl Default for IsmParams {
+    fn default() -> Self {
+        Self {
+            obstacle: (-0.4, 0.85),
+            corner: (-0.2, 1.2),
+            anomaly: (-0.3, 0.9),
+            obstacle_height: 0.01,
+            corner_jump: 0.05,
+        }
+    }
+}
+
+/// Maps a world point seen from the true pose into the estimated pose's frame.
+pub fn to_estimate(p: [f64; 2], truth: Pose, estimate: Pose) -> [f64; 2] {
+    let (dx, dy) = (p[0] - truth.x, p[1] - truth.y);
+    let d = estimate.yaw - truth.yaw;
+    let (c, s) = (d.cos(), d.sin());
+    [estimate.x + c * dx - s * dy, estimate.y + s * dx + c * dy]
+}
+
+/// Updates the end cells of one scan in `layer`: `hit` log-odds where the classifier
+/// fired, `pass` elsewhere; each cell once, a hit winning over a pass. Points outside
+/// the map are dropped.
+fn update_end_cells(
+    grid: &mut SemanticGrid,
+    layer: usize,
+    points: &[[f64; 2]],
+    fired: &[bool],
+    (pass, hit): (f32, f32),
+) -> Result<(), GridError> {
+    InverseSensorModel::new(pass, hit)?;
+    let g = *grid.geometry();
+    let mut state: std::collections::BTreeMap<(usize, usize), bool> = Default::default();
+    for (p, &f) in points.iter().zip(fired) {
+        if let Some(cell) = g.world_to_cell(p[0], p[1]) {
+            let e = state.entry((cell.1, cell.0)).or_insert(false);
+            *e |= f;
+        }
+    }
+    let (mut ix, mut iy, mut values) = (Vec::new(), Vec::new(), Vec::new());
+    for (&(y, x), &f) in &state {
+        ix.push(x);
+        iy.push(y);
+        values.push(if f { hit } else { pass });
+    }
+    grid.add_log_odds_many(&ix, &iy, layer, &values)
+}
+
+/// Integrates one laser scan into the obstacle and corner layers.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_laser(
+    grid: &mut SemanticGrid,
+    layers: (usize, usize),
+    beams: &[Beam],
+    table_height: f64,
+    truth: Pose,
+    estimate: Pose,
+    p: &IsmParams,
+) -> Result<(), GridError> {
+    let valid: Vec<&Beam> = beams.iter().filter(|b| b.hit.is_some()).collect();
+    if valid.is_empty() {
+        return Ok(());
+    }
+    let ends: Vec<[f64; 2]> = valid
+        .iter()
+        .filter_map(|b| {
+            b.hit
+                .map(|h| to_estimate([h.point[0], h.point[1]], truth, estimate))
+        })
+        .collect();
+    let obstacle: Vec<bool> = valid
+        .iter()
+        .map(|b| {
+            b.hit
+                .is_some_and(|h| h.point[2] > table_height + p.obstacle_height)
+        })
+        .collect();
+    update_end_cells(grid, layers.1, &ends, &obstacle, p.obstacle)?;
+    // Corners: discontinuities between neighbouring beams of the scan.
+    let ranges: Vec<Option<f64>> = beams.iter().map(|b| b.hit.map(|h| h.distance)).collect();
+    let mut corner_of_beam = vec![false; beams.len()];
+    for i in 0..beams.len().saturating_sub(1) {
+        if let (Some(a), Some(b)) = (ranges[i], ranges[i + 1])
+            && (a - b).abs() > p.corner_jump
+        {
+            corner_of_beam[if a < b { i } else { i + 1 }] = true;
+        }
+    }
+    let corner: Vec<bool> = beams
+        .iter()
+        .zip(&corner_of_beam)
+        .filter(|(b, _)| b.hit.is_some())
+        .map(|(_, &c)| c)
+        .collect();
+    update_end_cells(grid, layers.0, &ends, &corner, p.corner)?;
+    Ok(())
+}
+
+/// Integrates one camera frame into the anomaly layer.
+pub fn integrate_camera(
+    grid: &mut SemanticGrid,
+    layer: usize,
+    detections: &[Detection],
+    truth: Pose,
+    estimate: Pose,
+    calibration_error: [f64; 2],
+    p: &IsmParams,
+) -> Result<(), GridError> {
+    if detections.is_empty() {
+        return Ok(());
+    }
+    let shift = |q: [f64; 2]| {
+        let e = to_estimate(q, truth, estimate);
+        [e[0] + calibration_error[0], e[1] + calibration_error[1]]
+    };
+    let ends: Vec<[f64; 2]> = detections.iter().map(|d| shift(d.point)).collect();
+    let hits: Vec<bool> = detections.iter().map(|d| d.anomalous).collect();
+    update_end_cells(grid, layer, &ends, &hits, p.anomaly)?;
+    Ok(())
+}

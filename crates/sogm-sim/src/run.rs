@@ -1,0 +1,241 @@
+//! Mapping runs, the ground-truth raster and evaluation paths.
+//!
+//! A mapping run drives the robot along the coverage path at 10 Hz; every step the laser
+//! scans and the camera detects, and both are integrated into a fresh
+//! [`SemanticGrid`] (layers anomaly, corner, obstacle) through the inverse sensor models
+//! of [`ism`](crate::ism). The grid covers the floor square at the chosen resolution.
+//! With odometry noise, the pose used for mapping drifts from the true pose as a random
+//! walk (standard deviation per metre driven and per radian turned), which mis-registers
+//! the map as in real mapping. The same seed and parameters give bit-identical grids.
+
+use crate::SimError;
+use crate::amiro::{AmiroParams, Pose, coverage_path, follow};
+use crate::ism::{IsmParams, integrate_camera, integrate_laser};
+use crate::scene::Scene;
+use crate::sensors::{CameraParams, LaserParams};
+use crate::world::World;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use sogm_core::grid::{GridGeometry, SemanticGrid};
+
+/// Settings of a mapping run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MappingParams {
+    /// Grid resolution in metres per cell (0.01).
+    pub resolution: f64,
+    /// Distance between coverage rows in metres (0.12).
+    pub row_spacing: f64,
+    /// Control and sensor rate in Hz (10).
+    pub rate: f64,
+    /// Odometry noise: standard deviation of position error per metre driven (0.005).
+    pub odometry_noise: f64,
+    /// Odometry noise: standard deviation of heading error per radian turned (0.002).
+    pub heading_noise: f64,
+    /// Fixed error of the camera's extrinsic calibration `(x, y)` in metres.
+    pub camera_calibration_error: [f64; 2],
+    /// Longest run in simulated seconds (the coverage path is cut there).
+    pub max_duration: f64,
+    /// Seed of every random draw (sensor noise, detector, odometry).
+    pub seed: u64,
+    /// The robot.
+    pub robot: AmiroParams,
+    /// The laser scanner.
+    pub laser: LaserParams,
+    /// The camera and anomaly detector.
+    pub camera: CameraParams,
+    /// Inverse sensor models.
+    pub ism: IsmParams,
+}
+
+impl Default for MappingParams {
+    fn default() -> Self {
+        Self {
+            resolution: 0.01,
+            row_spacing: 0.12,
+            rate: 10.0,
+            odometry_noise: 0.005,
+            heading_noise: 0.002,
+            camera_calibration_error: [0.01, -0.01],
+            max_duration: 600.0,
+            seed: 0,
+            robot: AmiroParams::default(),
+            laser: LaserParams::default(),
+            camera: CameraParams::default(),
+            ism: IsmParams::default(),
+        }
+    }
+}
+
+/// What a mapping run produced.
+#[derive(Debug, Clone)]
+pub struct Mapping {
+    /// The semantic grid (anomaly, corner, obstacle).
+    pub grid: SemanticGrid,
+    /// Ground-truth classes `(H, W)` row-major of the same geometry.
+    pub truth: Vec<u8>,
+    /// True poses of the robot at every step.
+    pub poses: Vec<Pose>,
+    /// Simulated seconds.
+    pub duration: f64,
+    /// Laser beams cast.
+    pub rays: u64,
+}
+
+/// The grid geometry covering a scene's floor at `resolution`.
+pub fn scene_geometry(scene: &Scene, resolution: f64) -> Result<GridGeometry, SimError> {
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Err(SimError::InvalidArgument {
+            argument: "resolution",
+            expected: "metres per cell > 0".into(),
+            got: format!("{resolution}"),
+        });
+    }
+    let c = scene.table.center;
+    let w = (scene.floor[0] / resolution).ceil() as usize;
+    let h = (scene.floor[1] / resolution).ceil() as usize;
+    Ok(GridGeometry::new(
+        w,
+        h,
+        resolution,
+        [
+            c[0] - 0.5 * w as f64 * resolution,
+            c[1] - 0.5 * h as f64 * resolution,
+        ],
+    )?)
+}
+
+/// Ground-truth classes of every cell centre, top-down (object over table over ground).
+pub fn truth_raster(scene: &Scene, g: &GridGeometry) -> Vec<u8> {
+    let mut out = Vec::with_capacity(g.n_cells());
+    for iy in 0..g.height {
+        for ix in 0..g.width {
+            let c = g.cell_center(ix as i64, iy as i64);
+            out.push(scene.class_at(c[0], c[1]));
+        }
+    }
+    out
+}
+
+/// Runs a mapping run; `progress(step, steps)` is called after every step.
+///
+/// # Example
+/// ```
+/// use sogm_sim::run::{simulate_mapping, MappingParams};
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// let scene = Scene::random(1, &SceneParams { n_objects: 2, ..Default::default() })?;
+/// let params = MappingParams { resolution: 0.02, max_duration: 5.0, ..Default::default() };
+/// let m = simulate_mapping(&scene, &params, &mut |_, _| {})?;
+/// assert_eq!(m.grid.layer_names(), ["anomaly", "corner", "obstacle"]);
+/// assert!(m.rays > 0);
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
+pub fn simulate_mapping(
+    scene: &Scene,
+    p: &MappingParams,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Mapping, SimError> {
+    scene.validate()?;
+    p.laser.validate()?;
+    p.camera.validate()?;
+    if !(p.rate > 0.0 && p.max_duration >= 0.0 && p.odometry_noise >= 0.0 && p.heading_noise >= 0.0)
+    {
+        return Err(SimError::InvalidArgument {
+            argument: "rate/max_duration/odometry_noise",
+            expected: "rate > 0, duration >= 0, noise >= 0".into(),
+            got: format!("{}, {}, {}", p.rate, p.max_duration, p.odometry_noise),
+        });
+    }
+    let geometry = scene_geometry(scene, p.resolution)?;
+    let mut grid = SemanticGrid::with_layer_names(geometry, &crate::DEFAULT_LAYERS)?;
+    let (anomaly, corner, obstacle) = (0, 1, 2);
+    let world = World::new(scene);
+    let dt = 1.0 / p.rate;
+    let waypoints = coverage_path(scene, &p.robot, p.row_spacing)?;
+    let mut poses = follow(&p.robot, &waypoints, dt);
+    let max_steps = (p.max_duration * p.rate).floor() as usize + 1;
+    poses.truncate(max_steps);
+    let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+    let h = scene.table.height;
+    let mut estimate = poses.first().copied().unwrap_or(Pose {
+        x: 0.0,
+        y: 0.0,
+        yaw: 0.0,
+    });
+    let mut rays = 0u64;
+    let n = poses.len();
+    for (i, &pose) in poses.iter().enumerate() {
+        if i > 0 {
+            let prev = poses[i - 1];
+            let dist = ((pose.x - prev.x).powi(2) + (pose.y - prev.y).powi(2)).sqrt();
+            let turn = (pose.yaw - prev.yaw).abs();
+            let (nx, ny, nyaw): (f64, f64, f64) = (
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+            );
+            // The estimate moves by the true motion plus noise, in its own heading.
+            let d = estimate.yaw - prev.yaw;
+            let (c, s) = (d.cos(), d.sin());
+            let (mx, my) = (pose.x - prev.x, pose.y - prev.y);
+            estimate.x += c * mx - s * my + nx * p.odometry_noise * dist;
+            estimate.y += s * mx + c * my + ny * p.odometry_noise * dist;
+            estimate.yaw += pose.yaw - prev.yaw + nyaw * p.heading_noise * turn;
+        }
+        let beams = p.laser.scan(&world, pose, h, &mut rng);
+        rays += beams.len() as u64;
+        integrate_laser(
+            &mut grid,
+            (corner, obstacle),
+            &beams,
+            h,
+            pose,
+            estimate,
+            &p.ism,
+        )?;
+        let detections = p.camera.detect(&world, pose, h, &mut rng);
+        rays += detections.len() as u64;
+        integrate_camera(
+            &mut grid,
+            anomaly,
+            &detections,
+            pose,
+            estimate,
+            p.camera_calibration_error,
+            &p.ism,
+        )?;
+        progress(i + 1, n);
+    }
+    let truth = truth_raster(scene, &geometry);
+    Ok(Mapping {
+        grid,
+        truth,
+        duration: n.saturating_sub(1) as f64 * dt,
+        poses,
+        rays,
+    })
+}
+
+/// `n` random evaluation paths: straight lines from a random point on the table in a
+/// random direction, 0.3 to 0.9 m long, kept inside the floor square, so that they cross
+/// class boundaries (onto objects, over the table edge).
+pub fn random_paths(scene: &Scene, n: usize, seed: u64) -> Vec<[[f64; 2]; 2]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let t = &scene.table;
+    let (fx, fy) = (0.5 * scene.floor[0] - 0.01, 0.5 * scene.floor[1] - 0.01);
+    (0..n)
+        .map(|_| {
+            let a = [
+                t.center[0] + rng.random_range(-0.45..0.45) * t.size[0],
+                t.center[1] + rng.random_range(-0.45..0.45) * t.size[1],
+            ];
+            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+            let len = rng.random_range(0.3..0.9);
+            let b = [
+                (a[0] + len * yaw.cos()).clamp(t.center[0] - fx, t.center[0] + fx),
+                (a[1] + len * yaw.sin()).clamp(t.center[1] - fy, t.center[1] + fy),
+            ];
+            [a, b]
+        })
+        .collect()
+}

@@ -1,0 +1,383 @@
+//! Table-top scenes: a floor, a rectangular table, and objects on it.
+//!
+//! Coordinates are metres in a right-handed world frame with `z` up; the floor is the
+//! plane `z = 0`. Every collider carries its ground-truth class: [`CLASS_GROUND`] (the
+//! floor), [`CLASS_TABLE`] (top and legs), [`CLASS_OBJECT`] (mugs, boxes, books).
+//!
+//! A scene is generated from a seed ([`Scene::random`]) or read from a JSON file
+//! ([`Scene::from_json`]) with exactly these fields (unknown or missing fields are
+//! refused):
+//!
+//! ```json
+//! {"floor": [3.0, 3.0],
+//!  "table": {"center": [0.0, 0.0], "size": [1.2, 0.8], "height": 0.72, "thickness": 0.03},
+//!  "objects": [{"kind": "mug", "center": [0.1, 0.2], "radius": 0.04, "height": 0.1},
+//!              {"kind": "box", "center": [-0.3, 0.1], "size": [0.12, 0.08, 0.06], "yaw": 0.5},
+//!              {"kind": "book", "center": [0.3, -0.2], "size": [0.21, 0.15, 0.03], "yaw": 0.0}]}
+//! ```
+//!
+//! `floor` is the side lengths (x, y) of the square of floor around the table centre;
+//! `size` of a table or box is its full extent; `yaw` is in radians about `z`.
+
+use crate::SimError;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Class of the floor.
+pub const CLASS_GROUND: u8 = 0;
+/// Class of the table (top and legs).
+pub const CLASS_TABLE: u8 = 1;
+/// Class of the objects on the table.
+pub const CLASS_OBJECT: u8 = 2;
+/// Class names in index order.
+pub const CLASS_NAMES: [&str; 3] = ["ground", "table", "object"];
+
+/// The table: a top of `thickness` whose upper face is at `height`, on four legs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table {
+    /// Centre `(x, y)` in metres.
+    pub center: [f64; 2],
+    /// Full extent `(x, y)` of the top in metres.
+    pub size: [f64; 2],
+    /// Height of the upper face above the floor in metres.
+    pub height: f64,
+    /// Thickness of the top in metres.
+    pub thickness: f64,
+}
+
+/// An object standing on the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Object {
+    /// A mug: an upright cylinder.
+    Mug {
+        /// Centre `(x, y)` in metres.
+        center: [f64; 2],
+        /// Radius in metres.
+        radius: f64,
+        /// Height in metres.
+        height: f64,
+    },
+    /// A box.
+    Box {
+        /// Centre `(x, y)` in metres.
+        center: [f64; 2],
+        /// Full extent `(x, y, z)` in metres.
+        size: [f64; 3],
+        /// Rotation about `z` in radians.
+        yaw: f64,
+    },
+    /// A flat book (a low box).
+    Book {
+        /// Centre `(x, y)` in metres.
+        center: [f64; 2],
+        /// Full extent `(x, y, z)` in metres.
+        size: [f64; 3],
+        /// Rotation about `z` in radians.
+        yaw: f64,
+    },
+}
+
+impl Object {
+    /// Centre `(x, y)`.
+    pub fn center(&self) -> [f64; 2] {
+        match self {
+            Object::Mug { center, .. }
+            | Object::Box { center, .. }
+            | Object::Book { center, .. } => *center,
+        }
+    }
+
+    /// Radius of a circle around the footprint.
+    pub fn footprint_radius(&self) -> f64 {
+        match self {
+            Object::Mug { radius, .. } => *radius,
+            Object::Box { size, .. } | Object::Book { size, .. } => {
+                0.5 * (size[0] * size[0] + size[1] * size[1]).sqrt()
+            }
+        }
+    }
+
+    /// Height above the table top.
+    pub fn height(&self) -> f64 {
+        match self {
+            Object::Mug { height, .. } => *height,
+            Object::Box { size, .. } | Object::Book { size, .. } => size[2],
+        }
+    }
+
+    /// Whether the world point `(x, y)` lies on the object's footprint.
+    pub fn covers(&self, x: f64, y: f64) -> bool {
+        match self {
+            Object::Mug { center, radius, .. } => {
+                (x - center[0]).powi(2) + (y - center[1]).powi(2) <= radius * radius
+            }
+            Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
+                let (dx, dy) = (x - center[0], y - center[1]);
+                let (c, s) = (yaw.cos(), yaw.sin());
+                let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+                u.abs() <= 0.5 * size[0] && v.abs() <= 0.5 * size[1]
+            }
+        }
+    }
+
+    fn check(&self, i: usize) -> Result<(), SimError> {
+        let ok = match self {
+            Object::Mug {
+                center,
+                radius,
+                height,
+            } => center.iter().all(|v| v.is_finite()) && *radius > 0.0 && *height > 0.0,
+            Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
+                center.iter().all(|v| v.is_finite())
+                    && size.iter().all(|v| v.is_finite() && *v > 0.0)
+                    && yaw.is_finite()
+            }
+        };
+        if !ok {
+            return Err(SimError::InvalidScene(format!(
+                "object {i}: sizes must be finite and positive, got {self:?}"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A table-top world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Side lengths `(x, y)` of the floor square around the table centre, in metres.
+    pub floor: [f64; 2],
+    /// The table.
+    pub table: Table,
+    /// The objects on the table.
+    pub objects: Vec<Object>,
+}
+
+/// Settings of [`Scene::random`] (metres).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneParams {
+    /// Number of objects.
+    pub n_objects: usize,
+    /// Range of the table's side lengths.
+    pub table_size: [f64; 2],
+    /// Table height.
+    pub table_height: f64,
+    /// Margin of floor around the table on every side.
+    pub floor_margin: f64,
+    /// Smallest gap between objects, and between an object and the table edge.
+    pub clearance: f64,
+}
+
+impl Default for SceneParams {
+    fn default() -> Self {
+        Self {
+            n_objects: 6,
+            table_size: [1.2, 1.8],
+            table_height: 0.72,
+            floor_margin: 0.4,
+            clearance: 0.15,
+        }
+    }
+}
+
+impl Scene {
+    /// Checks the scene: positive sizes, objects on the table top with room to spare,
+    /// objects not overlapping.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let t = &self.table;
+        let finite = t
+            .center
+            .iter()
+            .chain(&t.size)
+            .chain(&self.floor)
+            .all(|v| v.is_finite());
+        if !finite
+            || t.size.iter().any(|&v| v <= 0.0)
+            || t.height <= 0.0
+            || t.thickness <= 0.0
+            || t.thickness >= t.height
+        {
+            return Err(SimError::InvalidScene(format!(
+                "table: expected positive finite sizes with 0 < thickness < height, got {t:?}"
+            )));
+        }
+        if self.floor[0] < t.size[0] || self.floor[1] < t.size[1] {
+            return Err(SimError::InvalidScene(format!(
+                "floor {:?} is smaller than the table {:?}",
+                self.floor, t.size
+            )));
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            o.check(i)?;
+            let c = o.center();
+            let r = o.footprint_radius();
+            if (c[0] - t.center[0]).abs() + r > 0.5 * t.size[0]
+                || (c[1] - t.center[1]).abs() + r > 0.5 * t.size[1]
+            {
+                return Err(SimError::InvalidScene(format!(
+                    "object {i} at {c:?} is not entirely on the table top"
+                )));
+            }
+            for (j, other) in self.objects[..i].iter().enumerate() {
+                let d = ((c[0] - other.center()[0]).powi(2) + (c[1] - other.center()[1]).powi(2))
+                    .sqrt();
+                if d < r + other.footprint_radius() {
+                    return Err(SimError::InvalidScene(format!(
+                        "objects {j} and {i} overlap"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A random scene, the same for the same seed and parameters: a table of random
+    /// size, objects of random kind, size and pose placed by rejection sampling with the
+    /// given clearance.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, SceneParams};
+    /// let a = Scene::random(3, &SceneParams::default())?;
+    /// assert_eq!(a, Scene::random(3, &SceneParams::default())?);
+    /// assert_ne!(a, Scene::random(4, &SceneParams::default())?);
+    /// assert_eq!(a.objects.len(), 6);
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
+    pub fn random(seed: u64, p: &SceneParams) -> Result<Scene, SimError> {
+        let sensible = p.table_size[0] > 0.0
+            && p.table_size[1] >= p.table_size[0]
+            && p.table_height > 0.05
+            && p.floor_margin >= 0.0
+            && p.clearance >= 0.0
+            && p.n_objects <= 64;
+        if !sensible {
+            return Err(SimError::InvalidScene(format!(
+                "scene parameters out of range (table sizes 0 < min <= max, height > 0.05, \
+                 margins >= 0, at most 64 objects): {p:?}"
+            )));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let size = [
+            rng.random_range(p.table_size[0]..=p.table_size[1]),
+            rng.random_range(p.table_size[0]..=p.table_size[1]),
+        ];
+        let table = Table {
+            center: [0.0, 0.0],
+            size,
+            height: p.table_height,
+            thickness: 0.03,
+        };
+        let mut objects: Vec<Object> = Vec::new();
+        let mut tries = 0;
+        while objects.len() < p.n_objects {
+            tries += 1;
+            if tries > 20_000 {
+                return Err(SimError::InvalidScene(format!(
+                    "could not place {} objects with clearance {} on a {:.2} x {:.2} table",
+                    p.n_objects, p.clearance, size[0], size[1]
+                )));
+            }
+            let kind = rng.random_range(0..3u8);
+            let yaw = rng.random_range(0.0..std::f64::consts::PI);
+            let mut center = [0.0, 0.0];
+            let object = match kind {
+                0 => Object::Mug {
+                    center,
+                    radius: rng.random_range(0.035..0.05),
+                    height: rng.random_range(0.08..0.12),
+                },
+                1 => Object::Box {
+                    center,
+                    size: [
+                        rng.random_range(0.08..0.2),
+                        rng.random_range(0.08..0.2),
+                        rng.random_range(0.05..0.15),
+                    ],
+                    yaw,
+                },
+                _ => Object::Book {
+                    center,
+                    size: [
+                        rng.random_range(0.15..0.25),
+                        rng.random_range(0.12..0.18),
+                        0.03,
+                    ],
+                    yaw,
+                },
+            };
+            let r = object.footprint_radius();
+            let (hx, hy) = (
+                0.5 * size[0] - r - p.clearance,
+                0.5 * size[1] - r - p.clearance,
+            );
+            if hx <= 0.0 || hy <= 0.0 {
+                continue;
+            }
+            center = [rng.random_range(-hx..hx), rng.random_range(-hy..hy)];
+            let free = objects.iter().all(|o| {
+                let oc = o.center();
+                ((center[0] - oc[0]).powi(2) + (center[1] - oc[1]).powi(2)).sqrt()
+                    >= r + o.footprint_radius() + p.clearance
+            });
+            if !free {
+                continue;
+            }
+            objects.push(match object {
+                Object::Mug { radius, height, .. } => Object::Mug {
+                    center,
+                    radius,
+                    height,
+                },
+                Object::Box { size, yaw, .. } => Object::Box { center, size, yaw },
+                Object::Book { size, yaw, .. } => Object::Book { center, size, yaw },
+            });
+        }
+        let floor = [
+            size[0] + 2.0 * p.floor_margin,
+            size[1] + 2.0 * p.floor_margin,
+        ];
+        let scene = Scene {
+            floor,
+            table,
+            objects,
+        };
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// The scene as JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Reads and validates a scene from JSON text.
+    pub fn from_json(text: &str) -> Result<Scene, SimError> {
+        let scene: Scene = serde_json::from_str(text)
+            .map_err(|e| SimError::InvalidScene(format!("scene file: {e}")))?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// The ground-truth class of a world point, top-down: object over table over ground.
+    pub fn class_at(&self, x: f64, y: f64) -> u8 {
+        if self.objects.iter().any(|o| o.covers(x, y)) {
+            CLASS_OBJECT
+        } else if self.on_table(x, y, 0.0) {
+            CLASS_TABLE
+        } else {
+            CLASS_GROUND
+        }
+    }
+
+    /// Whether `(x, y)` lies on the table top at least `margin` from its edge.
+    pub fn on_table(&self, x: f64, y: f64, margin: f64) -> bool {
+        let t = &self.table;
+        (x - t.center[0]).abs() <= 0.5 * t.size[0] - margin
+            && (y - t.center[1]).abs() <= 0.5 * t.size[1] - margin
+    }
+}

@@ -1,0 +1,246 @@
+//! Sensors after the real robot's Gazebo model: a tilted laser scanner and a front camera
+//! with a simulated anomaly detector. Units: metres, radians, seconds.
+
+use crate::amiro::Pose;
+use crate::scene::CLASS_OBJECT;
+use crate::world::{Hit, World};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// A Hokuyo URG-04LX-like laser scanner on the robot's lid, pitched down so that its scan
+/// line sweeps the table ahead.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaserParams {
+    /// Beams per scan (683).
+    pub beams: usize,
+    /// Field of view in radians (240 degrees).
+    pub fov: f64,
+    /// Shortest valid range (0.08 m).
+    pub range_min: f64,
+    /// Longest range (5 m); beams without a return read this.
+    pub range_max: f64,
+    /// Height of the scanner above the table top (0.15 m).
+    pub height: f64,
+    /// Downward pitch (45 degrees).
+    pub pitch: f64,
+    /// Forward offset from the robot centre (0.03 m).
+    pub forward: f64,
+    /// Standard deviation of the Gaussian range noise (0.01 m).
+    pub noise: f64,
+}
+
+impl Default for LaserParams {
+    fn default() -> Self {
+        Self {
+            beams: 683,
+            fov: 240f64.to_radians(),
+            range_min: 0.08,
+            range_max: 5.0,
+            height: 0.15,
+            pitch: 45f64.to_radians(),
+            forward: 0.03,
+            noise: 0.01,
+        }
+    }
+}
+
+/// One beam of a scan: its origin, unit direction, and what it hit (after noise).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Beam {
+    /// Origin `(x, y, z)`.
+    pub origin: [f64; 3],
+    /// Unit direction.
+    pub dir: [f64; 3],
+    /// The return, `None` for no valid return within range.
+    pub hit: Option<Hit>,
+}
+
+/// Rotates a sensor-frame direction (x forward, y left, z up) pitched down by `pitch`
+/// into the world with heading `yaw`.
+fn direction(azimuth: f64, elevation: f64, yaw: f64) -> [f64; 3] {
+    let (ca, sa) = (azimuth.cos(), azimuth.sin());
+    let (ce, se) = (elevation.cos(), elevation.sin());
+    // Beam in the sensor's scan plane, then the plane tilted down by `elevation`.
+    let (x, y, z) = (ca * ce, sa, -ca * se);
+    let (cy, sy) = (yaw.cos(), yaw.sin());
+    let d = [x * cy - y * sy, x * sy + y * cy, z];
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    [d[0] / n, d[1] / n, d[2] / n]
+}
+
+impl LaserParams {
+    /// Checks the parameters (a positive, bounded beam count and sensible ranges).
+    pub fn validate(&self) -> Result<(), crate::SimError> {
+        if self.beams == 0 || self.beams > 100_000 {
+            return Err(crate::SimError::InvalidArgument {
+                argument: "beams",
+                expected: "1 to 100000 beams per scan".into(),
+                got: format!("{}", self.beams),
+            });
+        }
+        let ok = self.fov > 0.0
+            && self.fov <= std::f64::consts::TAU
+            && self.range_min >= 0.0
+            && self.range_max > self.range_min
+            && self.noise >= 0.0
+            && self.height > 0.0;
+        if !ok {
+            return Err(crate::SimError::InvalidArgument {
+                argument: "laser",
+                expected: "0 < fov <= 2 pi, 0 <= range_min < range_max, noise >= 0, height > 0"
+                    .into(),
+                got: format!("{self:?}"),
+            });
+        }
+        Ok(())
+    }
+
+    /// Casts one scan from the robot at `pose` on a table top at `table_height`.
+    pub fn scan(
+        &self,
+        world: &World,
+        pose: Pose,
+        table_height: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Beam> {
+        let origin = [
+            pose.x + self.forward * pose.yaw.cos(),
+            pose.y + self.forward * pose.yaw.sin(),
+            table_height + self.height,
+        ];
+        (0..self.beams)
+            .map(|i| {
+                let a = if self.beams == 1 {
+                    0.0
+                } else {
+                    -0.5 * self.fov + self.fov * i as f64 / (self.beams - 1) as f64
+                };
+                let dir = direction(a, self.pitch, pose.yaw);
+                let hit = world.cast(origin, dir, self.range_max).and_then(|h| {
+                    let noise: f64 = rng.sample::<f64, _>(StandardNormal) * self.noise;
+                    let d = h.distance + noise;
+                    (d >= self.range_min && d <= self.range_max).then(|| Hit {
+                        distance: d,
+                        point: [
+                            origin[0] + d * dir[0],
+                            origin[1] + d * dir[1],
+                            origin[2] + d * dir[2],
+                        ],
+                        class: h.class,
+                    })
+                });
+                Beam { origin, dir, hit }
+            })
+            .collect()
+    }
+}
+
+/// The front camera, cast as a coarse grid of rays, with a simulated anomaly detector:
+/// objects look anomalous, the table and the floor do not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraParams {
+    /// Horizontal field of view (80 degrees).
+    pub hfov: f64,
+    /// Vertical field of view (40 degrees).
+    pub vfov: f64,
+    /// Downward tilt of the optical axis (25 degrees).
+    pub tilt: f64,
+    /// Rays across (24) and down (8).
+    pub rays: [usize; 2],
+    /// Height above the table top (0.07 m).
+    pub height: f64,
+    /// Longest distance the detector is trusted (1.5 m).
+    pub range: f64,
+    /// Probability that a ray on an object is detected (0.85).
+    pub hit_rate: f64,
+    /// Probability of a detection on the table or floor (0.03).
+    pub false_positive_rate: f64,
+    /// Standard deviation of the detection's position error, a blur (0.01 m).
+    pub blur: f64,
+}
+
+impl Default for CameraParams {
+    fn default() -> Self {
+        Self {
+            hfov: 80f64.to_radians(),
+            vfov: 40f64.to_radians(),
+            tilt: 25f64.to_radians(),
+            rays: [24, 8],
+            height: 0.07,
+            range: 1.5,
+            hit_rate: 0.85,
+            false_positive_rate: 0.03,
+            blur: 0.01,
+        }
+    }
+}
+
+/// A camera ray: origin, where it hit, and whether the detector fired there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    /// Camera position `(x, y, z)`.
+    pub origin: [f64; 3],
+    /// The (blurred) hit point `(x, y)`.
+    pub point: [f64; 2],
+    /// Whether the anomaly detector fired.
+    pub anomalous: bool,
+}
+
+impl CameraParams {
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), crate::SimError> {
+        let ok = self.rays[0] > 0
+            && self.rays[1] > 0
+            && self.rays[0] * self.rays[1] <= 100_000
+            && (0.0..=1.0).contains(&self.hit_rate)
+            && (0.0..=1.0).contains(&self.false_positive_rate)
+            && self.blur >= 0.0
+            && self.range > 0.0;
+        if !ok {
+            return Err(crate::SimError::InvalidArgument {
+                argument: "camera",
+                expected: "1..100000 rays, rates in [0, 1], blur >= 0, range > 0".into(),
+                got: format!("{self:?}"),
+            });
+        }
+        Ok(())
+    }
+
+    /// Casts the camera's rays from the robot at `pose` and runs the detector.
+    pub fn detect(
+        &self,
+        world: &World,
+        pose: Pose,
+        table_height: f64,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Detection> {
+        let origin = [pose.x, pose.y, table_height + self.height];
+        let mut out = Vec::with_capacity(self.rays[0] * self.rays[1]);
+        for j in 0..self.rays[1] {
+            let el =
+                self.tilt - 0.5 * self.vfov + self.vfov * (j as f64 + 0.5) / self.rays[1] as f64;
+            for i in 0..self.rays[0] {
+                let az = -0.5 * self.hfov + self.hfov * (i as f64 + 0.5) / self.rays[0] as f64;
+                let dir = direction(az, el, pose.yaw);
+                let Some(h) = world.cast(origin, dir, self.range) else {
+                    continue;
+                };
+                let p = if h.class == CLASS_OBJECT {
+                    self.hit_rate
+                } else {
+                    self.false_positive_rate
+                };
+                let anomalous = rng.random::<f64>() < p;
+                let bx: f64 = rng.sample::<f64, _>(StandardNormal) * self.blur;
+                let by: f64 = rng.sample::<f64, _>(StandardNormal) * self.blur;
+                out.push(Detection {
+                    origin,
+                    point: [h.point[0] + bx, h.point[1] + by],
+                    anomalous,
+                });
+            }
+        }
+        out
+    }
+}

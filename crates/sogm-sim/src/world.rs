@@ -1,0 +1,128 @@
+//! The scene as rapier colliders, for ray casting through rapier's BVH query pipeline.
+
+use crate::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene};
+use rapier3d::prelude::*;
+
+/// The first thing a ray hits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Distance from the ray origin in metres.
+    pub distance: f64,
+    /// The hit point `(x, y, z)`.
+    pub point: [f64; 3],
+    /// Ground-truth class of the collider hit.
+    pub class: u8,
+}
+
+/// Colliders of a scene: floor, table top, four legs, objects (class in `user_data`).
+pub struct World {
+    physics: PhysicsWorld,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "World({} colliders)", self.physics.colliders.len())
+    }
+}
+
+fn v(x: f64, y: f64, z: f64) -> Vector {
+    Vector::new(x as Real, y as Real, z as Real)
+}
+
+impl World {
+    /// Builds the colliders of `scene` and their BVH.
+    pub fn new(scene: &Scene) -> Self {
+        let mut physics = PhysicsWorld::new();
+        let t = &scene.table;
+        let [cx, cy] = t.center;
+        let mut add = |c: ColliderBuilder, class: u8| {
+            physics.insert_collider(c.user_data(class as u128), None);
+        };
+        // Floor: a thin slab with its top at z = 0, a little larger than the floor square.
+        add(
+            ColliderBuilder::cuboid(
+                (0.5 * scene.floor[0] + 5.0) as Real,
+                (0.5 * scene.floor[1] + 5.0) as Real,
+                0.01,
+            )
+            .translation(v(cx, cy, -0.01)),
+            CLASS_GROUND,
+        );
+        // Table top.
+        add(
+            ColliderBuilder::cuboid(
+                (0.5 * t.size[0]) as Real,
+                (0.5 * t.size[1]) as Real,
+                (0.5 * t.thickness) as Real,
+            )
+            .translation(v(cx, cy, t.height - 0.5 * t.thickness)),
+            CLASS_TABLE,
+        );
+        // Legs, 4 cm square, inset 5 cm.
+        let leg_h = 0.5 * (t.height - t.thickness);
+        for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            let (lx, ly) = (
+                cx + sx * (0.5 * t.size[0] - 0.07),
+                cy + sy * (0.5 * t.size[1] - 0.07),
+            );
+            add(
+                ColliderBuilder::cuboid(0.02, 0.02, leg_h as Real).translation(v(lx, ly, leg_h)),
+                CLASS_TABLE,
+            );
+        }
+        for o in &scene.objects {
+            let builder = match o {
+                Object::Mug {
+                    center,
+                    radius,
+                    height,
+                } => ColliderBuilder::cylinder((0.5 * height) as Real, *radius as Real)
+                    // Parry's cylinders stand along y; turn them upright along z.
+                    .rotation(v(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
+                    .translation(v(center[0], center[1], t.height + 0.5 * height)),
+                Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
+                    ColliderBuilder::cuboid(
+                        (0.5 * size[0]) as Real,
+                        (0.5 * size[1]) as Real,
+                        (0.5 * size[2]) as Real,
+                    )
+                    .rotation(v(0.0, 0.0, *yaw))
+                    .translation(v(
+                        center[0],
+                        center[1],
+                        t.height + 0.5 * size[2],
+                    ))
+                }
+            };
+            add(builder, CLASS_OBJECT);
+        }
+        physics.detect_collisions(&(), &());
+        Self { physics }
+    }
+
+    /// Casts a ray from `origin` along the unit vector `dir` up to `max_range` metres.
+    pub fn cast(&self, origin: [f64; 3], dir: [f64; 3], max_range: f64) -> Option<Hit> {
+        let ray = Ray::new(
+            v(origin[0], origin[1], origin[2]),
+            v(dir[0], dir[1], dir[2]),
+        );
+        let (handle, toi) =
+            self.physics
+                .cast_ray(&ray, max_range as Real, true, QueryFilter::default())?;
+        let class = self
+            .physics
+            .colliders
+            .get(handle)
+            .map_or(CLASS_GROUND, |c| c.user_data as u8);
+        let d = toi as f64;
+        Some(Hit {
+            distance: d,
+            point: [
+                origin[0] + d * dir[0],
+                origin[1] + d * dir[1],
+                origin[2] + d * dir[2],
+            ],
+            class,
+        })
+    }
+}

@@ -1,0 +1,85 @@
+"""The AMiRo table-top simulator: scenes, mapping runs, ground truth, evaluation paths.
+
+The paper recorded its data in Gazebo; this ray-cast simulator (rapier/parry in the Rust
+crate ``sogm-sim``) produces semantic occupancy grid maps and their ground truth in
+seconds, deterministically from a seed.
+
+- The AMiRo: diameter 0.099 m, wheel separation 0.069 m, height 0.084 m, driving a
+  boustrophedon coverage path over the table at 10 Hz (0.15 m/s, 2 rad/s), kept 4 cm
+  from the edge and from every object.
+- A Hokuyo URG-04LX-like laser (683 beams over ±120°, 0.08-5 m, 1 cm noise) on the lid
+  0.15 m above the table, pitched 45° down; a front camera (80° x 40°, tilted 25° down,
+  24 x 8 rays) with an anomaly detector (objects detected with ``hit_rate``, false
+  positives with ``false_positive_rate``, 1 cm blur).
+- Layers: obstacle (laser returns above the table plane), corner (laser range
+  discontinuities: the table edge, object contours), anomaly (camera detections), mapped
+  with a drifting odometry estimate and a 1 cm camera calibration error, so the layers are
+  noisy, sparse and mis-registered against each other, as in real mapping.
+- Classes: 0 ground, 1 table, 2 object (top-down: object over table over ground).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+
+__all__ = ["CLASSES", "Scene", "random_paths", "simulate_mapping"]
+
+CLASSES = ("ground", "table", "object")
+Scene = _core.Scene
+
+
+def _bar(step: int, steps: int) -> None:
+    width = 30
+    done = int(width * step / max(steps, 1))
+    print(f"\rmapping [{'#' * done}{'.' * (width - done)}] {step}/{steps}", end="", file=sys.stderr)
+    if step == steps:
+        print(file=sys.stderr)
+
+
+def simulate_mapping(
+    scene: _core.Scene,
+    resolution: float = 0.01,
+    seed: int = 0,
+    progress: bool | Callable[[int, int], Any] = False,
+    **kwargs: Any,
+) -> tuple[_core.SemanticGrid, npt.NDArray[np.uint8]]:
+    """Maps a scene with the AMiRo.
+
+    Parameters
+    ----------
+    scene : Scene
+    resolution : float, default 0.01
+        Metres per cell of the grid, which covers the scene's floor.
+    seed : int, default 0
+        Seed of the sensor noise, the detector and the odometry drift.
+    progress : bool or callable, default False
+        True draws a progress bar on stderr; a callable gets ``(step, steps)``.
+    **kwargs
+        ``max_duration`` (s), ``row_spacing`` (m), ``odometry_noise`` (m per m),
+        ``heading_noise`` (rad per rad), ``camera_calibration_error`` (m, m), ``beams``,
+        ``laser_noise`` (m), ``hit_rate``, ``false_positive_rate``.
+
+    Returns
+    -------
+    grid : SemanticGrid
+        Layers anomaly, corner, obstacle.
+    truth : ndarray of uint8, shape (H, W)
+        Ground-truth classes of the cells.
+    """
+    callback = _bar if progress is True else (progress or None)
+    grid, truth, _info = _core.simulate_mapping(
+        scene, resolution=resolution, seed=seed, progress=callback, **kwargs
+    )
+    return grid, truth
+
+
+def random_paths(scene: _core.Scene, n: int, seed: int) -> npt.NDArray[np.float64]:
+    """``n`` random straight evaluation paths ``(n, 2, 2)`` across class boundaries."""
+    return _core.random_paths(scene, int(n), int(seed))

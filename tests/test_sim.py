@@ -1,0 +1,97 @@
+"""sogm.sim: scenes, files, mapping runs, evaluation paths, bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sogm
+from sogm.sim import Scene, random_paths, simulate_mapping
+
+
+def test_random_scenes_are_seeded_and_round_trip_through_files(tmp_path: Path) -> None:
+    a, b, c = Scene.random(3), Scene.random(3), Scene.random(4)
+    assert a == b and a != c
+    assert a.n_objects == 6
+    path = tmp_path / "scene.json"
+    a.to_file(path)
+    assert Scene.from_file(path) == a
+    doc = json.loads(path.read_text())
+    assert set(doc) == {"floor", "table", "objects"}
+    assert {o["kind"] for o in doc["objects"]} <= {"mug", "box", "book"}
+
+
+def test_mapping_produces_a_grid_and_its_truth() -> None:
+    scene = Scene.random(5, n_objects=3)
+    steps = []
+    grid, truth = simulate_mapping(
+        scene,
+        resolution=0.02,
+        seed=1,
+        max_duration=30.0,
+        progress=lambda s, n: steps.append((s, n)),
+    )
+    assert grid.layers == ("anomaly", "corner", "obstacle")
+    assert truth.shape == (grid.height, grid.width) and truth.dtype == np.uint8
+    assert set(np.unique(truth)) == {0, 1, 2}
+    assert steps and steps[-1][0] == steps[-1][1]
+    centres = grid.cell_to_world(np.argwhere(truth == 2)[:, ::-1])
+    np.testing.assert_array_equal(scene.class_at(centres), 2)
+    again, _ = simulate_mapping(scene, resolution=0.02, seed=1, max_duration=30.0)
+    assert again == grid
+    other, _ = simulate_mapping(scene, resolution=0.02, seed=2, max_duration=30.0)
+    assert other != grid
+
+
+def test_random_paths_cross_class_boundaries() -> None:
+    scene = Scene.random(1)
+    paths = random_paths(scene, 50, seed=0)
+    assert paths.shape == (50, 2, 2)
+    np.testing.assert_array_equal(paths, random_paths(scene, 50, seed=0))
+    grid, truth = simulate_mapping(scene, resolution=0.02, max_duration=1.0)
+    crossing = 0
+    for p in paths:
+        cells, _ = grid.traverse(p)
+        crossing += len(set(truth[cells[:, 1], cells[:, 0]])) > 1
+    assert crossing >= 10
+
+
+TABLE = {"center": [0, 0], "size": [1, 1], "height": 0.7, "thickness": 0.03}
+MUG_OFF = {"kind": "mug", "center": [0.6, 0], "radius": 0.04, "height": 0.1}
+BAD_SCENES = [
+    ({"floor": [3, 3], "table": TABLE}, "objects"),
+    ({"floor": [3, 3], "table": TABLE, "objects": [], "lamp": 1}, "lamp"),
+    ({"floor": [3, 3], "table": {**TABLE, "size": [-1, 1]}, "objects": []}, "table"),
+    ({"floor": [3, 3], "table": TABLE, "objects": [MUG_OFF]}, "not entirely on the table"),
+    ({"floor": [3, 3], "table": TABLE, "objects": [{"kind": "vase", "center": [0, 0]}]}, "vase"),
+]
+
+
+@pytest.mark.parametrize(("doc", "match"), BAD_SCENES)
+def test_bad_scene_files_are_refused(doc: dict, match: str) -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match=match):
+        Scene.from_json(json.dumps(doc))
+
+
+def test_a_scene_file_that_is_not_json_is_refused() -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match="scene file"):
+        Scene.from_json("not json")
+
+
+def test_bad_simulation_parameters_are_refused() -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match="n_objects"):
+        Scene.random(0, n_objects=-1)
+    with pytest.raises(sogm.InvalidArgumentError, match="could not place"):
+        Scene.random(0, n_objects=60, table_size=(1.0, 1.0))
+    with pytest.raises(sogm.InvalidArgumentError, match="table"):
+        Scene.random(0, table_size=(-1.0, 1.0))
+    scene = Scene.random(0, n_objects=1)
+    with pytest.raises(sogm.InvalidArgumentError, match="beams"):
+        simulate_mapping(scene, beams=10**9)
+    with pytest.raises(sogm.InvalidArgumentError, match="resolution"):
+        simulate_mapping(scene, resolution=0.0)
+    with pytest.raises(sogm.InvalidArgumentError, match="camera"):
+        simulate_mapping(scene, hit_rate=1.5)
