@@ -28,7 +28,7 @@ def run_blocks(tmp_path: Path) -> list[dict[str, object]]:
 
 
 def test_readme_python_examples_run(tmp_path: Path) -> None:
-    grid_ns, hmm_ns, cells_ns = run_blocks(tmp_path)[:3]
+    grid_ns, hmm_ns, cells_ns, sim_ns = run_blocks(tmp_path)[:4]
     assert (tmp_path / "map.npz").exists() and (tmp_path / "map.pgm").exists()
     assert grid_ns["window"].shape == (100, 100, 3)  # type: ignore[attr-defined]
     truth = np.asarray(hmm_ns["truth"])
@@ -39,3 +39,6 @@ def test_readme_python_examples_run(tmp_path: Path) -> None:
     labels = np.asarray(cells_ns["labels"])
     assert (labels[~cells_ns["grid"].observed] == -1).all()  # type: ignore[attr-defined]
     assert cells_ns["finer"].n >= cells_ns["cells"].n  # type: ignore[attr-defined]
+    observed = np.asarray(sim_ns["observed"])
+    assert observed.shape == (len(sim_ns["steps"]), 3)  # type: ignore[arg-type]
+    assert ((observed >= 0) & (observed <= 1)).all()
