@@ -1,7 +1,7 @@
 //! Paths through a grid: the steps of a planned trajectory, in order.
 //!
 //! A path is a polyline in world coordinates. [`traverse_path`] walks each segment with the
-//! exact cell traversal ([`CellTraversal`](crate::grid::CellTraversal)) and lists the
+//! exact cell traversal ([`crate::grid::CellTraversal`]) and lists the
 //! cells in the order the path enters them; a cell is listed again only when the path
 //! leaves it and comes back (consecutive repeats, for example at a joint of two segments,
 //! are dropped). Each step carries its distance along the path: the distance from the
