@@ -1,9 +1,9 @@
 """The ``sogm`` command line.
 
-``sogm demo`` builds a small semantic grid from simulated laser scans of a round obstacle
-on a table top and writes it in every format sogm speaks (``.npz``, ROS ``map_server``
-PGM + YAML); it prints a summary of the map. Later subcommands (``simulate``, ``segment``,
-``decode``, ``reproduce``) arrive with the simulator and experiment.
+- ``sogm reproduce``: the paper's experiment end to end (``--quick`` in under a minute).
+- ``sogm simulate``: map a random (or given) table-top scene with the simulated AMiRo.
+- ``sogm segment``: supercells of a saved grid.
+- ``sogm demo``: a small grid from simulated scans of a round obstacle, in every format.
 """
 
 from __future__ import annotations
@@ -66,6 +66,48 @@ def demo(out: Path, seed: int) -> int:
     return 0
 
 
+def reproduce(args: argparse.Namespace) -> int:
+    """``sogm reproduce``."""
+    from . import experiment
+
+    config = experiment.load_config(args.config, quick=args.quick, seed=args.seed)
+    result = experiment.run(config, args.out, jobs=args.jobs)
+    print((args.out / "summary.md").read_text())
+    print(f"wrote {', '.join(str(f) for f in result['files'])} in {result['seconds']:.1f} s")
+    return 0
+
+
+def simulate(args: argparse.Namespace) -> int:
+    """``sogm simulate``."""
+    from . import sim
+
+    scene = sim.Scene.from_file(args.scene) if args.scene else sim.Scene.random(args.seed)
+    grid, truth = sim.simulate_mapping(
+        scene, resolution=args.resolution, seed=args.seed, progress=True
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    grid.save(args.out / "grid.npz")
+    np.save(args.out / "truth.npy", truth)
+    scene.to_file(args.out / "scene.json")
+    print(f"{scene!r} -> {grid!r}")
+    print(f"wrote {args.out / 'grid.npz'}, {args.out / 'truth.npy'}, {args.out / 'scene.json'}")
+    return 0
+
+
+def segment(args: argparse.Namespace) -> int:
+    """``sogm segment``."""
+    from . import _core, slic
+
+    grid = SemanticGrid.load(args.grid)
+    logits = _core.transform(grid.probabilities(), "logit", _core.DEFAULT_EPS)
+    n = max(1, int(grid.observed.sum() / args.cells_per_supercell))
+    labels = slic(logits, n_segments=n, compactness=args.compactness, mask=grid.observed)
+    out = args.grid.with_name("labels.npy")
+    np.save(out, labels)
+    print(f"{labels.max() + 1} supercells; wrote {out}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sogm`` command."""
     parser = argparse.ArgumentParser(
@@ -81,9 +123,48 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p_demo.add_argument("--out", type=Path, default=Path("sogm-demo"), help="output directory")
     p_demo.add_argument("--seed", type=int, default=0, help="seed of the range noise")
+    p_rep = sub.add_parser(
+        "reproduce",
+        help="run the paper's path-decoding experiment end to end",
+        description="Simulates table-top scenes, maps them, segments the maps into "
+        "supercells, trains Bakis HMMs unsupervised on paths across the training scenes, "
+        "decodes the test paths from the three observation sources and scores them with "
+        "the macro F1, beside the majority, stratified random and k-means baselines. "
+        "Writes results.csv, results.json, summary.md and box plots into --out.",
+    )
+    p_rep.add_argument("--quick", action="store_true", help="the quick protocol (< 1 min)")
+    p_rep.add_argument("--config", type=Path, help="JSON file overriding the defaults")
+    p_rep.add_argument("--out", type=Path, default=Path("results"), help="output directory")
+    p_rep.add_argument("--jobs", type=int, default=1, help="worker processes")
+    p_rep.add_argument("--seed", type=int, help="base seed of the scenes")
+    p_sim = sub.add_parser(
+        "simulate",
+        help="map a table-top scene with the simulated AMiRo",
+        description="Maps a random scene (or --scene FILE) and writes grid.npz (the SOGM), "
+        "truth.npy (ground-truth classes) and scene.json into --out.",
+    )
+    p_sim.add_argument("--seed", type=int, default=0, help="scene and sensor seed")
+    p_sim.add_argument("--scene", type=Path, help="a scene JSON file instead of a random one")
+    p_sim.add_argument("--resolution", type=float, default=0.01, help="metres per cell")
+    p_sim.add_argument("--out", type=Path, default=Path("sogm-sim"), help="output directory")
+    p_seg = sub.add_parser(
+        "segment",
+        help="supercells of a saved grid",
+        description="Segments GRID (an .npz written by sogm) into supercells with SLIC on "
+        "the logits of its layers and writes labels.npy beside it.",
+    )
+    p_seg.add_argument("grid", type=Path, help="grid .npz file")
+    p_seg.add_argument("--cells-per-supercell", type=int, default=150)
+    p_seg.add_argument("--compactness", type=float, default=0.3)
     args = parser.parse_args(argv)
     if args.command == "demo":
         return demo(args.out, args.seed)
+    if args.command == "reproduce":
+        return reproduce(args)
+    if args.command == "simulate":
+        return simulate(args)
+    if args.command == "segment":
+        return segment(args)
     parser.error(f"unknown command {args.command}")  # pragma: no cover
     return 2
 
