@@ -73,9 +73,9 @@ DEFAULT_CONFIG: dict[str, Any] = {
         "n_mix": 1,
         "n_iter": 10,
         "class_means": {
-            "ground": [0.45, 0.35, 0.35],
-            "table": [0.15, 0.15, 0.15],
-            "object": [0.70, 0.30, 0.75],
+            "ground": [0.50, 0.50, 0.50],
+            "table": [0.39, 0.40, 0.38],
+            "object": [0.62, 0.40, 0.78],
         },
     },
     "sources": ["clustered", "cell", "point_cloud"],
@@ -88,9 +88,10 @@ _COMMENTS = {
     "mapping": "1 cm grid as in the paper's maps; 120 s covers a table of up to 1.8 m",
     "supercells": "about 150 cells (1.5 dm^2) per supercell; compactness on [0, 1]-rescaled "
     "logits, chosen on training scenes so supercells follow object contours",
-    "hmm.class_means": "hand-chosen per layer (anomaly, corner, obstacle) from the inverse "
-    "sensor models: floor mostly unobserved or weakly free (0.35-0.45), table free, objects "
-    "high in anomaly and obstacle; never fitted on test scenes",
+    "hmm.class_means": "hand-chosen per layer (anomaly, corner, obstacle) by looking at "
+    "training maps (scene seeds below 1000 of repetition 0, never a test scene): the floor "
+    "lies below the tilted laser's reach and reads 0.5 (unobserved), table cells are seen "
+    "once or twice (about 0.4), objects are high in anomaly (0.6) and obstacle (0.8)",
     "hmm.init_var": "the paper's initial variance 0.1 on the logits",
     "repetitions": "independent repetitions of the whole protocol with other seeds",
 }
@@ -98,8 +99,7 @@ _COMMENTS = {
 #: The quick protocol (under a minute on two cores): fewer scenes, paths and lengths.
 QUICK: dict[str, Any] = {
     "scenes": {"train": 2, "test": 1},
-    "mapping": {"resolution": 0.02, "max_duration": 40.0},
-    "supercells": {"cells_per_supercell": 40},
+    "mapping": {"resolution": 0.01, "max_duration": 40.0},
     "paths": {"per_scene": 20},
     "hmm": {"bakis_lengths": [3, 10], "n_iter": 5},
     "repetitions": 2,
