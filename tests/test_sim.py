@@ -20,7 +20,9 @@ def test_random_scenes_are_seeded_and_round_trip_through_files(tmp_path: Path) -
     a.to_file(path)
     assert Scene.from_file(path) == a
     doc = json.loads(path.read_text())
-    assert set(doc) == {"floor", "table", "objects"}
+    assert set(doc) == {"floor", "walls", "table", "objects"}
+    walled = Scene.random(3, walls=True)
+    assert walled != a and json.loads(walled.to_json())["walls"] is True
     assert {o["kind"] for o in doc["objects"]} <= {"mug", "box", "book"}
 
 
@@ -62,11 +64,15 @@ def test_random_paths_cross_class_boundaries() -> None:
 TABLE = {"center": [0, 0], "size": [1, 1], "height": 0.7, "thickness": 0.03}
 MUG_OFF = {"kind": "mug", "center": [0.6, 0], "radius": 0.04, "height": 0.1}
 BAD_SCENES = [
-    ({"floor": [3, 3], "table": TABLE}, "objects"),
-    ({"floor": [3, 3], "table": TABLE, "objects": [], "lamp": 1}, "lamp"),
-    ({"floor": [3, 3], "table": {**TABLE, "size": [-1, 1]}, "objects": []}, "table"),
-    ({"floor": [3, 3], "table": TABLE, "objects": [MUG_OFF]}, "not entirely on the table"),
-    ({"floor": [3, 3], "table": TABLE, "objects": [{"kind": "vase", "center": [0, 0]}]}, "vase"),
+    ({"floor": [3, 3], "walls": False, "table": TABLE}, "objects"),
+    ({"floor": [3, 3], "table": TABLE, "objects": []}, "walls"),
+    ({"floor": [3, 3], "walls": False, "table": TABLE, "objects": [], "lamp": 1}, "lamp"),
+    (
+        {"floor": [3, 3], "walls": False, "table": {**TABLE, "size": [-1, 1]}, "objects": []},
+        "table",
+    ),
+    ({"floor": [3, 3], "walls": False, "table": TABLE, "objects": [MUG_OFF]}, "not entirely"),
+    ({"floor": [3, 3], "walls": False, "table": TABLE, "objects": [{"kind": "vase"}]}, "vase"),
 ]
 
 

@@ -321,6 +321,7 @@ class Scene:
         table_height: float = 0.72,
         floor_margin: float = 0.4,
         clearance: float = 0.15,
+        walls: bool = False,
     ) -> Scene: ...
     @staticmethod
     def from_json(text: str) -> Scene: ...

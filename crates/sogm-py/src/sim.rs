@@ -30,8 +30,8 @@ impl PyScene {
     /// A random scene from a seed.
     #[staticmethod]
     #[pyo3(
-        signature = (seed, n_objects = 6, table_size = (1.2, 1.8), table_height = 0.72, floor_margin = 0.4, clearance = 0.15),
-        text_signature = "(seed, n_objects=6, table_size=(1.2, 1.8), table_height=0.72, floor_margin=0.4, clearance=0.15)"
+        signature = (seed, n_objects = 6, table_size = (1.2, 1.8), table_height = 0.72, floor_margin = 0.4, clearance = 0.15, walls = false),
+        text_signature = "(seed, n_objects=6, table_size=(1.2, 1.8), table_height=0.72, floor_margin=0.4, clearance=0.15, walls=False)"
     )]
     fn random(
         seed: u64,
@@ -40,6 +40,7 @@ impl PyScene {
         table_height: f64,
         floor_margin: f64,
         clearance: f64,
+        walls: bool,
     ) -> PyResult<Self> {
         if n_objects < 0 {
             return Err(invalid_argument(format!(
@@ -52,6 +53,7 @@ impl PyScene {
             table_height,
             floor_margin,
             clearance,
+            walls,
         };
         Ok(Self {
             inner: Scene::random(seed, &p).map_err(sim_err)?,

@@ -9,14 +9,15 @@
 //! refused):
 //!
 //! ```json
-//! {"floor": [3.0, 3.0],
+//! {"floor": [3.0, 3.0], "walls": false,
 //!  "table": {"center": [0.0, 0.0], "size": [1.2, 0.8], "height": 0.72, "thickness": 0.03},
 //!  "objects": [{"kind": "mug", "center": [0.1, 0.2], "radius": 0.04, "height": 0.1},
 //!              {"kind": "box", "center": [-0.3, 0.1], "size": [0.12, 0.08, 0.06], "yaw": 0.5},
 //!              {"kind": "book", "center": [0.3, -0.2], "size": [0.21, 0.15, 0.03], "yaw": 0.0}]}
 //! ```
 //!
-//! `floor` is the side lengths (x, y) of the square of floor around the table centre;
+//! `floor` is the side lengths (x, y) of the square of floor around the table centre,
+//! `walls` puts walls 0.5 m high along its border;
 //! `size` of a table or box is its full extent; `yaw` is in radians about `z`.
 
 use crate::SimError;
@@ -151,6 +152,8 @@ impl Object {
 pub struct Scene {
     /// Side lengths `(x, y)` of the floor square around the table centre, in metres.
     pub floor: [f64; 2],
+    /// Whether walls 0.5 m high (class ground) stand along the floor square's border.
+    pub walls: bool,
     /// The table.
     pub table: Table,
     /// The objects on the table.
@@ -170,6 +173,8 @@ pub struct SceneParams {
     pub floor_margin: f64,
     /// Smallest gap between objects, and between an object and the table edge.
     pub clearance: f64,
+    /// Walls along the border of the floor square.
+    pub walls: bool,
 }
 
 impl Default for SceneParams {
@@ -180,6 +185,7 @@ impl Default for SceneParams {
             table_height: 0.72,
             floor_margin: 0.4,
             clearance: 0.15,
+            walls: false,
         }
     }
 }
@@ -343,6 +349,7 @@ impl Scene {
         ];
         let scene = Scene {
             floor,
+            walls: p.walls,
             table,
             objects,
         };

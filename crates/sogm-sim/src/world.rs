@@ -48,6 +48,21 @@ impl World {
             .translation(v(cx, cy, -0.01)),
             CLASS_GROUND,
         );
+        if scene.walls {
+            let (hx, hy) = (0.5 * scene.floor[0], 0.5 * scene.floor[1]);
+            for (x, y, sx, sy) in [
+                (cx - hx - 0.025, cy, 0.025, hy + 0.05),
+                (cx + hx + 0.025, cy, 0.025, hy + 0.05),
+                (cx, cy - hy - 0.025, hx + 0.05, 0.025),
+                (cx, cy + hy + 0.025, hx + 0.05, 0.025),
+            ] {
+                add(
+                    ColliderBuilder::cuboid(sx as Real, sy as Real, 0.25)
+                        .translation(v(x, y, 0.25)),
+                    CLASS_GROUND,
+                );
+            }
+        }
         // Table top.
         add(
             ColliderBuilder::cuboid(

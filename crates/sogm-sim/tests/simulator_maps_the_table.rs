@@ -10,6 +10,7 @@ use sogm_sim::world::World;
 fn known_scene() -> Scene {
     Scene {
         floor: [3.0, 3.0],
+        walls: false,
         table: Table {
             center: [0.0, 0.0],
             size: [1.2, 0.8],
@@ -196,4 +197,23 @@ fn maps_are_sane() {
     );
     let anomaly_objects = mean(0, &|c| m.truth[c] == CLASS_OBJECT);
     assert!(anomaly_objects > mean(0, &interior) + 0.2);
+}
+
+#[test]
+fn walls_stand_along_the_floor_border() {
+    let mut scene = known_scene();
+    assert!(
+        World::new(&scene)
+            .cast([0.0, 0.0, 0.2], [1.0, 0.0, 0.0], 5.0)
+            .is_none()
+    );
+    scene.walls = true;
+    let hit = World::new(&scene)
+        .cast([0.0, 0.0, 0.2], [1.0, 0.0, 0.0], 5.0)
+        .expect("wall");
+    assert_eq!(hit.class, CLASS_GROUND);
+    assert!((hit.point[0] - 1.5).abs() < 1e-4);
+    let text = scene.to_json();
+    assert_eq!(Scene::from_json(&text).expect("round trip"), scene);
+    assert!(Scene::from_json(&text.replace("\"walls\": true,", "")).is_err());
 }
