@@ -26,7 +26,7 @@
 //!
 //! 1. **Map.** A [`grid::SemanticGrid`] fuses each classifier's evidence into its layer:
 //!    [`grid::SemanticGrid::integrate_scan`] with a [`grid::InverseSensorModel`] per layer.
-//! 2. **Segment.** [`supercell::slic`] groups cells whose (logit) probabilities agree;
+//! 2. **Segment.** [`supercell::slic()`] groups cells whose (logit) probabilities agree;
 //!    [`supercell::SupercellStats`] gives each supercell's mean, the clustered grid and
 //!    the point cloud.
 //! 3. **Read a path.** [`path::traverse_path`] lists the cells of a planned trajectory;
