@@ -153,32 +153,25 @@ impl PyClassModel {
     /// Start probabilities ``(n,)``.
     #[getter]
     fn startprob<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.hmm().start().to_vec())
+        crate::hmm::startprob_array(py, self.inner.hmm())
     }
 
     /// Dense transitions ``(n, n)``.
     #[getter]
     fn transmat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let n = self.inner.hmm().n_states();
-        PyArray1::from_vec(py, self.inner.hmm().transitions().to_dense()).reshape([n, n])
+        crate::hmm::transmat_array(py, self.inner.hmm())
     }
 
     /// Mixture weights ``(n, M)``.
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let e = self.inner.hmm().emissions();
-        PyArray1::from_vec(py, e.weights().to_vec()).reshape([e.n_states(), e.n_mix()])
+        crate::hmm::weights_array(py, self.inner.hmm().emissions())
     }
 
     /// Means ``(n, M, F)`` in the transformed space.
     #[getter]
     fn means<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let e = self.inner.hmm().emissions();
-        PyArray1::from_vec(py, e.means().to_vec()).reshape([
-            e.n_states(),
-            e.n_mix(),
-            e.n_features(),
-        ])
+        crate::hmm::means_array(py, self.inner.hmm().emissions())
     }
 
     /// Covariances ``(n, M, F)`` (diagonal) or ``(n, M, F, F)`` (full).

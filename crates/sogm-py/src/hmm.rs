@@ -81,6 +81,30 @@ pub(crate) fn build_hmm(
     Hmm::new(start, transitions, emissions).py()
 }
 
+/// Start probabilities `(n,)`.
+pub(crate) fn startprob_array<'py>(py: Python<'py>, hmm: &Hmm) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_vec(py, hmm.start().to_vec())
+}
+
+/// The dense transition matrix `(n, n)`.
+pub(crate) fn transmat_array<'py>(
+    py: Python<'py>,
+    hmm: &Hmm,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = hmm.n_states();
+    PyArray1::from_vec(py, hmm.transitions().to_dense()).reshape([n, n])
+}
+
+/// Mixture weights `(n, M)`.
+pub(crate) fn weights_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_vec(py, g.weights().to_vec()).reshape([g.n_states(), g.n_mix()])
+}
+
+/// Means `(n, M, F)`.
+pub(crate) fn means_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    PyArray1::from_vec(py, g.means().to_vec()).reshape([g.n_states(), g.n_mix(), g.n_features()])
+}
+
 /// The covariances of `g` in hmmlearn's shape.
 pub(crate) fn covars_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, PyAny>> {
     let (n, m, f) = (g.n_states(), g.n_mix(), g.n_features());
@@ -199,32 +223,25 @@ impl PyHmm {
     /// Start probabilities, ``(n,)``.
     #[getter]
     fn startprob<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.hmm.start().to_vec())
+        crate::hmm::startprob_array(py, &self.hmm)
     }
 
     /// Dense transition matrix, ``(n, n)``.
     #[getter]
     fn transmat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let n = self.hmm.n_states();
-        PyArray1::from_vec(py, self.hmm.transitions().to_dense()).reshape([n, n])
+        crate::hmm::transmat_array(py, &self.hmm)
     }
 
     /// Mixture weights, ``(n, n_mix)``.
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let e = self.hmm.emissions();
-        PyArray1::from_vec(py, e.weights().to_vec()).reshape([e.n_states(), e.n_mix()])
+        crate::hmm::weights_array(py, self.hmm.emissions())
     }
 
     /// Means, ``(n, n_mix, n_features)``.
     #[getter]
     fn means<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let e = self.hmm.emissions();
-        PyArray1::from_vec(py, e.means().to_vec()).reshape([
-            e.n_states(),
-            e.n_mix(),
-            e.n_features(),
-        ])
+        crate::hmm::means_array(py, self.hmm.emissions())
     }
 
     /// Covariances, ``(n, n_mix, n_features)`` (diagonal) or ``(n, n_mix, F, F)`` (full).
