@@ -350,6 +350,7 @@ def simulate_mapping(
     laser_noise: float = 0.01,
     hit_rate: float = 0.85,
     false_positive_rate: float = 0.03,
+    texture: dict[str, float] | None = None,
     progress: Callable[[int, int], Any] | None = None,
 ) -> tuple[SemanticGrid, npt.NDArray[np.uint8], dict[str, Any]]: ...
 def random_paths(scene: Scene, n: int, seed: int) -> npt.NDArray[np.float64]: ...

@@ -64,7 +64,11 @@ def simulate_mapping(
     **kwargs
         ``max_duration`` (s), ``row_spacing`` (m), ``odometry_noise`` (m per m),
         ``heading_noise`` (rad per rad), ``camera_calibration_error`` (m, m), ``beams``,
-        ``laser_noise`` (m), ``hit_rate``, ``false_positive_rate``.
+        ``laser_noise`` (m), ``hit_rate``, ``false_positive_rate``, and ``texture``: a
+        dict of table-top patches the detectors misread every time (``fraction`` of
+        the table covered, 0 by default; ``patch_size`` m, 0.04; ``anomaly_rate``, 0.8;
+        ``range_bias`` m, 0.03; ``seed``, the run's ``seed`` by default), see
+        ``sogm_sim::texture``.
 
     Returns
     -------

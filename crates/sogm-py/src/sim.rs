@@ -9,6 +9,7 @@ use pyo3::types::PyDict;
 use sogm_sim::SimError;
 use sogm_sim::run::{MappingParams, random_paths as core_paths, simulate_mapping as core_map};
 use sogm_sim::scene::{Scene, SceneParams};
+use sogm_sim::texture::SurfaceTexture;
 use std::path::PathBuf;
 
 fn sim_err(e: SimError) -> PyErr {
@@ -140,8 +141,8 @@ impl PyScene {
 /// and a dict with ``poses (T, 3)``, ``duration`` (simulated s) and ``rays``.
 #[pyfunction]
 #[pyo3(
-    signature = (scene, resolution = 0.01, seed = 0, max_duration = 600.0, row_spacing = 0.12, odometry_noise = 0.005, heading_noise = 0.002, camera_calibration_error = (0.01, -0.01), beams = 683, laser_noise = 0.01, hit_rate = 0.85, false_positive_rate = 0.03, progress = None),
-    text_signature = "(scene, resolution=0.01, seed=0, max_duration=600.0, row_spacing=0.12, odometry_noise=0.005, heading_noise=0.002, camera_calibration_error=(0.01, -0.01), beams=683, laser_noise=0.01, hit_rate=0.85, false_positive_rate=0.03, progress=None)"
+    signature = (scene, resolution = 0.01, seed = 0, max_duration = 600.0, row_spacing = 0.12, odometry_noise = 0.005, heading_noise = 0.002, camera_calibration_error = (0.01, -0.01), beams = 683, laser_noise = 0.01, hit_rate = 0.85, false_positive_rate = 0.03, texture = None, progress = None),
+    text_signature = "(scene, resolution=0.01, seed=0, max_duration=600.0, row_spacing=0.12, odometry_noise=0.005, heading_noise=0.002, camera_calibration_error=(0.01, -0.01), beams=683, laser_noise=0.01, hit_rate=0.85, false_positive_rate=0.03, texture=None, progress=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_mapping<'py>(
@@ -158,6 +159,7 @@ pub fn simulate_mapping<'py>(
     laser_noise: f64,
     hit_rate: f64,
     false_positive_rate: f64,
+    texture: Option<Bound<'py, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(PySemanticGrid, Bound<'py, PyArray2<u8>>, Bound<'py, PyDict>)> {
     if beams <= 0 || beams > 100_000 {
@@ -179,6 +181,7 @@ pub fn simulate_mapping<'py>(
     p.laser.noise = laser_noise;
     p.camera.hit_rate = hit_rate;
     p.camera.false_positive_rate = false_positive_rate;
+    p.texture = surface_texture(texture.as_ref(), seed)?;
     let scene_inner = scene.inner.clone();
     let result = py.detach(|| {
         let mut report = |step: usize, steps: usize| {
@@ -204,6 +207,48 @@ pub fn simulate_mapping<'py>(
     info.set_item("duration", m.duration)?;
     info.set_item("rays", m.rays)?;
     Ok((PySemanticGrid::from_core(m.grid), truth, info))
+}
+
+/// The table-top texture from a dict of ``fraction``, ``patch_size``, ``anomaly_rate``,
+/// ``range_bias`` and ``seed`` (each optional; the seed defaults to the run's).
+fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<SurfaceTexture> {
+    let mut t = SurfaceTexture {
+        seed: run_seed,
+        ..SurfaceTexture::default()
+    };
+    let Some(d) = d else {
+        return Ok(t);
+    };
+    for (key, value) in d.iter() {
+        let key: String = key.extract().map_err(|_| {
+            invalid_argument("texture: expected a dict with string keys".to_string())
+        })?;
+        let number = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
+            v.extract::<f64>()
+                .map_err(|_| invalid_argument(format!("texture: {key} must be a number, got {v}")))
+        };
+        match key.as_str() {
+            "fraction" => t.fraction = number(&value)?,
+            "patch_size" => t.patch_size = number(&value)?,
+            "anomaly_rate" => t.anomaly_rate = number(&value)?,
+            "range_bias" => t.range_bias = number(&value)?,
+            "seed" => {
+                t.seed = value.extract::<u64>().map_err(|_| {
+                    invalid_argument(format!(
+                        "texture: seed must be an integer >= 0, got {value}"
+                    ))
+                })?
+            }
+            other => {
+                return Err(invalid_argument(format!(
+                    "texture: unknown key {other:?}; known keys: fraction, patch_size, \
+                     anomaly_rate, range_bias, seed"
+                )));
+            }
+        }
+    }
+    t.validate().map_err(sim_err)?;
+    Ok(t)
 }
 
 /// ``n`` random evaluation paths, ``(n, 2, 2)``: start and end point of each.

@@ -7,6 +7,7 @@ use rand::SeedableRng;
 use sogm_sim::amiro::Pose;
 use sogm_sim::scene::{Scene, SceneParams};
 use sogm_sim::sensors::LaserParams;
+use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
 use std::time::Instant;
 
@@ -21,6 +22,7 @@ fn main() -> Result<(), sogm_sim::SimError> {
     let world = World::new(&scene);
     let laser = LaserParams::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let texture = SurfaceTexture::default();
     let h = scene.table.height;
     let t = &scene.table;
     let poses: Vec<Pose> = (0..400)
@@ -34,12 +36,12 @@ fn main() -> Result<(), sogm_sim::SimError> {
         })
         .collect();
     // Warm up, then time.
-    let _ = laser.scan(&world, poses[0], h, &mut rng);
+    let _ = laser.scan(&world, poses[0], h, &texture, &mut rng);
     let start = Instant::now();
     let mut rays = 0usize;
     let mut hits = 0usize;
     for &pose in &poses {
-        let beams = laser.scan(&world, pose, h, &mut rng);
+        let beams = laser.scan(&world, pose, h, &texture, &mut rng);
         rays += beams.len();
         hits += beams.iter().filter(|b| b.hit.is_some()).count();
     }

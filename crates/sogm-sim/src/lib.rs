@@ -11,6 +11,8 @@
 //!   planner that keeps it on the table and off the objects.
 //! - [`sensors`]: the tilted Hokuyo-like laser scanner and the front camera with its
 //!   simulated anomaly detector.
+//! - [`texture`]: table-top patches (stains, tape, glare) that the detectors misread
+//!   every time they look, the persistent part of a SOGM's noise.
 //! - [`ism`]: classifiers and inverse sensor models of the three layers (anomaly,
 //!   corner, obstacle), written through `sogm-core`'s scan API.
 //! - [`run`]: mapping runs (coverage at 10 Hz, odometry noise), the ground-truth raster,
@@ -25,6 +27,7 @@ pub mod ism;
 pub mod run;
 pub mod scene;
 pub mod sensors;
+pub mod texture;
 pub mod world;
 
 pub use error::SimError;

@@ -13,6 +13,7 @@ use crate::amiro::{AmiroParams, Pose, coverage_path, follow};
 use crate::ism::{IsmParams, integrate_camera, integrate_laser};
 use crate::scene::Scene;
 use crate::sensors::{CameraParams, LaserParams};
+use crate::texture::SurfaceTexture;
 use crate::world::World;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -46,6 +47,8 @@ pub struct MappingParams {
     pub camera: CameraParams,
     /// Inverse sensor models.
     pub ism: IsmParams,
+    /// Table-top patches the detectors misread (off by default).
+    pub texture: SurfaceTexture,
 }
 
 impl Default for MappingParams {
@@ -63,6 +66,7 @@ impl Default for MappingParams {
             laser: LaserParams::default(),
             camera: CameraParams::default(),
             ism: IsmParams::default(),
+            texture: SurfaceTexture::default(),
         }
     }
 }
@@ -138,6 +142,7 @@ pub fn simulate_mapping(
     scene.validate()?;
     p.laser.validate()?;
     p.camera.validate()?;
+    p.texture.validate()?;
     if !(p.rate > 0.0 && p.max_duration >= 0.0 && p.odometry_noise >= 0.0 && p.heading_noise >= 0.0)
     {
         return Err(SimError::InvalidArgument {
@@ -182,7 +187,7 @@ pub fn simulate_mapping(
             estimate.y += s * mx + c * my + ny * p.odometry_noise * dist;
             estimate.yaw += pose.yaw - prev.yaw + nyaw * p.heading_noise * turn;
         }
-        let beams = p.laser.scan(&world, pose, h, &mut rng);
+        let beams = p.laser.scan(&world, pose, h, &p.texture, &mut rng);
         rays += beams.len() as u64;
         integrate_laser(
             &mut grid,
@@ -193,7 +198,7 @@ pub fn simulate_mapping(
             estimate,
             &p.ism,
         )?;
-        let detections = p.camera.detect(&world, pose, h, &mut rng);
+        let detections = p.camera.detect(&world, pose, h, &p.texture, &mut rng);
         rays += detections.len() as u64;
         integrate_camera(
             &mut grid,

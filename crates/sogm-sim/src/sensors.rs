@@ -2,7 +2,8 @@
 //! with a simulated anomaly detector. Units: metres, radians, seconds.
 
 use crate::amiro::Pose;
-use crate::scene::CLASS_OBJECT;
+use crate::scene::{CLASS_OBJECT, CLASS_TABLE};
+use crate::texture::SurfaceTexture;
 use crate::world::{Hit, World};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
@@ -96,12 +97,14 @@ impl LaserParams {
         Ok(())
     }
 
-    /// Casts one scan from the robot at `pose` on a table top at `table_height`.
+    /// Casts one scan from the robot at `pose` on a table top at `table_height`; returns
+    /// off the `texture`'s patches read its range bias short.
     pub fn scan(
         &self,
         world: &World,
         pose: Pose,
         table_height: f64,
+        texture: &SurfaceTexture,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Beam> {
         let origin = [
@@ -119,7 +122,13 @@ impl LaserParams {
                 let dir = direction(a, self.pitch, pose.yaw);
                 let hit = world.cast(origin, dir, self.range_max).and_then(|h| {
                     let noise: f64 = rng.sample::<f64, _>(StandardNormal) * self.noise;
-                    let d = h.distance + noise;
+                    let bias = if h.class == CLASS_TABLE && texture.is_patch(h.point[0], h.point[1])
+                    {
+                        texture.range_bias
+                    } else {
+                        0.0
+                    };
+                    let d = h.distance - bias + noise;
                     (d >= self.range_min && d <= self.range_max).then(|| Hit {
                         distance: d,
                         point: [
@@ -207,12 +216,14 @@ impl CameraParams {
         Ok(())
     }
 
-    /// Casts the camera's rays from the robot at `pose` and runs the detector.
+    /// Casts the camera's rays from the robot at `pose` and runs the detector, which
+    /// fires on the `texture`'s patches with the texture's anomaly rate.
     pub fn detect(
         &self,
         world: &World,
         pose: Pose,
         table_height: f64,
+        texture: &SurfaceTexture,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Detection> {
         let origin = [pose.x, pose.y, table_height + self.height];
@@ -228,6 +239,8 @@ impl CameraParams {
                 };
                 let p = if h.class == CLASS_OBJECT {
                     self.hit_rate
+                } else if h.class == CLASS_TABLE && texture.is_patch(h.point[0], h.point[1]) {
+                    texture.anomaly_rate
                 } else {
                     self.false_positive_rate
                 };

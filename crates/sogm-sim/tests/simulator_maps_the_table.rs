@@ -5,6 +5,7 @@ use sogm_sim::amiro::{AmiroParams, Pose, check_path, coverage_path, follow, segm
 use sogm_sim::run::{MappingParams, scene_geometry, simulate_mapping, truth_raster};
 use sogm_sim::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene, SceneParams, Table};
 use sogm_sim::sensors::LaserParams;
+use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
 
 fn known_scene() -> Scene {
@@ -70,6 +71,7 @@ fn a_scan_from_a_known_pose_sees_the_mug_and_the_floor_beyond_the_edge() {
             yaw: 0.0,
         },
         0.72,
+        &SurfaceTexture::default(),
         &mut rng,
     );
     assert_eq!(beams[683 / 2].hit.expect("hit").class, CLASS_OBJECT);
@@ -80,7 +82,7 @@ fn a_scan_from_a_known_pose_sees_the_mug_and_the_floor_beyond_the_edge() {
         y: -0.3,
         yaw: -std::f64::consts::FRAC_PI_2 + 0.6,
     };
-    let beams = laser.scan(&world, pose, 0.72, &mut rng);
+    let beams = laser.scan(&world, pose, 0.72, &SurfaceTexture::default(), &mut rng);
     let on_table = beams
         .iter()
         .filter(|b| b.hit.is_some_and(|h| h.class == CLASS_TABLE))
