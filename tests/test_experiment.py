@@ -65,6 +65,52 @@ def test_runs_are_deterministic_and_the_same_in_processes(
     assert a == b
 
 
+def test_a_dask_cluster_gives_the_rows_of_a_local_run(tiny_config: dict, tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")  # a test dependency: present in CI
+    local = experiment.run(tiny_config, tmp_path / "local", jobs=1, progress=False)["rows"]
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        seen: list[tuple[int, int]] = []
+        by_address = experiment.run(
+            tiny_config,
+            tmp_path / "dask",
+            scheduler=cluster.scheduler_address,
+            progress=lambda done, total: seen.append((done, total)),
+        )
+        assert by_address["rows"] == local
+        assert seen[-1] == (2, 2)
+        with distributed.Client(cluster) as client:
+            by_client = experiment.run(
+                tiny_config, tmp_path / "client", scheduler=client, progress=False
+            )
+            assert by_client["rows"] == local
+            assert client.status == "running"  # a caller's client is left open
+        config_file = tmp_path / "tiny-cli.json"
+        config_file.write_text(json.dumps(TINY))
+        out = tmp_path / "cli"
+        argv = ["reproduce", "--config", str(config_file), "--out", str(out)]
+        assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+        rows = json.loads((out / "results.json").read_text())["rows"]
+        assert rows == local
+
+
+def test_a_bad_scheduler_is_refused(tiny_config: dict, tmp_path: Path) -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match="scheduler"):
+        experiment.run(tiny_config, tmp_path / "x", scheduler=8786, progress=False)
+
+
+def test_the_commented_config_reads_back(tmp_path: Path, capsys) -> None:
+    config = experiment.load_config(quick=True, seed=3)
+    doc = experiment.config_document(config)
+    assert "_comment" in doc["mapping"]["texture"] and "_comment_params" in doc["hmm"]
+    path = tmp_path / "doc.json"
+    path.write_text(json.dumps(doc))
+    assert experiment.load_config(path) == config
+    assert main(["reproduce", "--quick", "--seed", "3", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out) == doc
+
+
 def test_bad_configurations_are_refused(tmp_path: Path) -> None:
     bad = tmp_path / "bad.json"
     for doc, match in (
@@ -73,6 +119,9 @@ def test_bad_configurations_are_refused(tmp_path: Path) -> None:
         ({"hmm": {"bakis_lengths": []}}, "bakis_lengths"),
         ({"sources": ["lidar"]}, "lidar"),
         ({"hmm": {"class_means": {"ground": [0.1, 0.1, 0.1]}}}, "class_means"),
+        ({"mapping": {"texture": {"fraction": 1.5}}}, "texture.fraction"),
+        ({"mapping": {"texture": {"colour": 1}}}, "colour"),
+        ({"mapping": {"resolution": 0}}, "resolution"),
     ):
         bad.write_text(json.dumps(doc))
         with pytest.raises(sogm.InvalidArgumentError, match=match):
@@ -85,7 +134,7 @@ def test_bad_configurations_are_refused(tmp_path: Path) -> None:
 
 
 def test_the_cli_has_help_for_every_command(capsys) -> None:
-    for command in ("reproduce", "simulate", "segment", "demo"):
+    for command in ("reproduce", "simulate", "segment", "decode", "demo"):
         with pytest.raises(SystemExit) as info:
             main([command, "--help"])
         assert info.value.code == 0
@@ -102,3 +151,19 @@ def test_simulate_and_segment_commands(tmp_path: Path) -> None:
     assert main(["segment", str(out / "grid.npz"), "--cells-per-supercell", "30"]) == 0
     labels = np.load(out / "labels.npy")
     assert labels.shape == truth.shape and labels.max() > 5
+
+
+def test_simulate_with_texture_and_bad_texture(tmp_path: Path, capsys) -> None:
+    plain, textured = tmp_path / "plain", tmp_path / "textured"
+    argv = ["simulate", "--seed", "2", "--resolution", "0.02"]
+    assert main([*argv, "--out", str(plain)]) == 0
+    assert main([*argv, "--texture", "0.3", "--out", str(textured)]) == 0
+    a = sogm.SemanticGrid.load(plain / "grid.npz").probabilities()
+    b = sogm.SemanticGrid.load(textured / "grid.npz").probabilities()
+    table = np.load(plain / "truth.npy") == 1
+    # Patches raise the obstacle and anomaly layers on the table.
+    assert b[table][:, 0].mean() > a[table][:, 0].mean() + 0.02
+    assert b[table][:, 2].mean() > a[table][:, 2].mean() + 0.02
+    capsys.readouterr()
+    assert main([*argv, "--texture", "2", "--out", str(tmp_path / "bad")]) == 2
+    assert "texture" in capsys.readouterr().err

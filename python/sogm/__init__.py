@@ -30,6 +30,7 @@ from .errors import (
     UnsupportedVersionError,
 )
 from .hmm import GMMHMM, BakisHMM, GaussianHMM
+from .pretrained import pretrained
 from .supercell import Supercells, slic
 
 __all__ = [
@@ -55,6 +56,7 @@ __all__ = [
     "hmm",
     "metrics",
     "path",
+    "pretrained",
     "sim",
     "slic",
     "supercell",

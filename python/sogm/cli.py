@@ -3,12 +3,15 @@
 - ``sogm reproduce``: the paper's experiment end to end (``--quick`` in under a minute).
 - ``sogm simulate``: map a random (or given) table-top scene with the simulated AMiRo.
 - ``sogm segment``: supercells of a saved grid.
+- ``sogm decode``: the class of every step of a planned path through a saved grid.
 - ``sogm demo``: a small grid from simulated scans of a round obstacle, in every format.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import json
 import sys
 import time
 from collections.abc import Sequence
@@ -16,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import InverseSensorModel, SemanticGrid, __version__
+from . import InvalidArgumentError, InverseSensorModel, SemanticGrid, SogmError, __version__
 
 
 def _demo_scans(
@@ -71,7 +74,10 @@ def reproduce(args: argparse.Namespace) -> int:
     from . import experiment
 
     config = experiment.load_config(args.config, quick=args.quick, seed=args.seed)
-    result = experiment.run(config, args.out, jobs=args.jobs)
+    if args.print_config:
+        print(json.dumps(experiment.config_document(config), indent=2))
+        return 0
+    result = experiment.run(config, args.out, jobs=args.jobs, scheduler=args.scheduler)
     print((args.out / "summary.md").read_text())
     print(f"wrote {', '.join(str(f) for f in result['files'])} in {result['seconds']:.1f} s")
     return 0
@@ -83,7 +89,11 @@ def simulate(args: argparse.Namespace) -> int:
 
     scene = sim.Scene.from_file(args.scene) if args.scene else sim.Scene.random(args.seed)
     grid, truth = sim.simulate_mapping(
-        scene, resolution=args.resolution, seed=args.seed, progress=True
+        scene,
+        resolution=args.resolution,
+        seed=args.seed,
+        progress=True,
+        texture={"fraction": args.texture},
     )
     args.out.mkdir(parents=True, exist_ok=True)
     grid.save(args.out / "grid.npz")
@@ -96,15 +106,74 @@ def simulate(args: argparse.Namespace) -> int:
 
 def segment(args: argparse.Namespace) -> int:
     """``sogm segment``."""
-    from . import _core, slic
+    from . import Supercells
 
     grid = SemanticGrid.load(args.grid)
-    logits = _core.transform(grid.probabilities(), "logit", _core.DEFAULT_EPS)
-    n = max(1, int(grid.observed.sum() / args.cells_per_supercell))
-    labels = slic(logits, n_segments=n, compactness=args.compactness, mask=grid.observed)
+    labels = Supercells.segment(grid, args.cells_per_supercell, args.compactness).labels
     out = args.grid.with_name("labels.npy")
     np.save(out, labels)
     print(f"{labels.max() + 1} supercells; wrote {out}")
+    return 0
+
+
+def _read_path(text: str | None, file: Path | None) -> np.ndarray:
+    if (text is None) == (file is None):
+        raise InvalidArgumentError("path: give exactly one of --path and --path-file")
+    try:
+        if file is not None:
+            if file.suffix == ".json":
+                points = np.asarray(json.loads(file.read_text()), dtype=float)
+            else:
+                points = np.loadtxt(file, delimiter=",", ndmin=2, dtype=float)
+        else:
+            assert text is not None
+            points = np.array(
+                [[float(v) for v in p.split(",")] for p in text.split(";") if p.strip()]
+            )
+    except (OSError, ValueError, json.JSONDecodeError) as exc:
+        raise InvalidArgumentError(f"path: cannot read the points: {exc}") from exc
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
+        raise InvalidArgumentError(
+            f"path: expected at least two x,y points, got an array of shape {points.shape}"
+        )
+    return points
+
+
+def decode(args: argparse.Namespace) -> int:
+    """``sogm decode``."""
+    from . import BakisHMM, Supercells, path, pretrained
+
+    grid = SemanticGrid.load(args.grid)
+    points = _read_path(args.path, args.path_file)
+    model = BakisHMM.load(args.model) if args.model else pretrained("table-top")
+    cells = None
+    if args.source != "cell":
+        if args.labels:
+            cells = Supercells.from_grid(grid, np.load(args.labels, allow_pickle=False))
+        else:
+            cells = Supercells.segment(grid)
+    result = path.decode(grid, points, model, args.source, cells)
+    names = result["class_names"]
+    classes = result["classes"]
+    # Runs of one class along the path: what a planner reads.
+    starts = np.flatnonzero(np.r_[True, classes[1:] != classes[:-1]])
+    ends = np.r_[starts[1:], len(classes)]
+    dist = result["distance"]
+    print(f"{len(classes)} steps over {dist[-1]:.2f} m ({args.source} input):")
+    for a, b in zip(starts, ends):
+        print(f"  {dist[a]:6.2f} m - {dist[b - 1]:6.2f} m  {names[classes[a]]}")
+    if args.out:
+        header = ["ix", "iy", "x", "y", "distance", "class"] + [f"p_{n}" for n in names]
+        with open(args.out, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(header)
+            for t in range(len(classes)):
+                writer.writerow(
+                    [*result["cells"][t], *np.round(result["points"][t], 6), round(dist[t], 6)]
+                    + [names[classes[t]]]
+                    + [round(float(v), 6) for v in result["proba"][t]]
+                )
+        print(f"wrote {args.out}")
     return 0
 
 
@@ -137,6 +206,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_rep.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     p_rep.add_argument("--jobs", type=int, default=1, help="worker processes")
     p_rep.add_argument("--seed", type=int, help="base seed of the scenes")
+    p_rep.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print the configuration (defaults, --quick, --config and --seed applied) as "
+        "commented JSON that --config reads back, and exit",
+    )
+    p_rep.add_argument(
+        "--scheduler",
+        help="address of a Dask distributed scheduler (tcp://host:8786) to run the "
+        "repetitions on instead of local processes; needs pip install 'sogm[dask]'",
+    )
     p_sim = sub.add_parser(
         "simulate",
         help="map a table-top scene with the simulated AMiRo",
@@ -146,6 +226,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_sim.add_argument("--seed", type=int, default=0, help="scene and sensor seed")
     p_sim.add_argument("--scene", type=Path, help="a scene JSON file instead of a random one")
     p_sim.add_argument("--resolution", type=float, default=0.01, help="metres per cell")
+    p_sim.add_argument(
+        "--texture",
+        type=float,
+        default=0.0,
+        help="fraction of the table top covered by 4 cm patches the detectors misread "
+        "every time (the experiment uses 0.12; default 0)",
+    )
     p_sim.add_argument("--out", type=Path, default=Path("sogm-sim"), help="output directory")
     p_seg = sub.add_parser(
         "segment",
@@ -156,15 +243,50 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_seg.add_argument("grid", type=Path, help="grid .npz file")
     p_seg.add_argument("--cells-per-supercell", type=int, default=150)
     p_seg.add_argument("--compactness", type=float, default=0.3)
+    p_dec = sub.add_parser(
+        "decode",
+        help="decode the class of every step of a path through a saved grid",
+        description="Reads the observation of every cell a planned path (a polyline in "
+        "world coordinates) passes through GRID, decodes the classes (ground, table, "
+        "object) with a Bakis HMM (the shipped table-top model unless --model) and prints "
+        "the runs of one class along the path; --out writes every step as CSV.",
+    )
+    p_dec.add_argument("grid", type=Path, help="grid .npz file")
+    p_dec.add_argument(
+        "--path",
+        help='world points "x0,y0;x1,y1;..." in metres (write --path=-1,0;1,0 when the '
+        "first coordinate is negative)",
+    )
+    p_dec.add_argument(
+        "--path-file", type=Path, help="points as a JSON list of [x, y] or CSV lines x,y"
+    )
+    p_dec.add_argument("--model", type=Path, help="a BakisHMM .json (default: pretrained)")
+    p_dec.add_argument(
+        "--source",
+        choices=["clustered", "cell", "point_cloud"],
+        default="clustered",
+        help="observation of a step: its supercell (default), its cell, or the nearest "
+        "supercell point",
+    )
+    p_dec.add_argument(
+        "--labels", type=Path, help="supercell labels .npy (default: segment the grid)"
+    )
+    p_dec.add_argument("--out", type=Path, help="CSV file of the steps")
     args = parser.parse_args(argv)
-    if args.command == "demo":
-        return demo(args.out, args.seed)
-    if args.command == "reproduce":
-        return reproduce(args)
-    if args.command == "simulate":
-        return simulate(args)
-    if args.command == "segment":
-        return segment(args)
+    commands = {
+        "demo": lambda: demo(args.out, args.seed),
+        "reproduce": lambda: reproduce(args),
+        "simulate": lambda: simulate(args),
+        "segment": lambda: segment(args),
+        "decode": lambda: decode(args),
+    }
+    if args.command in commands:
+        try:
+            return commands[args.command]()
+        except SogmError as exc:
+            # Bad input is the user's to fix: the message, not a traceback.
+            print(f"sogm {args.command}: {exc}", file=sys.stderr)
+            return 2
     parser.error(f"unknown command {args.command}")  # pragma: no cover
     return 2
 

@@ -10,6 +10,8 @@ The paper reads the observation of every step of a trajectory from one of three 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -17,7 +19,10 @@ from . import _core
 from .errors import InvalidArgumentError
 from .supercell import Supercells
 
-__all__ = ["SOURCES", "observations", "traverse", "true_classes"]
+if TYPE_CHECKING:
+    from .hmm import BakisHMM
+
+__all__ = ["SOURCES", "decode", "observations", "traverse", "true_classes"]
 
 SOURCES = ("cell", "clustered", "point_cloud")
 
@@ -108,3 +113,57 @@ def true_classes(truth: npt.ArrayLike, cells: npt.ArrayLike) -> npt.NDArray[np.i
     if (c[:, 0] >= t.shape[1]).any() or (c[:, 1] >= t.shape[0]).any() or (c < 0).any():
         raise InvalidArgumentError("cells: expected cells inside the truth raster")
     return np.asarray(t[c[:, 1], c[:, 0]], dtype=np.int64)
+
+
+def decode(
+    grid: _core.SemanticGrid,
+    path: npt.ArrayLike,
+    model: BakisHMM | None = None,
+    source: str = "clustered",
+    supercells: Supercells | None = None,
+) -> dict[str, Any]:
+    """Decodes the class of every step of a planned path through a SOGM.
+
+    Parameters
+    ----------
+    grid : SemanticGrid
+        A map with the layers (anomaly, corner, obstacle) for the pretrained model, or
+        the layers ``model`` was trained on.
+    path : array_like, shape (P, 2)
+        World points of the polyline, inside the map.
+    model : BakisHMM, optional
+        Default: ``sogm.pretrained("table-top")``.
+    source : {"clustered", "cell", "point_cloud"}, default "clustered"
+        Where each step's observation comes from.
+    supercells : Supercells, optional
+        For ``"clustered"`` and ``"point_cloud"``; default: ``Supercells.segment(grid)``.
+
+    Returns
+    -------
+    dict
+        ``cells`` ``(T, 2)`` int64 (ix, iy), ``points`` ``(T, 2)`` cell centres,
+        ``distance`` ``(T,)`` metres along the path, ``observations`` ``(T, N)``,
+        ``classes`` ``(T,)`` int64 (Viterbi), ``class_names`` list of str,
+        ``proba`` ``(T, C)`` class posteriors.
+    """
+    if model is None:
+        from .pretrained import pretrained
+
+        model = pretrained("table-top")
+    if source not in SOURCES:
+        raise InvalidArgumentError(f"source: expected one of {SOURCES}, got {source!r}")
+    cells, distance = traverse(grid, path)
+    if len(cells) == 0:
+        raise InvalidArgumentError("path: expected a path that passes at least one cell")
+    if source != "cell" and supercells is None:
+        supercells = Supercells.segment(grid)
+    obs = observations(grid, cells, source, supercells)
+    return {
+        "cells": cells,
+        "points": grid.cell_to_world(cells),
+        "distance": distance,
+        "observations": obs,
+        "classes": model.predict_classes(obs),
+        "class_names": list(model.classes_),
+        "proba": model.predict_class_proba(obs),
+    }

@@ -213,6 +213,51 @@ class Supercells:
         logits = _core.transform(grid.probabilities(), "logit", eps)
         return cls(labels, logits, grid.resolution, grid.origin, "logit")
 
+    @classmethod
+    def segment(
+        cls,
+        grid: _core.SemanticGrid,
+        cells_per_supercell: float = 150,
+        compactness: float = 0.3,
+        mask_unobserved: bool = True,
+        eps: float = _core.DEFAULT_EPS,
+    ) -> Supercells:
+        """Segments a grid into supercells the way the experiment does: SLIC on the
+        logits of the layer probabilities with about ``cells_per_supercell`` cells per
+        supercell, never-observed cells masked out (label -1) unless
+        ``mask_unobserved=False``.
+
+        Parameters
+        ----------
+        grid : SemanticGrid
+        cells_per_supercell : float, default 150
+            Number of (observed) cells divided by the number of seeds.
+        compactness : float, default 0.3
+            As in :func:`slic` (the features are first rescaled jointly to [0, 1]).
+        mask_unobserved : bool, default True
+        eps : float
+            Clipping of the probabilities before the logit.
+
+        Returns
+        -------
+        Supercells
+            Statistics of the logits, labels of shape ``(H, W)``.
+        """
+        if not cells_per_supercell > 0:
+            raise InvalidArgumentError(
+                f"cells_per_supercell: expected > 0, got {cells_per_supercell!r}"
+            )
+        logits = _core.transform(grid.probabilities(), "logit", eps)
+        observed = grid.observed
+        n_cells = int(observed.sum()) if mask_unobserved else observed.size
+        labels = slic(
+            logits,
+            n_segments=max(1, int(n_cells / cells_per_supercell)),
+            compactness=compactness,
+            mask=observed if mask_unobserved else None,
+        )
+        return cls(labels, logits, grid.resolution, grid.origin, "logit")
+
     def clustered(self, fill: float = np.nan) -> npt.NDArray[np.float64]:
         """Every cell's supercell mean, ``(H, W, F)``; ``fill`` outside every supercell."""
         out = np.full(self.features.shape, fill, dtype=np.float64)
