@@ -420,16 +420,7 @@ impl Gmm {
             out[..self.n_states].copy_from_slice(&comps[..self.n_states]);
             return;
         }
-        for (o, c) in out.iter_mut().zip(comps.chunks_exact(m)) {
-            let best = c.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            *o = if best == f64::NEG_INFINITY {
-                best
-            } else if m == 2 {
-                best + (-(c[0] - c[1]).abs()).exp().ln_1p()
-            } else {
-                best + c.iter().map(|v| (v - best).exp()).sum::<f64>().ln()
-            };
-        }
+        super::vexp::log_sum_exp_rows(&comps[..self.n_states * m], m, &mut out[..self.n_states]);
     }
 
     /// Log-likelihood of one observation `x` (length `F`) under every state's mixture,

@@ -169,7 +169,30 @@ impl Hmm {
 
     /// `ln P(O | model)` by the scaled forward recursion.
     pub fn score(&self, x: &[f64]) -> Result<f64, HmmError> {
-        Ok(self.forward(x)?.log_likelihood())
+        // The forward recursion without keeping the lattice: two alpha rows suffice.
+        let t_len = self.check(x)?;
+        let n = self.n_states();
+        let f = self.emissions.n_features();
+        let mut scratch = ForwardScratch::new(self);
+        let (mut prev, mut cur, mut b) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        // Summed as Lattice::log_likelihood sums, so both give the same bits.
+        let (mut offset, mut log_scale) = (0.0, 0.0);
+        for t in 0..t_len {
+            let (top, c) = self
+                .forward_step(
+                    (t > 0).then_some(&prev[..]),
+                    &x[t * f..(t + 1) * f],
+                    &mut scratch,
+                    &mut b,
+                    &mut cur,
+                    None,
+                )
+                .map_err(|_| HmmError::ImpossibleSequence { step: t })?;
+            offset += top;
+            log_scale += c.ln();
+            std::mem::swap(&mut prev, &mut cur);
+        }
+        Ok(offset + log_scale)
     }
 
     /// Forward–backward: the log-likelihood and the state posteriors.
@@ -268,11 +291,8 @@ impl Hmm {
             None => pred.copy_from_slice(&self.start),
             Some(prev) => {
                 for (j, pj) in pred.iter_mut().enumerate() {
-                    *pj = self
-                        .transitions
-                        .predecessors(j)
-                        .map(|(i, p)| prev[i] * p)
-                        .sum();
+                    let (from, prob) = self.transitions.predecessor_slices(j);
+                    *pj = from.iter().zip(prob).map(|(&i, p)| prev[i] * p).sum();
                 }
             }
         }
@@ -286,22 +306,19 @@ impl Hmm {
         if top == f64::NEG_INFINITY {
             return Err(HmmError::ImpossibleSequence { step: 0 });
         }
+        // Every component's density relative to the best, four lanes at a time.
+        super::vexp::exp_shifted_in_place(comps, top);
         let mut c_t = 0.0;
         for j in 0..n {
             if pred[j] > 0.0 {
                 let cj = &comps[j * m..(j + 1) * m];
                 let bj: f64 = match comp_exp.as_deref_mut() {
                     Some(out) => {
-                        let o = &mut out[j * m..(j + 1) * m];
-                        let mut sum = 0.0;
-                        for (ok, ck) in o.iter_mut().zip(cj) {
-                            *ok = (ck - top).exp();
-                            sum += *ok;
-                        }
-                        sum
+                        out[j * m..(j + 1) * m].copy_from_slice(cj);
+                        cj.iter().sum()
                     }
-                    None if m == 1 => (cj[0] - top).exp(),
-                    None => cj.iter().map(|v| (v - top).exp()).sum(),
+                    None if m == 1 => cj[0],
+                    None => cj.iter().sum(),
                 };
                 b_t[j] = bj;
                 alpha_t[j] = pred[j] * bj;
@@ -346,34 +363,44 @@ impl Hmm {
     /// The most probable state path and its log-probability `ln P(O, path)`, in log space
     /// over the sparse predecessor lists (ties go to the lowest predecessor index).
     pub fn viterbi(&self, x: &[f64]) -> Result<(f64, Vec<usize>), HmmError> {
-        let logb = self.emission_log_likelihoods(x)?;
+        let t_len = self.check(x)?;
         let n = self.n_states();
-        let t_len = logb.len() / n;
-        let log_start: Vec<f64> = self.start.iter().map(|p| p.ln()).collect();
-        let mut delta: Vec<f64> = (0..n).map(|i| log_start[i] + logb[i]).collect();
+        let f = self.emissions.n_features();
+        // Emissions are evaluated step by step (never a (T, n) table) into `logb`.
+        let mut logb = vec![0.0; n];
+        let mut comps = vec![0.0; n * self.emissions.n_mix()];
+        self.emissions
+            .log_likelihoods_with(&x[..f], &mut logb, &mut comps);
+        let mut delta: Vec<f64> = (0..n).map(|i| self.start[i].ln() + logb[i]).collect();
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut back = vec![0u32; t_len * n];
-        let log_edges: Vec<Vec<(usize, f64)>> = (0..n)
-            .map(|j| {
-                self.transitions
-                    .predecessors(j)
-                    .map(|(i, p)| (i, p.ln()))
-                    .collect()
-            })
-            .collect();
+        // Predecessor lists flattened, with log-probabilities.
+        let mut offsets = Vec::with_capacity(n + 1);
+        let (mut pred_from, mut pred_logp) = (Vec::new(), Vec::new());
+        offsets.push(0);
+        for j in 0..n {
+            let (from, prob) = self.transitions.predecessor_slices(j);
+            pred_from.extend(from.iter().map(|&i| i as u32));
+            pred_logp.extend(prob.iter().map(|p| p.ln()));
+            offsets.push(pred_from.len());
+        }
         for t in 1..t_len {
+            self.emissions
+                .log_likelihoods_with(&x[t * f..(t + 1) * f], &mut logb, &mut comps);
+            let back_t = &mut back[t * n..(t + 1) * n];
             for j in 0..n {
                 let mut best = f64::NEG_INFINITY;
-                let mut arg = 0usize;
-                for &(i, lp) in &log_edges[j] {
-                    let v = delta[i] + lp;
+                let mut arg = 0u32;
+                let r = offsets[j]..offsets[j + 1];
+                for (&i, &lp) in pred_from[r.clone()].iter().zip(&pred_logp[r]) {
+                    let v = delta[i as usize] + lp;
                     if v > best {
                         best = v;
                         arg = i;
                     }
                 }
-                next[j] = best + logb[t * n + j];
-                back[t * n + j] = arg as u32;
+                next[j] = best + logb[j];
+                back_t[j] = arg;
             }
             std::mem::swap(&mut delta, &mut next);
         }

@@ -27,6 +27,7 @@ pub mod sample;
 pub mod topology;
 pub mod train;
 pub mod transform;
+mod vexp;
 
 pub use error::HmmError;
 pub use gmm::{CovarianceType, Gmm};

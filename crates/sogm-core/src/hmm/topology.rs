@@ -27,6 +27,10 @@ pub struct Transitions {
     succ_offsets: Vec<usize>,
     pred_offsets: Vec<usize>,
     pred_edges: Vec<usize>,
+    /// Source and probability of every edge in predecessor order (by target), so that
+    /// the forward recursion reads them contiguously.
+    pred_from: Vec<usize>,
+    pred_prob: Vec<f64>,
 }
 
 /// Tolerance on row sums of stochastic matrices.
@@ -105,12 +109,16 @@ impl Transitions {
         for j in 0..n {
             pred_offsets[j + 1] += pred_offsets[j];
         }
+        let pred_from = pred_edges.iter().map(|&e| from[e]).collect();
+        let pred_prob = pred_edges.iter().map(|&e| prob[e]).collect();
         Ok(Self {
             n,
             from,
             to,
             prob,
             succ_offsets,
+            pred_from,
+            pred_prob,
             pred_offsets,
             pred_edges,
         })
@@ -207,9 +215,18 @@ impl Transitions {
 
     /// `(from, probability)` of the edges entering `j`.
     pub fn predecessors(&self, j: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.pred_edges[self.pred_offsets[j]..self.pred_offsets[j + 1]]
+        let r = self.pred_offsets[j]..self.pred_offsets[j + 1];
+        self.pred_from[r.clone()]
             .iter()
-            .map(move |&e| (self.from[e], self.prob[e]))
+            .copied()
+            .zip(self.pred_prob[r].iter().copied())
+    }
+
+    /// Sources and probabilities of the edges entering `j`, as two slices.
+    #[inline]
+    pub(crate) fn predecessor_slices(&self, j: usize) -> (&[usize], &[f64]) {
+        let r = self.pred_offsets[j]..self.pred_offsets[j + 1];
+        (&self.pred_from[r.clone()], &self.pred_prob[r])
     }
 
     /// Edge probabilities, in edge order (sorted by source, then target).

@@ -1,0 +1,72 @@
+//! Criterion bench of W-HMM inference: 3 Bakis chains of 30 states (90 states), 2
+//! diagonal Gaussian components over 3 features; Viterbi, score and the emission
+//! log-likelihoods of one sequence of T = 20 000 (benches/bench_hmm.py times T = 100 000
+//! against hmmlearn).
+#![allow(missing_docs)]
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use rand::{RngExt, SeedableRng};
+use sogm_core::hmm::{Gmm, Hmm, Transitions};
+use std::hint::black_box;
+
+const C: usize = 3;
+const J: usize = 30;
+const M: usize = 2;
+const F: usize = 3;
+const T: usize = 20_000;
+const LEVELS: [[f64; F]; C] = [[-2.0, -1.0, -2.0], [0.0, 1.5, 0.5], [2.0, 0.0, 2.5]];
+
+fn model() -> Hmm {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let n = C * J;
+    let mut means = Vec::with_capacity(n * M * F);
+    for s in 0..n {
+        for _ in 0..M {
+            for level in LEVELS[s / J] {
+                means.push(level + 0.4 * (rng.random::<f64>() - 0.5));
+            }
+        }
+    }
+    let emissions = Gmm::diag(n, M, F, vec![0.5; n * M], means, vec![0.5; n * M * F]).expect("gmm");
+    let transitions = Transitions::bakis(C, J, 2, 0.1).expect("bakis");
+    let mut start = vec![0.0; n];
+    for c in 0..C {
+        start[c * J] = 1.0 / C as f64;
+    }
+    Hmm::new(start, transitions, emissions).expect("hmm")
+}
+
+fn observations() -> Vec<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut x = Vec::with_capacity(T * F);
+    let mut class = 0;
+    for t in 0..T {
+        if t % 50 == 0 {
+            class = rng.random_range(0..C);
+        }
+        for level in LEVELS[class] {
+            x.push(level + 0.8 * (rng.random::<f64>() - 0.5) * 3.4);
+        }
+    }
+    x
+}
+
+fn bench_inference(c: &mut Criterion) {
+    let hmm = model();
+    let x = observations();
+    let mut group = c.benchmark_group("w_hmm");
+    group.throughput(Throughput::Elements((T * C * J) as u64));
+    group.bench_function("viterbi", |b| {
+        b.iter(|| black_box(hmm.viterbi(black_box(&x)).expect("ok")))
+    });
+    group.bench_function("score", |b| {
+        b.iter(|| black_box(hmm.score(black_box(&x)).expect("ok")))
+    });
+    group.bench_function("emission_log_likelihoods", |b| {
+        b.iter(|| black_box(hmm.emission_log_likelihoods(black_box(&x)).expect("ok")))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_inference);
+criterion_main!(benches);
