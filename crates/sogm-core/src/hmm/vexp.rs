@@ -1,76 +1,174 @@
 //! Vectorised exponentials and log-sum-exp for the HMM's inner loops.
 //!
 //! Inference spends most of its time in one exponential per mixture component and one
-//! logarithm per state and step. These helpers evaluate them four lanes at a time with
-//! the `wide` crate's portable SIMD (`exp`: degree-13 polynomial after ln 2 range
-//! reduction; `ln`: a rational approximation; both within a few ulp of libm over the
-//! finite range). A slice's tail is padded into a full vector, so every value goes
-//! through the same arithmetic wherever it sits: results depend on the build's target
-//! features only, never on slice lengths, offsets or thread counts.
+//! logarithm per state and step. The kernels here are branch-free scalar code that the
+//! compiler vectorises; `pulp` compiles each loop once more with AVX2 and picks that
+//! version at run time where the CPU has it (safe code, no `unsafe` here).
 //!
-//! Semantics: `exp(-inf) = 0`, values below about −745 flush to 0; a log-sum-exp over
-//! components that are all `-inf` is `-inf`.
+//! - `exp`: rounding to the nearest multiple of ln 2 (Cody–Waite split of ln 2), a
+//!   degree-13 Taylor polynomial on `|r| <= ln 2 / 2`, and the power of two built from
+//!   the exponent bits; within 2 ulp of libm. Inputs below −708
+//!   (results under 3.3e-308) and `-inf` give 0.
+//! - `ln` on `[1, 2^1023)`: the exponent from the bits, the mantissa moved to
+//!   `[sqrt(1/2), sqrt 2)`, then `ln m = 2 atanh((m−1)/(m+1))` by its series (10 terms);
+//!   within 2 ulp.
+//!
+//! Polynomials are evaluated by Estrin's scheme, whose short dependency chains keep the
+//! vector units busy.
+//!
+//! Only additions, multiplications, divisions and bit operations are used, never fused
+//! multiply-adds, so every value gets the same bits on every x86-64 CPU, whichever
+//! instruction set runs, whatever the slice length, offset or thread count.
 
-use wide::f64x4;
+use pulp::{Arch, Simd, WithSimd};
 
-const LANES: usize = 4;
+const LOG2_E: f64 = std::f64::consts::LOG2_E;
+/// ln 2 split so that `k * LN2_HI` is exact for `|k| <= 2^11` (fdlibm's constants).
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+const EXP_MIN: f64 = -708.0;
+const EXP_MAX: f64 = 709.0;
+
+/// `e^x` (see the module docs for range and accuracy).
+#[inline(always)]
+fn exp(x: f64) -> f64 {
+    const C: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let xc = x.clamp(EXP_MIN - 1.0, EXP_MAX);
+    let t = xc * LOG2_E + ROUND;
+    let k = t - ROUND;
+    let r = (xc - k * LN2_HI) - k * LN2_LO;
+    // The Taylor polynomial of degree 13 by Estrin's scheme (short dependency chains).
+    let (r2, r4) = (r * r, r * r * (r * r));
+    let r8 = r4 * r4;
+    let q = |i: usize| C[i] + C[i + 1] * r;
+    let w0 = (q(0) + q(2) * r2) + (q(4) + q(6) * r2) * r4;
+    let w1 = (q(8) + q(10) * r2) + q(12) * r4;
+    let p = w0 + w1 * r8;
+    // 2^k from the integer in t's low bits (k >= -1022 wherever the result is kept).
+    let kbits = t.to_bits().wrapping_sub(ROUND.to_bits());
+    let scale = f64::from_bits(kbits.wrapping_add(1023) << 52);
+    if x < EXP_MIN { 0.0 } else { p * scale }
+}
+
+/// `ln y` for `1 <= y < 2^1023` (a sum of exponentials relative to their maximum).
+#[inline(always)]
+fn ln_at_least_one(y: f64) -> f64 {
+    // atanh(s) / s = sum_k s^(2k) / (2k + 1), k = 0..9, enough for |s| <= 3 - 2 sqrt 2.
+    const C: [f64; 10] = [
+        1.0,
+        1.0 / 3.0,
+        1.0 / 5.0,
+        1.0 / 7.0,
+        1.0 / 9.0,
+        1.0 / 11.0,
+        1.0 / 13.0,
+        1.0 / 15.0,
+        1.0 / 17.0,
+        1.0 / 19.0,
+    ];
+    let bits = y.to_bits();
+    // The biased exponent as a float without an integer conversion (none in AVX2):
+    // 2^52 + u has the bits of 2^52 with u in the mantissa.
+    let e =
+        f64::from_bits(0x4330_0000_0000_0000 | (bits >> 52)) - (4_503_599_627_370_496.0 + 1023.0);
+    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52)); // [1, 2)
+    // m in [sqrt(1/2), sqrt 2), so that s = (m - 1) / (m + 1) is at most 0.172 in size.
+    let high = m > std::f64::consts::SQRT_2;
+    let (m, e) = if high { (0.5 * m, e + 1.0) } else { (m, e) };
+    let s = (m - 1.0) / (m + 1.0);
+    let z = s * s;
+    let (z2, z4) = (z * z, z * z * (z * z));
+    let z8 = z4 * z4;
+    // The series without its leading 1, added last to the (nearly exact) 2 s.
+    let q = |i: usize| C[i] + C[i + 1] * z;
+    let tail = (q(1) + q(3) * z2) + (q(5) + q(7) * z2) * z4 + C[9] * z8;
+    let t = 2.0 * s;
+    e * LN2_HI + (e * LN2_LO + (t + t * (z * tail)))
+}
 
 /// `v[i] = exp(v[i] - shift)` for every element.
 pub(crate) fn exp_shifted_in_place(v: &mut [f64], shift: f64) {
-    let s = f64x4::splat(shift);
-    let mut chunks = v.chunks_exact_mut(LANES);
-    for c in &mut chunks {
-        let x = f64x4::new([c[0], c[1], c[2], c[3]]);
-        c.copy_from_slice(&(x - s).exp().to_array());
+    struct Op<'a>(&'a mut [f64], f64);
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _: S) {
+            let Op(v, shift) = self;
+            for x in v.iter_mut() {
+                *x = exp(*x - shift);
+            }
+        }
     }
-    let rest = chunks.into_remainder();
-    if !rest.is_empty() {
-        let mut pad = [f64::NEG_INFINITY; LANES];
-        pad[..rest.len()].copy_from_slice(rest);
-        let y = (f64x4::new(pad) - s).exp().to_array();
-        rest.copy_from_slice(&y[..rest.len()]);
-    }
+    Arch::new().dispatch(Op(v, shift));
 }
 
-/// Four states' `ln sum_k exp(c_k)` from their `m` components each (`c`: state-major,
-/// `4 m` values).
-#[inline]
-fn log_sum_exp4(c: &[f64], m: usize) -> [f64; LANES] {
-    let lane = |k: usize| f64x4::new([c[k], c[m + k], c[2 * m + k], c[3 * m + k]]);
-    let neg_inf = f64x4::splat(f64::NEG_INFINITY);
-    if m == 2 {
-        let (a, b) = (lane(0), lane(1));
-        let best = a.max(b);
-        let r = best + (f64x4::ONE + (-(a - b).abs()).exp()).ln();
-        return best.simd_eq(neg_inf).select(neg_inf, r).to_array();
-    }
-    let mut best = lane(0);
-    for k in 1..m {
-        best = best.max(lane(k));
-    }
-    let mut sum = f64x4::ZERO;
-    for k in 0..m {
-        sum += (lane(k) - best).exp();
-    }
-    let r = best + sum.ln();
-    best.simd_eq(neg_inf).select(neg_inf, r).to_array()
-}
+/// States per block: the loops below run over contiguous stack arrays of this length,
+/// which the compiler vectorises.
+const BLOCK: usize = 64;
 
-/// `out[s] = ln sum_k exp(comps[s m + k])` for every state `s` (`m >= 2`).
+/// `out[s] = ln sum_k exp(comps[s m + k])` for every state `s` (`comps` state-major,
+/// `m >= 2` components per state); `-inf` where every component is `-inf`.
 pub(crate) fn log_sum_exp_rows(comps: &[f64], m: usize, out: &mut [f64]) {
     debug_assert!(m >= 2 && comps.len() == out.len() * m);
-    let mut outs = out.chunks_exact_mut(LANES);
-    let mut ins = comps.chunks_exact(LANES * m);
-    for (o, c) in (&mut outs).zip(&mut ins) {
-        o.copy_from_slice(&log_sum_exp4(c, m));
+    struct Op<'a>(&'a [f64], usize, &'a mut [f64]);
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _: S) {
+            let Op(comps, m, out) = self;
+            let mut best = [0.0f64; BLOCK];
+            let mut sum = [0.0f64; BLOCK];
+            for (o, c) in out.chunks_mut(BLOCK).zip(comps.chunks(BLOCK * m)) {
+                let len = o.len();
+                let (best, sum) = (&mut best[..len], &mut sum[..len]);
+                if m == 2 {
+                    // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|).
+                    for (s, (b, v)) in best.iter_mut().zip(sum.iter_mut()).enumerate() {
+                        let (a0, a1) = (c[2 * s], c[2 * s + 1]);
+                        *b = a0.max(a1);
+                        *v = -(a0 - a1).abs();
+                    }
+                    for v in sum.iter_mut() {
+                        *v = 1.0 + exp(*v);
+                    }
+                } else {
+                    for (s, b) in best.iter_mut().enumerate() {
+                        *b = c[s * m..(s + 1) * m]
+                            .iter()
+                            .fold(f64::NEG_INFINITY, |a, &v| a.max(v));
+                    }
+                    sum.fill(0.0);
+                    for k in 0..m {
+                        for (s, v) in sum.iter_mut().enumerate() {
+                            *v += exp(c[s * m + k] - best[s]);
+                        }
+                    }
+                }
+                for ((o, &b), &v) in o.iter_mut().zip(best.iter()).zip(sum.iter()) {
+                    let r = b + ln_at_least_one(v);
+                    *o = if b == f64::NEG_INFINITY { b } else { r };
+                }
+            }
+        }
     }
-    let rest = outs.into_remainder();
-    if !rest.is_empty() {
-        let mut pad = vec![f64::NEG_INFINITY; LANES * m];
-        pad[..rest.len() * m].copy_from_slice(ins.remainder());
-        let y = log_sum_exp4(&pad, m);
-        rest.copy_from_slice(&y[..rest.len()]);
-    }
+    Arch::new().dispatch(Op(comps, m, out));
 }
 
 #[cfg(test)]
@@ -86,14 +184,29 @@ mod tests {
     }
 
     #[test]
-    fn exp_matches_libm_within_a_few_ulp_and_handles_the_edges() {
-        let mut v: Vec<f64> = (0..1001).map(|i| -700.0 + 0.7 * i as f64).collect();
-        v.extend([f64::NEG_INFINITY, -800.0, 0.0]);
+    fn exp_is_within_two_ulp_of_libm_and_handles_the_edges() {
+        let mut v: Vec<f64> = (0..20_001).map(|i| -706.0 + 0.0706 * i as f64).collect();
         let want: Vec<f64> = v.iter().map(|x| (x - 1.5).exp()).collect();
         exp_shifted_in_place(&mut v, 1.5);
         for (g, w) in v.iter().zip(&want) {
-            assert!((g - w).abs() <= 4.0 * f64::EPSILON * w.abs(), "{g} vs {w}");
+            assert!((g - w).abs() <= 2.0 * f64::EPSILON * w.abs(), "{g} vs {w}");
         }
+        let mut edges = [f64::NEG_INFINITY, -800.0, -708.5, 0.0, 1.0];
+        exp_shifted_in_place(&mut edges, 0.0);
+        assert_eq!(edges[..3], [0.0, 0.0, 0.0]);
+        assert_eq!(edges[3], 1.0);
+        assert!((edges[4] - std::f64::consts::E).abs() <= f64::EPSILON * 3.0);
+    }
+
+    #[test]
+    fn ln_is_within_two_ulp_of_libm() {
+        for i in 0..100_000 {
+            let y = 1.0 + i as f64 * 0.000_37 + (i as f64).powi(3) * 1e-9;
+            let (g, w) = (ln_at_least_one(y), y.ln());
+            let ulp = f64::from_bits(w.to_bits() + 1) - w;
+            assert!((g - w).abs() <= 2.0 * ulp, "{y}: {g} vs {w}");
+        }
+        assert_eq!(ln_at_least_one(1.0), 0.0);
     }
 
     #[test]
@@ -111,7 +224,7 @@ mod tests {
                 for (s, o) in out.iter().enumerate() {
                     let want = reference(&comps[s * m..(s + 1) * m]);
                     assert!(
-                        (o - want).abs() <= 1e-13 * want.abs().max(1.0) || *o == want,
+                        (o - want).abs() <= 1e-14 * want.abs().max(1.0) || *o == want,
                         "m={m} n={n} s={s}: {o} vs {want}"
                     );
                 }
@@ -123,14 +236,21 @@ mod tests {
     }
 
     #[test]
-    fn a_value_gets_the_same_bits_wherever_it_sits() {
-        let base: Vec<f64> = (0..9).map(|i| -0.37 * i as f64).collect();
-        let mut whole = base.clone();
-        exp_shifted_in_place(&mut whole, 0.25);
-        for start in 0..base.len() {
-            let mut part = base[start..].to_vec();
-            exp_shifted_in_place(&mut part, 0.25);
-            assert_eq!(part, whole[start..]);
+    fn the_dispatched_kernels_give_the_bits_of_the_plain_scalar_code() {
+        let base: Vec<f64> = (0..37)
+            .map(|i| -0.37 * i as f64 + (i as f64).sin())
+            .collect();
+        let mut fast = base.clone();
+        exp_shifted_in_place(&mut fast, 0.25);
+        for (start, want) in fast.iter().enumerate() {
+            assert_eq!(exp(base[start] - 0.25).to_bits(), want.to_bits());
+        }
+        let mut out = vec![0.0; 18];
+        log_sum_exp_rows(&base[..36], 2, &mut out);
+        for (s, o) in out.iter().enumerate() {
+            let (a, b) = (base[2 * s], base[2 * s + 1]);
+            let want = a.max(b) + ln_at_least_one(1.0 + exp(-(a - b).abs()));
+            assert_eq!(o.to_bits(), want.to_bits());
         }
     }
 }
