@@ -28,6 +28,7 @@
 
 use super::SupercellError;
 use super::connectivity::enforce_connectivity;
+use pulp::{Arch, Simd, WithSimd};
 
 /// Settings of [`slic`] (scikit-image's names).
 #[derive(Debug, Clone, PartialEq)]
@@ -127,6 +128,7 @@ impl RowJob<'_> {
         }
     }
 
+    #[inline(always)]
     fn assign_any(&self, dist: &mut [f64], labels: &mut [i64], colour: &mut [f64]) {
         let colour = &mut colour[..self.len];
         colour.iter_mut().for_each(|v| *v = 0.0);
@@ -149,6 +151,91 @@ impl RowJob<'_> {
             *dd = if better { total } else { *dd };
             *ll = if better { self.label } else { *ll };
         }
+    }
+}
+
+/// The inputs of one assignment step, shared by every band.
+struct AssignStep<'a> {
+    centres: &'a [Centre],
+    radius: i64,
+    h: usize,
+    w: usize,
+    c: usize,
+    slic_zero: bool,
+    max_colour: &'a [f64],
+    planar: &'a [f64],
+    sy2: f64,
+    sx2: f64,
+}
+
+impl AssignStep<'_> {
+    /// Assigns the cells of band `b` to the nearest centre whose window reaches them:
+    /// every such centre in centre order, so the result does not depend on scheduling.
+    #[inline(always)]
+    fn band(&self, b: usize, dist_band: &mut [f64], lab_band: &mut [i64]) {
+        let (h, w, radius) = (self.h, self.w, self.radius);
+        let mut colour = vec![0.0; w];
+        let (ys, ye) = (b * BAND, ((b + 1) * BAND).min(h));
+        for (k, ctr) in self.centres.iter().enumerate() {
+            let (cy, cx) = (ctr.y.round() as i64, ctr.x.round() as i64);
+            let y0 = ((cy - radius).max(0) as usize).max(ys);
+            let y1 = (((cy + radius).min(h as i64 - 1)) as usize).min(ye - 1);
+            if y0 > y1 || cy + radius < ys as i64 {
+                continue;
+            }
+            let (x0, x1) = (
+                (cx - radius).max(0) as usize,
+                ((cx + radius).min(w as i64 - 1)) as usize,
+            );
+            let colour_scale = if self.slic_zero {
+                1.0 / self.max_colour[k]
+            } else {
+                1.0
+            };
+            for y in y0..=y1 {
+                let len = x1 - x0 + 1;
+                let row = RowJob {
+                    planar: self.planar,
+                    plane: h * w,
+                    base: y * w + x0,
+                    len,
+                    x0,
+                    dy2: (y as f64 - ctr.y).powi(2) * self.sy2,
+                    cx: ctr.x,
+                    sx2: self.sx2,
+                    mu: &ctr.f,
+                    colour_scale,
+                    label: k as i64,
+                };
+                let local = (y - ys) * w + x0;
+                let (dist_row, label_row) = (
+                    &mut dist_band[local..local + len],
+                    &mut lab_band[local..local + len],
+                );
+                match self.c {
+                    1 => row.assign::<1>(dist_row, label_row),
+                    2 => row.assign::<2>(dist_row, label_row),
+                    3 => row.assign::<3>(dist_row, label_row),
+                    4 => row.assign::<4>(dist_row, label_row),
+                    _ => row.assign_any(dist_row, label_row, &mut colour),
+                }
+            }
+        }
+    }
+}
+
+/// One band of the assignment, compiled for the best instruction set the CPU has (AVX2
+/// where present, chosen at run time by `pulp`): the distance loops are plain scalar
+/// code that the compiler vectorises, four lanes wide with AVX2. Same operations, same
+/// bits, on any CPU.
+struct Band<'a, 'b>(&'a AssignStep<'a>, usize, &'b mut [f64], &'b mut [i64]);
+
+impl WithSimd for Band<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        let Band(step, b, dist, labels) = self;
+        step.band(b, dist, labels);
     }
 }
 
@@ -413,54 +500,17 @@ pub fn slic(
         // Assignment, by bands of rows: each band takes every centre whose window
         // reaches it, in centre order, so the result is the same however the bands are
         // scheduled (in parallel with the `rayon` feature).
-        let assign_band = |b: usize, dist_band: &mut [f64], lab_band: &mut [i64]| {
-            let mut colour = vec![0.0; w];
-            let (ys, ye) = (b * BAND, ((b + 1) * BAND).min(h));
-            for (k, ctr) in centres.iter().enumerate() {
-                let (cy, cx) = (ctr.y.round() as i64, ctr.x.round() as i64);
-                let y0 = ((cy - radius).max(0) as usize).max(ys);
-                let y1 = (((cy + radius).min(h as i64 - 1)) as usize).min(ye - 1);
-                if y0 > y1 || cy + radius < ys as i64 {
-                    continue;
-                }
-                let (x0, x1) = (
-                    (cx - radius).max(0) as usize,
-                    ((cx + radius).min(w as i64 - 1)) as usize,
-                );
-                let colour_scale = if p.slic_zero {
-                    1.0 / max_colour[k]
-                } else {
-                    1.0
-                };
-                for y in y0..=y1 {
-                    let len = x1 - x0 + 1;
-                    let row = RowJob {
-                        planar: &planar,
-                        plane: h * w,
-                        base: y * w + x0,
-                        len,
-                        x0,
-                        dy2: (y as f64 - ctr.y).powi(2) * sy2,
-                        cx: ctr.x,
-                        sx2,
-                        mu: &ctr.f,
-                        colour_scale,
-                        label: k as i64,
-                    };
-                    let local = (y - ys) * w + x0;
-                    let (dist_row, label_row) = (
-                        &mut dist_band[local..local + len],
-                        &mut lab_band[local..local + len],
-                    );
-                    match c {
-                        1 => row.assign::<1>(dist_row, label_row),
-                        2 => row.assign::<2>(dist_row, label_row),
-                        3 => row.assign::<3>(dist_row, label_row),
-                        4 => row.assign::<4>(dist_row, label_row),
-                        _ => row.assign_any(dist_row, label_row, &mut colour),
-                    }
-                }
-            }
+        let step = AssignStep {
+            centres: &centres,
+            radius,
+            h,
+            w,
+            c,
+            slic_zero: p.slic_zero,
+            max_colour: &max_colour,
+            planar: &planar,
+            sy2,
+            sx2,
         };
         #[cfg(feature = "rayon")]
         {
@@ -468,13 +518,13 @@ pub fn slic(
             dist.par_chunks_mut(BAND * w)
                 .zip(labels64.par_chunks_mut(BAND * w))
                 .enumerate()
-                .for_each(|(b, (d, l))| assign_band(b, d, l));
+                .for_each(|(b, (d, l))| Arch::new().dispatch(Band(&step, b, d, l)));
         }
         #[cfg(not(feature = "rayon"))]
         dist.chunks_mut(BAND * w)
             .zip(labels64.chunks_mut(BAND * w))
             .enumerate()
-            .for_each(|(b, (d, l))| assign_band(b, d, l));
+            .for_each(|(b, (d, l))| Arch::new().dispatch(Band(&step, b, d, l)));
         if let Some(m) = mask {
             for (l, &keep) in labels64.iter_mut().zip(m) {
                 if !keep {
