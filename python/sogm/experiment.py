@@ -272,7 +272,7 @@ def _mapped(scene: Scene, mapping: dict[str, Any], seed: int) -> tuple[Any, np.n
         except Exception:
             pass  # a broken cache entry is simply made again
     # JSON has no tuples: pairs such as camera_calibration_error arrive as lists.
-    kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in mapping.items()}
+    kwargs: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in mapping.items()}
     grid, truth, _ = _core.simulate_mapping(scene, seed=seed, **kwargs)
     try:
         cache.mkdir(parents=True, exist_ok=True)
@@ -533,7 +533,7 @@ def _run_on_dask(
             f"distributed.Client, got {type(scheduler).__name__}"
         )
     try:
-        client = Client(scheduler, timeout=30) if own else scheduler
+        client: Any = Client(scheduler, timeout=30) if own else scheduler  # type: ignore[no-untyped-call]
     except OSError as exc:
         raise InvalidArgumentError(
             f"scheduler: cannot reach the Dask scheduler at {scheduler!r}: {exc}"
@@ -542,7 +542,7 @@ def _run_on_dask(
         n = int(config["repetitions"])
         futures = client.map(run_repetition, [config] * n, range(n), pure=False)
         rows: list[dict[str, Any]] = []
-        for done, future in enumerate(as_completed(futures), 1):
+        for done, future in enumerate(as_completed(futures), 1):  # type: ignore[no-untyped-call]
             rows.extend(future.result())
             if report:
                 report(done, n)
