@@ -27,6 +27,7 @@ def test_quickstart_runs_top_to_bottom(tmp_path: Path) -> None:
     client.execute()
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert "supercells" in text and "macro F1 on this path" in text
+    assert "pretrained model, macro F1 on this path" in text
     images = sum(
         "image/png" in o.get("data", {})
         for c in nb.cells
