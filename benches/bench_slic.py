@@ -8,6 +8,9 @@ with convert2lab=False in the same run. Prints times, the ratio, and the quality
 against the class raster: achievable segmentation accuracy (ASA), undersegmentation error
 (Neubert-Protzel) and boundary recall (tolerance 2 cells). The last line is JSON.
 
+fast-slic (uint8 input only, AVX2) joins the run where it is installed; it needs
+`pip install wheel cython && pip install --no-build-isolation fast-slic`.
+
 Run: python benches/bench_slic.py [--size 1024] [--segments 2000]
 """
 
@@ -46,6 +49,29 @@ def best_of(f, repeats: int):
     return best, out
 
 
+def fast_slic_run(probs: np.ndarray, segments: int, repeats: int):
+    """fast-slic on the probabilities quantised to uint8 (the only input it takes), with
+    its default compactness (10 on the 0..255 scale); None when it is not installed."""
+    try:
+        from fast_slic.avx2 import SlicAvx2 as FastSlic
+
+        name = "fast-slic-avx2"
+    except ImportError:
+        try:
+            from fast_slic import Slic as FastSlic
+
+            name = "fast-slic"
+        except ImportError:
+            return None
+    image = np.ascontiguousarray(np.round(probs * 255).astype(np.uint8))
+
+    def run():
+        return FastSlic(num_components=segments, compactness=10).iterate(image, max_iter=10)
+
+    t, labels = best_of(run, repeats)
+    return name, np.asarray(labels, dtype=np.int64), t
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--size", type=int, default=1024)
@@ -81,8 +107,17 @@ def main() -> None:
     )
     from sogm import metrics
 
+    runs = [("sogm", ours, t_ours), ("skimage", theirs, t_sk)]
+    fast = fast_slic_run(probs, args.segments, args.repeats)
+    if fast is None:
+        print(
+            "fast-slic is not installed (pip install wheel cython && "
+            "pip install --no-build-isolation fast-slic); left out"
+        )
+    else:
+        runs.append(fast)
     rows = {}
-    for name, lab, t in (("sogm", ours, t_ours), ("skimage", theirs, t_sk)):
+    for name, lab, t in runs:
         rows[name] = {
             "seconds": t,
             "segments": int(lab.max() + 1),
@@ -91,15 +126,20 @@ def main() -> None:
             "boundary_recall": metrics.boundary_recall(lab, truth, tol=2),
         }
     print(f"W-SLIC: {args.size} x {args.size} x 3, {args.segments} segments, 10 iterations")
-    print(f"{'':10s}{'time':>10s}{'segments':>10s}{'ASA':>8s}{'UE':>8s}{'BR':>8s}")
+    print(f"{'':16s}{'time':>10s}{'segments':>10s}{'ASA':>8s}{'UE':>8s}{'BR':>8s}")
     for name, r in rows.items():
         print(
-            f"{name:10s}{r['seconds']:>9.3f}s{r['segments']:>10d}{r['asa']:>8.4f}"
+            f"{name:16s}{r['seconds']:>9.3f}s{r['segments']:>10d}{r['asa']:>8.4f}"
             f"{r['undersegmentation_error']:>8.4f}{r['boundary_recall']:>8.4f}"
         )
     ratio = t_sk / t_ours
     print(f"sogm is {ratio:.1f}x faster than scikit-image on one thread each")
     print(f"sogm with 2 threads: {threads[2]:.3f}s ({t_sk / threads[2]:.1f}x)")
+    if fast is not None:
+        print(
+            f"{fast[0]} (uint8 input, its own compactness scale) takes {fast[2]:.3f}s: "
+            f"sogm needs {t_ours / fast[2]:.1f}x its time on one thread"
+        )
     print(
         json.dumps(
             {
