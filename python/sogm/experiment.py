@@ -570,7 +570,8 @@ def run(
     jobs : int, default 1
         Local worker processes.
     progress : bool or callable, default True
-        A progress line on stderr, or ``progress(done, total)`` after each repetition.
+        A progress bar on stderr, or ``progress(done, total)``, called with ``done = 0``
+        at the start and after each repetition.
     scheduler : str or distributed.Client, optional
         Run the repetitions on a Dask distributed cluster instead (its address, such as
         ``"tcp://host:8786"``, or a client); needs the ``dask`` extra. ``jobs`` is then
@@ -594,12 +595,22 @@ def run(
     if progress is True:
 
         def report(done: int, total: int) -> None:
-            print(f"\rreproduce: repetition {done}/{total}", end="", file=sys.stderr)
+            width = 30
+            bar = "#" * int(width * done / total) + "." * (width - int(width * done / total))
+            elapsed = time.perf_counter() - start
+            left = f"about {elapsed / done * (total - done):.0f} s left" if done else "started"
+            print(
+                f"\rreproduce [{bar}] {done}/{total} repetitions, {elapsed:.0f} s, {left}",
+                end="",
+                file=sys.stderr,
+            )
             if done == total:
                 print(file=sys.stderr)
     else:
         report = progress or None
     rows: list[dict[str, Any]] = []
+    if report:
+        report(0, n)
     if scheduler is not None:
         rows = _run_on_dask(config, scheduler, report)
     elif jobs == 1:
