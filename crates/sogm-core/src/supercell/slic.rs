@@ -90,32 +90,32 @@ pub struct Segmentation {
 /// One window row of the assignment step: distances of cells `x0..x0+len` of a row to
 /// one centre, kept where smaller than the best so far (branch-free, so it vectorises).
 struct RowJob<'a> {
-    planar: &'a [f64],
+    planar: &'a [f32],
     plane: usize,
     base: usize,
     len: usize,
     x0: usize,
-    dy2: f64,
-    cx: f64,
-    sx2: f64,
-    mu: &'a [f64],
-    colour_scale: f64,
-    label: i64,
+    dy2: f32,
+    cx: f32,
+    sx2: f32,
+    mu: &'a [f32],
+    colour_scale: f32,
+    label: i32,
 }
 
 impl RowJob<'_> {
     #[inline(always)]
-    fn assign<const C: usize>(&self, dist: &mut [f64], labels: &mut [i64]) {
+    fn assign<const C: usize>(&self, dist: &mut [f32], labels: &mut [i32]) {
         let n = self.len;
         let (dist, labels) = (&mut dist[..n], &mut labels[..n]);
-        let planes: [&[f64]; C] = std::array::from_fn(|k| {
+        let planes: [&[f32]; C] = std::array::from_fn(|k| {
             let o = k * self.plane + self.base;
             &self.planar[o..o + n]
         });
-        let mu: [f64; C] = std::array::from_fn(|k| self.mu[k]);
-        let start = self.x0 as f64 - self.cx;
+        let mu: [f32; C] = std::array::from_fn(|k| self.mu[k]);
+        let start = self.x0 as f32 - self.cx;
         for j in 0..n {
-            let dx = start + j as f64;
+            let dx = start + j as f32;
             let mut colour = 0.0;
             for k in 0..C {
                 let e = planes[k][j] - mu[k];
@@ -129,7 +129,7 @@ impl RowJob<'_> {
     }
 
     #[inline(always)]
-    fn assign_any(&self, dist: &mut [f64], labels: &mut [i64], colour: &mut [f64]) {
+    fn assign_any(&self, dist: &mut [f32], labels: &mut [i32], colour: &mut [f32]) {
         let colour = &mut colour[..self.len];
         colour.iter_mut().for_each(|v| *v = 0.0);
         for (k, m) in self.mu.iter().enumerate() {
@@ -145,7 +145,7 @@ impl RowJob<'_> {
             .zip(colour.iter())
             .enumerate()
         {
-            let dx = (self.x0 + j) as f64 - self.cx;
+            let dx = (self.x0 + j) as f32 - self.cx;
             let total = self.dy2 + dx * dx * self.sx2 + cv * self.colour_scale;
             let better = total < *dd;
             *dd = if better { total } else { *dd };
@@ -163,7 +163,9 @@ struct AssignStep<'a> {
     c: usize,
     slic_zero: bool,
     max_colour: &'a [f64],
-    planar: &'a [f64],
+    planar: &'a [f32],
+    /// Every centre's features in single precision, `(K, C)`.
+    means: &'a [f32],
     sy2: f64,
     sx2: f64,
 }
@@ -172,9 +174,9 @@ impl AssignStep<'_> {
     /// Assigns the cells of band `b` to the nearest centre whose window reaches them:
     /// every such centre in centre order, so the result does not depend on scheduling.
     #[inline(always)]
-    fn band(&self, b: usize, dist_band: &mut [f64], lab_band: &mut [i64]) {
+    fn band(&self, b: usize, dist_band: &mut [f32], lab_band: &mut [i32]) {
         let (h, w, radius) = (self.h, self.w, self.radius);
-        let mut colour = vec![0.0; w];
+        let mut colour = vec![0.0f32; w];
         let (ys, ye) = (b * BAND, ((b + 1) * BAND).min(h));
         for (k, ctr) in self.centres.iter().enumerate() {
             let (cy, cx) = (ctr.y.round() as i64, ctr.x.round() as i64);
@@ -188,7 +190,7 @@ impl AssignStep<'_> {
                 ((cx + radius).min(w as i64 - 1)) as usize,
             );
             let colour_scale = if self.slic_zero {
-                1.0 / self.max_colour[k]
+                (1.0 / self.max_colour[k]) as f32
             } else {
                 1.0
             };
@@ -200,12 +202,12 @@ impl AssignStep<'_> {
                     base: y * w + x0,
                     len,
                     x0,
-                    dy2: (y as f64 - ctr.y).powi(2) * self.sy2,
-                    cx: ctr.x,
-                    sx2: self.sx2,
-                    mu: &ctr.f,
+                    dy2: ((y as f64 - ctr.y).powi(2) * self.sy2) as f32,
+                    cx: ctr.x as f32,
+                    sx2: self.sx2 as f32,
+                    mu: &self.means[k * self.c..(k + 1) * self.c],
                     colour_scale,
-                    label: k as i64,
+                    label: k as i32,
                 };
                 let local = (y - ys) * w + x0;
                 let (dist_row, label_row) = (
@@ -228,7 +230,7 @@ impl AssignStep<'_> {
 /// where present, chosen at run time by `pulp`): the distance loops are plain scalar
 /// code that the compiler vectorises, four lanes wide with AVX2. Same operations, same
 /// bits, on any CPU.
-struct Band<'a, 'b>(&'a AssignStep<'a>, usize, &'b mut [f64], &'b mut [i64]);
+struct Band<'a, 'b>(&'a AssignStep<'a>, usize, &'b mut [f32], &'b mut [i32]);
 
 impl WithSimd for Band<'_, '_> {
     type Output = ();
@@ -425,10 +427,13 @@ pub fn slic(
     let range = if hi > lo { hi - lo } else { 1.0 };
     // Planar features, pre-scaled by sqrt(w_c) / m so that the colour term is a plain sum.
     let inv_m = 1.0 / p.compactness;
-    let mut planar = vec![0.0; c * h * w];
+    // Single precision: the assignment step streams these planes once per window visit,
+    // and half the bytes is twice the lanes; sums and centres stay in double precision.
+    let mut planar = vec![0.0f32; c * h * w];
     for i in 0..h * w {
         for k in 0..c {
-            planar[k * h * w + i] = (features[i * c + k] - lo) / range * weights[k].sqrt() * inv_m;
+            planar[k * h * w + i] =
+                ((features[i * c + k] - lo) / range * weights[k].sqrt() * inv_m) as f32;
         }
     }
     let step = (n_cells as f64 / p.n_segments as f64).sqrt();
@@ -441,7 +446,7 @@ pub fn slic(
     let ny = ((h as f64 / step).round() as usize).max(1);
     let nx = ((w as f64 / step).round() as usize).max(1);
     let gradient = |y: usize, x: usize| -> f64 {
-        let at = |yy: usize, xx: usize, k: usize| planar[k * h * w + yy * w + xx];
+        let at = |yy: usize, xx: usize, k: usize| planar[k * h * w + yy * w + xx] as f64;
         let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
         let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
         (0..c)
@@ -470,7 +475,7 @@ pub fn slic(
                 centres.push(Centre {
                     y: y as f64,
                     x: x as f64,
-                    f: (0..c).map(|k| planar[k * h * w + i]).collect(),
+                    f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
                 });
             }
         }
@@ -481,22 +486,26 @@ pub fn slic(
         centres.push(Centre {
             y: (i / w) as f64,
             x: (i % w) as f64,
-            f: (0..c).map(|k| planar[k * h * w + i]).collect(),
+            f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
         });
     }
 
     // 2.-3. k-means restricted to windows.
     let k_n = centres.len();
     let radius = step.ceil() as i64;
-    // i64 labels beside f64 distances: same lane width, so the update below vectorises.
-    let mut labels64 = vec![-1i64; h * w];
-    let mut dist = vec![f64::INFINITY; h * w];
+    // i32 labels beside f32 distances: same lane width, so the assignment vectorises.
+    let mut cell_labels = vec![-1i32; h * w];
+    let mut dist = vec![f32::INFINITY; h * w];
     let mut max_colour = vec![1.0f64; k_n];
     let mut iterations = 0;
     // At least one assignment, so that every cell gets the label of a centre.
     for _ in 0..p.max_num_iter.max(1) {
         iterations += 1;
-        dist.iter_mut().for_each(|d| *d = f64::INFINITY);
+        dist.iter_mut().for_each(|d| *d = f32::INFINITY);
+        let means: Vec<f32> = centres
+            .iter()
+            .flat_map(|ctr| ctr.f.iter().map(|&v| v as f32))
+            .collect();
         // Assignment, by bands of rows: each band takes every centre whose window
         // reaches it, in centre order, so the result is the same however the bands are
         // scheduled (in parallel with the `rayon` feature).
@@ -509,6 +518,7 @@ pub fn slic(
             slic_zero: p.slic_zero,
             max_colour: &max_colour,
             planar: &planar,
+            means: &means,
             sy2,
             sx2,
         };
@@ -516,17 +526,17 @@ pub fn slic(
         {
             use rayon::prelude::*;
             dist.par_chunks_mut(BAND * w)
-                .zip(labels64.par_chunks_mut(BAND * w))
+                .zip(cell_labels.par_chunks_mut(BAND * w))
                 .enumerate()
                 .for_each(|(b, (d, l))| Arch::new().dispatch(Band(&step, b, d, l)));
         }
         #[cfg(not(feature = "rayon"))]
         dist.chunks_mut(BAND * w)
-            .zip(labels64.chunks_mut(BAND * w))
+            .zip(cell_labels.chunks_mut(BAND * w))
             .enumerate()
             .for_each(|(b, (d, l))| Arch::new().dispatch(Band(&step, b, d, l)));
         if let Some(m) = mask {
-            for (l, &keep) in labels64.iter_mut().zip(m) {
+            for (l, &keep) in cell_labels.iter_mut().zip(m) {
                 if !keep {
                     *l = -1;
                 }
@@ -538,7 +548,7 @@ pub fn slic(
             for y in b * BAND..((b + 1) * BAND).min(h) {
                 for x in 0..w {
                     let i = y * w + x;
-                    let l = labels64[i];
+                    let l = cell_labels[i];
                     if l < 0 {
                         continue;
                     }
@@ -548,7 +558,7 @@ pub fn slic(
                     s.sum_x[l] += x as f64;
                     let mut col = 0.0;
                     for kk in 0..c {
-                        let v = planar[kk * h * w + i];
+                        let v = planar[kk * h * w + i] as f64;
                         s.sum_f[l * c + kk] += v;
                         if p.slic_zero {
                             col += (v - centres[l].f[kk]).powi(2);
@@ -601,7 +611,7 @@ pub fn slic(
             break;
         }
     }
-    let mut labels: Vec<i32> = labels64.iter().map(|&l| l as i32).collect();
+    let mut labels: Vec<i32> = cell_labels;
     // Cells of no window (possible only far from every centre) take the nearest centre.
     for (i, label) in labels.iter_mut().enumerate() {
         if *label < 0 && unmasked(i) {
