@@ -7,8 +7,6 @@
 //! Masked cells (label `-1`) are left alone. Labels are renumbered `0..L` in raster
 //! order of their first cell.
 
-use std::collections::VecDeque;
-
 /// Enforces connectivity in place and returns the number of labels.
 ///
 /// # Example
@@ -29,8 +27,8 @@ pub fn enforce_connectivity(
 ) -> usize {
     let n = h * w;
     let mut out = vec![-1i32; n];
-    let mut queue = VecDeque::new();
     let mut piece: Vec<usize> = Vec::new();
+    let mut piece_x: Vec<usize> = Vec::new();
     let mut next = 0i32;
     let neighbours = |i: usize| {
         let (y, x) = (i / w, i % w);
@@ -55,24 +53,32 @@ pub fn enforce_connectivity(
         }
         let original = labels[start];
         piece.clear();
-        queue.clear();
+        piece_x.clear();
         out[start] = next;
-        queue.push_back(start);
         piece.push(start);
-        while let Some(i) = queue.pop_front() {
-            for j in neighbours(i) {
-                if j == usize::MAX || out[j] >= 0 || labels[j] != original {
+        piece_x.push(start % w);
+        // Breadth-first: `piece` is the queue too; columns travel with the cells so that
+        // no division is needed per cell.
+        let mut head = 0;
+        'grow: while head < piece.len() {
+            let (i, x) = (piece[head], piece_x[head]);
+            head += 1;
+            let candidates = [
+                (x > 0).then(|| (i - 1, x - 1)),
+                (x + 1 < w).then(|| (i + 1, x + 1)),
+                (i >= w).then(|| (i - w, x)),
+                (i + w < n).then(|| (i + w, x)),
+            ];
+            for (j, xj) in candidates.into_iter().flatten() {
+                if out[j] >= 0 || labels[j] != original {
                     continue;
                 }
                 if piece.len() >= max_size {
-                    break;
+                    break 'grow;
                 }
                 out[j] = next;
-                queue.push_back(j);
                 piece.push(j);
-            }
-            if piece.len() >= max_size {
-                break;
+                piece_x.push(xj);
             }
         }
         if piece.len() < min_size {
@@ -110,15 +116,22 @@ pub fn enforce_connectivity(
     for &l in out.iter().filter(|&&l| l >= 0) {
         sizes[l as usize] += 1;
     }
+    // The cells of every small piece, gathered in one pass (not one pass per piece).
+    let is_small: Vec<bool> = sizes.iter().map(|&s| s > 0 && s < min_size).collect();
+    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
+    if is_small.iter().any(|&s| s) {
+        for (i, &l) in out.iter().enumerate() {
+            if l >= 0 && is_small[l as usize] {
+                cells[l as usize].push(i);
+            }
+        }
+    }
     for small in 0..sizes.len() {
-        if sizes[small] == 0 || sizes[small] >= min_size {
+        if !is_small[small] || sizes[small] == 0 || sizes[small] >= min_size {
             continue;
         }
         let mut border: Vec<(i32, usize)> = Vec::new();
-        for i in 0..n {
-            if out[i] != small as i32 {
-                continue;
-            }
+        for &i in &cells[small] {
             for j in neighbours(i) {
                 if j != usize::MAX && out[j] >= 0 && out[j] != small as i32 {
                     let l = out[j];
@@ -133,13 +146,14 @@ pub fn enforce_connectivity(
             .iter()
             .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
         {
-            for l in out.iter_mut() {
-                if *l == small as i32 {
-                    *l = target;
-                }
+            let moved = std::mem::take(&mut cells[small]);
+            for &i in &moved {
+                out[i] = target;
             }
             sizes[target as usize] += sizes[small];
             sizes[small] = 0;
+            // A small target may still be processed later: it now owns these cells too.
+            cells[target as usize].extend(moved);
         }
     }
     labels.copy_from_slice(&out);
