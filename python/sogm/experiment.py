@@ -113,7 +113,7 @@ _COMMENTS = {
     "scenes": "8 training and 4 test scenes per repetition (seeds derive from scenes.seed and "
     "the repetition; a test scene is never a training scene); 4 test scenes keep the spread "
     "between repetitions below the differences the protocol compares. Tuning used "
-    "scenes.seed 7; the reported figures use seed 0, never looked at while tuning",
+    "scenes.seed 7; the reported figures use seed 0, run only after the configuration was fixed",
     "mapping": "1 cm grid as in the paper's maps; 120 s of coverage (a table of up to "
     "1.8 m is not fully covered: sparse observation); the simulator's sensor defaults "
     "(laser range noise 1 cm, detector hit rate 0.85 and false-positive rate 0.03, "
