@@ -146,12 +146,9 @@ def decode(args: argparse.Namespace) -> int:
     grid = SemanticGrid.load(args.grid)
     points = _read_path(args.path, args.path_file)
     model = BakisHMM.load(args.model) if args.model else pretrained("table-top")
-    cells = None
-    if args.source != "cell":
-        if args.labels:
-            cells = Supercells.from_grid(grid, np.load(args.labels, allow_pickle=False))
-        else:
-            cells = Supercells.segment(grid)
+    cells = None  # path.decode segments the grid itself when no labels are given
+    if args.source != "cell" and args.labels:
+        cells = Supercells.from_grid(grid, np.load(args.labels, allow_pickle=False))
     result = path.decode(grid, points, model, args.source, cells)
     names = result["class_names"]
     classes = result["classes"]

@@ -374,33 +374,26 @@ impl Hmm {
         let mut delta: Vec<f64> = (0..n).map(|i| self.start[i].ln() + logb[i]).collect();
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut back = vec![0u32; t_len * n];
-        // Predecessor lists flattened, with log-probabilities.
-        let mut offsets = Vec::with_capacity(n + 1);
-        let (mut pred_from, mut pred_logp) = (Vec::new(), Vec::new());
-        offsets.push(0);
-        for j in 0..n {
-            let (from, prob) = self.transitions.predecessor_slices(j);
-            pred_from.extend(from.iter().map(|&i| i as u32));
-            pred_logp.extend(prob.iter().map(|p| p.ln()));
-            offsets.push(pred_from.len());
-        }
+        // The stored predecessor lists, with log-probabilities.
+        let (offsets, pred_from, pred_prob) = self.transitions.predecessor_layout();
+        let pred_logp: Vec<f64> = pred_prob.iter().map(|p| p.ln()).collect();
         for t in 1..t_len {
             self.emissions
                 .log_likelihoods_with(&x[t * f..(t + 1) * f], &mut logb, &mut comps);
             let back_t = &mut back[t * n..(t + 1) * n];
             for j in 0..n {
                 let mut best = f64::NEG_INFINITY;
-                let mut arg = 0u32;
+                let mut arg = 0usize;
                 let r = offsets[j]..offsets[j + 1];
                 for (&i, &lp) in pred_from[r.clone()].iter().zip(&pred_logp[r]) {
-                    let v = delta[i as usize] + lp;
+                    let v = delta[i] + lp;
                     if v > best {
                         best = v;
                         arg = i;
                     }
                 }
                 next[j] = best + logb[j];
-                back_t[j] = arg;
+                back_t[j] = arg as u32;
             }
             std::mem::swap(&mut delta, &mut next);
         }

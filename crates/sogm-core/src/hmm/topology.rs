@@ -26,7 +26,6 @@ pub struct Transitions {
     prob: Vec<f64>,
     succ_offsets: Vec<usize>,
     pred_offsets: Vec<usize>,
-    pred_edges: Vec<usize>,
     /// Source and probability of every edge in predecessor order (by target), so that
     /// the forward recursion reads them contiguously.
     pred_from: Vec<usize>,
@@ -120,7 +119,6 @@ impl Transitions {
             pred_from,
             pred_prob,
             pred_offsets,
-            pred_edges,
         })
     }
 
@@ -220,6 +218,12 @@ impl Transitions {
             .iter()
             .copied()
             .zip(self.pred_prob[r].iter().copied())
+    }
+
+    /// Every edge in predecessor order: offsets by target (`n + 1`), sources and
+    /// probabilities, so that `offsets[j]..offsets[j + 1]` are the edges entering `j`.
+    pub(crate) fn predecessor_layout(&self) -> (&[usize], &[usize], &[f64]) {
+        (&self.pred_offsets, &self.pred_from, &self.pred_prob)
     }
 
     /// Sources and probabilities of the edges entering `j`, as two slices.

@@ -83,25 +83,7 @@ pub fn enforce_connectivity(
         }
         if piece.len() < min_size {
             // Join the final neighbour piece with the longest shared border.
-            let mut border: Vec<(i32, usize)> = Vec::new();
-            for &i in &piece {
-                for j in neighbours(i) {
-                    if j == usize::MAX {
-                        continue;
-                    }
-                    let l = out[j];
-                    if l >= 0 && l != next {
-                        match border.iter_mut().find(|b| b.0 == l) {
-                            Some(b) => b.1 += 1,
-                            None => border.push((l, 1)),
-                        }
-                    }
-                }
-            }
-            if let Some(&(target, _)) = border
-                .iter()
-                .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
-            {
+            if let Some(target) = longest_border(&piece, &out, next, &neighbours) {
                 for &i in &piece {
                     out[i] = target;
                 }
@@ -130,22 +112,7 @@ pub fn enforce_connectivity(
         if !is_small[small] || sizes[small] == 0 || sizes[small] >= min_size {
             continue;
         }
-        let mut border: Vec<(i32, usize)> = Vec::new();
-        for &i in &cells[small] {
-            for j in neighbours(i) {
-                if j != usize::MAX && out[j] >= 0 && out[j] != small as i32 {
-                    let l = out[j];
-                    match border.iter_mut().find(|b| b.0 == l) {
-                        Some(b) => b.1 += 1,
-                        None => border.push((l, 1)),
-                    }
-                }
-            }
-        }
-        if let Some(&(target, _)) = border
-            .iter()
-            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
-        {
+        if let Some(target) = longest_border(&cells[small], &out, small as i32, &neighbours) {
             let moved = std::mem::take(&mut cells[small]);
             for &i in &moved {
                 out[i] = target;
@@ -158,4 +125,33 @@ pub fn enforce_connectivity(
     }
     labels.copy_from_slice(&out);
     super::slic::compact_labels(labels)
+}
+
+/// The label of the piece (other than `own`, among final ones) that shares the most
+/// 4-neighbour border with `cells`; ties go to the lower label.
+fn longest_border(
+    cells: &[usize],
+    out: &[i32],
+    own: i32,
+    neighbours: &impl Fn(usize) -> [usize; 4],
+) -> Option<i32> {
+    let mut border: Vec<(i32, usize)> = Vec::new();
+    for &i in cells {
+        for j in neighbours(i) {
+            if j == usize::MAX {
+                continue;
+            }
+            let l = out[j];
+            if l >= 0 && l != own {
+                match border.iter_mut().find(|b| b.0 == l) {
+                    Some(b) => b.1 += 1,
+                    None => border.push((l, 1)),
+                }
+            }
+        }
+    }
+    border
+        .iter()
+        .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|&(l, _)| l)
 }

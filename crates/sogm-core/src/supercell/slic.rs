@@ -266,22 +266,13 @@ impl BandSums {
     }
 
     fn add(&mut self, o: &BandSums) {
-        self.count
-            .iter_mut()
-            .zip(&o.count)
-            .for_each(|(a, b)| *a += b);
-        self.sum_y
-            .iter_mut()
-            .zip(&o.sum_y)
-            .for_each(|(a, b)| *a += b);
-        self.sum_x
-            .iter_mut()
-            .zip(&o.sum_x)
-            .for_each(|(a, b)| *a += b);
-        self.sum_f
-            .iter_mut()
-            .zip(&o.sum_f)
-            .for_each(|(a, b)| *a += b);
+        fn sum<T: Copy + std::ops::AddAssign>(a: &mut [T], b: &[T]) {
+            a.iter_mut().zip(b).for_each(|(a, b)| *a += *b);
+        }
+        sum(&mut self.count, &o.count);
+        sum(&mut self.sum_y, &o.sum_y);
+        sum(&mut self.sum_x, &o.sum_x);
+        sum(&mut self.sum_f, &o.sum_f);
         self.max_colour
             .iter_mut()
             .zip(&o.max_colour)
