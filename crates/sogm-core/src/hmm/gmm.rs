@@ -85,6 +85,12 @@ pub struct Gmm {
     konst: Vec<f64>,
     quad: Vec<f64>,
     lin: Vec<f64>,
+    /// Diagonal: the same forms component-major (`(M, n4)` and `(F, M, n4)`, each row
+    /// padded with zeros to `n4`, a multiple of 4 states), for the mixture kernel that
+    /// evaluates four states per vector.
+    konst_cm: Vec<f64>,
+    quad_cm: Vec<f64>,
+    lin_cm: Vec<f64>,
     /// Full: lower Cholesky factors of the covariances, `(K, F, F)` row-major.
     chol: Vec<f64>,
 }
@@ -234,6 +240,9 @@ impl Gmm {
             konst: Vec::new(),
             quad: Vec::new(),
             lin: Vec::new(),
+            konst_cm: Vec::new(),
+            quad_cm: Vec::new(),
+            lin_cm: Vec::new(),
             chol: Vec::new(),
         };
         match kind {
@@ -258,6 +267,21 @@ impl Gmm {
                         g.quad[d * k + c] = -0.5 * iv;
                         g.lin[d * k + c] = iv * mu;
                         g.konst[c] -= 0.5 * iv * mu * mu;
+                    }
+                }
+                // State-major component c = s M + j becomes component-major j stride + s,
+                // each component's row padded with zeros to a multiple of 4 states.
+                let stride = n_states.next_multiple_of(4);
+                let cm = |c: usize| (c % n_mix) * stride + c / n_mix;
+                let rows = n_mix * stride;
+                g.konst_cm = vec![0.0; rows];
+                g.quad_cm = vec![0.0; rows * f];
+                g.lin_cm = vec![0.0; rows * f];
+                for c in 0..k {
+                    g.konst_cm[cm(c)] = g.konst[c];
+                    for d in 0..f {
+                        g.quad_cm[d * rows + cm(c)] = g.quad[d * k + c];
+                        g.lin_cm[d * rows + cm(c)] = g.lin[d * k + c];
                     }
                 }
             }
@@ -415,6 +439,21 @@ impl Gmm {
     #[inline]
     pub fn log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
         let m = self.n_mix;
+        if self.kind == CovarianceType::Diag {
+            let forms = super::vexp::DiagForms {
+                m,
+                stride: self.n_states.next_multiple_of(4),
+                konst: &self.konst_cm,
+                quad: &self.quad_cm,
+                lin: &self.lin_cm,
+            };
+            super::vexp::diag_mixture_log_likelihoods(
+                &x[..self.n_features],
+                &forms,
+                &mut out[..self.n_states],
+            );
+            return;
+        }
         self.all_component_log_likelihoods(x, comps);
         if m == 1 {
             out[..self.n_states].copy_from_slice(&comps[..self.n_states]);

@@ -374,27 +374,11 @@ impl Hmm {
         let mut delta: Vec<f64> = (0..n).map(|i| self.start[i].ln() + logb[i]).collect();
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut back = vec![0u32; t_len * n];
-        // The stored predecessor lists, with log-probabilities.
-        let (offsets, pred_from, pred_prob) = self.transitions.predecessor_layout();
-        let pred_logp: Vec<f64> = pred_prob.iter().map(|p| p.ln()).collect();
+        let edges = MaxPlusEdges::new(&self.transitions);
         for t in 1..t_len {
             self.emissions
                 .log_likelihoods_with(&x[t * f..(t + 1) * f], &mut logb, &mut comps);
-            let back_t = &mut back[t * n..(t + 1) * n];
-            for j in 0..n {
-                let mut best = f64::NEG_INFINITY;
-                let mut arg = 0usize;
-                let r = offsets[j]..offsets[j + 1];
-                for (&i, &lp) in pred_from[r.clone()].iter().zip(&pred_logp[r]) {
-                    let v = delta[i] + lp;
-                    if v > best {
-                        best = v;
-                        arg = i;
-                    }
-                }
-                next[j] = best + logb[j];
-                back_t[j] = arg as u32;
-            }
+            edges.step(&delta, &logb, &mut next, &mut back[t * n..(t + 1) * n]);
             std::mem::swap(&mut delta, &mut next);
         }
         let (mut state, &best) =
@@ -413,5 +397,115 @@ impl Hmm {
             state = back[t * n + state] as usize;
         }
         Ok((best, path))
+    }
+}
+
+/// The edges of the Viterbi recursion `delta'[j] = max_i (delta[i] + ln a_ij) + ln b_j`,
+/// by target. Where no state has more than [`MaxPlusEdges::PADDED`] predecessors, each
+/// state's list is padded to that length with `-inf` edges from itself, so that the loop
+/// over a state's predecessors has a fixed length: the states' maxima then run side by
+/// side instead of waiting on each other's loop exits. Padding never wins (a maximum
+/// moves only on a strictly larger value), so both forms give the same bits and the same
+/// first-best predecessor on ties.
+struct MaxPlusEdges {
+    /// Predecessors per state after padding (0: unpadded, use `offsets`).
+    width: usize,
+    offsets: Vec<usize>,
+    from: Vec<u32>,
+    logp: Vec<f64>,
+}
+
+impl MaxPlusEdges {
+    /// The longest predecessor list that is padded.
+    const PADDED: usize = 4;
+
+    fn new(transitions: &super::Transitions) -> Self {
+        let (offsets, from, prob) = transitions.predecessor_layout();
+        let n = offsets.len() - 1;
+        let widest = (0..n)
+            .map(|j| offsets[j + 1] - offsets[j])
+            .max()
+            .unwrap_or(0);
+        if widest == 0 || widest > Self::PADDED {
+            return Self {
+                width: 0,
+                offsets: offsets.to_vec(),
+                from: from.iter().map(|&i| i as u32).collect(),
+                logp: prob.iter().map(|p| p.ln()).collect(),
+            };
+        }
+        let mut padded = Self {
+            width: widest,
+            offsets: Vec::new(),
+            from: vec![0; n * widest],
+            logp: vec![f64::NEG_INFINITY; n * widest],
+        };
+        for j in 0..n {
+            let r = offsets[j]..offsets[j + 1];
+            for slot in 0..widest {
+                let e = offsets[j] + slot;
+                let (i, lp) = if r.contains(&e) {
+                    (from[e], prob[e].ln())
+                } else {
+                    (j, f64::NEG_INFINITY)
+                };
+                padded.from[j * widest + slot] = i as u32;
+                padded.logp[j * widest + slot] = lp;
+            }
+        }
+        padded
+    }
+
+    /// One step: `next[j] = max_i (delta[i] + ln a_ij) + logb[j]` and the arg max.
+    #[inline]
+    fn step(&self, delta: &[f64], logb: &[f64], next: &mut [f64], back: &mut [u32]) {
+        match self.width {
+            1 => self.padded_step::<1>(delta, logb, next, back),
+            2 => self.padded_step::<2>(delta, logb, next, back),
+            3 => self.padded_step::<3>(delta, logb, next, back),
+            4 => self.padded_step::<4>(delta, logb, next, back),
+            _ => {
+                for j in 0..next.len() {
+                    let mut best = f64::NEG_INFINITY;
+                    let mut arg = 0u32;
+                    let r = self.offsets[j]..self.offsets[j + 1];
+                    for (&i, &lp) in self.from[r.clone()].iter().zip(&self.logp[r]) {
+                        let v = delta[i as usize] + lp;
+                        if v > best {
+                            best = v;
+                            arg = i;
+                        }
+                    }
+                    next[j] = best + logb[j];
+                    back[j] = arg;
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn padded_step<const P: usize>(
+        &self,
+        delta: &[f64],
+        logb: &[f64],
+        next: &mut [f64],
+        back: &mut [u32],
+    ) {
+        let rows = self.from.chunks_exact(P).zip(self.logp.chunks_exact(P));
+        for (((from, logp), (o, b)), &lb) in
+            rows.zip(next.iter_mut().zip(back.iter_mut())).zip(logb)
+        {
+            let mut best = f64::NEG_INFINITY;
+            let mut arg = 0u32;
+            for p in 0..P {
+                let v = delta[from[p] as usize] + logp[p];
+                if v > best {
+                    best = v;
+                    arg = from[p];
+                }
+            }
+            *o = best + lb;
+            *b = arg;
+        }
     }
 }

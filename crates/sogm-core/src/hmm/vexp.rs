@@ -171,6 +171,178 @@ pub(crate) fn log_sum_exp_rows(comps: &[f64], m: usize, out: &mut [f64]) {
     Arch::new().dispatch(Op(comps, m, out));
 }
 
+/// `ln y` for `1 <= y <= 2`: [`ln_at_least_one`] without reading the exponent bits (it
+/// is 0, or 1 for `y = 2`), giving the same bits there.
+#[inline(always)]
+fn ln_one_to_two(y: f64) -> f64 {
+    const C: [f64; 10] = [
+        1.0,
+        1.0 / 3.0,
+        1.0 / 5.0,
+        1.0 / 7.0,
+        1.0 / 9.0,
+        1.0 / 11.0,
+        1.0 / 13.0,
+        1.0 / 15.0,
+        1.0 / 17.0,
+        1.0 / 19.0,
+    ];
+    let high = y > std::f64::consts::SQRT_2;
+    let (m, e) = if high { (0.5 * y, 1.0) } else { (y, 0.0) };
+    let s = (m - 1.0) / (m + 1.0);
+    let z = s * s;
+    let (z2, z4) = (z * z, z * z * (z * z));
+    let z8 = z4 * z4;
+    let q = |i: usize| C[i] + C[i + 1] * z;
+    let tail = (q(1) + q(3) * z2) + (q(5) + q(7) * z2) * z4 + C[9] * z8;
+    let t = 2.0 * s;
+    e * LN2_HI + (e * LN2_LO + (t + t * (z * tail)))
+}
+
+/// The expanded quadratic forms of `n` diagonal mixtures of `m` components over `f`
+/// features, component-major with each component's row padded to `stride` states (a
+/// multiple of 4, the padding finite): `ln(w N(x))` of component `k` of state `s` is
+/// `konst[k stride + s] + sum_d (quad[(d m + k) stride + s] x_d^2 + lin[(d m + k) stride
+/// + s] x_d)`.
+pub(crate) struct DiagForms<'a> {
+    /// Components per mixture.
+    pub m: usize,
+    /// States per padded row.
+    pub stride: usize,
+    /// `(m, stride)`.
+    pub konst: &'a [f64],
+    /// `(f, m, stride)`.
+    pub quad: &'a [f64],
+    /// `(f, m, stride)`.
+    pub lin: &'a [f64],
+}
+
+/// Component `k`'s log-densities `ln(w N(x))` of the states `start..start + a.len()` into
+/// `a`.
+#[inline(always)]
+fn component_forms(x: &[f64], forms: &DiagForms<'_>, k: usize, start: usize, a: &mut [f64]) {
+    match x.len() {
+        1 => component_forms_of::<1>(x, forms, k, start, a),
+        2 => component_forms_of::<2>(x, forms, k, start, a),
+        3 => component_forms_of::<3>(x, forms, k, start, a),
+        4 => component_forms_of::<4>(x, forms, k, start, a),
+        _ => {
+            let (len, stride) = (a.len(), forms.stride);
+            a.copy_from_slice(&forms.konst[k * stride + start..k * stride + start + len]);
+            for (d, &xd) in x.iter().enumerate() {
+                let x2 = xd * xd;
+                let row = (d * forms.m + k) * stride + start;
+                let q = &forms.quad[row..row + len];
+                let l = &forms.lin[row..row + len];
+                for ((o, q), l) in a.iter_mut().zip(q).zip(l) {
+                    *o += q * x2 + l * xd;
+                }
+            }
+        }
+    }
+}
+
+/// [`component_forms`] for `F` features known at compile time: the features unrolled, so
+/// that the loop over states vectorises and each sum stays in a register. The same
+/// additions in the same order as the general loop.
+#[inline(always)]
+fn component_forms_of<const F: usize>(
+    x: &[f64],
+    forms: &DiagForms<'_>,
+    k: usize,
+    start: usize,
+    a: &mut [f64],
+) {
+    let (len, stride) = (a.len(), forms.stride);
+    let konst = &forms.konst[k * stride + start..k * stride + start + len];
+    let mut quad: [&[f64]; F] = [&[]; F];
+    let mut lin: [&[f64]; F] = [&[]; F];
+    let (mut xs, mut x2) = ([0.0; F], [0.0; F]);
+    for d in 0..F {
+        let row = (d * forms.m + k) * stride + start;
+        quad[d] = &forms.quad[row..row + len];
+        lin[d] = &forms.lin[row..row + len];
+        xs[d] = x[d];
+        x2[d] = x[d] * x[d];
+    }
+    for (s, o) in a.iter_mut().enumerate() {
+        let mut v = konst[s];
+        for d in 0..F {
+            v += quad[d][s] * x2[d] + lin[d][s] * xs[d];
+        }
+        *o = v;
+    }
+}
+
+/// `out[s] = ln sum_k w_sk N(x | mu_sk, diag var_sk)` for every state, block by block of
+/// states: the quadratic forms, the log-sum-exp over the components and the logarithm
+/// run over small stack arrays in whole vectors. The same bits as summing the forms
+/// component by component and calling [`log_sum_exp_rows`].
+pub(crate) fn diag_mixture_log_likelihoods(x: &[f64], forms: &DiagForms<'_>, out: &mut [f64]) {
+    struct Op<'a>(&'a [f64], &'a DiagForms<'a>, &'a mut [f64]);
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _: S) {
+            let Op(x, forms, out) = self;
+            let (n, m) = (out.len(), forms.m);
+            let mut acc = [[0.0f64; BLOCK]; 2];
+            let mut best = [0.0f64; BLOCK];
+            let mut sum = [0.0f64; BLOCK];
+            let mut start = 0;
+            while start < n {
+                let valid = BLOCK.min(n - start);
+                // Whole vectors: the padded rows hold at least `valid` rounded up to 4.
+                let len = valid.next_multiple_of(4).min(BLOCK);
+                let [a0, a1] = &mut acc;
+                let (a0, a1) = (&mut a0[..len], &mut a1[..len]);
+                match m {
+                    1 => component_forms(x, forms, 0, start, a0),
+                    2 => {
+                        component_forms(x, forms, 0, start, a0);
+                        component_forms(x, forms, 1, start, a1);
+                        // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|). Two
+                        // loops of short independent iterations, which overlap.
+                        for (c0, c1) in a0.iter_mut().zip(a1.iter_mut()) {
+                            let b = c0.max(*c1);
+                            *c1 = exp(-(*c0 - *c1).abs());
+                            *c0 = b;
+                        }
+                        for (b, &e) in a0.iter_mut().zip(a1.iter()) {
+                            let r = *b + ln_one_to_two(1.0 + e);
+                            *b = if *b == f64::NEG_INFINITY { *b } else { r };
+                        }
+                    }
+                    _ => {
+                        let (best, sum) = (&mut best[..len], &mut sum[..len]);
+                        best.fill(f64::NEG_INFINITY);
+                        for k in 0..m {
+                            component_forms(x, forms, k, start, a1);
+                            for (b, &c) in best.iter_mut().zip(a1.iter()) {
+                                *b = b.max(c);
+                            }
+                        }
+                        sum.fill(0.0);
+                        for k in 0..m {
+                            component_forms(x, forms, k, start, a1);
+                            for ((v, &c), &b) in sum.iter_mut().zip(a1.iter()).zip(best.iter()) {
+                                *v += exp(c - b);
+                            }
+                        }
+                        for ((o, &b), &v) in a0.iter_mut().zip(best.iter()).zip(sum.iter()) {
+                            let r = b + ln_at_least_one(v);
+                            *o = if b == f64::NEG_INFINITY { b } else { r };
+                        }
+                    }
+                }
+                out[start..start + valid].copy_from_slice(&a0[..valid]);
+                start += valid;
+            }
+        }
+    }
+    Arch::new().dispatch(Op(x, forms, out));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,6 +405,65 @@ mod tests {
         let mut out = [0.0; 2];
         log_sum_exp_rows(&[f64::NEG_INFINITY; 4], 2, &mut out);
         assert_eq!(out, [f64::NEG_INFINITY; 2]);
+    }
+
+    #[test]
+    fn the_fused_diagonal_kernel_gives_the_bits_of_forms_then_log_sum_exp() {
+        for m in [1usize, 2, 3] {
+            for f in [1usize, 2, 3, 4, 6] {
+                for n in [1usize, 5, 64, 65, 90, 131] {
+                    let stride = n.next_multiple_of(4);
+                    let v = |i: usize, scale: f64| ((i as f64) * 0.613).sin() * scale;
+                    let konst: Vec<f64> = (0..m * stride).map(|i| v(i, 3.0) - 2.0).collect();
+                    let quad: Vec<f64> = (0..f * m * stride).map(|i| -v(i, 0.7).abs()).collect();
+                    let lin: Vec<f64> = (0..f * m * stride).map(|i| v(i + 7, 1.3)).collect();
+                    let x: Vec<f64> = (0..f).map(|d| v(d + 3, 2.5)).collect();
+                    let forms = DiagForms {
+                        m,
+                        stride,
+                        konst: &konst,
+                        quad: &quad,
+                        lin: &lin,
+                    };
+                    let mut out = vec![0.0; n];
+                    diag_mixture_log_likelihoods(&x, &forms, &mut out);
+                    // The reference: each component's form summed feature by feature,
+                    // state-major, then the log-sum-exp over the components.
+                    let mut comps = vec![0.0; n * m];
+                    for s in 0..n {
+                        for k in 0..m {
+                            let mut c = konst[k * stride + s];
+                            for (d, &xd) in x.iter().enumerate() {
+                                let at = (d * m + k) * stride + s;
+                                c += quad[at] * (xd * xd) + lin[at] * xd;
+                            }
+                            comps[s * m + k] = c;
+                        }
+                    }
+                    let mut want = vec![0.0; n];
+                    if m == 1 {
+                        want.copy_from_slice(&comps);
+                    } else {
+                        log_sum_exp_rows(&comps, m, &mut want);
+                    }
+                    for (s, (o, w)) in out.iter().zip(&want).enumerate() {
+                        assert_eq!(o.to_bits(), w.to_bits(), "m={m} f={f} n={n} s={s}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ln_one_to_two_gives_the_bits_of_the_general_logarithm() {
+        for i in 0..=100_000 {
+            let y = 1.0 + i as f64 / 100_000.0;
+            assert_eq!(
+                ln_one_to_two(y).to_bits(),
+                ln_at_least_one(y).to_bits(),
+                "{y}"
+            );
+        }
     }
 
     #[test]
