@@ -89,12 +89,16 @@ pub struct Segmentation {
 
 /// One window row of the assignment step: distances of cells `x0..x0+len` of a row to
 /// one centre, kept where smaller than the best so far (branch-free, so it vectorises).
+/// Only the lanes `lo..hi` are in the window: the row is widened to whole vectors of 8
+/// cells, and the extra lanes are computed but never kept.
 struct RowJob<'a> {
     planar: &'a [f32],
     plane: usize,
     base: usize,
     len: usize,
     x0: usize,
+    lo: usize,
+    hi: usize,
     dy2: f32,
     cx: f32,
     sx2: f32,
@@ -104,27 +108,91 @@ struct RowJob<'a> {
 }
 
 impl RowJob<'_> {
+    /// The row in whole vectors of `S::F32_LANES` cells, then the cells left over one by
+    /// one, with the same operations in the same order (so the same bits) in both.
     #[inline(always)]
-    fn assign<const C: usize>(&self, dist: &mut [f32], labels: &mut [i32]) {
+    fn assign<S: Simd, const C: usize>(&self, simd: S, dist: &mut [f32], labels: &mut [i32]) {
         let n = self.len;
         let (dist, labels) = (&mut dist[..n], &mut labels[..n]);
-        let planes: [&[f32]; C] = std::array::from_fn(|k| {
+        let mut planes: [&[f32]; C] = [&[]; C];
+        let mut mu = [0.0f32; C];
+        for k in 0..C {
             let o = k * self.plane + self.base;
-            &self.planar[o..o + n]
-        });
-        let mu: [f32; C] = std::array::from_fn(|k| self.mu[k]);
+            planes[k] = &self.planar[o..o + n];
+            mu[k] = self.mu[k];
+        }
         let start = self.x0 as f32 - self.cx;
-        for j in 0..n {
-            let dx = start + j as f32;
-            let mut colour = 0.0;
-            for k in 0..C {
-                let e = planes[k][j] - mu[k];
+        let (label, dy2, sx2, scale) = (self.label, self.dy2, self.sx2, self.colour_scale);
+        let (lo, hi) = (self.lo as f32, self.hi as f32);
+
+        let lanes = S::F32_LANES;
+        let full = n - n % lanes;
+        let mut iota_lanes = [0.0f32; 16];
+        for (i, v) in iota_lanes.iter_mut().enumerate() {
+            *v = i as f32;
+        }
+        let iota = S::as_simd_f32s(&iota_lanes[..lanes]).0[0];
+        let mut plane_v: [&[S::f32s]; C] = [&[]; C];
+        for k in 0..C {
+            plane_v[k] = S::as_simd_f32s(&planes[k][..full]).0;
+        }
+        let (dist_v, dist_rest) = S::as_mut_simd_f32s(dist);
+        let (lab_v, lab_rest) = S::as_mut_simd_i32s(labels);
+        let mut mu_v = [simd.splat_f32s(0.0); C];
+        for k in 0..C {
+            mu_v[k] = simd.splat_f32s(mu[k]);
+        }
+        let (lo_v, hi_v) = (simd.splat_f32s(lo), simd.splat_f32s(hi));
+        let (zero_v, unlabelled_v) = (simd.splat_f32s(0.0), simd.splat_i32s(-1));
+        let (start_v, dy2_v, sx2_v, scale_v, label_v) = (
+            simd.splat_f32s(start),
+            simd.splat_f32s(dy2),
+            simd.splat_f32s(sx2),
+            simd.splat_f32s(scale),
+            simd.splat_i32s(label),
+        );
+        for (v, (dd, ll)) in dist_v.iter_mut().zip(lab_v.iter_mut()).enumerate() {
+            // Lane indices as exact small integers in f32.
+            let j = simd.add_f32s(simd.splat_f32s((v * lanes) as f32), iota);
+            let dx = simd.add_f32s(start_v, j);
+            let e = simd.sub_f32s(plane_v[0][v], mu_v[0]);
+            let mut colour = simd.mul_f32s(e, e);
+            for k in 1..C {
+                let e = simd.sub_f32s(plane_v[k][v], mu_v[k]);
+                colour = simd.add_f32s(colour, simd.mul_f32s(e, e));
+            }
+            let spatial = simd.add_f32s(dy2_v, simd.mul_f32s(simd.mul_f32s(dx, dx), sx2_v));
+            let total = simd.add_f32s(spatial, simd.mul_f32s(colour, scale_v));
+            let inside = simd.and_m32s(
+                simd.greater_than_or_equal_f32s(j, lo_v),
+                simd.less_than_f32s(j, hi_v),
+            );
+            // The old values pass through a `max` that changes nothing (distances are
+            // >= 0, labels >= -1) but hides that they were just loaded from where the
+            // result goes: a blend of a value with its own location's old content
+            // becomes a masked store otherwise, which is very slow on some CPUs (AMD
+            // Zen 1).
+            let d = simd.max_f32s(*dd, zero_v);
+            let l = simd.max_i32s(*ll, unlabelled_v);
+            let better = simd.and_m32s(inside, simd.less_than_f32s(total, d));
+            *dd = simd.select_f32s(better, total, d);
+            *ll = simd.select_i32s(better, label_v, l);
+        }
+        for (t, (dd, ll)) in dist_rest.iter_mut().zip(lab_rest.iter_mut()).enumerate() {
+            let jj = full + t;
+            let j = jj as f32;
+            let dx = start + j;
+            let e = planes[0][jj] - mu[0];
+            let mut colour = e * e;
+            for k in 1..C {
+                let e = planes[k][jj] - mu[k];
                 colour += e * e;
             }
-            let total = self.dy2 + dx * dx * self.sx2 + colour * self.colour_scale;
-            let better = total < dist[j];
-            dist[j] = if better { total } else { dist[j] };
-            labels[j] = if better { self.label } else { labels[j] };
+            let total = dy2 + dx * dx * sx2 + colour * scale;
+            if j >= lo && j < hi && total < *dd {
+                *dd = total;
+                *ll = label;
+            }
         }
     }
 
@@ -174,7 +242,7 @@ impl AssignStep<'_> {
     /// Assigns the cells of band `b` to the nearest centre whose window reaches them:
     /// every such centre in centre order, so the result does not depend on scheduling.
     #[inline(always)]
-    fn band(&self, b: usize, dist_band: &mut [f32], lab_band: &mut [i32]) {
+    fn band<S: Simd>(&self, simd: S, b: usize, dist_band: &mut [f32], lab_band: &mut [i32]) {
         let (h, w, radius) = (self.h, self.w, self.radius);
         let mut colour = vec![0.0f32; w];
         let (ys, ye) = (b * BAND, ((b + 1) * BAND).min(h));
@@ -194,14 +262,26 @@ impl AssignStep<'_> {
             } else {
                 1.0
             };
+            // The window's columns widened to whole vectors of 8 cells (within the row;
+            // not for the general-C path, which visits exactly the window).
+            let n = x1 - x0 + 1;
+            let n8 = n.next_multiple_of(8);
+            let (wx0, len, lo) = if self.c > 4 || n8 > w {
+                (x0, n, 0)
+            } else if x0 + n8 <= w {
+                (x0, n8, 0)
+            } else {
+                (w - n8, n8, x0 - (w - n8))
+            };
             for y in y0..=y1 {
-                let len = x1 - x0 + 1;
                 let row = RowJob {
                     planar: self.planar,
                     plane: h * w,
-                    base: y * w + x0,
+                    base: y * w + wx0,
                     len,
-                    x0,
+                    x0: wx0,
+                    lo,
+                    hi: lo + n,
                     dy2: ((y as f64 - ctr.y).powi(2) * self.sy2) as f32,
                     cx: ctr.x as f32,
                     sx2: self.sx2 as f32,
@@ -209,16 +289,16 @@ impl AssignStep<'_> {
                     colour_scale,
                     label: k as i32,
                 };
-                let local = (y - ys) * w + x0;
+                let local = (y - ys) * w + wx0;
                 let (dist_row, label_row) = (
                     &mut dist_band[local..local + len],
                     &mut lab_band[local..local + len],
                 );
                 match self.c {
-                    1 => row.assign::<1>(dist_row, label_row),
-                    2 => row.assign::<2>(dist_row, label_row),
-                    3 => row.assign::<3>(dist_row, label_row),
-                    4 => row.assign::<4>(dist_row, label_row),
+                    1 => row.assign::<S, 1>(simd, dist_row, label_row),
+                    2 => row.assign::<S, 2>(simd, dist_row, label_row),
+                    3 => row.assign::<S, 3>(simd, dist_row, label_row),
+                    4 => row.assign::<S, 4>(simd, dist_row, label_row),
                     _ => row.assign_any(dist_row, label_row, &mut colour),
                 }
             }
@@ -235,9 +315,9 @@ struct Band<'a, 'b>(&'a AssignStep<'a>, usize, &'b mut [f32], &'b mut [i32]);
 impl WithSimd for Band<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: Simd>(self, _: S) {
+    fn with_simd<S: Simd>(self, simd: S) {
         let Band(step, b, dist, labels) = self;
-        step.band(b, dist, labels);
+        step.band(simd, b, dist, labels);
     }
 }
 
@@ -278,6 +358,30 @@ impl BandSums {
             .zip(&o.max_colour)
             .for_each(|(a, b)| *a = a.max(*b));
     }
+}
+
+/// Adds the features of the cells `cells` (one run of a label along a row) to `sums`,
+/// cell by cell in order, the `C` features side by side so that their additions overlap.
+#[inline]
+fn add_run<const C: usize>(
+    planar: &[f32],
+    plane: usize,
+    cells: std::ops::Range<usize>,
+    sums: &mut [f64],
+) {
+    let mut acc = [0.0f64; C];
+    let mut rows: [&[f32]; C] = [&[]; C];
+    for k in 0..C {
+        acc[k] = sums[k];
+        rows[k] = &planar[k * plane + cells.start..k * plane + cells.end];
+    }
+    #[allow(clippy::needless_range_loop)] // the C rows side by side, cell by cell
+    for i in 0..cells.len() {
+        for k in 0..C {
+            acc[k] += rows[k][i] as f64;
+        }
+    }
+    sums[..C].copy_from_slice(&acc);
 }
 
 struct Centre {
@@ -534,30 +638,56 @@ pub fn slic(
             }
         }
         // Update: partial sums per band, added in band order (thread-count independent).
+        // Labels come in runs along a row: each run's sums are carried in registers and
+        // written back once. The additions are the same, in the same order, as adding
+        // cell by cell (positions and counts are whole numbers, exact in f64 either way).
         let band_sums = |b: usize| -> BandSums {
             let mut s = BandSums::new(k_n, c);
             for y in b * BAND..((b + 1) * BAND).min(h) {
-                for x in 0..w {
-                    let i = y * w + x;
-                    let l = cell_labels[i];
-                    if l < 0 {
-                        continue;
+                let row = &cell_labels[y * w..(y + 1) * w];
+                let mut x = 0;
+                while x < w {
+                    let l = row[x];
+                    let mut end = x + 1;
+                    while end < w && row[end] == l {
+                        end += 1;
                     }
-                    let l = l as usize;
-                    s.count[l] += 1;
-                    s.sum_y[l] += y as f64;
-                    s.sum_x[l] += x as f64;
-                    let mut col = 0.0;
-                    for kk in 0..c {
-                        let v = planar[kk * h * w + i] as f64;
-                        s.sum_f[l * c + kk] += v;
+                    if l >= 0 {
+                        let l = l as usize;
+                        let n = end - x;
+                        s.count[l] += n;
+                        s.sum_y[l] += (n * y) as f64;
+                        s.sum_x[l] += ((x + end - 1) * n / 2) as f64;
+                        let sums = &mut s.sum_f[l * c..(l + 1) * c];
+                        let cells = y * w + x..y * w + end;
+                        match c {
+                            1 => add_run::<1>(&planar, h * w, cells, sums),
+                            2 => add_run::<2>(&planar, h * w, cells, sums),
+                            3 => add_run::<3>(&planar, h * w, cells, sums),
+                            4 => add_run::<4>(&planar, h * w, cells, sums),
+                            _ => {
+                                for (kk, sum) in sums.iter_mut().enumerate() {
+                                    let plane = &planar[kk * h * w..(kk + 1) * h * w];
+                                    for &v in &plane[cells.clone()] {
+                                        *sum += v as f64;
+                                    }
+                                }
+                            }
+                        }
                         if p.slic_zero {
-                            col += (v - centres[l].f[kk]).powi(2);
+                            let mut most = s.max_colour[l];
+                            for i in y * w + x..y * w + end {
+                                let mut col = 0.0;
+                                for kk in 0..c {
+                                    let v = planar[kk * h * w + i] as f64;
+                                    col += (v - centres[l].f[kk]).powi(2);
+                                }
+                                most = most.max(col);
+                            }
+                            s.max_colour[l] = most;
                         }
                     }
-                    if p.slic_zero {
-                        s.max_colour[l] = s.max_colour[l].max(col);
-                    }
+                    x = end;
                 }
             }
             s
