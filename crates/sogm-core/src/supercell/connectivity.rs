@@ -6,6 +6,12 @@
 //! border with (among pieces already final), otherwise it becomes a label of its own.
 //! Masked cells (label `-1`) are left alone. Labels are renumbered `0..L` in raster
 //! order of their first cell.
+//!
+//! The breadth-first search is only needed where a piece can reach `max_size`: the
+//! 4-connected components of equal labels are found first, by union-find over the runs
+//! of each row, and a component no larger than `max_size` becomes its piece in one step
+//! (a search from its first cell would take exactly its cells). Larger components are
+//! grown cell by cell as described, so the result is the same either way.
 
 /// Enforces connectivity in place and returns the number of labels.
 ///
@@ -47,44 +53,56 @@ pub fn enforce_connectivity(
         }
         v
     };
+    let components = Components::of(labels, h, w);
     for start in 0..n {
         if labels[start] < 0 || out[start] >= 0 {
             continue;
         }
-        let original = labels[start];
-        piece.clear();
-        piece_x.clear();
-        out[start] = next;
-        piece.push(start);
-        piece_x.push(start % w);
-        // Breadth-first: `piece` is the queue too; columns travel with the cells so that
-        // no division is needed per cell.
-        let mut head = 0;
-        'grow: while head < piece.len() {
-            let (i, x) = (piece[head], piece_x[head]);
-            head += 1;
-            let candidates = [
-                (x > 0).then(|| (i - 1, x - 1)),
-                (x + 1 < w).then(|| (i + 1, x + 1)),
-                (i >= w).then(|| (i - w, x)),
-                (i + w < n).then(|| (i + w, x)),
-            ];
-            for (j, xj) in candidates.into_iter().flatten() {
-                if out[j] >= 0 || labels[j] != original {
-                    continue;
-                }
-                if piece.len() >= max_size {
-                    break 'grow;
-                }
-                out[j] = next;
-                piece.push(j);
-                piece_x.push(xj);
+        let component = components.cells(components.of_cell[start] as usize);
+        let piece: &[usize] = if component.len() <= max_size {
+            // Untouched (a component this small is always taken whole) and within the
+            // size limit: the search from `start` would take exactly these cells.
+            for &i in component {
+                out[i] = next;
             }
-        }
+            component
+        } else {
+            let original = labels[start];
+            piece.clear();
+            piece_x.clear();
+            out[start] = next;
+            piece.push(start);
+            piece_x.push(start % w);
+            // Breadth-first: `piece` is the queue too; columns travel with the cells so
+            // that no division is needed per cell.
+            let mut head = 0;
+            'grow: while head < piece.len() {
+                let (i, x) = (piece[head], piece_x[head]);
+                head += 1;
+                let candidates = [
+                    (x > 0).then(|| (i - 1, x - 1)),
+                    (x + 1 < w).then(|| (i + 1, x + 1)),
+                    (i >= w).then(|| (i - w, x)),
+                    (i + w < n).then(|| (i + w, x)),
+                ];
+                for (j, xj) in candidates.into_iter().flatten() {
+                    if out[j] >= 0 || labels[j] != original {
+                        continue;
+                    }
+                    if piece.len() >= max_size {
+                        break 'grow;
+                    }
+                    out[j] = next;
+                    piece.push(j);
+                    piece_x.push(xj);
+                }
+            }
+            &piece
+        };
         if piece.len() < min_size {
             // Join the final neighbour piece with the longest shared border.
-            if let Some(target) = longest_border(&piece, &out, next, &neighbours) {
-                for &i in &piece {
+            if let Some(target) = longest_border(piece, &out, next, &neighbours) {
+                for &i in piece {
                     out[i] = target;
                 }
                 continue;
@@ -154,4 +172,119 @@ fn longest_border(
         .iter()
         .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
         .map(|&(l, _)| l)
+}
+
+/// The 4-connected components of equal labels (masked cells belong to none), with the
+/// cells of each in raster order.
+struct Components {
+    /// Component of every cell (`u32::MAX` for masked cells).
+    of_cell: Vec<u32>,
+    /// `cells[offsets[k]..offsets[k + 1]]` are the cells of component `k`.
+    offsets: Vec<usize>,
+    cells: Vec<usize>,
+}
+
+impl Components {
+    /// Union-find over the runs of equal labels in each row: a run joins every run of
+    /// the row above with the same label that shares a column with it.
+    fn of(labels: &[i32], h: usize, w: usize) -> Self {
+        // Runs: (row start index, first column, end column exclusive); run ids in raster
+        // order.
+        let mut run_start: Vec<usize> = Vec::new();
+        let mut run_end: Vec<usize> = Vec::new();
+        let mut row_first_run = Vec::with_capacity(h + 1);
+        for y in 0..h {
+            row_first_run.push(run_start.len());
+            let row = &labels[y * w..(y + 1) * w];
+            let mut x = 0;
+            while x < w {
+                let l = row[x];
+                let mut end = x + 1;
+                while end < w && row[end] == l {
+                    end += 1;
+                }
+                if l >= 0 {
+                    run_start.push(y * w + x);
+                    run_end.push(y * w + end);
+                }
+                x = end;
+            }
+        }
+        row_first_run.push(run_start.len());
+        let n_runs = run_start.len();
+        let mut parent: Vec<u32> = (0..n_runs as u32).collect();
+        fn find(parent: &mut [u32], mut a: u32) -> u32 {
+            while parent[a as usize] != a {
+                let up = parent[parent[a as usize] as usize];
+                parent[a as usize] = up;
+                a = up;
+            }
+            a
+        }
+        for y in 1..h {
+            let (above, here) = (
+                row_first_run[y - 1]..row_first_run[y],
+                row_first_run[y]..row_first_run[y + 1],
+            );
+            let mut a = above.start;
+            for r in here {
+                let (x0, x1) = (run_start[r] - y * w, run_end[r] - y * w);
+                // Runs above that end at or before this run's start cannot touch it.
+                while a < above.end && run_end[a] - (y - 1) * w <= x0 {
+                    a += 1;
+                }
+                let mut b = a;
+                while b < above.end && run_start[b] - (y - 1) * w < x1 {
+                    if labels[run_start[b]] == labels[run_start[r]] {
+                        let (ra, rb) = (find(&mut parent, r as u32), find(&mut parent, b as u32));
+                        // The root is always the earlier run, so roots are first runs.
+                        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+                        parent[hi as usize] = lo;
+                    }
+                    b += 1;
+                }
+            }
+        }
+        // Components numbered in raster order of their first run (= first cell).
+        let mut component_of_run = vec![0u32; n_runs];
+        let mut n_components = 0u32;
+        for r in 0..n_runs {
+            let root = find(&mut parent, r as u32) as usize;
+            component_of_run[r] = if root == r {
+                n_components += 1;
+                n_components - 1
+            } else {
+                component_of_run[root]
+            };
+        }
+        let mut of_cell = vec![u32::MAX; labels.len()];
+        let mut offsets = vec![0usize; n_components as usize + 1];
+        for r in 0..n_runs {
+            let k = component_of_run[r];
+            of_cell[run_start[r]..run_end[r]].fill(k);
+            offsets[k as usize + 1] += run_end[r] - run_start[r];
+        }
+        for k in 0..n_components as usize {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut fill = offsets.clone();
+        let mut cells = vec![0usize; offsets[n_components as usize]];
+        for r in 0..n_runs {
+            let k = component_of_run[r] as usize;
+            for i in run_start[r]..run_end[r] {
+                cells[fill[k]] = i;
+                fill[k] += 1;
+            }
+        }
+        Self {
+            of_cell,
+            offsets,
+            cells,
+        }
+    }
+
+    /// The cells of component `k`, in raster order.
+    fn cells(&self, k: usize) -> &[usize] {
+        &self.cells[self.offsets[k]..self.offsets[k + 1]]
+    }
 }

@@ -328,8 +328,9 @@ const BAND: usize = 32;
 /// Per-band partial sums of the update step.
 struct BandSums {
     count: Vec<usize>,
-    sum_y: Vec<f64>,
-    sum_x: Vec<f64>,
+    /// Sums of row and column indices: whole numbers, kept as such.
+    sum_y: Vec<u64>,
+    sum_x: Vec<u64>,
     sum_f: Vec<f64>,
     max_colour: Vec<f64>,
 }
@@ -338,8 +339,8 @@ impl BandSums {
     fn new(k: usize, c: usize) -> Self {
         Self {
             count: vec![0; k],
-            sum_y: vec![0.0; k],
-            sum_x: vec![0.0; k],
+            sum_y: vec![0; k],
+            sum_x: vec![0; k],
             sum_f: vec![0.0; k * c],
             max_colour: vec![0.0; k],
         }
@@ -525,10 +526,11 @@ pub fn slic(
     // Single precision: the assignment step streams these planes once per window visit,
     // and half the bytes is twice the lanes; sums and centres stay in double precision.
     let mut planar = vec![0.0f32; c * h * w];
-    for i in 0..h * w {
-        for k in 0..c {
-            planar[k * h * w + i] =
-                ((features[i * c + k] - lo) / range * weights[k].sqrt() * inv_m) as f32;
+    let root_weights: Vec<f64> = weights.iter().map(|v| v.sqrt()).collect();
+    for (k, plane) in planar.chunks_exact_mut(h * w).enumerate() {
+        let wk = root_weights[k];
+        for (p, cell) in plane.iter_mut().zip(features.chunks_exact(c)) {
+            *p = ((cell[k] - lo) / range * wk * inv_m) as f32;
         }
     }
     let step = (n_cells as f64 / p.n_segments as f64).sqrt();
@@ -656,8 +658,8 @@ pub fn slic(
                         let l = l as usize;
                         let n = end - x;
                         s.count[l] += n;
-                        s.sum_y[l] += (n * y) as f64;
-                        s.sum_x[l] += ((x + end - 1) * n / 2) as f64;
+                        s.sum_y[l] += (n * y) as u64;
+                        s.sum_x[l] += ((x + end - 1) * n / 2) as u64;
                         let sums = &mut s.sum_f[l * c..(l + 1) * c];
                         let cells = y * w + x..y * w + end;
                         match c {
@@ -717,7 +719,7 @@ pub fn slic(
                 continue;
             }
             let n = count[k] as f64;
-            let (ny_, nx_) = (sum_y[k] / n, sum_x[k] / n);
+            let (ny_, nx_) = (sum_y[k] as f64 / n, sum_x[k] as f64 / n);
             moved = moved.max(((ny_ - ctr.y).powi(2) + (nx_ - ctr.x).powi(2)).sqrt());
             ctr.y = ny_;
             ctr.x = nx_;
