@@ -157,3 +157,18 @@ def test_bad_observations_and_unfitted_models(fitted) -> None:
     with pytest.raises(sogm.InvalidArgumentError):
         model.fit(X - 1.0)
     np.testing.assert_array_equal(model.means_, before)
+
+
+def test_absurd_sizes_are_refused_or_never_allocated(fitted) -> None:
+    model, X, _ = fitted
+    before = model.transmat_.copy()
+    with pytest.raises(sogm.InvalidArgumentError, match="n_samples"):
+        model.sample(10**15)
+    np.testing.assert_array_equal(model.transmat_, before)
+    # A huge lag or iteration limit is a limit, not an allocation up front.
+    online = model.online(lag=10**15)
+    assert online.push(X[0]) is None
+    assert online.filtered.shape == (3,)
+    m = sogm.GaussianHMM(n_components=2, n_iter=10**15, tol=1e-1, random_state=0)
+    m.fit(np.random.default_rng(0).normal(size=(200, 2)))
+    assert m.monitor_.converged

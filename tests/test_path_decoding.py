@@ -133,3 +133,12 @@ def test_baselines() -> None:
     np.testing.assert_allclose(np.bincount(a) / 6000, [2 / 6, 3 / 6, 1 / 6], atol=0.02)
     obs = np.array([[0.1, 0.9], [0.12, 0.85], [0.9, 0.1], [0.88, 0.2]])
     np.testing.assert_array_equal(baselines.kmeans(obs, [[0.2, 0.8], [0.8, 0.2]]), [0, 0, 1, 1])
+
+
+def test_absurd_class_counts_and_sample_sizes_are_refused() -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match="n_classes"):
+        metrics.classification_scores([0, 1], [0, 1], 10**12)
+    with pytest.raises(sogm.InvalidArgumentError, match="n"):
+        baselines.stratified([0, 1, 1], 2, 10**15, 0)
+    # Classes that never occur need no room: the majority of a huge class range.
+    assert baselines.majority([2, 2, 1], 10**12, 3).tolist() == [2, 2, 2]

@@ -101,3 +101,14 @@ def test_bad_simulation_parameters_are_refused() -> None:
         simulate_mapping(scene, resolution=0.0)
     with pytest.raises(sogm.InvalidArgumentError, match="camera"):
         simulate_mapping(scene, hit_rate=1.5)
+
+
+def test_absurd_run_sizes_are_refused_before_anything_is_allocated() -> None:
+    scene = Scene.random(5, n_objects=2)
+    with pytest.raises(sogm.InvalidArgumentError, match="n"):
+        random_paths(scene, 10**15, 0)
+    with pytest.raises(sogm.InvalidArgumentError, match="spacing"):
+        simulate_mapping(scene, resolution=0.02, row_spacing=1e-9)
+    # An unbounded duration drives the coverage path once and stops.
+    grid, _ = simulate_mapping(scene, resolution=0.05, max_duration=float("inf"), beams=60)
+    assert grid.counts.sum() > 0

@@ -13,6 +13,51 @@ use crate::kmeans::{KMeansError, kmeans};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// Errors of scoring and of the majority and stratified baselines.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ClassifyError {
+    /// `truth` and `predicted` of different lengths.
+    #[error("truth and predicted have different lengths ({truth} and {predicted})")]
+    LengthMismatch {
+        /// Length of `truth`.
+        truth: usize,
+        /// Length of `predicted`.
+        predicted: usize,
+    },
+    /// A class label outside `0..n_classes`.
+    #[error("class {class} outside 0..{n_classes}")]
+    ClassOutOfRange {
+        /// The label.
+        class: usize,
+        /// The number of classes.
+        n_classes: usize,
+    },
+    /// A result too large to allocate (a confusion matrix of `n_classes^2` counts, or
+    /// `n` drawn classes); nothing was computed.
+    #[error("{argument}: expected a size whose result fits in memory, got {got}")]
+    TooLarge {
+        /// The argument that sets the size.
+        argument: &'static str,
+        /// Its value.
+        got: usize,
+    },
+}
+
+/// A zeroed vector of `len` values, or [`ClassifyError::TooLarge`].
+fn zeros<T: Clone + Default>(
+    len: Option<usize>,
+    argument: &'static str,
+    got: usize,
+) -> Result<Vec<T>, ClassifyError> {
+    let too_large = ClassifyError::TooLarge { argument, got };
+    let len = len.ok_or(too_large.clone())?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| too_large)?;
+    v.resize(len, T::default());
+    Ok(v)
+}
+
 /// Per-class and macro scores of a decoding.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scores {
@@ -31,28 +76,35 @@ pub struct Scores {
 /// Scores `predicted` against `truth` over classes `0..n_classes`.
 ///
 /// # Errors
-/// Different lengths, or a label outside `0..n_classes`.
+/// Different lengths, a label outside `0..n_classes`, or `n_classes` so large that the
+/// confusion matrix cannot be allocated.
 ///
 /// # Example
 /// ```
 /// let s = sogm_core::classify::score(&[0, 0, 1, 1], &[0, 1, 1, 1], 2)?;
 /// assert_eq!(s.confusion, vec![1, 1, 0, 2]);
 /// assert!((s.f1[1] - 0.8).abs() < 1e-12);
-/// # Ok::<(), String>(())
+/// # Ok::<(), sogm_core::classify::ClassifyError>(())
 /// ```
-pub fn score(truth: &[usize], predicted: &[usize], n_classes: usize) -> Result<Scores, String> {
+pub fn score(
+    truth: &[usize],
+    predicted: &[usize],
+    n_classes: usize,
+) -> Result<Scores, ClassifyError> {
     if truth.len() != predicted.len() {
-        return Err(format!(
-            "truth and predicted have different lengths ({} and {})",
-            truth.len(),
-            predicted.len()
-        ));
+        return Err(ClassifyError::LengthMismatch {
+            truth: truth.len(),
+            predicted: predicted.len(),
+        });
     }
     if let Some(&bad) = truth.iter().chain(predicted).find(|&&c| c >= n_classes) {
-        return Err(format!("class {bad} outside 0..{n_classes}"));
+        return Err(ClassifyError::ClassOutOfRange {
+            class: bad,
+            n_classes,
+        });
     }
     let c = n_classes;
-    let mut confusion = vec![0u64; c * c];
+    let mut confusion: Vec<u64> = zeros(c.checked_mul(c), "n_classes", c)?;
     for (&t, &p) in truth.iter().zip(predicted) {
         confusion[t * c + p] += 1;
     }
@@ -83,12 +135,10 @@ pub fn score(truth: &[usize], predicted: &[usize], n_classes: usize) -> Result<S
     })
 }
 
-/// The most frequent class of `train` (the lowest on ties).
+/// The most frequent class of `train` (the lowest on ties; 0 when `train` has no label
+/// below `n_classes`).
 pub fn majority_class(train: &[usize], n_classes: usize) -> usize {
-    let mut counts = vec![0usize; n_classes.max(1)];
-    for &c in train.iter().filter(|&&c| c < n_classes) {
-        counts[c] += 1;
-    }
+    let counts = present_class_counts(train, n_classes);
     let mut best = 0;
     for (k, &n) in counts.iter().enumerate() {
         if n > counts[best] {
@@ -98,30 +148,57 @@ pub fn majority_class(train: &[usize], n_classes: usize) -> usize {
     best
 }
 
-/// `n` classes drawn from the class distribution of `train`, seeded.
-pub fn stratified_random(train: &[usize], n_classes: usize, n: usize, seed: u64) -> Vec<usize> {
-    let mut counts = vec![0f64; n_classes.max(1)];
+/// Counts of the classes `0..=` the largest label of `train` below `n_classes` (at least
+/// one entry): the classes above never occur, so they need no room.
+fn present_class_counts(train: &[usize], n_classes: usize) -> Vec<usize> {
+    let size = train
+        .iter()
+        .filter(|&&c| c < n_classes)
+        .max()
+        .map_or(1, |&m| m + 1);
+    let mut counts = vec![0usize; size];
     for &c in train.iter().filter(|&&c| c < n_classes) {
-        counts[c] += 1.0;
+        counts[c] += 1;
     }
+    counts
+}
+
+/// `n` classes drawn from the class distribution of `train`, seeded (all 0 when `train`
+/// has no label below `n_classes`).
+///
+/// # Errors
+/// [`ClassifyError::TooLarge`] when `n` classes cannot be allocated.
+pub fn stratified_random(
+    train: &[usize],
+    n_classes: usize,
+    n: usize,
+    seed: u64,
+) -> Result<Vec<usize>, ClassifyError> {
+    let counts: Vec<f64> = present_class_counts(train, n_classes)
+        .into_iter()
+        .map(|c| c as f64)
+        .collect();
     let total: f64 = counts.iter().sum();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            if total == 0.0 {
-                return 0;
+    let mut out: Vec<usize> = zeros(Some(n), "n", n)?;
+    if total == 0.0 {
+        return Ok(out);
+    }
+    for o in out.iter_mut() {
+        // u < total, and the running sum of whole counts reaches total exactly, so some
+        // class is always chosen; the last one stands in for rounding that cannot occur.
+        let u: f64 = rng.random::<f64>() * total;
+        let mut acc = 0.0;
+        *o = counts.len() - 1;
+        for (k, &w) in counts.iter().enumerate() {
+            acc += w;
+            if u < acc {
+                *o = k;
+                break;
             }
-            let u: f64 = rng.random::<f64>() * total;
-            let mut acc = 0.0;
-            for (k, &w) in counts.iter().enumerate() {
-                acc += w;
-                if u < acc {
-                    return k;
-                }
-            }
-            n_classes - 1
-        })
-        .collect()
+        }
+    }
+    Ok(out)
 }
 
 /// The k-means baseline: clusters of `observations` (`(T, F)` in the model's feature

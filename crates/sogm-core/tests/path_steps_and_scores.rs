@@ -1,5 +1,7 @@
 //! Path traversal, true classes, scores and baselines without Python.
-use sogm_core::classify::{kmeans_classes, majority_class, score, stratified_random};
+use sogm_core::classify::{
+    ClassifyError, kmeans_classes, majority_class, score, stratified_random,
+};
 use sogm_core::grid::{GridError, GridGeometry};
 use sogm_core::path::{classes_at, traverse_path};
 
@@ -33,8 +35,24 @@ fn scores_and_baselines() {
     assert!((s.macro_f1 - 0.6).abs() < 1e-12);
     assert!(score(&[0], &[3], 3).is_err());
     assert_eq!(majority_class(&[2, 1, 2, 0], 3), 2);
-    let r = stratified_random(&[0, 0, 0, 1], 2, 1000, 9);
-    assert_eq!(r, stratified_random(&[0, 0, 0, 1], 2, 1000, 9));
+    assert_eq!(majority_class(&[2, 1, 2, 0], usize::MAX), 2);
+    let r = stratified_random(&[0, 0, 0, 1], 2, 1000, 9).expect("draws");
+    assert_eq!(
+        r,
+        stratified_random(&[0, 0, 0, 1], 2, 1000, 9).expect("draws")
+    );
+    // Absurd sizes are refused, not an abort.
+    assert!(matches!(
+        score(&[0], &[0], usize::MAX),
+        Err(ClassifyError::TooLarge {
+            argument: "n_classes",
+            ..
+        })
+    ));
+    assert!(matches!(
+        stratified_random(&[0, 1], 2, usize::MAX / 2, 9),
+        Err(ClassifyError::TooLarge { argument: "n", .. })
+    ));
     let ones = r.iter().filter(|&&c| c == 1).count();
     assert!((200..300).contains(&ones));
     let labels = kmeans_classes(&[-2.0, -1.9, 2.1, 1.8], 1, &[-1.0, 1.0], 10).expect("kmeans");

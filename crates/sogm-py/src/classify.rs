@@ -1,7 +1,7 @@
 //! `sogm._core` functions for scoring decoded classes and the baselines.
 
 use crate::convert;
-use crate::errors::invalid_argument;
+use crate::errors::{classify_error, invalid_argument};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -27,7 +27,7 @@ pub fn classification_scores<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = classes(truth, "truth")?;
     let p = classes(predicted, "predicted")?;
-    let s = sogm_core::classify::score(&t, &p, n_classes).map_err(invalid_argument)?;
+    let s = sogm_core::classify::score(&t, &p, n_classes).map_err(classify_error)?;
     let d = PyDict::new(py);
     let conf: Vec<i64> = s.confusion.iter().map(|&v| v as i64).collect();
     d.set_item(
@@ -59,7 +59,8 @@ pub fn stratified_random<'py>(
     n: usize,
     seed: u64,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let v = sogm_core::classify::stratified_random(&classes(train, "train")?, n_classes, n, seed);
+    let v = sogm_core::classify::stratified_random(&classes(train, "train")?, n_classes, n, seed)
+        .map_err(classify_error)?;
     Ok(PyArray1::from_vec(
         py,
         v.into_iter().map(|c| c as i64).collect(),

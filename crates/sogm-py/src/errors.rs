@@ -8,8 +8,12 @@ use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::PyType;
+use sogm_core::classify::ClassifyError;
 use sogm_core::grid::GridError;
 use sogm_core::hmm::HmmError;
+use sogm_core::kmeans::KMeansError;
+use sogm_core::supercell::SupercellError;
+use sogm_sim::SimError;
 
 static INVALID_ARGUMENT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static GEOMETRY_MISMATCH: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -105,4 +109,27 @@ impl<T> IntoPy<T> for Result<T, HmmError> {
     fn py(self) -> PyResult<T> {
         self.map_err(hmm_error)
     }
+}
+
+/// A supercell error: every variant is bad input, an `InvalidArgumentError`.
+pub fn supercell_error(err: SupercellError) -> PyErr {
+    invalid_argument(err.to_string())
+}
+
+/// A k-means error: bad input, an `InvalidArgumentError`.
+pub fn kmeans_error(err: KMeansError) -> PyErr {
+    invalid_argument(err.to_string())
+}
+
+/// A simulator error: the grid's own errors keep their classes, the rest is bad input.
+pub fn sim_error(err: SimError) -> PyErr {
+    match err {
+        SimError::Grid(g) => grid_error(g),
+        other => invalid_argument(other.to_string()),
+    }
+}
+
+/// A scoring or baseline error: bad input, an `InvalidArgumentError`.
+pub fn classify_error(err: ClassifyError) -> PyErr {
+    invalid_argument(err.to_string())
 }

@@ -330,11 +330,13 @@ impl PyHmm {
     fn sample<'py>(&self, py: Python<'py>, n: usize, seed: u64) -> PyResult<Sample<'py>> {
         let hmm = &self.hmm;
         let transform = self.transform;
-        let (x, states) = py.detach(|| {
-            let (mut x, s) = hmm.sample(n, seed);
-            transform.invert(&mut x);
-            (x, s)
-        });
+        let (x, states) = py
+            .detach(|| {
+                let (mut x, s) = hmm.sample(n, seed)?;
+                transform.invert(&mut x);
+                Ok::<_, sogm_core::hmm::HmmError>((x, s))
+            })
+            .map_err(crate::errors::hmm_error)?;
         let f = self.hmm.emissions().n_features();
         let states: Vec<i64> = states.into_iter().map(|s| s as i64).collect();
         Ok((
@@ -420,7 +422,7 @@ pub fn kmeans<'py>(
     }
     let r = py
         .detach(|| sogm_core::kmeans::kmeans(&x, xs[1], &c, max_iter, tol))
-        .map_err(|e| invalid_argument(e.to_string()))?;
+        .map_err(crate::errors::kmeans_error)?;
     let labels: Vec<i64> = r.labels.iter().map(|&l| l as i64).collect();
     Ok((
         PyArray1::from_vec(py, r.centres).reshape([cs[0], cs[1]])?,

@@ -1,23 +1,15 @@
 //! `sogm._core.Scene`, `simulate_mapping` and `random_paths`: the AMiRo simulator.
 
 use crate::convert;
-use crate::errors::invalid_argument;
+use crate::errors::{invalid_argument, sim_error};
 use crate::grid::PySemanticGrid;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sogm_sim::SimError;
 use sogm_sim::run::{MappingParams, random_paths as core_paths, simulate_mapping as core_map};
 use sogm_sim::scene::{Scene, SceneParams};
 use sogm_sim::texture::SurfaceTexture;
 use std::path::PathBuf;
-
-fn sim_err(e: SimError) -> PyErr {
-    match e {
-        SimError::Grid(g) => crate::errors::grid_error(g),
-        other => invalid_argument(other.to_string()),
-    }
-}
 
 /// A table-top scene: floor, table, objects (see ``sogm.sim``).
 #[pyclass(name = "Scene", module = "sogm._core", eq)]
@@ -57,7 +49,7 @@ impl PyScene {
             walls,
         };
         Ok(Self {
-            inner: Scene::random(seed, &p).map_err(sim_err)?,
+            inner: Scene::random(seed, &p).map_err(sim_error)?,
         })
     }
 
@@ -65,7 +57,7 @@ impl PyScene {
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: Scene::from_json(text).map_err(sim_err)?,
+            inner: Scene::from_json(text).map_err(sim_error)?,
         })
     }
 
@@ -195,7 +187,7 @@ pub fn simulate_mapping<'py>(
         };
         core_map(&scene_inner, &p, &mut report)
     });
-    let m = result.map_err(sim_err)?;
+    let m = result.map_err(sim_error)?;
     let g = *m.grid.geometry();
     let truth = PyArray1::from_vec(py, m.truth).reshape([g.height, g.width])?;
     let info = PyDict::new(py);
@@ -247,7 +239,7 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
             }
         }
     }
-    t.validate().map_err(sim_err)?;
+    t.validate().map_err(sim_error)?;
     Ok(t)
 }
 
@@ -259,7 +251,7 @@ pub fn random_paths<'py>(
     n: usize,
     seed: u64,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-    let paths = core_paths(&scene.inner, n, seed);
+    let paths = core_paths(&scene.inner, n, seed).map_err(sim_error)?;
     let flat: Vec<f64> = paths
         .iter()
         .flat_map(|p| [p[0][0], p[0][1], p[1][0], p[1][1]])

@@ -1,7 +1,7 @@
 //! `sogm._core.slic`: multi-channel SLIC.
 
 use crate::convert;
-use crate::errors::invalid_argument;
+use crate::errors::{invalid_argument, supercell_error};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use sogm_core::supercell::{SlicParams, slic as core_slic};
@@ -69,7 +69,7 @@ pub fn slic<'py>(
     };
     let seg = py
         .detach(|| core_slic(&v, h, w, c, mask.as_deref(), &params))
-        .map_err(|e| invalid_argument(e.to_string()))?;
+        .map_err(supercell_error)?;
     let labels: Vec<i64> = seg.labels.iter().map(|&l| l as i64).collect();
     Ok((
         PyArray1::from_vec(py, labels).reshape([h, w])?,
@@ -110,10 +110,6 @@ fn features_arg(obj: &Bound<'_, PyAny>, h: usize, w: usize) -> PyResult<(Vec<f64
     Ok((v, c))
 }
 
-fn sc_err(e: sogm_core::supercell::SupercellError) -> PyErr {
-    invalid_argument(e.to_string())
-}
-
 /// Statistics of the supercells of ``labels`` over ``features``.
 ///
 /// Returns
@@ -132,7 +128,7 @@ pub fn supercell_stats<'py>(
     let (f, c) = features_arg(features, h, w)?;
     let s = py
         .detach(|| sogm_core::supercell::SupercellStats::compute(&l, h, w, &f, c))
-        .map_err(sc_err)?;
+        .map_err(supercell_error)?;
     let n = s.n_labels;
     let d = pyo3::types::PyDict::new(py);
     d.set_item(
@@ -197,7 +193,7 @@ pub fn refine<'py>(
         max_rounds,
     };
     py.detach(|| sogm_core::supercell::refine::refine(&mut l, h, w, &f, c, &p))
-        .map_err(sc_err)?;
+        .map_err(supercell_error)?;
     PyArray1::from_vec(py, l.into_iter().map(|v| v as i64).collect()).reshape([h, w])
 }
 
@@ -255,5 +251,5 @@ pub fn segmentation_metric(
             return Err(invalid_argument(format!("name: unknown metric {other:?}")));
         }
     };
-    r.map_err(sc_err)
+    r.map_err(supercell_error)
 }

@@ -129,10 +129,10 @@ pub fn coverage_path(
     params: &AmiroParams,
     spacing: f64,
 ) -> Result<Vec<[f64; 2]>, SimError> {
-    if !(spacing.is_finite() && spacing > 0.0) {
+    if !(spacing.is_finite() && spacing >= 0.001) {
         return Err(SimError::InvalidArgument {
             argument: "spacing",
-            expected: "a row spacing > 0 in metres".into(),
+            expected: "a row spacing of at least 0.001 m".into(),
             got: format!("{spacing}"),
         });
     }
@@ -336,7 +336,21 @@ pub fn connect(
 /// Poses at `dt` seconds along waypoints: the robot turns on the spot towards the next
 /// waypoint at its turn-rate limit, then drives straight at its speed limit.
 pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose> {
+    follow_for(params, waypoints, dt, usize::MAX)
+}
+
+/// [`follow`] for at most `max_poses` poses (the first `max_poses` of them): a run that
+/// stops after a given duration never computes the rest of the path.
+pub fn follow_for(
+    params: &AmiroParams,
+    waypoints: &[[f64; 2]],
+    dt: f64,
+    max_poses: usize,
+) -> Vec<Pose> {
     let mut poses = Vec::new();
+    if max_poses == 0 {
+        return poses;
+    }
     let Some(first) = waypoints.first() else {
         return poses;
     };
@@ -348,6 +362,9 @@ pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose
             .map_or(0.0, |b| (b[1] - first[1]).atan2(b[0] - first[0])),
     };
     poses.push(pose);
+    if poses.len() >= max_poses {
+        return poses;
+    }
     for w in waypoints.windows(2) {
         let (b, dx, dy) = (w[1], w[1][0] - pose.x, w[1][1] - pose.y);
         let dist = (dx * dx + dy * dy).sqrt();
@@ -362,6 +379,9 @@ pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose
             pose.yaw += step;
             turn -= step;
             poses.push(pose);
+            if poses.len() >= max_poses {
+                return poses;
+            }
         }
         pose.yaw = target;
         let n = (dist / (params.max_speed * dt)).ceil().max(1.0) as usize;
@@ -371,6 +391,9 @@ pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose
             pose.x = start.0 + f * dx;
             pose.y = start.1 + f * dy;
             poses.push(pose);
+            if poses.len() >= max_poses {
+                return poses;
+            }
         }
         pose.x = b[0];
         pose.y = b[1];

@@ -9,7 +9,7 @@
 //! the map as in real mapping. The same seed and parameters give bit-identical grids.
 
 use crate::SimError;
-use crate::amiro::{AmiroParams, Pose, coverage_path, follow};
+use crate::amiro::{AmiroParams, Pose, coverage_path, follow_for};
 use crate::ism::{IsmParams, integrate_camera, integrate_laser};
 use crate::scene::Scene;
 use crate::sensors::{CameraParams, LaserParams};
@@ -20,6 +20,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use sogm_core::grid::{GridGeometry, SemanticGrid};
 
+/// The highest control and sensor rate a run accepts, in Hz.
+pub const MAX_RATE: f64 = 1000.0;
+
 /// Settings of a mapping run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MappingParams {
@@ -27,7 +30,7 @@ pub struct MappingParams {
     pub resolution: f64,
     /// Distance between coverage rows in metres (0.12).
     pub row_spacing: f64,
-    /// Control and sensor rate in Hz (10).
+    /// Control and sensor rate in Hz (10; at most [`MAX_RATE`]).
     pub rate: f64,
     /// Odometry noise: standard deviation of position error per metre driven (0.005).
     pub odometry_noise: f64,
@@ -143,12 +146,21 @@ pub fn simulate_mapping(
     p.laser.validate()?;
     p.camera.validate()?;
     p.texture.validate()?;
-    if !(p.rate > 0.0 && p.max_duration >= 0.0 && p.odometry_noise >= 0.0 && p.heading_noise >= 0.0)
+    if !(p.rate > 0.0
+        && p.rate <= MAX_RATE
+        && p.max_duration >= 0.0
+        && p.odometry_noise >= 0.0
+        && p.odometry_noise.is_finite()
+        && p.heading_noise >= 0.0
+        && p.heading_noise.is_finite())
     {
         return Err(SimError::InvalidArgument {
-            argument: "rate/max_duration/odometry_noise",
-            expected: "rate > 0, duration >= 0, noise >= 0".into(),
-            got: format!("{}, {}, {}", p.rate, p.max_duration, p.odometry_noise),
+            argument: "rate/max_duration/odometry_noise/heading_noise",
+            expected: format!("0 < rate <= {MAX_RATE} Hz, duration >= 0, finite noise levels >= 0"),
+            got: format!(
+                "{}, {}, {}, {}",
+                p.rate, p.max_duration, p.odometry_noise, p.heading_noise
+            ),
         });
     }
     let geometry = scene_geometry(scene, p.resolution)?;
@@ -157,9 +169,9 @@ pub fn simulate_mapping(
     let world = World::new(scene);
     let dt = 1.0 / p.rate;
     let waypoints = coverage_path(scene, &p.robot, p.row_spacing)?;
-    let mut poses = follow(&p.robot, &waypoints, dt);
-    let max_steps = (p.max_duration * p.rate).floor() as usize + 1;
-    poses.truncate(max_steps);
+    // At most `max_duration` of driving (the float-to-int cast saturates for infinity).
+    let max_steps = ((p.max_duration * p.rate).floor() as usize).saturating_add(1);
+    let poses = follow_for(&p.robot, &waypoints, dt, max_steps);
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let h = scene.table.height;
     let mut estimate = poses.first().copied().unwrap_or(Pose {
@@ -224,23 +236,33 @@ pub fn simulate_mapping(
 /// `n` random evaluation paths: straight lines from a random point on the table in a
 /// random direction, 0.3 to 0.9 m long, kept inside the floor square, so that they cross
 /// class boundaries (onto objects, over the table edge).
-pub fn random_paths(scene: &Scene, n: usize, seed: u64) -> Vec<[[f64; 2]; 2]> {
+///
+/// # Errors
+/// [`SimError::InvalidArgument`] (argument `n`) when `n` paths cannot be allocated.
+pub fn random_paths(scene: &Scene, n: usize, seed: u64) -> Result<Vec<[[f64; 2]; 2]>, SimError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let t = &scene.table;
     let (fx, fy) = (0.5 * scene.floor[0] - 0.01, 0.5 * scene.floor[1] - 0.01);
-    (0..n)
-        .map(|_| {
-            let a = [
-                t.center[0] + rng.random_range(-0.45..0.45) * t.size[0],
-                t.center[1] + rng.random_range(-0.45..0.45) * t.size[1],
-            ];
-            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
-            let len = rng.random_range(0.3..0.9);
-            let b = [
-                (a[0] + len * yaw.cos()).clamp(t.center[0] - fx, t.center[0] + fx),
-                (a[1] + len * yaw.sin()).clamp(t.center[1] - fy, t.center[1] + fy),
-            ];
-            [a, b]
-        })
-        .collect()
+    let mut paths = Vec::new();
+    paths
+        .try_reserve_exact(n)
+        .map_err(|_| SimError::InvalidArgument {
+            argument: "n",
+            expected: "a number of paths that fits in memory".into(),
+            got: n.to_string(),
+        })?;
+    for _ in 0..n {
+        let a = [
+            t.center[0] + rng.random_range(-0.45..0.45) * t.size[0],
+            t.center[1] + rng.random_range(-0.45..0.45) * t.size[1],
+        ];
+        let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+        let len = rng.random_range(0.3..0.9);
+        let b = [
+            (a[0] + len * yaw.cos()).clamp(t.center[0] - fx, t.center[0] + fx),
+            (a[1] + len * yaw.sin()).clamp(t.center[1] - fy, t.center[1] + fy),
+        ];
+        paths.push([a, b]);
+    }
+    Ok(paths)
 }

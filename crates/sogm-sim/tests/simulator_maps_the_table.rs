@@ -1,8 +1,10 @@
 //! The simulator: rays against known geometry, scans, the robot's safety, ground truth,
 //! determinism, and the sanity of the maps it makes.
 use rand::SeedableRng;
-use sogm_sim::amiro::{AmiroParams, Pose, check_path, coverage_path, follow, segment_is_safe};
-use sogm_sim::run::{MappingParams, scene_geometry, simulate_mapping, truth_raster};
+use sogm_sim::amiro::{
+    AmiroParams, Pose, check_path, coverage_path, follow, follow_for, segment_is_safe,
+};
+use sogm_sim::run::{MAX_RATE, MappingParams, scene_geometry, simulate_mapping, truth_raster};
 use sogm_sim::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene, SceneParams, Table};
 use sogm_sim::sensors::LaserParams;
 use sogm_sim::texture::SurfaceTexture;
@@ -218,4 +220,46 @@ fn walls_stand_along_the_floor_border() {
     let text = scene.to_json();
     assert_eq!(Scene::from_json(&text).expect("round trip"), scene);
     assert!(Scene::from_json(&text.replace("\"walls\": true,", "")).is_err());
+}
+
+#[test]
+fn a_bounded_run_stops_early_and_absurd_runs_are_refused() {
+    let params = AmiroParams::default();
+    let scene = Scene::random(2, &SceneParams::default()).expect("scene");
+    let path = coverage_path(&scene, &params, 0.12).expect("path");
+    let all = follow(&params, &path, 0.1);
+    for max in [0, 1, 7, all.len() - 1, all.len(), all.len() + 5] {
+        let some = follow_for(&params, &path, 0.1, max);
+        assert_eq!(some.len(), max.min(all.len()));
+        assert!(some.iter().zip(&all).all(|(a, b)| a == b));
+    }
+    // Rows a nanometre apart, a gigahertz rate: refused before anything is allocated.
+    assert!(coverage_path(&scene, &params, 1e-9).is_err());
+    let run = |p: MappingParams| simulate_mapping(&scene, &p, &mut |_, _| {});
+    let base = MappingParams {
+        resolution: 0.05,
+        max_duration: 2.0,
+        ..MappingParams::default()
+    };
+    assert!(
+        run(MappingParams {
+            rate: MAX_RATE * 10.0,
+            ..base.clone()
+        })
+        .is_err()
+    );
+    assert!(
+        run(MappingParams {
+            odometry_noise: f64::INFINITY,
+            ..base.clone()
+        })
+        .is_err()
+    );
+    // An unbounded duration drives the coverage path once.
+    let done = run(MappingParams {
+        max_duration: f64::INFINITY,
+        ..base
+    })
+    .expect("run");
+    assert_eq!(done.poses, all);
 }

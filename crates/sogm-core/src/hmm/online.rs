@@ -59,7 +59,8 @@ impl OnlineDecoder {
             model,
             lag,
             scratch,
-            window: VecDeque::with_capacity(lag + 1),
+            // The window grows as needed: a huge lag must not be an allocation up front.
+            window: VecDeque::with_capacity(lag.saturating_add(1).min(1024)),
             steps: 0,
             log_likelihood: 0.0,
         }
@@ -121,7 +122,7 @@ impl OnlineDecoder {
         };
         self.log_likelihood += top + c.ln();
         self.window.push_back((alpha, b, c));
-        if self.window.len() > self.lag + 1 {
+        if self.window.len() > self.lag.saturating_add(1) {
             self.window.pop_front();
         }
         self.steps += 1;

@@ -1,6 +1,6 @@
 //! Drawing sequences from a model, reproducibly from a seed (ChaCha8).
 
-use super::Hmm;
+use super::{Hmm, HmmError};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -27,24 +27,37 @@ impl Hmm {
     /// Draws `n` observations (`(n, F)` row-major, in the emissions' feature space) and
     /// their states. The same seed gives the same sequence on every platform.
     ///
+    /// # Errors
+    /// [`HmmError::InvalidArgument`] (argument `n_samples`) when the `(n, F)` array and
+    /// the `n` states cannot be allocated; nothing is drawn then.
+    ///
     /// # Example
     /// ```
     /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
     /// let t = Transitions::from_edges(2, &[(0, 1, 1.0), (1, 0, 1.0)])?;
     /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-5.0, 5.0], vec![0.01, 0.01])?;
     /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
-    /// let (x, states) = hmm.sample(4, 7);
+    /// let (x, states) = hmm.sample(4, 7)?;
     /// assert_eq!(states, vec![0, 1, 0, 1]);
     /// assert!(x[0] < 0.0 && x[1] > 0.0);
-    /// assert_eq!(hmm.sample(4, 7), (x, states));
+    /// assert_eq!(hmm.sample(4, 7)?, (x, states));
+    /// assert!(hmm.sample(usize::MAX / 2, 7).is_err()); // refused, not an abort
     /// # Ok::<(), sogm_core::hmm::HmmError>(())
     /// ```
-    pub fn sample(&self, n: usize, seed: u64) -> (Vec<f64>, Vec<usize>) {
+    pub fn sample(&self, n: usize, seed: u64) -> Result<(Vec<f64>, Vec<usize>), HmmError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let e = self.emissions();
         let (m, f) = (e.n_mix(), e.n_features());
-        let mut x = Vec::with_capacity(n * f);
-        let mut states = Vec::with_capacity(n);
+        let too_many = || HmmError::InvalidArgument {
+            argument: "n_samples",
+            expected: "a number of samples whose observations and states fit in memory".into(),
+            got: format!("{n} samples of {f} features"),
+        };
+        let mut x: Vec<f64> = Vec::new();
+        let mut states: Vec<usize> = Vec::new();
+        x.try_reserve_exact(n.checked_mul(f).ok_or_else(too_many)?)
+            .map_err(|_| too_many())?;
+        states.try_reserve_exact(n).map_err(|_| too_many())?;
         let mut s = categorical(&mut rng, self.start().iter().copied().enumerate());
         for t in 0..n {
             if t > 0 {
@@ -63,6 +76,6 @@ impl Hmm {
                 x.push(e.means()[idx * f + d] + lz);
             }
         }
-        (x, states)
+        Ok((x, states))
     }
 }

@@ -420,7 +420,8 @@ impl Hmm {
         opts: &TrainOptions,
     ) -> Result<FitReport, HmmError> {
         check_options(self, opts)?;
-        let mut history = Vec::with_capacity(opts.n_iter);
+        // Reserved for at most 1024 iterations: `n_iter` is a limit, not a promise.
+        let mut history = Vec::with_capacity(opts.n_iter.min(1024));
         let mut converged = false;
         for _ in 0..opts.n_iter {
             let stats = self.expectation(sequences)?;
