@@ -122,6 +122,16 @@ def test_bad_configurations_are_refused(tmp_path: Path) -> None:
         ({"mapping": {"texture": {"fraction": 1.5}}}, "texture.fraction"),
         ({"mapping": {"texture": {"colour": 1}}}, "colour"),
         ({"mapping": {"resolution": 0}}, "resolution"),
+        ({"scenes": {"seed": -1}}, "scenes.seed"),
+        ({"scenes": {"n_objects": "six"}}, "n_objects"),
+        ({"mapping": {"beams": 0.5}}, "beams"),
+        ({"mapping": {"camera_calibration_error": [0.01]}}, "camera_calibration_error"),
+        ({"mapping": {"max_duration": float("nan")}}, "max_duration"),
+        ({"supercells": {"compactness": 0}}, "compactness"),
+        ({"hmm": {"tie": "chain"}}, "tie"),
+        ({"hmm": {"params": "stx"}}, "params"),
+        ({"hmm": {"n_mix": True}}, "n_mix"),
+        ({"sources": ["cell", "cell"]}, "sources"),
     ):
         bad.write_text(json.dumps(doc))
         with pytest.raises(sogm.InvalidArgumentError, match=match):
@@ -167,3 +177,12 @@ def test_simulate_with_texture_and_bad_texture(tmp_path: Path, capsys) -> None:
     capsys.readouterr()
     assert main([*argv, "--texture", "2", "--out", str(tmp_path / "bad")]) == 2
     assert "texture" in capsys.readouterr().err
+
+
+def test_missing_files_are_one_line_errors(tmp_path: Path, capsys) -> None:
+    missing = str(tmp_path / "missing.npz")
+    for argv in (["segment", missing], ["decode", missing, "--path=0,0;0.1,0.1"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"sogm {argv[0]}: ") and "missing.npz" in err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -280,8 +280,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command in commands:
         try:
             return commands[args.command]()
-        except SogmError as exc:
-            # Bad input is the user's to fix: the message, not a traceback.
+        except (SogmError, OSError) as exc:
+            # Bad input or a file that cannot be read or written is the user's to fix:
+            # the message, not a traceback.
             print(f"sogm {args.command}: {exc}", file=sys.stderr)
             return 2
     parser.error(f"unknown command {args.command}")  # pragma: no cover

@@ -27,6 +27,7 @@ import copy
 import csv
 import hashlib
 import json
+import math
 import multiprocessing
 import os
 import sys
@@ -215,40 +216,106 @@ def load_config(
     return config
 
 
-def _validate(c: dict[str, Any]) -> None:
-    def positive_int(name: str, v: Any) -> None:
-        if not isinstance(v, int) or v < 1:
-            raise InvalidArgumentError(f"config: {name} must be an integer >= 1, got {v!r}")
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
-    positive_int("scenes.train", c["scenes"]["train"])
-    positive_int("scenes.test", c["scenes"]["test"])
-    positive_int("paths.per_scene", c["paths"]["per_scene"])
-    positive_int("repetitions", c["repetitions"])
-    m = c["mapping"]
-    for key in ("resolution", "max_duration", "row_spacing"):
-        if not isinstance(m[key], (int, float)) or not m[key] > 0:
-            raise InvalidArgumentError(f"config: mapping.{key} must be > 0, got {m[key]!r}")
-    t = m["texture"]
-    for key in ("fraction", "anomaly_rate"):
-        if not isinstance(t[key], (int, float)) or not 0 <= t[key] <= 1:
-            raise InvalidArgumentError(
-                f"config: mapping.texture.{key} must be in [0, 1], got {t[key]!r}"
-            )
-    lengths = c["hmm"]["bakis_lengths"]
-    if not lengths or not all(isinstance(j, int) and j >= 1 for j in lengths):
-        raise InvalidArgumentError(
-            f"config: hmm.bakis_lengths must be integers >= 1, got {lengths!r}"
-        )
-    unknown = set(c["sources"]) - {"clustered", "cell", "point_cloud"}
-    if unknown or not c["sources"]:
-        raise InvalidArgumentError(f"config: unknown sources {sorted(unknown)}")
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _int_in(lo: int, hi: int) -> tuple[Callable[[Any], bool], str]:
+    return (lambda v: _is_int(v) and lo <= v <= hi), f"an integer in [{lo}, {hi}]"
+
+
+def _number_in(lo: float, hi: float, open_low: bool = False) -> tuple[Callable[[Any], bool], str]:
+    left = "(" if open_low else "["
+    return (
+        lambda v: _is_number(v) and (v > lo if open_low else v >= lo) and v <= hi,
+        f"a number in {left}{lo}, {hi}]",
+    )
+
+
+#: What every value of the configuration must be: (test, description) by dotted key.
+_RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "scenes.train": _int_in(1, 10_000),
+    "scenes.test": _int_in(1, 10_000),
+    "scenes.seed": _int_in(0, 10**9),
+    "scenes.n_objects": _int_in(0, 30),
+    "mapping.resolution": _number_in(0.002, 0.1),
+    "mapping.max_duration": _number_in(0.0, 3600.0, open_low=True),
+    "mapping.row_spacing": _number_in(0.001, 1.0),
+    "mapping.odometry_noise": _number_in(0.0, 1.0),
+    "mapping.heading_noise": _number_in(0.0, 1.0),
+    "mapping.camera_calibration_error": (
+        lambda v: isinstance(v, list) and len(v) == 2 and all(_is_number(e) for e in v),
+        "a list of 2 numbers (metres)",
+    ),
+    "mapping.beams": _int_in(1, 100_000),
+    "mapping.laser_noise": _number_in(0.0, 1.0),
+    "mapping.hit_rate": _number_in(0.0, 1.0),
+    "mapping.false_positive_rate": _number_in(0.0, 1.0),
+    "mapping.texture.fraction": _number_in(0.0, 1.0),
+    "mapping.texture.patch_size": _number_in(0.0, 1.0, open_low=True),
+    "mapping.texture.anomaly_rate": _number_in(0.0, 1.0),
+    "mapping.texture.range_bias": _number_in(0.0, 1.0),
+    "supercells.cells_per_supercell": _int_in(2, 10**6),
+    "supercells.compactness": _number_in(0.0, 1e6, open_low=True),
+    "paths.per_scene": _int_in(1, 100_000),
+    "hmm.bakis_lengths": (
+        lambda v: isinstance(v, list) and len(v) > 0 and all(_int_in(1, 1000)[0](j) for j in v),
+        "a non-empty list of integers in [1, 1000]",
+    ),
+    "hmm.default_length": _int_in(1, 1000),
+    "hmm.init_var": _number_in(0.0, 1e6, open_low=True),
+    "hmm.n_mix": _int_in(1, 16),
+    "hmm.skip": _int_in(0, 10),
+    "hmm.tie": ((lambda v: v in ("state", "class")), '"state" or "class"'),
+    "hmm.params": (
+        lambda v: isinstance(v, str) and set(v) <= set("stmcw"),
+        'letters of "stmcw" (start, transitions, means, covariances, weights)',
+    ),
+    "hmm.n_iter": _int_in(0, 10_000),
+    "sources": (
+        lambda v: (
+            isinstance(v, list)
+            and len(v) > 0
+            and all(isinstance(x, str) and x in SOURCES for x in v)
+            and len(set(v)) == len(v)
+        ),
+        f"a non-empty list of distinct names from {list(SOURCES)}",
+    ),
+    "repetitions": _int_in(1, 10_000),
+}
+
+
+def _validate(c: dict[str, Any]) -> None:
+    """Every value against :data:`_RULES`; the first bad one is named with what it must
+    be and what it is."""
+
+    def get(key: str) -> Any:
+        node: Any = c
+        for part in key.split("."):
+            node = node[part]
+        return node
+
+    for key, (ok, expected) in _RULES.items():
+        value = get(key)
+        if not ok(value):
+            raise InvalidArgumentError(f"config: {key} must be {expected}, got {value!r}")
     means = c["hmm"]["class_means"]
-    if set(means) != set(CLASSES) or any(len(means[k]) != 3 for k in CLASSES):
+    if (
+        not isinstance(means, dict)
+        or set(means) != set(CLASSES)
+        or not all(isinstance(means[k], list) and len(means[k]) == 3 for k in CLASSES)
+    ):
         raise InvalidArgumentError(
-            f"config: hmm.class_means needs a 3-layer mean for each of {CLASSES}"
+            f"config: hmm.class_means needs a 3-layer mean for each of {CLASSES}, got {means!r}"
         )
-    if not all(0 < v < 1 for k in CLASSES for v in means[k]):
-        raise InvalidArgumentError("config: hmm.class_means must be probabilities in (0, 1)")
+    if not all(_is_number(v) and 0 < v < 1 for k in CLASSES for v in means[k]):
+        raise InvalidArgumentError(
+            f"config: hmm.class_means must be probabilities in (0, 1), got {means!r}"
+        )
 
 
 def _cache_dir() -> Path:
