@@ -70,6 +70,26 @@ fn exp(x: f64) -> f64 {
 /// `ln y` for `1 <= y < 2^1023` (a sum of exponentials relative to their maximum).
 #[inline(always)]
 fn ln_at_least_one(y: f64) -> f64 {
+    let bits = y.to_bits();
+    // The biased exponent as a float without an integer conversion (none in AVX2):
+    // 2^52 + u has the bits of 2^52 with u in the mantissa.
+    let e =
+        f64::from_bits(0x4330_0000_0000_0000 | (bits >> 52)) - (4_503_599_627_370_496.0 + 1023.0);
+    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52)); // [1, 2)
+    ln_mantissa(m, e)
+}
+
+/// `ln y` for `1 <= y <= 2`: [`ln_at_least_one`] without reading the exponent bits (it
+/// is 0, or 1 for `y = 2`), giving the same bits there.
+#[inline(always)]
+fn ln_one_to_two(y: f64) -> f64 {
+    ln_mantissa(y, 0.0)
+}
+
+/// `ln(m 2^e)` for `m` in `[1, 2]`: `m` moved to `[sqrt(1/2), sqrt 2)`, then
+/// `ln m = 2 atanh((m - 1) / (m + 1))` by its series.
+#[inline(always)]
+fn ln_mantissa(m: f64, e: f64) -> f64 {
     // atanh(s) / s = sum_k s^(2k) / (2k + 1), k = 0..9, enough for |s| <= 3 - 2 sqrt 2.
     const C: [f64; 10] = [
         1.0,
@@ -83,12 +103,6 @@ fn ln_at_least_one(y: f64) -> f64 {
         1.0 / 17.0,
         1.0 / 19.0,
     ];
-    let bits = y.to_bits();
-    // The biased exponent as a float without an integer conversion (none in AVX2):
-    // 2^52 + u has the bits of 2^52 with u in the mantissa.
-    let e =
-        f64::from_bits(0x4330_0000_0000_0000 | (bits >> 52)) - (4_503_599_627_370_496.0 + 1023.0);
-    let m = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52)); // [1, 2)
     // m in [sqrt(1/2), sqrt 2), so that s = (m - 1) / (m + 1) is at most 0.172 in size.
     let high = m > std::f64::consts::SQRT_2;
     let (m, e) = if high { (0.5 * m, e + 1.0) } else { (m, e) };
@@ -169,34 +183,6 @@ pub(crate) fn log_sum_exp_rows(comps: &[f64], m: usize, out: &mut [f64]) {
         }
     }
     Arch::new().dispatch(Op(comps, m, out));
-}
-
-/// `ln y` for `1 <= y <= 2`: [`ln_at_least_one`] without reading the exponent bits (it
-/// is 0, or 1 for `y = 2`), giving the same bits there.
-#[inline(always)]
-fn ln_one_to_two(y: f64) -> f64 {
-    const C: [f64; 10] = [
-        1.0,
-        1.0 / 3.0,
-        1.0 / 5.0,
-        1.0 / 7.0,
-        1.0 / 9.0,
-        1.0 / 11.0,
-        1.0 / 13.0,
-        1.0 / 15.0,
-        1.0 / 17.0,
-        1.0 / 19.0,
-    ];
-    let high = y > std::f64::consts::SQRT_2;
-    let (m, e) = if high { (0.5 * y, 1.0) } else { (y, 0.0) };
-    let s = (m - 1.0) / (m + 1.0);
-    let z = s * s;
-    let (z2, z4) = (z * z, z * z * (z * z));
-    let z8 = z4 * z4;
-    let q = |i: usize| C[i] + C[i + 1] * z;
-    let tail = (q(1) + q(3) * z2) + (q(5) + q(7) * z2) * z4 + C[9] * z8;
-    let t = 2.0 * s;
-    e * LN2_HI + (e * LN2_LO + (t + t * (z * tail)))
 }
 
 /// The expanded quadratic forms of `n` diagonal mixtures of `m` components over `f`

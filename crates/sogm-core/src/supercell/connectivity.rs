@@ -195,19 +195,11 @@ impl Components {
         let mut row_first_run = Vec::with_capacity(h + 1);
         for y in 0..h {
             row_first_run.push(run_start.len());
-            let row = &labels[y * w..(y + 1) * w];
-            let mut x = 0;
-            while x < w {
-                let l = row[x];
-                let mut end = x + 1;
-                while end < w && row[end] == l {
-                    end += 1;
-                }
+            for (l, columns) in super::runs::Runs::of(&labels[y * w..(y + 1) * w]) {
                 if l >= 0 {
-                    run_start.push(y * w + x);
-                    run_end.push(y * w + end);
+                    run_start.push(y * w + columns.start);
+                    run_end.push(y * w + columns.end);
                 }
-                x = end;
             }
         }
         row_first_run.push(run_start.len());

@@ -15,6 +15,7 @@ pub mod connectivity;
 mod error;
 pub mod metrics;
 pub mod refine;
+mod runs;
 pub mod slic;
 pub mod stats;
 

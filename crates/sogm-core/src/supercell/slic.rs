@@ -647,13 +647,8 @@ pub fn slic(
             let mut s = BandSums::new(k_n, c);
             for y in b * BAND..((b + 1) * BAND).min(h) {
                 let row = &cell_labels[y * w..(y + 1) * w];
-                let mut x = 0;
-                while x < w {
-                    let l = row[x];
-                    let mut end = x + 1;
-                    while end < w && row[end] == l {
-                        end += 1;
-                    }
+                for (l, columns) in super::runs::Runs::of(row) {
+                    let (x, end) = (columns.start, columns.end);
                     if l >= 0 {
                         let l = l as usize;
                         let n = end - x;
@@ -689,7 +684,6 @@ pub fn slic(
                             s.max_colour[l] = most;
                         }
                     }
-                    x = end;
                 }
             }
             s
