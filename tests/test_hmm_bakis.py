@@ -172,3 +172,13 @@ def test_absurd_sizes_are_refused_or_never_allocated(fitted) -> None:
     m = sogm.GaussianHMM(n_components=2, n_iter=10**15, tol=1e-1, random_state=0)
     m.fit(np.random.default_rng(0).normal(size=(200, 2)))
     assert m.monitor_.converged
+
+
+def test_negative_seeds_name_the_argument(fitted) -> None:
+    model, X, _ = fitted
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^random_state: expected"):
+        model.sample(3, random_state=-1)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^random_state: expected"):
+        sogm.GaussianHMM(n_components=2, random_state=-1).fit(X)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^lag: expected"):
+        model.online(lag=-1)

@@ -142,3 +142,18 @@ def test_absurd_class_counts_and_sample_sizes_are_refused() -> None:
         baselines.stratified([0, 1, 1], 2, 10**15, 0)
     # Classes that never occur need no room: the majority of a huge class range.
     assert baselines.majority([2, 2, 1], 10**12, 3).tolist() == [2, 2, 2]
+
+
+def test_negative_counts_and_seeds_name_the_argument() -> None:
+    for call, name in (
+        (lambda: baselines.stratified([0, 1], 2, -1, 0), "n"),
+        (lambda: baselines.stratified([0, 1], 2, 3, -1), "seed"),
+        (lambda: baselines.majority([0, 1], -1, 3), "n_classes"),
+        (lambda: metrics.macro_f1([0], [0], -1), "n_classes"),
+        (
+            lambda: baselines.kmeans(np.ones((4, 3)) * 0.5, np.ones((3, 3)) * 0.4, max_iter=-1),
+            "max_iter",
+        ),
+    ):
+        with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected .*got -1"):
+            call()

@@ -112,3 +112,15 @@ def test_absurd_run_sizes_are_refused_before_anything_is_allocated() -> None:
     # An unbounded duration drives the coverage path once and stops.
     grid, _ = simulate_mapping(scene, resolution=0.05, max_duration=float("inf"), beams=60)
     assert grid.counts.sum() > 0
+
+
+def test_negative_counts_and_seeds_name_the_argument() -> None:
+    scene = Scene.random(5, n_objects=2)
+    for call, name in (
+        (lambda: random_paths(scene, -1, 0), "n"),
+        (lambda: random_paths(scene, 3, -1), "seed"),
+        (lambda: Scene.random(-1), "seed"),
+        (lambda: simulate_mapping(scene, seed=-1, resolution=0.05, max_duration=0.5), "seed"),
+    ):
+        with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected .*got -1"):
+            call()

@@ -155,3 +155,16 @@ def test_identical_with_one_and_two_threads() -> None:
         )
         out.append(r.stdout)
     assert out[0] == out[1]
+
+
+def test_negative_counts_name_the_argument(rng) -> None:
+    image = rng.random((20, 20, 3))
+    labels = sogm.slic(image, n_segments=6, compactness=0.1)
+    cells = sogm.Supercells(labels, image)
+    for call, name in (
+        (lambda: sogm.slic(image, n_segments=6, compactness=0.1, max_num_iter=-1), "max_num_iter"),
+        (lambda: cells.refine(max_rounds=-1), "max_rounds"),
+        (lambda: sogm.metrics.boundary_recall(labels, labels, tol=-1), "tol"),
+    ):
+        with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected .*got -1"):
+            call()

@@ -68,6 +68,20 @@ class ConvergenceMonitor:
         return len(self.history)
 
 
+def _check_seed(name: str, value: Any) -> None:
+    """A seed is None or an integer in [0, 2^64)."""
+    if value is None:
+        return
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or not (0 <= int(value) < 2**64)
+    ):
+        raise InvalidArgumentError(
+            f"{name}: expected None or an integer in [0, 2**64), got {value!r}"
+        )
+
+
 def _check_letters(name: str, value: str) -> str:
     if not isinstance(value, str) or any(c not in _LETTERS for c in value):
         raise InvalidArgumentError(f"{name}: expected letters from {_LETTERS!r}, got {value!r}")
@@ -225,6 +239,7 @@ class GMMHMM(_Estimator):
                 raise InvalidArgumentError(f"{name}: expected a finite number > 0, got {value!r}")
         if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 0:
             raise InvalidArgumentError(f"n_iter: expected an integer >= 0, got {self.n_iter!r}")
+        _check_seed("random_state", self.random_state)
         _check_letters("params", self.params)
         _check_letters("init_params", self.init_params)
 
@@ -411,7 +426,9 @@ class GMMHMM(_Estimator):
         """Draws a sequence ``(X (n_samples, F), states (n_samples,))``, seeded."""
         if not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
             raise InvalidArgumentError(f"n_samples: expected an integer >= 1, got {n_samples!r}")
+        _check_seed("random_state", random_state)
         seed = self.random_state if random_state is None else random_state
+        _check_seed("random_state", seed)
         seed = 0 if seed is None else int(seed)
         return self._core_model().sample(int(n_samples), seed)
 

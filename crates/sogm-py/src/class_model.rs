@@ -272,10 +272,10 @@ impl PyClassModel {
 
     /// A streaming decoder at the start of a stream; ``lag`` steps of smoothing.
     #[pyo3(signature = (lag = 0))]
-    fn online(&self, lag: usize) -> PyOnlineDecoder {
-        PyOnlineDecoder {
-            inner: OnlineDecoder::new(self.inner.clone(), lag),
-        }
+    fn online(&self, lag: i128) -> PyResult<PyOnlineDecoder> {
+        Ok(PyOnlineDecoder {
+            inner: OnlineDecoder::new(self.inner.clone(), convert::count(lag, "lag")?),
+        })
     }
 }
 

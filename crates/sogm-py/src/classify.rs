@@ -23,8 +23,9 @@ pub fn classification_scores<'py>(
     py: Python<'py>,
     truth: &Bound<'py, PyAny>,
     predicted: &Bound<'py, PyAny>,
-    n_classes: usize,
+    n_classes: i128,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let n_classes = convert::count(n_classes, "n_classes")?;
     let t = classes(truth, "truth")?;
     let p = classes(predicted, "predicted")?;
     let s = sogm_core::classify::score(&t, &p, n_classes).map_err(classify_error)?;
@@ -43,10 +44,10 @@ pub fn classification_scores<'py>(
 
 /// The majority class of the training labels.
 #[pyfunction]
-pub fn majority_class(train: &Bound<'_, PyAny>, n_classes: usize) -> PyResult<usize> {
+pub fn majority_class(train: &Bound<'_, PyAny>, n_classes: i128) -> PyResult<usize> {
     Ok(sogm_core::classify::majority_class(
         &classes(train, "train")?,
-        n_classes,
+        convert::count(n_classes, "n_classes")?,
     ))
 }
 
@@ -55,10 +56,12 @@ pub fn majority_class(train: &Bound<'_, PyAny>, n_classes: usize) -> PyResult<us
 pub fn stratified_random<'py>(
     py: Python<'py>,
     train: &Bound<'py, PyAny>,
-    n_classes: usize,
-    n: usize,
-    seed: u64,
+    n_classes: i128,
+    n: i128,
+    seed: i128,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let n_classes = convert::count(n_classes, "n_classes")?;
+    let (n, seed) = (convert::count(n, "n")?, convert::seed(seed, "seed")?);
     let v = sogm_core::classify::stratified_random(&classes(train, "train")?, n_classes, n, seed)
         .map_err(classify_error)?;
     Ok(PyArray1::from_vec(

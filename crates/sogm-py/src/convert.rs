@@ -174,3 +174,20 @@ pub fn cells(
     }
     Ok(out)
 }
+
+/// A non-negative integer argument taken from Python as `i128` (so that -1 arrives as
+/// itself, not as pyo3's nameless `OverflowError`), as `usize`; an
+/// `InvalidArgumentError` naming the argument otherwise.
+pub fn count(v: i128, name: &str) -> PyResult<usize> {
+    usize::try_from(v)
+        .map_err(|_| invalid_argument(format!("{name}: expected an integer >= 0, got {v}")))
+}
+
+/// A seed argument (see [`count`]): an integer in `[0, 2^64)`.
+pub fn seed(v: i128, name: &str) -> PyResult<u64> {
+    u64::try_from(v).map_err(|_| {
+        invalid_argument(format!(
+            "{name}: expected an integer in [0, 2**64), got {v}"
+        ))
+    })
+}

@@ -327,7 +327,11 @@ impl PyHmm {
     }
 
     /// Draws ``n`` observations (after the inverse transform) and their states, seeded.
-    fn sample<'py>(&self, py: Python<'py>, n: usize, seed: u64) -> PyResult<Sample<'py>> {
+    fn sample<'py>(&self, py: Python<'py>, n: i128, seed: i128) -> PyResult<Sample<'py>> {
+        let (n, seed) = (
+            convert::count(n, "n_samples")?,
+            convert::seed(seed, "seed")?,
+        );
         let hmm = &self.hmm;
         let transform = self.transform;
         let (x, states) = py
@@ -360,7 +364,7 @@ impl PyHmm {
         py: Python<'_>,
         X: &Bound<'_, PyAny>,
         lengths: Option<&Bound<'_, PyAny>>,
-        n_iter: usize,
+        n_iter: i128,
         tol: f64,
         params: &str,
         startprob_prior: f64,
@@ -373,7 +377,7 @@ impl PyHmm {
         let f = self.hmm.emissions().n_features();
         let seqs = sequences(&x, t, f, lengths)?;
         let opts = TrainOptions {
-            n_iter,
+            n_iter: convert::count(n_iter, "n_iter")?,
             tol,
             params: ParamSet::parse(params).py()?,
             startprob_prior,
@@ -410,9 +414,10 @@ pub fn kmeans<'py>(
     py: Python<'py>,
     data: &Bound<'py, PyAny>,
     init: &Bound<'py, PyAny>,
-    max_iter: usize,
+    max_iter: i128,
     tol: f64,
 ) -> PyResult<Clusters<'py>> {
+    let max_iter = convert::count(max_iter, "max_iter")?;
     let (x, xs) = shaped(data, "data", 2)?;
     let (c, cs) = shaped(init, "init", 2)?;
     if xs[1] != cs[1] || xs[0] == 0 || cs[0] == 0 {

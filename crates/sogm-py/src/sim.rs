@@ -27,7 +27,7 @@ impl PyScene {
         text_signature = "(seed, n_objects=6, table_size=(1.2, 1.8), table_height=0.72, floor_margin=0.4, clearance=0.15, walls=False)"
     )]
     fn random(
-        seed: u64,
+        seed: i128,
         n_objects: i64,
         table_size: (f64, f64),
         table_height: f64,
@@ -48,6 +48,7 @@ impl PyScene {
             clearance,
             walls,
         };
+        let seed = convert::seed(seed, "seed")?;
         Ok(Self {
             inner: Scene::random(seed, &p).map_err(sim_error)?,
         })
@@ -141,7 +142,7 @@ pub fn simulate_mapping<'py>(
     py: Python<'py>,
     scene: &PyScene,
     resolution: f64,
-    seed: u64,
+    seed: i128,
     max_duration: f64,
     row_spacing: f64,
     odometry_noise: f64,
@@ -154,6 +155,7 @@ pub fn simulate_mapping<'py>(
     texture: Option<Bound<'py, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(PySemanticGrid, Bound<'py, PyArray2<u8>>, Bound<'py, PyDict>)> {
+    let seed = convert::seed(seed, "seed")?;
     if beams <= 0 || beams > 100_000 {
         return Err(invalid_argument(format!(
             "beams: expected 1 to 100000 beams per scan, got {beams}"
@@ -248,9 +250,10 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
 pub fn random_paths<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    n: usize,
-    seed: u64,
+    n: i128,
+    seed: i128,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let (n, seed) = (convert::count(n, "n")?, convert::seed(seed, "seed")?);
     let paths = core_paths(&scene.inner, n, seed).map_err(sim_error)?;
     let flat: Vec<f64> = paths
         .iter()

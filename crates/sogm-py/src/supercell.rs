@@ -21,7 +21,7 @@ pub fn slic<'py>(
     image: &Bound<'py, PyAny>,
     n_segments: i64,
     compactness: f64,
-    max_num_iter: usize,
+    max_num_iter: i128,
     spacing: (f64, f64),
     feature_weights: Option<Vec<f64>>,
     slic_zero: bool,
@@ -31,6 +31,7 @@ pub fn slic<'py>(
     tol: f64,
     mask: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyArray2<i64>>, usize)> {
+    let max_num_iter = convert::count(max_num_iter, "max_num_iter")?;
     let (v, shape) = convert::floats(image, "image")?;
     if shape.len() != 3 {
         return Err(invalid_argument(format!(
@@ -183,8 +184,9 @@ pub fn refine<'py>(
     features: &Bound<'py, PyAny>,
     split_variance: Option<f64>,
     merge_difference: Option<f64>,
-    max_rounds: usize,
+    max_rounds: i128,
 ) -> PyResult<Bound<'py, PyArray2<i64>>> {
+    let max_rounds = convert::count(max_rounds, "max_rounds")?;
     let (mut l, h, w) = labels_arg(labels)?;
     let (f, c) = features_arg(features, h, w)?;
     let p = sogm_core::supercell::refine::RefineParams {
@@ -208,8 +210,9 @@ pub fn segmentation_metric(
     labels: &Bound<'_, PyAny>,
     truth: Option<&Bound<'_, PyAny>>,
     features: Option<&Bound<'_, PyAny>>,
-    tol: usize,
+    tol: i128,
 ) -> PyResult<f64> {
+    let tol = convert::count(tol, "tol")?;
     use sogm_core::supercell::metrics;
     let (l, h, w) = labels_arg(labels)?;
     let truth_arg = |t: Option<&Bound<'_, PyAny>>| -> PyResult<Vec<i32>> {
