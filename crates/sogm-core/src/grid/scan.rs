@@ -107,6 +107,9 @@ pub struct ScanUpdate {
     pub dropped_hits: usize,
 }
 
+/// Cells whose first values are read ahead of their updates (see `integrate_scan`).
+const TOUCH_AHEAD: usize = 64;
+
 /// Reusable per-cell marks for the once-per-scan rule. Cloning gives a fresh, empty one.
 #[derive(Debug, Default)]
 pub struct ScanScratch {
@@ -256,14 +259,25 @@ impl SemanticGrid {
         let log_odds = &mut self.log_odds;
         let counts = &mut self.counts;
         for (cells, is_hit) in [(&*passes, false), (&*hit_cells, true)] {
-            for &c in cells {
-                let base = c as usize * n;
-                let (lo_cell, ct_cell) =
-                    (&mut log_odds[base..base + n], &mut counts[base..base + n]);
-                for &(k, pass, hit, lo, hi) in &layer_updates {
-                    let inc = if is_hit { hit } else { pass };
-                    lo_cell[k] = (lo_cell[k] + inc).clamp(lo, hi);
-                    ct_cell[k] = ct_cell[k].saturating_add(1);
+            for batch in cells.chunks(TOUCH_AHEAD) {
+                // Read one value of every cell of the batch first: the loads do not
+                // depend on each other, so their cache misses overlap far more than
+                // the updates' own loads would (each waits behind a longer chain).
+                let mut touched = 0u32;
+                for &c in batch {
+                    let base = c as usize * n;
+                    touched ^= log_odds[base].to_bits() ^ counts[base];
+                }
+                std::hint::black_box(touched);
+                for &c in batch {
+                    let base = c as usize * n;
+                    let (lo_cell, ct_cell) =
+                        (&mut log_odds[base..base + n], &mut counts[base..base + n]);
+                    for &(k, pass, hit, lo, hi) in &layer_updates {
+                        let inc = if is_hit { hit } else { pass };
+                        lo_cell[k] = (lo_cell[k] + inc).clamp(lo, hi);
+                        ct_cell[k] = ct_cell[k].saturating_add(1);
+                    }
                 }
             }
         }
