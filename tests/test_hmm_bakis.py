@@ -113,6 +113,9 @@ def test_save_load_decode_is_identical(fitted, tmp_path: Path) -> None:
         path.read_text().replace('"version": 1', '"version": 2'),
         path.read_text()[:100],
         path.read_text().replace('"n_mix": 1', '"n_mix": 1, "extra": 0'),
+        # A header asking for 10^12 states: refused before anything is allocated.
+        path.read_text().replace('"n_states": 15', '"n_states": 1000000000000'),
+        path.read_text().replace('"n_features": 3', '"n_features": 9223372036854775807'),
     ):
         (tmp_path / "bad.json").write_text(broken)
         with pytest.raises(sogm.FileFormatError):

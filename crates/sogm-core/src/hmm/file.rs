@@ -134,6 +134,23 @@ impl ClassModel {
             serde_json::from_str(text).map_err(|e| bad(format!("invalid content: {e}")))?;
         let kind = CovarianceType::parse(&f.covariance_type)
             .map_err(|_| bad(format!("covariance_type {:?}", f.covariance_type)))?;
+        // The declared sizes must agree with the arrays the file holds before anything
+        // is allocated by them (a header asking for 10^12 states is refused here).
+        let means_len = f
+            .n_states
+            .checked_mul(f.n_mix)
+            .and_then(|k| k.checked_mul(f.n_features));
+        if f.startprob.len() != f.n_states || means_len != Some(f.means.len()) {
+            return Err(bad(format!(
+                "sizes: {} states x {} components x {} features, but {} start probabilities \
+                 and {} mean values",
+                f.n_states,
+                f.n_mix,
+                f.n_features,
+                f.startprob.len(),
+                f.means.len()
+            )));
+        }
         let transitions = Transitions::from_edges(f.n_states, &f.transitions)?;
         let emissions = Gmm::new(
             kind,

@@ -49,7 +49,7 @@ impl CovarianceType {
     pub fn len(&self, f: usize) -> usize {
         match self {
             CovarianceType::Diag => f,
-            CovarianceType::Full => f * f,
+            CovarianceType::Full => f.saturating_mul(f),
         }
     }
 }
@@ -188,12 +188,19 @@ impl Gmm {
             });
         }
         let f = n_features;
-        let k = n_states * n_mix;
         let cl = kind.len(f);
+        let too_large = || HmmError::InvalidArgument {
+            argument: "sizes",
+            expected: "states x components x features that fit in memory".into(),
+            got: format!("{n_states} states, {n_mix} components, {n_features} features"),
+        };
+        let k = n_states.checked_mul(n_mix).ok_or_else(too_large)?;
+        let means_len = k.checked_mul(f).ok_or_else(too_large)?;
+        let covars_len = k.checked_mul(cl).ok_or_else(too_large)?;
         for (argument, len, expected) in [
             ("weights", weights.len(), k),
-            ("means", means.len(), k * f),
-            ("covars", covars.len(), k * cl),
+            ("means", means.len(), means_len),
+            ("covars", covars.len(), covars_len),
         ] {
             if len != expected {
                 return Err(HmmError::LengthMismatch {
