@@ -5,34 +5,26 @@ use sogm_sim::amiro::{
     AmiroParams, Pose, check_path, coverage_path, follow, follow_for, segment_is_safe,
 };
 use sogm_sim::run::{MAX_RATE, MappingParams, scene_geometry, simulate_mapping, truth_raster};
-use sogm_sim::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene, SceneParams, Table};
+use sogm_sim::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene, SceneParams};
 use sogm_sim::sensors::LaserParams;
 use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
 
+mod common;
+
 fn known_scene() -> Scene {
-    Scene {
-        floor: [3.0, 3.0],
-        walls: false,
-        table: Table {
-            center: [0.0, 0.0],
-            size: [1.2, 0.8],
-            height: 0.72,
-            thickness: 0.03,
+    common::table_with(vec![
+        Object::Mug {
+            center: [0.3, 0.0],
+            radius: 0.05,
+            height: 0.1,
         },
-        objects: vec![
-            Object::Mug {
-                center: [0.3, 0.0],
-                radius: 0.05,
-                height: 0.1,
-            },
-            Object::Box {
-                center: [-0.3, 0.1],
-                size: [0.1, 0.1, 0.1],
-                yaw: 0.0,
-            },
-        ],
-    }
+        Object::Box {
+            center: [-0.3, 0.1],
+            size: [0.1, 0.1, 0.1],
+            yaw: 0.0,
+        },
+    ])
 }
 
 #[test]

@@ -3,23 +3,15 @@
 use rand::SeedableRng;
 use sogm_sim::amiro::Pose;
 use sogm_sim::run::{MappingParams, simulate_mapping};
-use sogm_sim::scene::{CLASS_TABLE, Scene, SceneParams, Table};
+use sogm_sim::scene::{CLASS_TABLE, Scene, SceneParams};
 use sogm_sim::sensors::{CameraParams, LaserParams};
 use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
 
+mod common;
+
 fn bare_table() -> Scene {
-    Scene {
-        floor: [3.0, 3.0],
-        walls: false,
-        table: Table {
-            center: [0.0, 0.0],
-            size: [1.2, 0.8],
-            height: 0.72,
-            thickness: 0.03,
-        },
-        objects: vec![],
-    }
+    common::table_with(vec![])
 }
 
 /// Every lattice square a patch.
