@@ -43,6 +43,39 @@ fn bench_scan(c: &mut Criterion) {
             )
         })
     });
+    // Scans from 50 poses spread over the whole map, as `benches/bench_grid.py` does:
+    // every scan lands in cells the caches have not seen.
+    let poses: Vec<([f64; 2], f64)> = (0..50)
+        .map(|i| {
+            let u = |k: u64| {
+                (((i as u64 * 3 + k) * 0x9e37_79b9_7f4a_7c15) >> 11) as f64 / (1u64 << 53) as f64
+            };
+            (
+                [2.0 + 16.0 * u(1), 2.0 + 16.0 * u(2)],
+                std::f64::consts::TAU * u(3),
+            )
+        })
+        .collect();
+    let spread: Vec<_> = poses
+        .iter()
+        .map(|&(o, h)| (o, scan_ends(o, h, 5.0)))
+        .collect();
+    let cells: usize = spread
+        .iter()
+        .map(|(o, (e, h))| {
+            let u = grid.integrate_scan(*o, e, h, &models).expect("scan");
+            u.passed_cells + u.hit_cells
+        })
+        .sum();
+    group.throughput(Throughput::Elements(cells as u64));
+    group.sample_size(20);
+    group.bench_function("50_scans_spread_over_the_map", |b| {
+        b.iter(|| {
+            for (o, (e, h)) in &spread {
+                black_box(grid.integrate_scan(*o, e, h, &models).expect("scan"));
+            }
+        })
+    });
     group.finish();
 }
 

@@ -267,3 +267,53 @@ fn clip_segment(start: (f64, f64), end: (f64, f64), lo: (f64, f64), hi: (f64, f6
     }
     Some(t0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn walked(w: usize, h: usize, p0: (f64, f64), p1: (f64, f64)) -> Vec<(i64, i64)> {
+        let mut cells = Vec::new();
+        for_each_map_cell(w, h, p0, p1, |ix, iy| cells.push((ix as i64, iy as i64)));
+        cells
+    }
+
+    fn iterated(w: usize, h: usize, p0: (f64, f64), p1: (f64, f64)) -> Vec<(i64, i64)> {
+        CellTraversal::new(p0, p1)
+            .filter(|&(ix, iy)| ix >= 0 && iy >= 0 && ix < w as i64 && iy < h as i64)
+            .collect()
+    }
+
+    #[test]
+    fn the_map_walk_visits_the_cells_of_the_traversal_in_its_order() {
+        let (w, h) = (40, 30);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        // Coordinates on a coarse lattice make corners, borders, axis-parallel and
+        // zero-length segments common; the rest are arbitrary. Some ends leave the map.
+        let mut point = |rng: &mut ChaCha8Rng| -> (f64, f64) {
+            match rng.random_range(0..3) {
+                0 => (
+                    f64::from(rng.random_range(-8..=176)) * 0.25,
+                    f64::from(rng.random_range(-8..=128)) * 0.25,
+                ),
+                1 => (rng.random_range(0.0..40.0), rng.random_range(0.0..30.0)),
+                _ => (rng.random_range(-5.0..45.0), rng.random_range(-5.0..35.0)),
+            }
+        };
+        for _ in 0..20_000 {
+            let p0 = point(&mut rng);
+            let p1 = if rng.random_range(0..10) == 0 {
+                p0
+            } else {
+                point(&mut rng)
+            };
+            assert_eq!(
+                walked(w, h, p0, p1),
+                iterated(w, h, p0, p1),
+                "{p0:?} -> {p1:?}"
+            );
+        }
+    }
+}
