@@ -292,7 +292,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         // Coordinates on a coarse lattice make corners, borders, axis-parallel and
         // zero-length segments common; the rest are arbitrary. Some ends leave the map.
-        let mut point = |rng: &mut ChaCha8Rng| -> (f64, f64) {
+        let point = |rng: &mut ChaCha8Rng| -> (f64, f64) {
             match rng.random_range(0..3) {
                 0 => (
                     f64::from(rng.random_range(-8..=176)) * 0.25,
