@@ -8,12 +8,13 @@
 //!   "state_class": [0, 0, ...],            // class of every state
 //!   "transform": {"kind": "logit", "eps": 1e-6},   // or {"kind": "identity"}
 //!   "n_states": 30, "n_mix": 1, "n_features": 3,
-//!   "covariance_type": "diag",             // or "full"
+//!   "covariance_type": "diag",             // or "spherical", "full", "tied"
 //!   "startprob": [...],                    // (n,)
 //!   "transitions": [[from, to, p], ...],   // the stored edges; all others are zero
 //!   "weights": [...],                      // (n, M) row-major
 //!   "means": [...],                        // (n, M, F) row-major
-//!   "covars": [...],                       // (n, M, F) variances or (n, M, F, F) matrices
+//!   "covars": [...],                       // diag (n, M, F), spherical (n, M),
+//!                                          // full (n, M, F, F), tied (n, F, F)
 //!   "metadata": {...}                      // optional free-form provenance
 //! }
 //! ```

@@ -1,8 +1,18 @@
-//! Gaussian-mixture emissions with diagonal or full covariances.
+//! Gaussian-mixture emissions with spherical, diagonal, full or tied covariances.
 //!
 //! Every state has a mixture of `M` components over `F` features. Arrays are row-major:
-//! `weights[s, m]`, `means[s, m, f]`, and `covars[s, m, f]` (diagonal variances) or
-//! `covars[s, m, f, f]` (full, symmetric positive definite).
+//! `weights[s, m]`, `means[s, m, f]`, and the covariances in hmmlearn's `GMMHMM` shapes:
+//!
+//! | [`CovarianceType`] | `covars` | each component's covariance |
+//! |---|---|---|
+//! | `Spherical` | `[s, m]` | `covars[s, m] I` |
+//! | `Diag` | `[s, m, f]` | `diag(covars[s, m, :])` |
+//! | `Full` | `[s, m, f, f]` | `covars[s, m]` (symmetric positive definite) |
+//! | `Tied` | `[s, f, f]` | `covars[s]`, shared by the components of state `s` |
+//!
+//! Spherical components are evaluated as diagonal ones and tied components as full ones,
+//! so each structure costs what its evaluated form costs; the constraint matters in
+//! training, where the M-step estimates the shared parameters (see [`super::train`]).
 //!
 //! Diagonal components evaluate all `K = n M` log-densities at once from the expanded
 //! quadratic form, feature-major so that the loop over components vectorises. Full
@@ -14,42 +24,84 @@ use super::HmmError;
 /// `ln(2 pi)`.
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
-/// The covariance structure of the components.
+/// The covariance structure of the components (hmmlearn's `covariance_type`).
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::CovarianceType;
+/// let kind = CovarianceType::parse("tied")?;
+/// assert_eq!(kind, CovarianceType::Tied);
+/// assert_eq!(kind.covars_len(2, 3, 4), Some(2 * 4 * 4)); // one matrix per state
+/// assert!(CovarianceType::Spherical.is_diagonal());
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CovarianceType {
-    /// One variance per feature.
+    /// One variance per component, the same for every feature.
+    Spherical,
+    /// One variance per component and feature.
     Diag,
-    /// A full symmetric positive definite matrix.
+    /// A full symmetric positive definite matrix per component.
     Full,
+    /// A full symmetric positive definite matrix per state, shared by its components.
+    Tied,
 }
 
 impl CovarianceType {
-    /// hmmlearn's spelling (`"diag"`, `"full"`).
+    /// Every structure, in hmmlearn's order.
+    pub const ALL: [CovarianceType; 4] = [
+        CovarianceType::Spherical,
+        CovarianceType::Diag,
+        CovarianceType::Full,
+        CovarianceType::Tied,
+    ];
+
+    /// hmmlearn's spelling (`"spherical"`, `"diag"`, `"full"`, `"tied"`).
     pub fn as_str(&self) -> &'static str {
         match self {
+            CovarianceType::Spherical => "spherical",
             CovarianceType::Diag => "diag",
             CovarianceType::Full => "full",
+            CovarianceType::Tied => "tied",
         }
     }
 
     /// Parses hmmlearn's spelling.
     pub fn parse(text: &str) -> Result<Self, HmmError> {
-        match text {
-            "diag" => Ok(CovarianceType::Diag),
-            "full" => Ok(CovarianceType::Full),
-            other => Err(HmmError::InvalidArgument {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.as_str() == text)
+            .ok_or_else(|| HmmError::InvalidArgument {
                 argument: "covariance_type",
-                expected: "\"diag\" or \"full\"".into(),
-                got: format!("{other:?}"),
-            }),
+                expected: "\"spherical\", \"diag\", \"full\" or \"tied\"".into(),
+                got: format!("{text:?}"),
+            })
+    }
+
+    /// Whether components are evaluated as diagonal Gaussians (spherical, diag) rather
+    /// than through a Cholesky factor (full, tied).
+    pub fn is_diagonal(&self) -> bool {
+        matches!(self, CovarianceType::Spherical | CovarianceType::Diag)
+    }
+
+    /// Values of one component's covariance in its evaluated form: `F` (spherical,
+    /// diag) or `F * F` (full, tied).
+    pub fn len(&self, f: usize) -> usize {
+        if self.is_diagonal() {
+            f
+        } else {
+            f.saturating_mul(f)
         }
     }
 
-    /// Values per component's covariance: `F` or `F * F`.
-    pub fn len(&self, f: usize) -> usize {
+    /// Length of the `covars` array of `n` states with `m` components over `f`
+    /// features (see the table in the [module docs](self)); `None` on overflow.
+    pub fn covars_len(&self, n: usize, m: usize, f: usize) -> Option<usize> {
         match self {
-            CovarianceType::Diag => f,
-            CovarianceType::Full => f.saturating_mul(f),
+            CovarianceType::Spherical => n.checked_mul(m),
+            CovarianceType::Diag => n.checked_mul(m)?.checked_mul(f),
+            CovarianceType::Full => n.checked_mul(m)?.checked_mul(f.checked_mul(f)?),
+            CovarianceType::Tied => n.checked_mul(f.checked_mul(f)?),
         }
     }
 }
@@ -77,7 +129,11 @@ pub struct Gmm {
     n_features: usize,
     weights: Vec<f64>,
     means: Vec<f64>,
+    /// In the shape of `kind` (see the module docs).
     covars: Vec<f64>,
+    /// Every component's own covariance in its evaluated form: `(K, F)` variances
+    /// (spherical, diag) or `(K, F, F)` matrices (full, tied).
+    expanded: Vec<f64>,
     /// Per component: `ln w - 0.5 (F ln 2 pi + ln det)` (diagonal: folded into `konst`).
     log_norm: Vec<f64>,
     /// Diagonal: the quadratic form expanded for all components, feature-major:
@@ -196,7 +252,8 @@ impl Gmm {
         };
         let k = n_states.checked_mul(n_mix).ok_or_else(too_large)?;
         let means_len = k.checked_mul(f).ok_or_else(too_large)?;
-        let covars_len = k.checked_mul(cl).ok_or_else(too_large)?;
+        k.checked_mul(cl).ok_or_else(too_large)?;
+        let covars_len = kind.covars_len(n_states, n_mix, f).ok_or_else(too_large)?;
         for (argument, len, expected) in [
             ("weights", weights.len(), k),
             ("means", means.len(), means_len),
@@ -235,6 +292,26 @@ impl Gmm {
                 index: i,
             });
         }
+        // Each component's own covariance: spherical variances repeated over the
+        // features, tied matrices repeated over the components.
+        let expanded = match kind {
+            CovarianceType::Diag | CovarianceType::Full => covars.clone(),
+            CovarianceType::Spherical => covars
+                .iter()
+                .flat_map(|&v| std::iter::repeat_n(v, f))
+                .collect(),
+            CovarianceType::Tied => {
+                // n M F F values from n F F: refused, not aborted, when it does not fit.
+                let mut v = Vec::new();
+                v.try_reserve_exact(k * cl).map_err(|_| too_large())?;
+                for c in covars.chunks_exact(f * f) {
+                    for _ in 0..n_mix {
+                        v.extend_from_slice(c);
+                    }
+                }
+                v
+            }
+        };
         let mut g = Self {
             kind,
             n_states,
@@ -243,6 +320,7 @@ impl Gmm {
             weights,
             means,
             covars,
+            expanded,
             log_norm: vec![0.0; k],
             konst: Vec::new(),
             quad: Vec::new(),
@@ -252,67 +330,71 @@ impl Gmm {
             lin_cm: Vec::new(),
             chol: Vec::new(),
         };
-        match kind {
-            CovarianceType::Diag => {
-                if let Some(i) = g.covars.iter().position(|v| *v <= 0.0) {
-                    return Err(HmmError::InvalidArgument {
-                        argument: "covars",
-                        expected: "finite variances > 0".into(),
-                        got: format!("{} at flat index {i}", g.covars[i]),
-                    });
-                }
-                g.konst = vec![0.0; k];
-                g.quad = vec![0.0; k * f];
-                g.lin = vec![0.0; k * f];
-                for c in 0..k {
-                    let v = &g.covars[c * f..(c + 1) * f];
-                    g.log_norm[c] = g.weights[c].ln()
-                        - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>());
-                    g.konst[c] = g.log_norm[c];
-                    for (d, vd) in v.iter().enumerate() {
-                        let (iv, mu) = (1.0 / vd, g.means[c * f + d]);
-                        g.quad[d * k + c] = -0.5 * iv;
-                        g.lin[d * k + c] = iv * mu;
-                        g.konst[c] -= 0.5 * iv * mu * mu;
-                    }
-                }
-                // State-major component c = s M + j becomes component-major j stride + s,
-                // each component's row padded with zeros to a multiple of 4 states.
-                let stride = n_states.next_multiple_of(4);
-                let cm = |c: usize| (c % n_mix) * stride + c / n_mix;
-                let rows = n_mix * stride;
-                g.konst_cm = vec![0.0; rows];
-                g.quad_cm = vec![0.0; rows * f];
-                g.lin_cm = vec![0.0; rows * f];
-                for c in 0..k {
-                    g.konst_cm[cm(c)] = g.konst[c];
-                    for d in 0..f {
-                        g.quad_cm[d * rows + cm(c)] = g.quad[d * k + c];
-                        g.lin_cm[d * rows + cm(c)] = g.lin[d * k + c];
-                    }
+        if kind.is_diagonal() {
+            if let Some(i) = g.covars.iter().position(|v| *v <= 0.0) {
+                return Err(HmmError::InvalidArgument {
+                    argument: "covars",
+                    expected: "finite variances > 0".into(),
+                    got: format!("{} at flat index {i}", g.covars[i]),
+                });
+            }
+            g.konst = vec![0.0; k];
+            g.quad = vec![0.0; k * f];
+            g.lin = vec![0.0; k * f];
+            for c in 0..k {
+                let v = &g.expanded[c * f..(c + 1) * f];
+                g.log_norm[c] = g.weights[c].ln()
+                    - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>());
+                g.konst[c] = g.log_norm[c];
+                for (d, vd) in v.iter().enumerate() {
+                    let (iv, mu) = (1.0 / vd, g.means[c * f + d]);
+                    g.quad[d * k + c] = -0.5 * iv;
+                    g.lin[d * k + c] = iv * mu;
+                    g.konst[c] -= 0.5 * iv * mu * mu;
                 }
             }
-            CovarianceType::Full => {
-                g.chol = Vec::with_capacity(k * f * f);
-                for c in 0..k {
-                    let a = &g.covars[c * f * f..(c + 1) * f * f];
-                    let symmetric = (0..f).all(|i| {
-                        (0..i).all(|j| {
-                            (a[i * f + j] - a[j * f + i]).abs()
-                                <= 1e-10 * (a[i * f + i].abs() + a[j * f + j].abs())
-                        })
-                    });
-                    let l = cholesky(a, f).filter(|_| symmetric).ok_or_else(|| {
-                        HmmError::InvalidArgument {
-                            argument: "covars",
-                            expected: "symmetric positive definite matrices".into(),
-                            got: format!("component {c} (state {}, mix {})", c / n_mix, c % n_mix),
-                        }
-                    })?;
-                    let log_det: f64 = 2.0 * (0..f).map(|i| l[i * f + i].ln()).sum::<f64>();
-                    g.log_norm[c] = g.weights[c].ln() - 0.5 * (f as f64 * LN_2PI + log_det);
-                    g.chol.extend(l);
+            // State-major component c = s M + j becomes component-major j stride + s,
+            // each component's row padded with zeros to a multiple of 4 states.
+            let stride = n_states.next_multiple_of(4);
+            let cm = |c: usize| (c % n_mix) * stride + c / n_mix;
+            let rows = n_mix * stride;
+            g.konst_cm = vec![0.0; rows];
+            g.quad_cm = vec![0.0; rows * f];
+            g.lin_cm = vec![0.0; rows * f];
+            for c in 0..k {
+                g.konst_cm[cm(c)] = g.konst[c];
+                for d in 0..f {
+                    g.quad_cm[d * rows + cm(c)] = g.quad[d * k + c];
+                    g.lin_cm[d * rows + cm(c)] = g.lin[d * k + c];
                 }
+            }
+        } else {
+            g.chol = Vec::new();
+            g.chol
+                .try_reserve_exact(k * f * f)
+                .map_err(|_| too_large())?;
+            for c in 0..k {
+                let a = &g.expanded[c * f * f..(c + 1) * f * f];
+                let symmetric = (0..f).all(|i| {
+                    (0..i).all(|j| {
+                        (a[i * f + j] - a[j * f + i]).abs()
+                            <= 1e-10 * (a[i * f + i].abs() + a[j * f + j].abs())
+                    })
+                });
+                let l = cholesky(a, f).filter(|_| symmetric).ok_or_else(|| {
+                    HmmError::InvalidArgument {
+                        argument: "covars",
+                        expected: "symmetric positive definite matrices".into(),
+                        got: if kind == CovarianceType::Tied {
+                            format!("the matrix of state {}", c / n_mix)
+                        } else {
+                            format!("component {c} (state {}, mix {})", c / n_mix, c % n_mix)
+                        },
+                    }
+                })?;
+                let log_det: f64 = 2.0 * (0..f).map(|i| l[i * f + i].ln()).sum::<f64>();
+                g.log_norm[c] = g.weights[c].ln() - 0.5 * (f as f64 * LN_2PI + log_det);
+                g.chol.extend(l);
             }
         }
         Ok(g)
@@ -348,24 +430,31 @@ impl Gmm {
         &self.means
     }
 
-    /// Covariances: `(n, M, F)` variances or `(n, M, F, F)` matrices.
+    /// Covariances in the shape of [`Gmm::covariance_type`]: `(n, M)`, `(n, M, F)`,
+    /// `(n, M, F, F)` or `(n, F, F)` (see the [module docs](self)).
     pub fn covars(&self) -> &[f64] {
         &self.covars
     }
 
-    /// Lower Cholesky factor `(F, F)` of component `c`'s covariance (full only; for a
-    /// diagonal component, the square roots of its variances on the diagonal).
+    /// Every component's own covariance, `(n M, F)` variances (spherical, diag) or
+    /// `(n M, F, F)` matrices (full, tied): spherical variances repeated over the
+    /// features, tied matrices over the components.
+    pub fn component_covars(&self) -> &[f64] {
+        &self.expanded
+    }
+
+    /// Lower Cholesky factor `(F, F)` of component `c`'s covariance (for a diagonal
+    /// component, the square roots of its variances on the diagonal).
     pub fn cholesky_factor(&self, c: usize) -> Vec<f64> {
         let f = self.n_features;
-        match self.kind {
-            CovarianceType::Full => self.chol[c * f * f..(c + 1) * f * f].to_vec(),
-            CovarianceType::Diag => {
-                let mut l = vec![0.0; f * f];
-                for d in 0..f {
-                    l[d * f + d] = self.covars[c * f + d].sqrt();
-                }
-                l
+        if self.kind.is_diagonal() {
+            let mut l = vec![0.0; f * f];
+            for d in 0..f {
+                l[d * f + d] = self.expanded[c * f + d].sqrt();
             }
+            l
+        } else {
+            self.chol[c * f * f..(c + 1) * f * f].to_vec()
         }
     }
 
@@ -374,39 +463,36 @@ impl Gmm {
     fn component(&self, x: &[f64], c: usize) -> f64 {
         let f = self.n_features;
         let mu = &self.means[c * f..(c + 1) * f];
-        match self.kind {
-            CovarianceType::Diag => {
-                let v = &self.covars[c * f..(c + 1) * f];
-                let q: f64 = x
-                    .iter()
-                    .zip(mu)
-                    .zip(v)
-                    .map(|((xi, mi), vi)| (xi - mi) * (xi - mi) / vi)
-                    .sum();
-                self.log_norm[c] - 0.5 * q
-            }
-            CovarianceType::Full => {
-                let l = &self.chol[c * f * f..(c + 1) * f * f];
-                // Forward substitution L y = x - mu; q = |y|^2.
-                let mut y = [0.0f64; 16];
-                let mut heap;
-                let y: &mut [f64] = if f <= 16 {
-                    &mut y[..f]
-                } else {
-                    heap = vec![0.0; f];
-                    &mut heap
-                };
-                let mut q = 0.0;
-                for i in 0..f {
-                    let mut s = x[i] - mu[i];
-                    for j in 0..i {
-                        s -= l[i * f + j] * y[j];
-                    }
-                    y[i] = s / l[i * f + i];
-                    q += y[i] * y[i];
+        if self.kind.is_diagonal() {
+            let v = &self.expanded[c * f..(c + 1) * f];
+            let q: f64 = x
+                .iter()
+                .zip(mu)
+                .zip(v)
+                .map(|((xi, mi), vi)| (xi - mi) * (xi - mi) / vi)
+                .sum();
+            self.log_norm[c] - 0.5 * q
+        } else {
+            let l = &self.chol[c * f * f..(c + 1) * f * f];
+            // Forward substitution L y = x - mu; q = |y|^2.
+            let mut y = [0.0f64; 16];
+            let mut heap;
+            let y: &mut [f64] = if f <= 16 {
+                &mut y[..f]
+            } else {
+                heap = vec![0.0; f];
+                &mut heap
+            };
+            let mut q = 0.0;
+            for i in 0..f {
+                let mut s = x[i] - mu[i];
+                for j in 0..i {
+                    s -= l[i * f + j] * y[j];
                 }
-                self.log_norm[c] - 0.5 * q
+                y[i] = s / l[i * f + i];
+                q += y[i] * y[i];
             }
+            self.log_norm[c] - 0.5 * q
         }
     }
 
@@ -421,22 +507,19 @@ impl Gmm {
     #[inline]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let k = self.n_states * self.n_mix;
-        match self.kind {
-            CovarianceType::Diag => {
-                out[..k].copy_from_slice(&self.konst);
-                for (d, &xd) in x.iter().enumerate().take(self.n_features) {
-                    let x2 = xd * xd;
-                    let quad = &self.quad[d * k..(d + 1) * k];
-                    let lin = &self.lin[d * k..(d + 1) * k];
-                    for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
-                        *o += q * x2 + l * xd;
-                    }
+        if self.kind.is_diagonal() {
+            out[..k].copy_from_slice(&self.konst);
+            for (d, &xd) in x.iter().enumerate().take(self.n_features) {
+                let x2 = xd * xd;
+                let quad = &self.quad[d * k..(d + 1) * k];
+                let lin = &self.lin[d * k..(d + 1) * k];
+                for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
+                    *o += q * x2 + l * xd;
                 }
             }
-            CovarianceType::Full => {
-                for (c, o) in out[..k].iter_mut().enumerate() {
-                    *o = self.component(x, c);
-                }
+        } else {
+            for (c, o) in out[..k].iter_mut().enumerate() {
+                *o = self.component(x, c);
             }
         }
     }
@@ -446,7 +529,7 @@ impl Gmm {
     #[inline]
     pub fn log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
         let m = self.n_mix;
-        if self.kind == CovarianceType::Diag {
+        if self.kind.is_diagonal() {
             let forms = super::vexp::DiagForms {
                 m,
                 stride: self.n_states.next_multiple_of(4),

@@ -16,8 +16,10 @@
 //!   responsibility (negative values clipped to 0);
 //! - `m`: `mu_ik = sum_t r_t x_t / R_ik`;
 //! - `c`: `var_ik = sum_t r_t (x_t - mu_ik)^2 / R_ik` (full: the weighted scatter
-//!   matrix), centred on the **new** means (the standard update), then floored at
-//!   `min_covar` (full: every eigenvalue raised to at least `min_covar`). hmmlearn's `GMMHMM` centres on the
+//!   matrix; spherical: the mean of the diagonal variances over the features; tied: the
+//!   components' scatter matrices summed and divided by `R_i`), centred on the **new**
+//!   means (the standard update), then floored at `min_covar` (full and tied: every
+//!   eigenvalue raised to at least `min_covar`). hmmlearn's `GMMHMM` centres on the
 //!   means of the previous iteration instead; both converge to the same fixed points, but
 //!   single steps differ.
 //!
@@ -192,7 +194,7 @@ impl Hmm {
         let rows: Vec<std::ops::Range<usize>> = (0..n).map(|i| self.transitions().row(i)).collect();
         let mut gamma = vec![0.0; n];
         let mut comp = vec![0.0; m];
-        let full = e.covariance_type() == CovarianceType::Full;
+        let full = !e.covariance_type().is_diagonal();
         self.backward(&lattice, |t, beta, beta_next| {
             let alpha = &lattice.alpha[t * n..(t + 1) * n];
             gamma
@@ -353,6 +355,16 @@ impl Hmm {
                     }
                 }
             }
+            // Tied: the state's matrix pools its components' scatter matrices.
+            let mut tied_scatter = vec![
+                0.0;
+                if kind == CovarianceType::Tied {
+                    f * f
+                } else {
+                    0
+                }
+            ];
+            let mut tied_weight = 0.0;
             for k in 0..m {
                 let (gi, si) = (g * m + k, i * m + k);
                 let r = post_mix[gi];
@@ -366,29 +378,48 @@ impl Hmm {
                 if opts.params.covars {
                     // Centred on the current means: the new ones when `m` is trained.
                     let mu = &means[si * f..(si + 1) * f];
+                    let var =
+                        |d: usize| sum_xx[gi * f + d] / r - 2.0 * mu[d] * ex[d] + mu[d] * mu[d];
+                    let matrix = || {
+                        let mut c = vec![0.0; f * f];
+                        for a in 0..f {
+                            for b in 0..f {
+                                c[a * f + b] = sum_xx[gi * f * f + a * f + b] / r
+                                    - mu[a] * ex[b]
+                                    - ex[a] * mu[b]
+                                    + mu[a] * mu[b];
+                            }
+                        }
+                        c
+                    };
                     match kind {
+                        CovarianceType::Spherical => {
+                            let mean_var = (0..f).map(var).sum::<f64>() / f as f64;
+                            covars[si] = mean_var.max(opts.min_covar);
+                        }
                         CovarianceType::Diag => {
                             for d in 0..f {
-                                let var =
-                                    sum_xx[gi * f + d] / r - 2.0 * mu[d] * ex[d] + mu[d] * mu[d];
-                                covars[si * f + d] = var.max(opts.min_covar);
+                                covars[si * f + d] = var(d).max(opts.min_covar);
                             }
                         }
                         CovarianceType::Full => {
-                            let mut c = vec![0.0; f * f];
-                            for a in 0..f {
-                                for b in 0..f {
-                                    c[a * f + b] = sum_xx[gi * f * f + a * f + b] / r
-                                        - mu[a] * ex[b]
-                                        - ex[a] * mu[b]
-                                        + mu[a] * mu[b];
-                                }
-                            }
+                            let mut c = matrix();
                             floor_eigenvalues(&mut c, f, opts.min_covar);
                             covars[si * f * f..(si + 1) * f * f].copy_from_slice(&c);
                         }
+                        CovarianceType::Tied => {
+                            for (t, c) in tied_scatter.iter_mut().zip(matrix()) {
+                                *t += r * c;
+                            }
+                            tied_weight += r;
+                        }
                     }
                 }
+            }
+            if tied_weight > 0.0 {
+                let mut c: Vec<f64> = tied_scatter.iter().map(|t| t / tied_weight).collect();
+                floor_eigenvalues(&mut c, f, opts.min_covar);
+                covars[i * f * f..(i + 1) * f * f].copy_from_slice(&c);
             }
         }
         let emissions = Gmm::new(kind, n, m, f, weights, means, covars)?;
