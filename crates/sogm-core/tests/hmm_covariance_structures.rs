@@ -246,3 +246,77 @@ fn malformed_spherical_and_tied_covariances_are_refused() {
         assert_eq!(CovarianceType::parse(kind.as_str()).expect("parse"), kind);
     }
 }
+
+/// A full model with one Gaussian per state, every state's covariance the same matrix.
+fn gaussian_full(seed: u64) -> Hmm {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut edges = Vec::new();
+    for i in 0..N {
+        let p = dist(&mut rng, N);
+        edges.extend((0..N).zip(p).map(|(j, p)| (i, j, p)));
+    }
+    let t = Transitions::from_edges(N, &edges).expect("transitions");
+    let mu: Vec<f64> = (0..N * F).map(|_| rng.random_range(-2.0..2.0)).collect();
+    let c = spd(&mut rng).repeat(N);
+    let gmm = Gmm::full(N, 1, F, vec![1.0; N], mu, c).expect("full");
+    hmm(&dist(&mut rng, N), &t, gmm)
+}
+
+#[test]
+fn a_shared_covariance_pools_every_states_scatter_matrix() {
+    for seed in 0..3 {
+        let x = observations(500 + seed, 300);
+        let model = gaussian_full(seed);
+        let stats = model.expectation(&[&x]).expect("stats");
+        let (mut shared, mut own) = (model.clone(), model);
+        let opts = TrainOptions {
+            n_iter: 1,
+            min_covar: 1e-9,
+            ..TrainOptions::default()
+        };
+        own.fit(&[&x], &opts).expect("fit");
+        let shared_opts = TrainOptions {
+            shared_covariance: true,
+            ..opts
+        };
+        shared.fit(&[&x], &shared_opts).expect("fit");
+        assert_eq!(shared.emissions().means(), own.emissions().means());
+        let (c, r) = (own.emissions().covars(), &stats.post);
+        let total: f64 = r.iter().sum();
+        let got = shared.emissions().covars();
+        for s in 0..N {
+            for e in 0..F * F {
+                let want: f64 = (0..N).map(|i| r[i] * c[i * F * F + e]).sum::<f64>() / total;
+                let have = got[s * F * F + e];
+                assert!((have - want).abs() <= 1e-10, "{have} vs {want}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_shared_covariance_is_refused_where_it_has_no_meaning() {
+    let x = observations(1, 50);
+    let shared = TrainOptions {
+        shared_covariance: true,
+        ..TrainOptions::default()
+    };
+    let refused = |mut model: Hmm, opts: &TrainOptions, what: &str| {
+        let before = model.clone();
+        match model.fit(&[&x], opts) {
+            Err(HmmError::InvalidArgument { argument, got, .. }) => {
+                assert_eq!(argument, "shared_covariance");
+                assert!(got.contains(what), "{got}");
+            }
+            other => panic!("expected an error, got {other:?}"),
+        }
+        assert_eq!(model, before);
+    };
+    refused(spherical_and_diag(0).1, &shared, "diag covariances");
+    refused(tied_and_full(0).1, &shared, "differ between states");
+    let tied_groups = TrainOptions {
+        tie: Some(vec![0; N]),
+        ..shared.clone()
+    };
+    refused(gaussian_full(0), &tied_groups, "tie groups");
+}

@@ -103,6 +103,10 @@ pub struct TrainOptions {
     pub min_covar: f64,
     /// Emission tying: `tie[state]` is the state's group; `None` ties nothing.
     pub tie: Option<Vec<usize>>,
+    /// One covariance matrix shared by every state and component (hmmlearn
+    /// `GaussianHMM`'s `"tied"`): the scatter matrices of all of them pooled. Needs full
+    /// or tied covariances, no `tie` groups, and covariances that are already all equal.
+    pub shared_covariance: bool,
 }
 
 impl Default for TrainOptions {
@@ -116,6 +120,7 @@ impl Default for TrainOptions {
             weights_prior: 1.0,
             min_covar: 1e-3,
             tie: None,
+            shared_covariance: false,
         }
     }
 }
@@ -338,6 +343,8 @@ impl Hmm {
         let mut weights = e.weights().to_vec();
         let mut means = e.means().to_vec();
         let mut covars = e.covars().to_vec();
+        let mut shared_scatter = vec![0.0; if opts.shared_covariance { f * f } else { 0 }];
+        let mut shared_weight = 0.0;
         for i in 0..n {
             let g = group[i];
             if post[g] <= 0.0 {
@@ -355,7 +362,8 @@ impl Hmm {
                     }
                 }
             }
-            // Tied: the state's matrix pools its components' scatter matrices.
+            // Tied: the state's matrix pools its components' scatter matrices (and with a
+            // shared covariance, all states' do).
             let mut tied_scatter = vec![
                 0.0;
                 if kind == CovarianceType::Tied {
@@ -402,6 +410,12 @@ impl Hmm {
                                 covars[si * f + d] = var(d).max(opts.min_covar);
                             }
                         }
+                        CovarianceType::Full | CovarianceType::Tied if opts.shared_covariance => {
+                            for (t, c) in shared_scatter.iter_mut().zip(matrix()) {
+                                *t += r * c;
+                            }
+                            shared_weight += r;
+                        }
                         CovarianceType::Full => {
                             let mut c = matrix();
                             floor_eigenvalues(&mut c, f, opts.min_covar);
@@ -420,6 +434,13 @@ impl Hmm {
                 let mut c: Vec<f64> = tied_scatter.iter().map(|t| t / tied_weight).collect();
                 floor_eigenvalues(&mut c, f, opts.min_covar);
                 covars[i * f * f..(i + 1) * f * f].copy_from_slice(&c);
+            }
+        }
+        if shared_weight > 0.0 {
+            let mut c: Vec<f64> = shared_scatter.iter().map(|t| t / shared_weight).collect();
+            floor_eigenvalues(&mut c, f, opts.min_covar);
+            for matrix in covars.chunks_exact_mut(f * f) {
+                matrix.copy_from_slice(&c);
             }
         }
         let emissions = Gmm::new(kind, n, m, f, weights, means, covars)?;
@@ -573,6 +594,26 @@ fn check_options(hmm: &Hmm, opts: &TrainOptions) -> Result<(), HmmError> {
             expected: "a number (-inf never stops early)".into(),
             got: format!("{}", opts.tol),
         });
+    }
+    if opts.shared_covariance {
+        let e = hmm.emissions();
+        let why = if e.covariance_type().is_diagonal() {
+            Some(format!("{} covariances", e.covariance_type().as_str()))
+        } else if opts.tie.is_some() {
+            Some("tie groups as well".to_string())
+        } else {
+            let f = e.n_features();
+            let first = &e.covars()[..f * f];
+            (!e.covars().chunks_exact(f * f).all(|c| c == first))
+                .then(|| "covariances that differ between states".to_string())
+        };
+        if let Some(got) = why {
+            return Err(HmmError::InvalidArgument {
+                argument: "shared_covariance",
+                expected: "full or tied covariances, all equal, and no tie groups".into(),
+                got,
+            });
+        }
     }
     if let Some(t) = &opts.tie {
         if t.len() != hmm.n_states() {
