@@ -104,15 +104,23 @@ def test_one_em_step_equals_hmmlearn_and_the_standard_covariance_update(seed: in
     assert ours.startprob_[-1] == 0.0
 
 
-def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update() -> None:
+@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
+def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update(kind: str) -> None:
     rng = np.random.default_rng(7)
-    params = random_model(rng, n=4, m=1, f=3)
-    X = data(rng, 3)
-    ours = sogm.GaussianHMM(4, init_params="", n_iter=1, tol=-np.inf)
+    n, f = 4, 3
+    params = random_model(rng, n=n, m=1, f=f)
+    covars = {
+        "diag": params["covars_"][:, 0],
+        "spherical": params["covars_"][:, 0, 0],
+        "full": random_full(rng, n, 1, f)[:, 0],
+        "tied": random_full(rng, 1, 1, f)[0, 0],
+    }[kind]
+    X = data(rng, f)
+    ours = sogm.GaussianHMM(n, covariance_type=kind, init_params="", n_iter=1, tol=-np.inf)
     # covars_prior=0, covars_weight=1 make hmmlearn's update the standard one.
     theirs = hmm.GaussianHMM(
-        4,
-        covariance_type="diag",
+        n,
+        covariance_type=kind,
         init_params="",
         n_iter=1,
         covars_prior=0.0,
@@ -123,18 +131,28 @@ def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update() -> None:
         model.startprob_ = params["startprob_"].copy()
         model.transmat_ = params["transmat_"].copy()
         model.means_ = params["means_"][:, 0].copy()
-        model.covars_ = params["covars_"][:, 0].copy()
+        model.covars_ = covars.copy()
     assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
     np.testing.assert_array_equal(ours.predict(X, LENGTHS), theirs.predict(X, LENGTHS))
+    # Free parameters for aic/bic: hmmlearn's count less the structural zeros.
+    zeros = np.sum(params["startprob_"] == 0) + np.sum(params["transmat_"] == 0)
+    assert ours._n_parameters() + zeros == sum(theirs._get_n_fit_scalars_per_param().values())
     ours.fit(X, LENGTHS)
     theirs.fit(X, LENGTHS)
     for attr in ("startprob_", "transmat_", "means_"):
         np.testing.assert_allclose(
             getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
         )
-    # hmmlearn's covars_ property expands diagonal variances to full matrices.
-    np.testing.assert_allclose(ours.covars_, theirs._covars_, rtol=1e-7)
-    assert ours.means_.shape == (4, 3) and ours.covars_.shape == (4, 3)
+    # hmmlearn 0.3.3 keeps fitted spherical variances repeated per feature, (n, F).
+    theirs_c = theirs._covars_[:, 0] if kind == "spherical" else theirs._covars_
+    np.testing.assert_allclose(ours._covars_, theirs_c, rtol=1e-7)
+    assert ours.means_.shape == (n, f) and ours._covars_.shape == covars.shape
+    # Read as full matrices, as hmmlearn's covars_ property gives them.
+    assert ours.covars_.shape == (n, f, f)
+    if kind != "spherical":  # hmmlearn 0.3.3 expands spherical variances to (n f, f, f)
+        np.testing.assert_allclose(ours.covars_, theirs.covars_, rtol=1e-7)
+    else:
+        np.testing.assert_allclose(ours.covars_, ours._covars_[:, None, None] * np.eye(f))
 
 
 def random_full(rng: np.random.Generator, n: int, m: int, f: int) -> np.ndarray:
@@ -201,3 +219,107 @@ def test_full_covariance_floor_raises_small_eigenvalues() -> None:
     model.fit(X)
     eig = np.linalg.eigvalsh(model.covars_.reshape(-1, 3, 3))
     assert (eig >= 1e-3 * (1 - 1e-9)).all()
+
+
+def expanded_full(kind: str, covars: np.ndarray, n: int, m: int, f: int) -> np.ndarray:
+    """Every component's own covariance matrix ``(n, m, f, f)``."""
+    if kind == "spherical":
+        return covars[:, :, None, None] * np.eye(f)
+    if kind == "tied":
+        return np.broadcast_to(covars[:, None], (n, m, f, f)).copy()
+    raise ValueError(kind)
+
+
+def standard_em_structured(
+    kind: str, params: dict[str, np.ndarray], X: np.ndarray, post: np.ndarray
+) -> np.ndarray:
+    """One standard M-step of spherical or tied covariances, centred on the new means,
+    written from the definitions: spherical is the mean over the features of the
+    per-feature variances, tied pools each state's component scatter matrices; then the
+    documented ``min_covar`` floor (1e-3) on the variances or on every eigenvalue."""
+    w, mu = params["weights_"], params["means_"]
+    n, m, f = mu.shape
+    cov = expanded_full(kind, params["covars_"], n, m, f)
+    d = X[:, None, None, :] - mu[None]
+    maha = np.einsum("tsmi,smij,tsmj->tsm", d, np.linalg.inv(cov), d)
+    logdet = np.linalg.slogdet(cov)[1]
+    comp = np.log(w)[None] - 0.5 * (f * np.log(2 * np.pi) + logdet[None] + maha)
+    resp = post[:, :, None] * np.exp(comp - logsumexp(comp, axis=2, keepdims=True))
+    r = resp.sum(axis=0)
+    new_mu = np.einsum("tsm,tf->smf", resp, X) / r[..., None]
+    c = X[:, None, None, :] - new_mu[None]
+    if kind == "spherical":
+        return np.maximum(np.einsum("tsm,tsmf->sm", resp, c**2) / (f * r), 1e-3)
+    tied = np.einsum("tsm,tsmi,tsmj->sij", resp, c, c) / r.sum(axis=1)[:, None, None]
+    lam, vec = np.linalg.eigh(tied)
+    return np.einsum("sij,sj,skj->sik", vec, np.maximum(lam, 1e-3), vec)
+
+
+def random_structured(kind: str, rng: np.random.Generator, n: int, m: int, f: int) -> np.ndarray:
+    if kind == "spherical":
+        return rng.uniform(0.4, 1.5, size=(n, m))
+    return random_full(rng, n, 1, f)[:, 0]
+
+
+@pytest.mark.parametrize("kind", ["spherical", "tied"])
+@pytest.mark.parametrize("seed", range(3))
+def test_spherical_and_tied_equal_hmmlearn_and_the_standard_update(kind: str, seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    n, m, f = 4, 2, 3
+    params = random_model(rng, n=n, m=m, f=f)
+    params["covars_"] = random_structured(kind, rng, n, m, f)
+    X = data(rng, f)
+    ours = sogm.GMMHMM(n, n_mix=m, covariance_type=kind, init_params="", n_iter=1, tol=-np.inf)
+    theirs = hmm.GMMHMM(
+        n, n_mix=m, covariance_type=kind, init_params="", implementation="log", n_iter=1
+    )
+    for k, v in params.items():
+        setattr(ours, k, v.copy())
+        setattr(theirs, k, v.copy())
+    assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
+    np.testing.assert_allclose(
+        ours.predict_proba(X, LENGTHS), theirs.predict_proba(X, LENGTHS), atol=1e-8
+    )
+    lp, path = ours.decode(X, LENGTHS)
+    lp_h, path_h = theirs.decode(X, LENGTHS)
+    np.testing.assert_array_equal(path, path_h)
+    assert lp == pytest.approx(lp_h, rel=1e-9)
+    # Free parameters (for aic/bic): the covariances count as in hmmlearn, measured
+    # against the same model with diagonal covariances.
+    diag = sogm.GMMHMM(n, n_mix=m, init_params="")
+    diag_h = hmm.GMMHMM(n, n_mix=m, covariance_type="diag")
+    for model in (diag, diag_h, theirs):
+        model.n_features = f
+    for k, v in params.items():
+        if k != "covars_":
+            setattr(diag, k, v.copy())
+    diag.covars_ = np.ones((n, m, f))
+    assert ours._n_parameters() - diag._n_parameters() == (
+        theirs._get_n_fit_scalars_per_param()["c"] - diag_h._get_n_fit_scalars_per_param()["c"]
+    )
+    _, post = theirs.score_samples(X, LENGTHS)
+    ours.fit(X, LENGTHS)
+    theirs.fit(X, LENGTHS)
+    for attr in ("startprob_", "transmat_", "weights_", "means_"):
+        np.testing.assert_allclose(
+            getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
+        )
+    assert ours.covars_.shape == theirs.covars_.shape
+    np.testing.assert_allclose(
+        ours.covars_, standard_em_structured(kind, params, X, post), rtol=1e-7
+    )
+    x, s = ours.sample(10, random_state=0)
+    assert x.shape == (10, f) and s.shape == (10,)
+
+
+@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
+def test_every_structure_fits_from_scratch_and_the_likelihood_rises(kind: str) -> None:
+    rng = np.random.default_rng(9)
+    X = np.concatenate([rng.normal(-2, 0.5, size=(150, 2)), rng.normal(2, 1.0, size=(150, 2))])
+    model = sogm.GMMHMM(3, n_mix=2, covariance_type=kind, random_state=0, n_iter=20, tol=-np.inf)
+    model.fit(X)
+    history = model.monitor_.history
+    assert len(history) == 20
+    assert all(b >= a - 1e-9 * abs(a) for a, b in zip(history, history[1:]))
+    assert model.covars_.shape == hmm.GMMHMM(3, n_mix=2, covariance_type=kind).fit(X).covars_.shape
+    assert np.isfinite(model.score(X))

@@ -107,7 +107,16 @@ def test_estimator_contract(rng: np.random.Generator) -> None:
         (lambda m, X: m.fit(X, [600.0]), "integers"),
         (lambda m, X: m.set_params(params="stx").fit(X), "params"),
         (lambda m, X: m.set_params(algorithm="fast").fit(X), "algorithm"),
-        (lambda m, X: m.set_params(covariance_type="tied").fit(X), "covariance_type"),
+        (lambda m, X: m.set_params(covariance_type="banana").fit(X), "covariance_type"),
+        # A structure whose covariances keep the old shape (nothing re-initialised).
+        (
+            lambda m, X: m.set_params(covariance_type="tied", init_params="").fit(X),
+            r"covars.*\(3, 2, 2\) \(tied\)",
+        ),
+        (
+            lambda m, X: m.set_params(covariance_type="spherical", init_params="").fit(X),
+            r"covars.*\(3, 1\) \(spherical\)",
+        ),
         (lambda m, X: m.set_params(n_components=0).fit(X), "n_components"),
         (lambda m, X: m.set_params(min_covar=-1.0).fit(X), "min_covar"),
     ],
@@ -134,3 +143,12 @@ def test_rows_not_summing_to_one_and_unfitted_models_are_refused(rng: np.random.
     model.covars_ = -model.covars_
     with pytest.raises(sogm.InvalidArgumentError, match="covars"):
         model.predict(X)
+    tied = sogm.GMMHMM(2, covariance_type="tied", random_state=0).fit(X)
+    tied.covars_ = tied.covars_.copy()
+    tied.covars_[1, 0, 1] += 1.0  # no longer symmetric
+    with pytest.raises(sogm.InvalidArgumentError, match="state 1"):
+        tied.predict(X)
+    spherical = sogm.GMMHMM(2, covariance_type="spherical", random_state=0).fit(X)
+    spherical.covars_ = np.array([[1.0], [0.0]])
+    with pytest.raises(sogm.InvalidArgumentError, match="variances > 0"):
+        spherical.score(X)

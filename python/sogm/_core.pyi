@@ -172,6 +172,7 @@ class Hmm:
         covars: npt.ArrayLike,
         transform: Literal["identity", "logit"] = "identity",
         eps: float = 1e-06,
+        covariance_type: Literal["spherical", "diag", "full", "tied"] | None = None,
     ) -> Hmm: ...
     @property
     def n_states(self) -> int: ...
@@ -205,6 +206,7 @@ class Hmm:
         weights_prior: float = 1.0,
         min_covar: float = 0.001,
         tie: Sequence[int] | None = None,
+        shared_covariance: bool = False,
     ) -> tuple[list[float], bool]: ...
 
 def kmeans(
@@ -227,6 +229,7 @@ class ClassModel:
         state_class: Sequence[int],
         transform: Literal["identity", "logit"] = "logit",
         eps: float = 1e-06,
+        covariance_type: Literal["spherical", "diag", "full", "tied"] | None = None,
     ) -> ClassModel: ...
     @property
     def classes(self) -> list[str]: ...

@@ -16,8 +16,7 @@ Differences from hmmlearn, on purpose:
   (hmmlearn returns the sum of the maximal posteriors).
 - ``monitor_.converged`` is true only if the improvement fell below ``tol`` (hmmlearn also
   reports convergence when ``n_iter`` is reached).
-- ``covariance_type`` is ``"diag"`` or ``"full"`` (hmmlearn also has ``"spherical"`` and
-  ``"tied"``). For ``"full"``, ``min_covar`` floors every eigenvalue.
+- For ``"full"`` and ``"tied"`` covariances, ``min_covar`` floors every eigenvalue.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, TypeVar, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -47,6 +46,10 @@ __all__ = [
 
 _LETTERS = "stmcw"
 _Model = TypeVar("_Model", bound="GMMHMM")
+
+#: hmmlearn's covariance structures.
+COVARIANCE_TYPES = ("diag", "spherical", "full", "tied")
+_Structure = Literal["spherical", "diag", "full", "tied"]
 
 
 class NotFittedError(SogmError, AttributeError):
@@ -156,7 +159,10 @@ class GMMHMM(_Estimator):
         Number of states ``n``.
     n_mix : int, default 1
         Mixture components per state ``M``.
-    covariance_type : {"diag", "full"}, default "diag"
+    covariance_type : {"diag", "spherical", "full", "tied"}, default "diag"
+        hmmlearn's structures: per component one variance per feature (``"diag"``), one
+        variance for all features (``"spherical"``) or a full matrix (``"full"``); or one
+        full matrix per state shared by its components (``"tied"``).
     min_covar : float, default 1e-3
         Floor of every variance after each M-step.
     startprob_prior, transmat_prior, weights_prior : float, default 1.0
@@ -177,12 +183,16 @@ class GMMHMM(_Estimator):
     transmat_ : ndarray, shape (n, n)
     weights_ : ndarray, shape (n, M)
     means_ : ndarray, shape (n, M, F)
-    covars_ : ndarray, shape (n, M, F) (diagonal) or (n, M, F, F) (full)
+    covars_ : ndarray
+        Shape ``(n, M, F)`` (diag), ``(n, M)`` (spherical), ``(n, M, F, F)`` (full) or
+        ``(n, F, F)`` (tied), as hmmlearn's ``GMMHMM``.
     monitor_ : ConvergenceMonitor
     n_features : int
     """
 
     _transform: Literal["identity", "logit"] = "identity"
+    #: The learned attributes ``fit`` sets (and restores when it fails).
+    _learned: tuple[str, ...] = ("startprob_", "transmat_", "weights_", "means_", "covars_")
 
     def __init__(
         self,
@@ -223,9 +233,9 @@ class GMMHMM(_Estimator):
             )
         if not isinstance(self.n_mix, (int, np.integer)) or self.n_mix < 1:
             raise InvalidArgumentError(f"n_mix: expected an integer >= 1, got {self.n_mix!r}")
-        if self.covariance_type not in ("diag", "full"):
+        if self.covariance_type not in COVARIANCE_TYPES:
             raise InvalidArgumentError(
-                f"covariance_type: expected 'diag' or 'full', got {self.covariance_type!r}"
+                f"covariance_type: expected one of {COVARIANCE_TYPES}, got {self.covariance_type!r}"
             )
         if self.algorithm not in ("viterbi", "map"):
             raise InvalidArgumentError(
@@ -244,11 +254,7 @@ class GMMHMM(_Estimator):
         _check_letters("init_params", self.init_params)
 
     def _core_model(self) -> _core.Hmm:
-        missing = [
-            a
-            for a in ("startprob_", "transmat_", "weights_", "means_", "covars_")
-            if not hasattr(self, a)
-        ]
+        missing = [a.lstrip("_") for a in self._learned if not hasattr(self, a)]
         if missing:
             raise NotFittedError(
                 f"{type(self).__name__} is not fitted: call fit() or set {', '.join(missing)}"
@@ -261,6 +267,7 @@ class GMMHMM(_Estimator):
             self.covars_,
             transform=self._transform,
             eps=getattr(self, "eps", _core.DEFAULT_EPS),
+            covariance_type=cast(_Structure, self.covariance_type),
         )
 
     def _set_from_core(self, model: _core.Hmm) -> None:
@@ -293,12 +300,22 @@ class GMMHMM(_Estimator):
             centres = _core.kmeans(Z, Z[idx], 100, 1e-8)[0]
             self.means_ = centres.reshape(n, m, f)
         if "c" in self.init_params or not hasattr(self, "covars_"):
-            if self.covariance_type == "full":
-                cov = np.atleast_2d(np.cov(Z.T)) + self.min_covar * np.eye(f)
-                self.covars_ = np.broadcast_to(cov, (n, m, f, f)).copy()
-            else:
-                var = Z.var(axis=0) + self.min_covar
-                self.covars_ = np.broadcast_to(var, (n, m, f)).copy()
+            self.covars_ = self._initial_covars(Z, n, m)
+
+    def _initial_covars(
+        self, Z: npt.NDArray[np.float64], n: int, m: int
+    ) -> npt.NDArray[np.float64]:
+        """The data's (co)variance in the shape of the structure."""
+        f = Z.shape[1]
+        kind = self.covariance_type
+        if kind in ("full", "tied"):
+            cov = np.atleast_2d(np.cov(Z.T)) + self.min_covar * np.eye(f)
+            shape = (n, m, f, f) if kind == "full" else (n, f, f)
+            return np.array(np.broadcast_to(cov, shape), dtype=np.float64)
+        if kind == "spherical":
+            return np.full((n, m), float(Z.var(axis=0).mean()) + self.min_covar)
+        var = np.asarray(Z.var(axis=0) + self.min_covar, dtype=np.float64)
+        return np.array(np.broadcast_to(var, (n, m, f)), dtype=np.float64)
 
     # -- the estimator API ----------------------------------------------------------------
 
@@ -319,11 +336,7 @@ class GMMHMM(_Estimator):
         self._check_hyper()
         X = _as_2d(X)
         lens = _lengths(lengths, X.shape[0])
-        previous = {
-            a: getattr(self, a)
-            for a in ("startprob_", "transmat_", "weights_", "means_", "covars_")
-            if hasattr(self, a)
-        }
+        previous = {a: getattr(self, a) for a in self._learned if hasattr(self, a)}
         try:
             self._init(X)
             model = self._core_model()
@@ -338,9 +351,10 @@ class GMMHMM(_Estimator):
                 weights_prior=float(self.weights_prior),
                 min_covar=float(self.min_covar),
                 tie=self._tie(),
+                shared_covariance=self._shared_covariance(),
             )
         except Exception:
-            for a in ("startprob_", "transmat_", "weights_", "means_", "covars_"):
+            for a in self._learned:
                 if a in previous:
                     setattr(self, a, previous[a])
                 elif hasattr(self, a):
@@ -353,6 +367,9 @@ class GMMHMM(_Estimator):
 
     def _tie(self) -> list[int] | None:
         return None
+
+    def _shared_covariance(self) -> bool:
+        return False
 
     def score(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
         """Summed log-likelihood ``ln P(X)`` of the sequences."""
@@ -408,8 +425,13 @@ class GMMHMM(_Estimator):
         n, m, f = self._core_model().means.shape
         start = int(np.count_nonzero(self.startprob_)) - 1
         trans = int(np.sum(np.maximum(np.count_nonzero(self.transmat_, axis=1) - 1, 0)))
-        cov = f * (f + 1) // 2 if self.covariance_type == "full" else f
-        return int(start + trans + n * (m - 1) + n * m * (f + cov))
+        cov = {
+            "diag": n * m * f,
+            "spherical": n * m,
+            "full": n * m * f * (f + 1) // 2,
+            "tied": n * f * (f + 1) // 2,
+        }[self.covariance_type]
+        return int(start + trans + n * (m - 1) + n * m * f + cov)
 
     def aic(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
         """Akaike information criterion, ``-2 ln L + 2 k``."""
@@ -434,7 +456,18 @@ class GMMHMM(_Estimator):
 
 
 class GaussianHMM(GMMHMM):
-    """A :class:`GMMHMM` with one Gaussian per state (``n_mix=1``)."""
+    """A :class:`GMMHMM` with one Gaussian per state (``n_mix=1``), with hmmlearn
+    ``GaussianHMM``'s covariance conventions.
+
+    ``covars_`` is set in the shape of ``covariance_type`` — ``"spherical"`` ``(n,)``,
+    ``"diag"`` ``(n, F)``, ``"full"`` ``(n, F, F)``, ``"tied"`` ``(F, F)``, one matrix
+    shared by all states — and read, as in hmmlearn, as the full matrices ``(n, F, F)``.
+    The structure's own array is ``_covars_``. ``means_`` has shape ``(n, F)``.
+    """
+
+    _learned = ("startprob_", "transmat_", "_means", "_covars_")
+    _means: npt.NDArray[np.float64]
+    _covars_: npt.NDArray[np.float64]
 
     def __init__(
         self,
@@ -467,14 +500,21 @@ class GaussianHMM(GMMHMM):
 
     @property
     def covars_(self) -> npt.NDArray[np.float64]:
-        """Variances ``(n, F)`` (diagonal) or covariances ``(n, F, F)`` (full)."""
-        return self._covars[:, 0]
+        """Covariance matrices ``(n, F, F)`` of the states, whatever the structure."""
+        c = self._covars_
+        n = int(self.n_components)
+        kind = self.covariance_type
+        if kind == "spherical":
+            return np.asarray(c[:, None, None] * np.eye(self._means.shape[-1])[None], np.float64)
+        if kind == "diag":
+            return np.asarray(np.stack([np.diag(v) for v in c]), np.float64)
+        if kind == "tied":
+            return np.array(np.broadcast_to(c, (n, *c.shape)), dtype=np.float64)
+        return np.array(c, dtype=np.float64)
 
     @covars_.setter
     def covars_(self, value: npt.ArrayLike) -> None:
-        v = np.asarray(value, dtype=np.float64)
-        per_state = 3 if self.covariance_type == "full" else 2
-        self._covars = v[:, None] if v.ndim == per_state else v
+        self._covars_ = np.array(value, dtype=np.float64)
 
     @property
     def means_(self) -> npt.NDArray[np.float64]:
@@ -486,12 +526,67 @@ class GaussianHMM(GMMHMM):
         v = np.asarray(value, dtype=np.float64)
         self._means = v[:, None, :] if v.ndim == 2 else v
 
+    def _initial_covars(
+        self, Z: npt.NDArray[np.float64], n: int, m: int
+    ) -> npt.NDArray[np.float64]:
+        f = Z.shape[1]
+        kind = self.covariance_type
+        if kind in ("full", "tied"):
+            cov = np.atleast_2d(np.cov(Z.T)) + self.min_covar * np.eye(f)
+            return cov if kind == "tied" else np.broadcast_to(cov, (n, f, f)).copy()
+        var = Z.var(axis=0) + self.min_covar
+        return (
+            np.full(n, var.mean()) if kind == "spherical" else np.broadcast_to(var, (n, f)).copy()
+        )
+
+    def _core_covars(self) -> tuple[npt.NDArray[np.float64], str]:
+        """``_covars_`` as the core's ``(n, 1, ...)`` array and covariance type."""
+        c = self._covars_
+        n, f = int(self.n_components), self._means.shape[-1]
+        kind = self.covariance_type
+        want = {"spherical": (n,), "diag": (n, f), "full": (n, f, f), "tied": (f, f)}[kind]
+        if c.shape != want:
+            raise InvalidArgumentError(
+                f"covars_: expected shape {want} for covariance_type={kind!r}, got {c.shape}"
+            )
+        if kind == "tied":
+            return np.broadcast_to(c, (n, 1, f, f)).copy(), "full"
+        return c[:, None], kind
+
+    def _shared_covariance(self) -> bool:
+        return self.covariance_type == "tied"
+
     def _core_model(self) -> _core.Hmm:
-        if not hasattr(self, "_means") or not hasattr(self, "_covars"):
+        if not all(hasattr(self, a) for a in self._learned):
             return super()._core_model()  # raises NotFittedError naming what is missing
-        if not hasattr(self, "weights_"):
-            self.weights_ = np.ones((self._means.shape[0], 1))
-        return _core.Hmm(self.startprob_, self.transmat_, self.weights_, self._means, self._covars)
+        covars, kind = self._core_covars()
+        return _core.Hmm(
+            self.startprob_,
+            self.transmat_,
+            np.ones((self._means.shape[0], 1)),
+            self._means,
+            covars,
+            covariance_type=cast(_Structure, kind),
+        )
+
+    def _set_from_core(self, model: _core.Hmm) -> None:
+        self.startprob_ = model.startprob
+        self.transmat_ = model.transmat
+        self._means = model.means
+        c = model.covars[:, 0]
+        self._covars_ = c[0] if self.covariance_type == "tied" else c
+
+    def _n_parameters(self) -> int:
+        n, f = int(self.n_components), self._means.shape[-1]
+        start = int(np.count_nonzero(self.startprob_)) - 1
+        trans = int(np.sum(np.maximum(np.count_nonzero(self.transmat_, axis=1) - 1, 0)))
+        cov = {
+            "spherical": n,
+            "diag": n * f,
+            "full": n * f * (f + 1) // 2,
+            "tied": f * (f + 1) // 2,
+        }[self.covariance_type]
+        return int(start + trans + n * f + cov)
 
 
 class OnlineDecoder:

@@ -101,7 +101,7 @@ impl PyClassModel {
 #[pymethods]
 impl PyClassModel {
     #[new]
-    #[pyo3(signature = (startprob, transmat, weights, means, covars, classes, state_class, transform = "logit", eps = 1e-6))]
+    #[pyo3(signature = (startprob, transmat, weights, means, covars, classes, state_class, transform = "logit", eps = 1e-6, covariance_type = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         startprob: &Bound<'_, PyAny>,
@@ -113,8 +113,10 @@ impl PyClassModel {
         state_class: Vec<usize>,
         transform: &str,
         eps: f64,
+        covariance_type: Option<&str>,
     ) -> PyResult<Self> {
-        let hmm = crate::hmm::build_hmm(startprob, transmat, weights, means, covars)?;
+        let hmm =
+            crate::hmm::build_hmm(startprob, transmat, weights, means, covars, covariance_type)?;
         let inner =
             ClassModel::new(hmm, classes, state_class, transform_arg(transform, eps)?).py()?;
         Ok(Self { inner })

@@ -15,8 +15,8 @@ type Sample<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>);
 /// Centres `(k, F)`, labels `(N,)`, inertia.
 type Clusters<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>, f64);
 
-/// A Gaussian-mixture HMM (diagonal covariances) with sparse transitions: only the
-/// non-zero entries of ``transmat`` are edges, and they alone can change in training.
+/// A Gaussian-mixture HMM with sparse transitions: only the non-zero entries of
+/// ``transmat`` are edges, and they alone can change in training.
 ///
 /// Parameters
 /// ----------
@@ -25,26 +25,32 @@ type Clusters<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<i64>>, f64)
 ///     Rows sum to 1; zeros are structural.
 /// weights : array_like, shape (n, n_mix)
 /// means : array_like, shape (n, n_mix, n_features)
-/// covars : array_like, shape (n, n_mix, n_features)
-///     Diagonal variances.
+/// covars : array_like
+///     In hmmlearn's ``GMMHMM`` shape of ``covariance_type``: spherical ``(n, n_mix)``,
+///     diag ``(n, n_mix, n_features)``, full ``(n, n_mix, n_features, n_features)``,
+///     tied ``(n, n_features, n_features)``.
 /// transform : {"identity", "logit"}, default "identity"
 ///     ``"logit"``: observations are probabilities, modelled on ``logit(clip(p, eps, 1 - eps))``.
 /// eps : float, default 1e-6
+/// covariance_type : {"spherical", "diag", "full", "tied"}, optional
+///     Without it a 3-D ``covars`` is diagonal and a 4-D one full.
 #[pyclass(name = "Hmm", module = "sogm._core")]
 pub struct PyHmm {
     hmm: Hmm,
     transform: InputTransform,
 }
 
-/// Builds the core HMM from hmmlearn-shaped arrays: `covars` `(n, M, F)` are diagonal
-/// variances, `(n, M, F, F)` full covariance matrices; the non-zero entries of the dense
-/// `transmat` are the edges.
+/// Builds the core HMM from hmmlearn-shaped arrays; the non-zero entries of the dense
+/// `transmat` are the edges. `covars` has the shape of `covariance_type` (spherical
+/// `(n, M)`, diag `(n, M, F)`, full `(n, M, F, F)`, tied `(n, F, F)`); without a type, a
+/// 3-D array is diagonal and a 4-D one full.
 pub(crate) fn build_hmm(
     startprob: &Bound<'_, PyAny>,
     transmat: &Bound<'_, PyAny>,
     weights: &Bound<'_, PyAny>,
     means: &Bound<'_, PyAny>,
     covars: &Bound<'_, PyAny>,
+    covariance_type: Option<&str>,
 ) -> PyResult<Hmm> {
     let (start, _) = shaped(startprob, "startprob", 1)?;
     let (trans, tshape) = shaped(transmat, "transmat", 2)?;
@@ -54,22 +60,28 @@ pub(crate) fn build_hmm(
     convert::finite(&var, "covars")?;
     let n = start.len();
     let (m, f) = (mshape[1], mshape[2]);
-    let kind = match cshape.len() {
-        3 => CovarianceType::Diag,
-        4 => CovarianceType::Full,
-        _ => {
-            return Err(invalid_argument(format!(
-                "covars: expected shape ({n}, {m}, {f}) (diagonal) or ({n}, {m}, {f}, {f}) (full), got {cshape:?}"
-            )));
-        }
+    let kind = match covariance_type {
+        Some(text) => CovarianceType::parse(text).py()?,
+        None => match cshape.len() {
+            3 => CovarianceType::Diag,
+            4 => CovarianceType::Full,
+            _ => {
+                return Err(invalid_argument(format!(
+                    "covars: expected shape ({n}, {m}, {f}) (diagonal) or ({n}, {m}, {f}, {f}) (full), got {cshape:?}"
+                )));
+            }
+        },
     };
-    let want_c: Vec<usize> = match kind {
-        CovarianceType::Diag => vec![n, m, f],
-        CovarianceType::Full => vec![n, m, f, f],
-    };
+    let want_c = covars_shape(kind, n, m, f);
     if tshape != [n, n] || wshape != [n, m] || mshape[0] != n || cshape != want_c {
         return Err(invalid_argument(format!(
-            "startprob/transmat/weights/means/covars: expected shapes ({n},), ({n}, {n}), ({n}, {m}), ({n}, {m}, {f}), {want_c:?}; got {tshape:?}, {wshape:?}, {mshape:?}, {cshape:?}"
+            "startprob/transmat/weights/means/covars: expected shapes ({n},), ({n}, {n}), ({n}, {m}), ({n}, {m}, {f}), {} ({}); got ({n},), {}, {}, {}, {}",
+            tuple(&want_c),
+            kind.as_str(),
+            tuple(&tshape),
+            tuple(&wshape),
+            tuple(&mshape),
+            tuple(&cshape),
         )));
     }
     let edges: Vec<(usize, usize, f64)> = (0..n * n)
@@ -105,14 +117,37 @@ pub(crate) fn means_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, 
     PyArray1::from_vec(py, g.means().to_vec()).reshape([g.n_states(), g.n_mix(), g.n_features()])
 }
 
+/// A shape as Python prints it: `(3,)`, `(3, 2)`.
+fn tuple(shape: &[usize]) -> String {
+    match shape {
+        [d] => format!("({d},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// hmmlearn's `GMMHMM` shape of the covariances of `kind`.
+fn covars_shape(kind: CovarianceType, n: usize, m: usize, f: usize) -> Vec<usize> {
+    match kind {
+        CovarianceType::Spherical => vec![n, m],
+        CovarianceType::Diag => vec![n, m, f],
+        CovarianceType::Full => vec![n, m, f, f],
+        CovarianceType::Tied => vec![n, f, f],
+    }
+}
+
 /// The covariances of `g` in hmmlearn's shape.
 pub(crate) fn covars_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, PyAny>> {
-    let (n, m, f) = (g.n_states(), g.n_mix(), g.n_features());
-    let v = PyArray1::from_vec(py, g.covars().to_vec());
-    Ok(match g.covariance_type() {
-        CovarianceType::Diag => v.reshape([n, m, f])?.into_any(),
-        CovarianceType::Full => v.reshape([n, m, f, f])?.into_any(),
-    })
+    let shape = covars_shape(g.covariance_type(), g.n_states(), g.n_mix(), g.n_features());
+    Ok(PyArray1::from_vec(py, g.covars().to_vec())
+        .reshape(shape)?
+        .into_any())
 }
 
 pub(crate) fn shaped(
@@ -198,7 +233,7 @@ impl PyHmm {
 #[pymethods]
 impl PyHmm {
     #[new]
-    #[pyo3(signature = (startprob, transmat, weights, means, covars, transform = "identity", eps = 1e-6))]
+    #[pyo3(signature = (startprob, transmat, weights, means, covars, transform = "identity", eps = 1e-6, covariance_type = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         startprob: &Bound<'_, PyAny>,
@@ -208,8 +243,9 @@ impl PyHmm {
         covars: &Bound<'_, PyAny>,
         transform: &str,
         eps: f64,
+        covariance_type: Option<&str>,
     ) -> PyResult<Self> {
-        let hmm = build_hmm(startprob, transmat, weights, means, covars)?;
+        let hmm = build_hmm(startprob, transmat, weights, means, covars, covariance_type)?;
         let transform = crate::class_model::transform_arg(transform, eps)?;
         Ok(Self { hmm, transform })
     }
@@ -357,7 +393,10 @@ impl PyHmm {
     ///     Log-likelihood before each M-step.
     /// converged : bool
     ///     Whether the improvement fell below ``tol``.
-    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None))]
+    ///
+    /// ``shared_covariance=True``: one matrix for every state and component (hmmlearn
+    /// ``GaussianHMM``'s ``"tied"``); needs full or tied covariances that are all equal.
+    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None, shared_covariance = false))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn fit(
         &mut self,
@@ -372,6 +411,7 @@ impl PyHmm {
         weights_prior: f64,
         min_covar: f64,
         tie: Option<Vec<usize>>,
+        shared_covariance: bool,
     ) -> PyResult<(Vec<f64>, bool)> {
         let (x, t, lengths) = self.observations(X, lengths)?;
         let f = self.hmm.emissions().n_features();
@@ -385,6 +425,7 @@ impl PyHmm {
             weights_prior,
             min_covar,
             tie,
+            shared_covariance,
         };
         // Train a copy, so that a failure leaves the model as it was.
         let mut hmm = self.hmm.clone();
