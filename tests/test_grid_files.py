@@ -33,6 +33,30 @@ def test_npz_round_trip_is_bit_exact(mapped: sogm.SemanticGrid, tmp_path: Path) 
     np.testing.assert_array_equal(back.counts, mapped.counts)
 
 
+def test_pickle_copy_and_bytes_round_trips_are_bit_exact(mapped: sogm.SemanticGrid) -> None:
+    import copy
+    import io
+    import pickle
+
+    data = mapped.to_bytes()
+    assert sogm.SemanticGrid.from_bytes(data) == mapped
+    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+        np.testing.assert_array_equal(npz["log_odds"], mapped.log_odds)
+    back = pickle.loads(pickle.dumps(mapped))
+    assert back == mapped
+    np.testing.assert_array_equal(back.counts, mapped.counts)
+    for twin in (copy.copy(mapped), copy.deepcopy(mapped)):
+        assert twin == mapped
+        twin.add_log_odds(0, 0, "obstacle", 1.0)  # the copy is independent
+        assert twin != mapped
+    with pytest.raises(sogm.SogmError):
+        sogm.SemanticGrid.from_bytes(data[: len(data) // 2])
+    with pytest.raises(sogm.SogmError):
+        sogm.SemanticGrid.from_bytes(b"not a grid")
+    with pytest.raises(TypeError, match="data: expected bytes, got str"):
+        sogm.SemanticGrid.from_bytes("not bytes")  # type: ignore[arg-type]
+
+
 def test_npz_is_self_describing_numpy_without_pickle(
     mapped: sogm.SemanticGrid, tmp_path: Path
 ) -> None:

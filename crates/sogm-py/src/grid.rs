@@ -5,7 +5,7 @@ use crate::errors::{IntoPy, argument_type, invalid_argument};
 use numpy::ndarray::{ArrayView3, ShapeBuilder};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 use sogm_core::grid::ros::{self, MapMode};
 use sogm_core::grid::{GridGeometry, InverseSensorModel, Layer, LayerModel, SemanticGrid};
 use std::path::PathBuf;
@@ -599,6 +599,59 @@ impl PySemanticGrid {
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let inner = py.detach(|| SemanticGrid::load_npz(&path)).py()?;
         Ok(Self { inner })
+    }
+
+    /// The bytes of the ``.npz`` file ``save`` writes (for a database, a socket, or
+    /// ``numpy.load(io.BytesIO(data))``).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let inner = &self.inner;
+        let bytes = py
+            .detach(|| {
+                let mut buffer = std::io::Cursor::new(Vec::new());
+                inner.write_npz(&mut buffer).map(|()| buffer.into_inner())
+            })
+            .py()?;
+        Ok(PyBytes::new(py, &bytes))
+    }
+
+    /// A grid from the bytes of an ``.npz`` file (see ``to_bytes``); refuses truncated,
+    /// foreign or newer data.
+    #[staticmethod]
+    fn from_bytes(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let bytes = data.cast::<PyBytes>().map_err(|_| {
+            argument_type(format!(
+                "data: expected bytes, got {}",
+                data.get_type()
+                    .name()
+                    .map_or_else(|_| "?".into(), |n| n.to_string())
+            ))
+        })?;
+        let data = bytes.as_bytes();
+        let inner = py
+            .detach(|| SemanticGrid::read_npz(std::io::Cursor::new(data)))
+            .py()?;
+        Ok(Self { inner })
+    }
+
+    /// Pickling goes through ``to_bytes`` / ``from_bytes`` (never pickled internals).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let py = slf.py();
+        let from_bytes = py.get_type::<Self>().getattr("from_bytes")?;
+        Ok((from_bytes, (slf.borrow().to_bytes(py)?,)))
+    }
+
+    /// An independent copy.
+    fn __copy__(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+        }
+    }
+
+    /// An independent copy (the grid holds no Python objects).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.__copy__()
     }
 
     /// One layer as ``nav_msgs/OccupancyGrid``.
