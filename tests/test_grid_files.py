@@ -53,6 +53,9 @@ def test_pickle_copy_and_bytes_round_trips_are_bit_exact(mapped: sogm.SemanticGr
         sogm.SemanticGrid.from_bytes(data[: len(data) // 2])
     with pytest.raises(sogm.SogmError):
         sogm.SemanticGrid.from_bytes(b"not a grid")
+    model = sogm.InverseSensorModel.from_probabilities(0.4, 0.7)
+    assert pickle.loads(pickle.dumps(model)) == model
+    assert copy.deepcopy(model) == model
     with pytest.raises(TypeError, match="data: expected bytes, got str"):
         sogm.SemanticGrid.from_bytes("not bytes")  # type: ignore[arg-type]
 

@@ -71,6 +71,12 @@ impl PyInverseSensorModel {
             self.inner.pass, self.inner.hit
         )
     }
+
+    /// Pickles as the constructor call with the two log-odds.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f32, f32)) {
+        let m = slf.get().inner;
+        (slf.get_type().into_any(), (m.pass, m.hit))
+    }
 }
 
 /// A semantic occupancy grid map: one log-odds layer per classifier over a regular grid.
