@@ -152,3 +152,40 @@ def test_rows_not_summing_to_one_and_unfitted_models_are_refused(rng: np.random.
     spherical.covars_ = np.array([[1.0], [0.0]])
     with pytest.raises(sogm.InvalidArgumentError, match="variances > 0"):
         spherical.score(X)
+
+
+def test_verbose_reports_every_iteration_and_fits_the_same_model(
+    rng: np.random.Generator, capsys: pytest.CaptureFixture[str]
+) -> None:
+    X = blocks(rng)
+    quiet = sogm.GMMHMM(3, n_mix=2, random_state=0, n_iter=6, tol=-np.inf).fit(X)
+    capsys.readouterr()
+    loud = sogm.GMMHMM(3, n_mix=2, random_state=0, n_iter=6, tol=-np.inf, verbose=True).fit(X)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 6
+    for i, (line, ll) in enumerate(zip(lines, quiet.monitor_.history)):
+        it, value, delta = line.split()
+        assert int(it) == i + 1 and float(value) == pytest.approx(ll, abs=1e-7)
+        assert delta == "+nan" if i == 0 else float(delta) > -1e-6
+    assert loud.monitor_.history == quiet.monitor_.history
+    for a in ("startprob_", "transmat_", "weights_", "means_", "covars_"):
+        np.testing.assert_array_equal(getattr(loud, a), getattr(quiet, a))
+    # The same stopping rule as without verbose.
+    stop = sogm.GMMHMM(3, random_state=0, n_iter=50, tol=1.0)
+    stop_loud = sogm.GMMHMM(3, random_state=0, n_iter=50, tol=1.0, verbose=True)
+    stop.fit(X)
+    stop_loud.fit(X)
+    assert stop_loud.monitor_.history == stop.monitor_.history
+    assert stop_loud.monitor_.converged == stop.monitor_.converged is True
+    assert len(capsys.readouterr().err.strip().splitlines()) == stop.monitor_.iter
+
+
+def test_implementation_is_accepted_as_hmmlearn_spells_it(rng: np.random.Generator) -> None:
+    X = blocks(rng)
+    log = sogm.GMMHMM(2, random_state=0, implementation="log").fit(X)
+    scaling = sogm.GMMHMM(2, random_state=0, implementation="scaling").fit(X)
+    np.testing.assert_array_equal(log.means_, scaling.means_)
+    with pytest.raises(sogm.InvalidArgumentError, match="implementation"):
+        sogm.GMMHMM(2, implementation="fast").fit(X)
+    assert sogm.BakisHMM(verbose=True).get_params()["verbose"] is True
+    assert sogm.GaussianHMM(implementation="scaling").get_params()["implementation"] == "scaling"

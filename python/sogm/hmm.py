@@ -24,6 +24,7 @@ from __future__ import annotations
 import inspect
 import json
 import os
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar, cast
@@ -176,6 +177,12 @@ class GMMHMM(_Estimator):
     params, init_params : str, default "stmcw"
         Parameter groups updated by EM / initialised by ``fit`` (``s`` start, ``t``
         transitions, ``m`` means, ``c`` covariances, ``w`` weights).
+    verbose : bool, default False
+        Print each EM iteration's log-likelihood and its change to ``sys.stderr`` while
+        fitting (hmmlearn's format).
+    implementation : {"log", "scaling"}, default "log"
+        Accepted for hmmlearn compatibility; both give the same results here (scaled
+        forward-backward, Viterbi in log space).
 
     Attributes
     ----------
@@ -209,6 +216,8 @@ class GMMHMM(_Estimator):
         tol: float = 1e-2,
         params: str = "stmcw",
         init_params: str = "stmcw",
+        verbose: bool = False,
+        implementation: str = "log",
     ) -> None:
         self.n_components = n_components
         self.n_mix = n_mix
@@ -223,6 +232,8 @@ class GMMHMM(_Estimator):
         self.tol = tol
         self.params = params
         self.init_params = init_params
+        self.verbose = verbose
+        self.implementation = implementation
 
     # -- checks ---------------------------------------------------------------------------
 
@@ -240,6 +251,10 @@ class GMMHMM(_Estimator):
         if self.algorithm not in ("viterbi", "map"):
             raise InvalidArgumentError(
                 f"algorithm: expected 'viterbi' or 'map', got {self.algorithm!r}"
+            )
+        if self.implementation not in ("log", "scaling"):
+            raise InvalidArgumentError(
+                f"implementation: expected 'log' or 'scaling', got {self.implementation!r}"
             )
         for name in ("min_covar", "startprob_prior", "transmat_prior", "weights_prior"):
             value = getattr(self, name)
@@ -340,19 +355,35 @@ class GMMHMM(_Estimator):
         try:
             self._init(X)
             model = self._core_model()
-            history, converged = model.fit(
-                X,
-                lens,
-                n_iter=int(self.n_iter),
-                tol=float(self.tol),
-                params=self.params,
-                startprob_prior=float(self.startprob_prior),
-                transmat_prior=float(self.transmat_prior),
-                weights_prior=float(self.weights_prior),
-                min_covar=float(self.min_covar),
-                tie=self._tie(),
-                shared_covariance=self._shared_covariance(),
-            )
+
+            def em(n_iter: int) -> tuple[list[float], bool]:
+                return model.fit(
+                    X,
+                    lens,
+                    n_iter=n_iter,
+                    tol=float(self.tol),
+                    params=self.params,
+                    startprob_prior=float(self.startprob_prior),
+                    transmat_prior=float(self.transmat_prior),
+                    weights_prior=float(self.weights_prior),
+                    min_covar=float(self.min_covar),
+                    tie=self._tie(),
+                    shared_covariance=self._shared_covariance(),
+                )
+
+            if not self.verbose:
+                history, converged = em(int(self.n_iter))
+            else:
+                # One iteration per call, so that each is reported as it ends: the same
+                # steps, and the same stopping rule, as one call of n_iter iterations.
+                history, converged = [], False
+                for it in range(int(self.n_iter)):
+                    history += em(1)[0]
+                    delta = history[-1] - history[-2] if it else float("nan")
+                    print(f"{it + 1:>10d} {history[-1]:>16.8f} {delta:>+16.8f}", file=sys.stderr)
+                    if it and delta < float(self.tol):
+                        converged = True
+                        break
         except Exception:
             for a in self._learned:
                 if a in previous:
@@ -482,6 +513,8 @@ class GaussianHMM(GMMHMM):
         tol: float = 1e-2,
         params: str = "stmc",
         init_params: str = "stmc",
+        verbose: bool = False,
+        implementation: str = "log",
     ) -> None:
         super().__init__(
             n_components=n_components,
@@ -496,6 +529,8 @@ class GaussianHMM(GMMHMM):
             tol=tol,
             params=params,
             init_params=init_params,
+            verbose=verbose,
+            implementation=implementation,
         )
 
     @property
@@ -669,7 +704,7 @@ class BakisHMM(GMMHMM):
     eps : float, default 1e-6
         Probabilities are clipped to ``[eps, 1 - eps]`` before the logit.
     min_covar, startprob_prior, transmat_prior, weights_prior, algorithm, random_state,
-    n_iter, tol, params, init_params
+    n_iter, tol, params, init_params, verbose, implementation
         As in :class:`GMMHMM`.
 
     Attributes
@@ -704,6 +739,8 @@ class BakisHMM(GMMHMM):
         tol: float = 1e-2,
         params: str = "stmcw",
         init_params: str = "stmcw",
+        verbose: bool = False,
+        implementation: str = "log",
     ) -> None:
         self.classes = classes
         self.n_states = n_states
@@ -728,6 +765,8 @@ class BakisHMM(GMMHMM):
             tol=tol,
             params=params,
             init_params=init_params,
+            verbose=verbose,
+            implementation=implementation,
         )
 
     @property
