@@ -106,6 +106,10 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
         ({"spacing": (1.0,)}, "spacing"),
         ({"feature_weights": [1.0, 2.0]}, "feature_weights"),
         ({"min_size_factor": 5.0}, "size_factor"),
+        ({"sigma": -1.0}, "sigma"),
+        ({"sigma": (1.0, 2.0, 3.0)}, "sigma"),
+        ({"sigma": float("nan")}, "sigma"),
+        ({"convert2lab": "yes"}, "convert2lab"),
     ],
 )
 def test_bad_input_is_refused(kwargs, match, rng) -> None:
@@ -168,3 +172,66 @@ def test_negative_counts_name_the_argument(rng) -> None:
     ):
         with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected .*got -1"):
             call()
+
+
+@pytest.mark.parametrize("sigma", [0.6, 1.0, (2.5, 0.8), (0.0, 3.0)])
+def test_gaussian_filter_equals_scipy_with_reflected_borders(sigma, rng) -> None:
+    img = rng.normal(size=(23, 31, 2))
+    pair = sigma if isinstance(sigma, tuple) else (sigma, sigma)
+    want = ndimage.gaussian_filter(img, (*pair, 0), mode="reflect", truncate=4.0)
+    np.testing.assert_allclose(sogm.supercell.gaussian_filter(img, sigma), want, rtol=1e-12)
+    np.testing.assert_allclose(
+        sogm.supercell.gaussian_filter(img[..., 0], sigma), want[..., 0], rtol=1e-12
+    )
+    # Wider than the grid: mirrored again, as scipy does.
+    tiny = rng.normal(size=(3, 2, 1))
+    np.testing.assert_allclose(
+        sogm.supercell.gaussian_filter(tiny, 2.0),
+        ndimage.gaussian_filter(tiny, (2.0, 2.0, 0), mode="reflect"),
+        rtol=1e-12,
+    )
+
+
+def test_rgb_to_lab_equals_scikit_image(rng) -> None:
+    color = pytest.importorskip("skimage.color")
+    rgb = rng.random((17, 13, 3))
+    rgb[0, 0] = 0.0  # black, and values around both knees of the curves
+    rgb[0, 1] = 1.0
+    rgb[1, :, :] = np.linspace(0.0, 0.1, 13)[:, None]
+    np.testing.assert_allclose(
+        sogm.supercell.rgb_to_lab(rgb), color.rgb2lab(rgb), rtol=1e-12, atol=1e-12
+    )
+    with pytest.raises(sogm.InvalidArgumentError, match="3 channels"):
+        sogm.supercell.rgb_to_lab(rgb[..., :2])
+
+
+def colour_scene(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """An sRGB picture of coloured discs on a background, with sensor noise."""
+    h, w = 120, 160
+    truth = np.zeros((h, w), dtype=int)
+    yy, xx = np.mgrid[:h, :w]
+    for k, (cy, cx, r) in enumerate(((40, 50, 25), (80, 110, 30), (30, 125, 18)), start=1):
+        truth[(yy - cy) ** 2 + (xx - cx) ** 2 <= r * r] = k
+    colours = np.array([[0.2, 0.5, 0.2], [0.8, 0.2, 0.2], [0.2, 0.3, 0.8], [0.85, 0.8, 0.3]])
+    return np.clip(colours[truth] + rng.normal(0, 0.1, (h, w, 3)), 0, 1), truth
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_lab_and_smoothing_give_the_asa_of_scikit_image(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    img, truth = colour_scene(rng)
+    kw = {"n_segments": 150, "compactness": 10.0, "start_label": 0, "sigma": 1.0}
+    ours = sogm.slic(img, convert2lab=True, **kw)
+    theirs = skimage_seg.slic(img, convert2lab=True, channel_axis=-1, **kw)
+    a_ours, a_theirs = asa(ours, truth), asa(theirs, truth)
+    print(f"Lab + sigma 1: ASA sogm {a_ours:.4f}, skimage {a_theirs:.4f}")
+    assert a_ours >= a_theirs - 0.02
+    assert 0.5 < (ours.max() + 1) / (theirs.max() + 1) < 2
+    # The conversion is applied (compactness 10 means something else in Lab units).
+    raw = sogm.slic(img, n_segments=150, compactness=10.0, sigma=1.0)
+    assert not np.array_equal(raw, ours)
+    # Smoothing helps on this noisy picture.
+    rough = sogm.slic(img, convert2lab=True, n_segments=150, compactness=10.0)
+    assert a_ours >= asa(rough, truth) - 0.005
+    with pytest.raises(sogm.InvalidArgumentError, match="convert2lab"):
+        sogm.slic(img[..., :2], convert2lab=True, n_segments=20)

@@ -19,11 +19,13 @@ __all__ = [
     "SemanticGrid",
     "__version__",
     "classification_scores",
+    "gaussian_filter",
     "kmeans",
     "majority_class",
     "nearest_points",
     "random_paths",
     "refine",
+    "rgb_to_lab",
     "segmentation_metric",
     "simulate_mapping",
     "slic",
@@ -298,7 +300,11 @@ def slic(
     max_size_factor: float,
     tol: float,
     mask: npt.ArrayLike | None,
+    sigma: tuple[float, float] = ...,
+    convert2lab: bool = False,
 ) -> tuple[_I64, int]: ...
+def gaussian_filter(image: npt.ArrayLike, sigma: tuple[float, float]) -> _F64: ...
+def rgb_to_lab(image: npt.ArrayLike) -> _F64: ...
 def supercell_stats(labels: npt.ArrayLike, features: npt.ArrayLike) -> dict[str, Any]: ...
 def nearest_points(points: npt.ArrayLike, queries: npt.ArrayLike) -> _I64: ...
 def refine(

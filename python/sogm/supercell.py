@@ -7,6 +7,7 @@ number of channels.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy.typing as npt
 from . import _core
 from .errors import InvalidArgumentError
 
-__all__ = ["slic"]
+__all__ = ["Supercells", "gaussian_filter", "rgb_to_lab", "slic"]
 
 
 def slic(
@@ -34,6 +35,8 @@ def slic(
     channel_axis: int | None = -1,
     feature_weights: npt.ArrayLike | None = None,
     tol: float = 0.0,
+    sigma: float | Sequence[float] = 0.0,
+    convert2lab: bool | None = None,
 ) -> npt.NDArray[np.int64]:
     """Segments a 2-D grid into supercells with SLIC.
 
@@ -67,16 +70,26 @@ def slic(
         Weight of each feature in the distance.
     tol : float, default 0.0
         Stop early when no centre moves more than ``tol`` cells.
+    sigma : float or (float, float), default 0.0
+        Width of a Gaussian smoothing of the (rescaled) features before segmenting, in
+        cells; a single value is divided by ``spacing``, a pair ``(sigma_y, sigma_x)`` is
+        taken as given (scikit-image's rules; see :func:`gaussian_filter`).
+    convert2lab : bool or None, default None
+        ``True``: the three channels are sRGB and are segmented in CIELAB (see
+        :func:`rgb_to_lab`), with ``compactness`` in Lab units as in scikit-image.
+        ``None`` and ``False``: the features are used as they are.
 
     Returns
     -------
     numpy.ndarray of int64, shape (H, W)
         Labels ``start_label .. start_label + L - 1``; ``-1`` for masked cells.
 
-    Differences from ``skimage.segmentation.slic``: no colour conversion or smoothing
-    (``convert2lab``/``sigma``), the search window is the original paper's ``2S x 2S``
-    (scikit-image searches ``4S x 4S``), seeds move to the lowest gradient of their
-    3 x 3 neighbourhood, masked cells are ``-1``.
+    Differences from ``skimage.segmentation.slic``: ``convert2lab=None`` converts nothing
+    (scikit-image converts any 3-channel image, which a 3-layer SOGM is not), the search
+    window is the original paper's ``2S x 2S`` (scikit-image searches ``4S x 4S``), seeds
+    move to the lowest gradient of their 3 x 3 neighbourhood, masked cells are ``-1``,
+    and ``start_label`` may be any integer. As in scikit-image the features are first
+    rescaled jointly to ``[0, 1]``, then converted to Lab, then smoothed.
     """
     arr = np.asarray(image)
     if arr.dtype.kind not in "fiub":
@@ -103,6 +116,11 @@ def slic(
     weights = None
     if feature_weights is not None:
         weights = [float(v) for v in np.asarray(feature_weights, dtype=float).ravel()]
+    widths = _sigma_arg(sigma, sp)
+    if convert2lab not in (None, True, False):
+        raise InvalidArgumentError(
+            f"convert2lab: expected True, False or None, got {convert2lab!r}"
+        )
     labels, _ = _core.slic(
         arr,
         int(n_segments),
@@ -116,10 +134,71 @@ def slic(
         float(max_size_factor),
         float(tol),
         None if mask is None else np.asarray(mask),
+        widths,
+        bool(convert2lab),
     )
     if start_label:
         labels[labels >= 0] += int(start_label)
     return labels
+
+
+def _sigma_arg(sigma: Any, spacing: tuple[float, float]) -> tuple[float, float]:
+    """scikit-image's rule: one width is divided by the spacing, a pair is as given."""
+    s = np.asarray(sigma, dtype=float)
+    if s.ndim == 0:
+        widths = (float(s) / spacing[0], float(s) / spacing[1])
+    elif s.shape == (2,):
+        widths = (float(s[0]), float(s[1]))
+    else:
+        raise InvalidArgumentError(
+            f"sigma: expected a number or a pair (sigma_y, sigma_x), got {sigma!r}"
+        )
+    if not all(np.isfinite(w) and w >= 0 for w in widths):
+        raise InvalidArgumentError(f"sigma: expected finite widths >= 0, got {sigma!r}")
+    return widths
+
+
+def gaussian_filter(
+    image: npt.ArrayLike, sigma: float | Sequence[float]
+) -> npt.NDArray[np.float64]:
+    """Gaussian smoothing of every channel of a grid, as ``slic(sigma=...)`` does.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W, C) or (H, W)
+    sigma : float or (float, float)
+        Standard deviation in cells, for both axes or as ``(sigma_y, sigma_x)``.
+
+    Returns
+    -------
+    numpy.ndarray of float64, the shape of ``image``
+        scipy's ``gaussian_filter(image, (sigma_y, sigma_x, 0), mode="reflect",
+        truncate=4.0)``: a kernel truncated at 4 standard deviations, the grid mirrored
+        about its border.
+    """
+    arr = np.asarray(image, dtype=np.float64)
+    flat = arr.ndim == 2
+    if flat:
+        arr = arr[..., None]
+    widths = _sigma_arg(sigma, (1.0, 1.0))
+    out = _core.gaussian_filter(arr, widths)
+    return out[..., 0] if flat else out
+
+
+def rgb_to_lab(image: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """sRGB to CIELAB (D65 white, 2° observer), as scikit-image's ``rgb2lab``.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W, 3)
+        sRGB in ``[0, 1]``.
+
+    Returns
+    -------
+    numpy.ndarray of float64, shape (H, W, 3)
+        ``L`` in ``[0, 100]``, ``a`` and ``b``.
+    """
+    return _core.rgb_to_lab(np.asarray(image, dtype=np.float64))
 
 
 def _sigmoid(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:

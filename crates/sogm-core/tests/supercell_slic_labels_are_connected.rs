@@ -140,3 +140,57 @@ fn bad_input_is_refused() {
         Err(SupercellError::NonFinite { index: 7, .. })
     ));
 }
+
+#[test]
+fn smoothing_and_lab_conversion_keep_labels_connected_and_check_their_input() {
+    let (h, w) = (48, 64);
+    let two = grid(h, w);
+    // Three channels in [0, 1], as an sRGB picture.
+    let rgb: Vec<f64> = two
+        .chunks(2)
+        .flat_map(|p| [p[0].min(1.0), p[1].min(1.0), 0.5])
+        .collect();
+    let p = SlicParams {
+        n_segments: 30,
+        compactness: 10.0,
+        sigma: [1.0, 1.5],
+        convert2lab: true,
+        ..SlicParams::default()
+    };
+    let seg = slic(&rgb, h, w, 3, None, &p).expect("slic");
+    for l in 0..seg.n_labels as i32 {
+        assert_eq!(connected_pieces(&seg.labels, h, w, l), 1, "label {l}");
+    }
+    let plain = slic(
+        &rgb,
+        h,
+        w,
+        3,
+        None,
+        &SlicParams {
+            sigma: [0.0; 2],
+            ..p.clone()
+        },
+    )
+    .expect("slic");
+    assert_ne!(plain.labels, seg.labels, "the smoothing is applied");
+    assert!(matches!(
+        slic(&two, h, w, 2, None, &p),
+        Err(SupercellError::InvalidArgument {
+            argument: "convert2lab",
+            ..
+        })
+    ));
+    let bad = SlicParams {
+        sigma: [-1.0, 0.0],
+        convert2lab: false,
+        ..p
+    };
+    assert!(matches!(
+        slic(&rgb, h, w, 3, None, &bad),
+        Err(SupercellError::InvalidArgument {
+            argument: "sigma",
+            ..
+        })
+    ));
+}

@@ -32,6 +32,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(class_model::transform, m)?)?;
     m.add_class::<class_model::PyClassModel>()?;
     m.add_function(wrap_pyfunction!(supercell::slic, m)?)?;
+    m.add_function(wrap_pyfunction!(supercell::gaussian_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(supercell::rgb_to_lab, m)?)?;
     m.add_function(wrap_pyfunction!(classify::classification_scores, m)?)?;
     m.add_function(wrap_pyfunction!(classify::majority_class, m)?)?;
     m.add_function(wrap_pyfunction!(classify::stratified_random, m)?)?;

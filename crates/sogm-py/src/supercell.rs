@@ -2,7 +2,7 @@
 
 use crate::convert;
 use crate::errors::{invalid_argument, supercell_error};
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use sogm_core::supercell::{SlicParams, slic as core_slic};
 
@@ -14,7 +14,7 @@ use sogm_core::supercell::{SlicParams, slic as core_slic};
 ///     ``(H, W)`` int64, ``0..L`` and ``-1`` for masked cells.
 /// iterations : int
 #[pyfunction]
-#[pyo3(signature = (image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask))]
+#[pyo3(signature = (image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask, sigma = (0.0, 0.0), convert2lab = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn slic<'py>(
     py: Python<'py>,
@@ -30,6 +30,8 @@ pub fn slic<'py>(
     max_size_factor: f64,
     tol: f64,
     mask: Option<&Bound<'py, PyAny>>,
+    sigma: (f64, f64),
+    convert2lab: bool,
 ) -> PyResult<(Bound<'py, PyArray2<i64>>, usize)> {
     let max_num_iter = convert::count(max_num_iter, "max_num_iter")?;
     let (v, shape) = convert::floats(image, "image")?;
@@ -67,6 +69,8 @@ pub fn slic<'py>(
         min_size_factor,
         max_size_factor,
         tol,
+        sigma: [sigma.0, sigma.1],
+        convert2lab,
     };
     let seg = py
         .detach(|| core_slic(&v, h, w, c, mask.as_deref(), &params))
@@ -76,6 +80,53 @@ pub fn slic<'py>(
         PyArray1::from_vec(py, labels).reshape([h, w])?,
         seg.iterations,
     ))
+}
+
+/// An ``(H, W, C)`` float image as a flat vector and its shape.
+fn image_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, [usize; 3])> {
+    let (v, shape) = convert::floats(obj, "image")?;
+    match shape[..] {
+        [h, w, c] => Ok((v, [h, w, c])),
+        _ => Err(invalid_argument(format!(
+            "image: expected an (H, W, C) array, got shape {shape:?}"
+        ))),
+    }
+}
+
+/// Gaussian smoothing of every channel of an ``(H, W, C)`` image, ``sigma = (sigma_y,
+/// sigma_x)`` in cells: scipy's ``gaussian_filter`` with ``mode="reflect"`` and
+/// ``truncate=4.0`` over the two spatial axes.
+#[pyfunction]
+pub fn gaussian_filter<'py>(
+    py: Python<'py>,
+    image: &Bound<'py, PyAny>,
+    sigma: (f64, f64),
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let (mut v, [h, w, c]) = image_arg(image)?;
+    convert::finite(&v, "image")?;
+    py.detach(|| {
+        sogm_core::supercell::smoothing::gaussian_filter(&mut v, h, w, c, [sigma.0, sigma.1])
+    })
+    .map_err(supercell_error)?;
+    PyArray1::from_vec(py, v).reshape([h, w, c])
+}
+
+/// sRGB ``(H, W, 3)`` in ``[0, 1]`` to CIELAB (D65, 2° observer), as scikit-image's
+/// ``rgb2lab``.
+#[pyfunction]
+pub fn rgb_to_lab<'py>(
+    py: Python<'py>,
+    image: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let (mut v, [h, w, c]) = image_arg(image)?;
+    if c != 3 {
+        return Err(invalid_argument(format!(
+            "image: expected 3 channels (sRGB), got shape ({h}, {w}, {c})"
+        )));
+    }
+    convert::finite(&v, "image")?;
+    py.detach(|| sogm_core::supercell::colour::rgb_image_to_lab(&mut v));
+    PyArray1::from_vec(py, v).reshape([h, w, c])
 }
 
 fn labels_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<i32>, usize, usize)> {

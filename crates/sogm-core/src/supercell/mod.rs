@@ -9,14 +9,18 @@
 //! stopping and connectivity enforcement; [`connectivity`] makes every label one
 //! connected piece of a bounded size; [`stats`] gives each supercell's statistics, the
 //! clustered grid and the topometric point cloud; [`refine`] splits and merges supercells
-//! by their variance; [`metrics`] scores a segmentation against ground truth.
+//! by their variance; [`metrics`] scores a segmentation against ground truth. For colour
+//! images and noisy inputs, SLIC can first convert sRGB to CIELAB ([`colour`]) and smooth
+//! the grid with a Gaussian ([`smoothing`]), as scikit-image's `slic` does.
 
+pub mod colour;
 pub mod connectivity;
 mod error;
 pub mod metrics;
 pub mod refine;
 mod runs;
 pub mod slic;
+pub mod smoothing;
 pub mod stats;
 
 pub use error::SupercellError;

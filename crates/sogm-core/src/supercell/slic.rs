@@ -53,6 +53,13 @@ pub struct SlicParams {
     pub max_size_factor: f64,
     /// Stop early when no centre moves more than this many cells (0: never).
     pub tol: f64,
+    /// Gaussian smoothing widths `[sigma_y, sigma_x]` in cells, applied to the rescaled
+    /// features before segmenting ([`smoothing`](super::smoothing); 0: none).
+    pub sigma: [f64; 2],
+    /// Take the three rescaled channels as sRGB and segment in CIELAB
+    /// ([`colour`](super::colour)); `compactness` is then in Lab units, as in
+    /// scikit-image.
+    pub convert2lab: bool,
 }
 
 impl Default for SlicParams {
@@ -68,6 +75,8 @@ impl Default for SlicParams {
             min_size_factor: 0.5,
             max_size_factor: 3.0,
             tol: 0.0,
+            sigma: [0.0, 0.0],
+            convert2lab: false,
         }
     }
 }
@@ -419,6 +428,20 @@ fn check(
             index: i,
         });
     }
+    if let Some(s) = p.sigma.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+        return Err(SupercellError::InvalidArgument {
+            argument: "sigma",
+            expected: "finite smoothing widths >= 0".into(),
+            got: format!("{s}"),
+        });
+    }
+    if p.convert2lab && c != 3 {
+        return Err(SupercellError::InvalidArgument {
+            argument: "convert2lab",
+            expected: "an image of 3 channels (sRGB)".into(),
+            got: format!("{c} channels"),
+        });
+    }
     let n = match mask {
         Some(m) if m.len() != h * w => {
             return Err(SupercellError::LengthMismatch {
@@ -521,6 +544,23 @@ pub fn slic(
         }
     }
     let range = if hi > lo { hi - lo } else { 1.0 };
+    // scikit-image's order: rescale, then colour conversion, then smoothing; the result
+    // is segmented as it is.
+    let smooth = p.sigma.iter().any(|&s| s > 0.0);
+    let prepared = if p.convert2lab || smooth {
+        let mut v: Vec<f64> = features.iter().map(|x| (x - lo) / range).collect();
+        if p.convert2lab {
+            super::colour::rgb_image_to_lab(&mut v);
+        }
+        super::smoothing::gaussian_filter(&mut v, h, w, c, p.sigma)?;
+        Some(v)
+    } else {
+        None
+    };
+    let (features, lo, range) = match &prepared {
+        Some(v) => (v.as_slice(), 0.0, 1.0),
+        None => (features, lo, range),
+    };
     // Planar features, pre-scaled by sqrt(w_c) / m so that the colour term is a plain sum.
     let inv_m = 1.0 / p.compactness;
     // Single precision: the assignment step streams these planes once per window visit,
