@@ -321,5 +321,7 @@ def test_every_structure_fits_from_scratch_and_the_likelihood_rises(kind: str) -
     history = model.monitor_.history
     assert len(history) == 20
     assert all(b >= a - 1e-9 * abs(a) for a, b in zip(history, history[1:]))
-    assert model.covars_.shape == hmm.GMMHMM(3, n_mix=2, covariance_type=kind).fit(X).covars_.shape
+    # hmmlearn's GMMHMM shapes for 3 states, 2 components, 2 features.
+    shapes = {"diag": (3, 2, 2), "spherical": (3, 2), "full": (3, 2, 2, 2), "tied": (3, 2, 2)}
+    assert model.covars_.shape == shapes[kind]
     assert np.isfinite(model.score(X))
