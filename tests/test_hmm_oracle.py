@@ -325,3 +325,78 @@ def test_every_structure_fits_from_scratch_and_the_likelihood_rises(kind: str) -
     shapes = {"diag": (3, 2, 2), "spherical": (3, 2), "full": (3, 2, 2, 2), "tied": (3, 2, 2)}
     assert model.covars_.shape == shapes[kind]
     assert np.isfinite(model.score(X))
+
+
+@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
+def test_gaussian_hmm_map_updates_equal_hmmlearn_with_priors(kind: str) -> None:
+    rng = np.random.default_rng(11)
+    n, f = 3, 2
+    params = random_model(rng, n=n, m=1, f=f)
+    covars = {
+        "diag": params["covars_"][:, 0],
+        "spherical": params["covars_"][:, 0, 0],
+        "full": random_full(rng, n, 1, f)[:, 0],
+        "tied": random_full(rng, 1, 1, f)[0, 0],
+    }[kind]
+    priors = {
+        "means_prior": rng.normal(size=(n, f)),
+        # Scalar weights: hmmlearn 0.3.3 broadcasts per-state weights wrongly.
+        "means_weight": 7.5,
+        "covars_prior": {
+            "diag": rng.uniform(0.1, 2.0, size=(n, f)),
+            "spherical": rng.uniform(0.1, 2.0, size=n),
+            "full": random_full(rng, n, 1, f)[:, 0],
+            "tied": random_full(rng, 1, 1, f)[0, 0],
+        }[kind],
+        # Degrees of freedom above F, so that they count for every structure.
+        "covars_weight": 5.0,
+    }
+    X = data(rng, f)
+    ours = sogm.GaussianHMM(
+        n, covariance_type=kind, init_params="", n_iter=1, tol=-np.inf, min_covar=1e-12, **priors
+    )
+    theirs_priors = dict(priors)
+    if kind == "spherical":  # hmmlearn 0.3.3 needs the per-state priors as a column
+        theirs_priors["covars_prior"] = priors["covars_prior"][:, None]
+    theirs = hmm.GaussianHMM(
+        n, covariance_type=kind, init_params="", n_iter=1, implementation="log", **theirs_priors
+    )
+    for model in (ours, theirs):
+        model.startprob_ = params["startprob_"].copy()
+        model.transmat_ = params["transmat_"].copy()
+        model.means_ = params["means_"][:, 0].copy()
+        model.covars_ = covars.copy()
+    ours.fit(X, LENGTHS)
+    theirs.fit(X, LENGTHS)
+    np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-9)
+    theirs_c = theirs._covars_[:, 0] if kind == "spherical" else theirs._covars_
+    np.testing.assert_allclose(ours._covars_, theirs_c, rtol=1e-9)
+    # The priors moved the estimate: without them the update is another one.
+    plain = sogm.GaussianHMM(n, covariance_type=kind, init_params="", n_iter=1, tol=-np.inf)
+    plain.startprob_, plain.transmat_ = params["startprob_"], params["transmat_"]
+    plain.means_, plain.covars_ = params["means_"][:, 0], covars
+    plain.fit(X, LENGTHS)
+    assert not np.allclose(plain.means_, ours.means_)
+
+
+def test_gmmhmm_means_prior_equals_hmmlearn_and_bad_priors_are_refused() -> None:
+    rng = np.random.default_rng(12)
+    params = random_model(rng, n=4, m=2, f=3)
+    X = data(rng, 3)
+    mu0 = rng.normal(size=(4, 2, 3))
+    w = rng.uniform(1.0, 10.0, size=(4, 2))
+    ours, theirs = pair(params, n_iter=1, tol=-np.inf, means_prior=mu0, means_weight=w)
+    ours.fit(X, LENGTHS)
+    theirs.fit(X, LENGTHS)
+    np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-9)
+    before = ours.means_.copy()
+    for kw, match in (
+        ({"means_weight": -np.ones((4, 2))}, "means_weight"),
+        ({"means_prior": np.zeros((4, 5))}, "means_prior.*broadcasts to"),
+        ({"covars_prior": np.nan}, "covars_prior"),
+    ):
+        ours.set_params(**kw)
+        with pytest.raises(sogm.InvalidArgumentError, match=match):
+            ours.fit(X, LENGTHS)
+        np.testing.assert_array_equal(ours.means_, before)
+        ours.set_params(means_prior=mu0, means_weight=w, covars_prior=0.0)

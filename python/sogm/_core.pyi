@@ -216,6 +216,10 @@ class Hmm:
         min_covar: float = 0.001,
         tie: Sequence[int] | None = None,
         shared_covariance: bool = False,
+        means_prior: Sequence[float] | None = None,
+        means_weight: Sequence[float] | None = None,
+        covars_prior: Sequence[float] | None = None,
+        covars_weight: Sequence[float] | None = None,
     ) -> tuple[list[float], bool]: ...
 
 def kmeans(

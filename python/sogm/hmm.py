@@ -168,6 +168,15 @@ class GMMHMM(_Estimator):
         Floor of every variance after each M-step.
     startprob_prior, transmat_prior, weights_prior : float, default 1.0
         Dirichlet concentrations (1: no prior).
+    means_prior, means_weight : array_like, default 0.0
+        Prior means ``(n, M, F)`` and their pseudo-counts ``(n, M)`` (broadcast); weight 0:
+        no prior.
+    covars_prior, covars_weight : array_like, default 0.0 and 1.0
+        Prior scatter (broadcast to the shape of ``covars_``) and degrees of freedom
+        ``(n, M)`` (tied: ``(n,)``); with them the M-step gives hmmlearn ``GaussianHMM``'s
+        MAP estimates, per component (see ``sogm_core::hmm::EmissionPriors``). The
+        defaults give the maximum likelihood update (hmmlearn's ``GMMHMM`` defaults
+        differ).
     algorithm : {"viterbi", "map"}, default "viterbi"
         Decoder used by ``decode`` and ``predict``.
     random_state : int or None
@@ -210,6 +219,10 @@ class GMMHMM(_Estimator):
         startprob_prior: float = 1.0,
         transmat_prior: float = 1.0,
         weights_prior: float = 1.0,
+        means_prior: npt.ArrayLike = 0.0,
+        means_weight: npt.ArrayLike = 0.0,
+        covars_prior: npt.ArrayLike = 0.0,
+        covars_weight: npt.ArrayLike = 1.0,
         algorithm: str = "viterbi",
         random_state: int | None = None,
         n_iter: int = 10,
@@ -226,6 +239,10 @@ class GMMHMM(_Estimator):
         self.startprob_prior = startprob_prior
         self.transmat_prior = transmat_prior
         self.weights_prior = weights_prior
+        self.means_prior = means_prior
+        self.means_weight = means_weight
+        self.covars_prior = covars_prior
+        self.covars_weight = covars_weight
         self.algorithm = algorithm
         self.random_state = random_state
         self.n_iter = n_iter
@@ -355,6 +372,7 @@ class GMMHMM(_Estimator):
         try:
             self._init(X)
             model = self._core_model()
+            priors = self._core_priors(model)
 
             def em(n_iter: int) -> tuple[list[float], bool]:
                 return model.fit(
@@ -369,6 +387,7 @@ class GMMHMM(_Estimator):
                     min_covar=float(self.min_covar),
                     tie=self._tie(),
                     shared_covariance=self._shared_covariance(),
+                    **priors,
                 )
 
             if not self.verbose:
@@ -401,6 +420,50 @@ class GMMHMM(_Estimator):
 
     def _shared_covariance(self) -> bool:
         return False
+
+    def _prior_shapes(self, n: int, m: int, f: int) -> dict[str, tuple[int, ...]]:
+        """The shapes of the four prior arguments, in this estimator's conventions."""
+        covars = {
+            "spherical": (n, m),
+            "diag": (n, m, f),
+            "full": (n, m, f, f),
+            "tied": (n, f, f),
+        }[self.covariance_type]
+        weights = (n,) if self.covariance_type == "tied" else (n, m)
+        return {
+            "means_prior": (n, m, f),
+            "means_weight": (n, m),
+            "covars_prior": covars,
+            "covars_weight": weights,
+        }
+
+    def _core_priors(self, model: _core.Hmm) -> dict[str, list[float]]:
+        """The priors, broadcast and flattened for the core; none at their defaults."""
+        n, m, f = model.means.shape
+        values: dict[str, npt.NDArray[np.float64]] = {}
+        for name, shape in self._prior_shapes(n, m, f).items():
+            raw = getattr(self, name, None)
+            default = 1.0 if name == "covars_weight" else 0.0
+            v = np.asarray(default if raw is None else raw, dtype=np.float64)
+            try:
+                values[name] = np.broadcast_to(v, shape)
+            except ValueError:
+                raise InvalidArgumentError(
+                    f"{name}: expected an array that broadcasts to {shape}, got shape {v.shape}"
+                ) from None
+            if not np.all(np.isfinite(v)):
+                raise InvalidArgumentError(f"{name}: expected finite values, got {raw!r}")
+        if not (
+            np.any(values["means_weight"] != 0)
+            or np.any(values["covars_prior"] != 0)
+            or np.any(values["covars_weight"] != 1)
+        ):
+            return {}
+        return {k: [float(x) for x in self._prior_to_core(k, v).ravel()] for k, v in values.items()}
+
+    def _prior_to_core(self, name: str, value: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """A broadcast prior in the core's shape (the same here)."""
+        return value
 
     def score(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
         """Summed log-likelihood ``ln P(X)`` of the sequences."""
@@ -490,6 +553,10 @@ class GaussianHMM(GMMHMM):
     """A :class:`GMMHMM` with one Gaussian per state (``n_mix=1``), with hmmlearn
     ``GaussianHMM``'s covariance conventions.
 
+    The priors take hmmlearn ``GaussianHMM``'s shapes: ``means_prior`` ``(n, F)``,
+    ``means_weight`` and ``covars_weight`` ``(n,)``, ``covars_prior`` that of
+    ``_covars_`` (all broadcast); by default none (hmmlearn's ``covars_prior`` is 0.01).
+
     ``covars_`` is set in the shape of ``covariance_type`` — ``"spherical"`` ``(n,)``,
     ``"diag"`` ``(n, F)``, ``"full"`` ``(n, F, F)``, ``"tied"`` ``(F, F)``, one matrix
     shared by all states — and read, as in hmmlearn, as the full matrices ``(n, F, F)``.
@@ -507,6 +574,10 @@ class GaussianHMM(GMMHMM):
         min_covar: float = 1e-3,
         startprob_prior: float = 1.0,
         transmat_prior: float = 1.0,
+        means_prior: npt.ArrayLike = 0.0,
+        means_weight: npt.ArrayLike = 0.0,
+        covars_prior: npt.ArrayLike = 0.0,
+        covars_weight: npt.ArrayLike = 1.0,
         algorithm: str = "viterbi",
         random_state: int | None = None,
         n_iter: int = 10,
@@ -523,6 +594,10 @@ class GaussianHMM(GMMHMM):
             min_covar=min_covar,
             startprob_prior=startprob_prior,
             transmat_prior=transmat_prior,
+            means_prior=means_prior,
+            means_weight=means_weight,
+            covars_prior=covars_prior,
+            covars_weight=covars_weight,
             algorithm=algorithm,
             random_state=random_state,
             n_iter=n_iter,
@@ -590,6 +665,21 @@ class GaussianHMM(GMMHMM):
 
     def _shared_covariance(self) -> bool:
         return self.covariance_type == "tied"
+
+    def _prior_shapes(self, n: int, m: int, f: int) -> dict[str, tuple[int, ...]]:
+        covars = {"spherical": (n,), "diag": (n, f), "full": (n, f, f), "tied": (f, f)}
+        return {
+            "means_prior": (n, f),
+            "means_weight": (n,),
+            "covars_prior": covars[self.covariance_type],
+            "covars_weight": (n,),
+        }
+
+    def _prior_to_core(self, name: str, value: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        n = int(self.n_components)
+        if name == "covars_prior" and self.covariance_type == "tied":
+            return np.broadcast_to(value, (n, 1, *value.shape))
+        return value[:, None]
 
     def _core_model(self) -> _core.Hmm:
         if not all(hasattr(self, a) for a in self._learned):

@@ -7,7 +7,7 @@ use crate::errors::{IntoPy, invalid_argument};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use sogm_core::hmm::{
-    CovarianceType, Gmm, Hmm, InputTransform, ParamSet, TrainOptions, Transitions,
+    CovarianceType, EmissionPriors, Gmm, Hmm, InputTransform, ParamSet, TrainOptions, Transitions,
 };
 
 /// Observations `(n, F)` and states `(n,)`.
@@ -396,7 +396,11 @@ impl PyHmm {
     ///
     /// ``shared_covariance=True``: one matrix for every state and component (hmmlearn
     /// ``GaussianHMM``'s ``"tied"``); needs full or tied covariances that are all equal.
-    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None, shared_covariance = false))]
+    ///
+    /// ``means_prior`` ``(n, M, F)``, ``means_weight`` ``(n, M)``, ``covars_prior`` (the
+    /// shape of ``covars``) and ``covars_weight`` ``(n, M)`` (tied: ``(n,)``), flattened,
+    /// all four or none: MAP updates of the emissions (``sogm_core::hmm::EmissionPriors``).
+    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None, shared_covariance = false, means_prior = None, means_weight = None, covars_prior = None, covars_weight = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn fit(
         &mut self,
@@ -412,6 +416,10 @@ impl PyHmm {
         min_covar: f64,
         tie: Option<Vec<usize>>,
         shared_covariance: bool,
+        means_prior: Option<Vec<f64>>,
+        means_weight: Option<Vec<f64>>,
+        covars_prior: Option<Vec<f64>>,
+        covars_weight: Option<Vec<f64>>,
     ) -> PyResult<(Vec<f64>, bool)> {
         let (x, t, lengths) = self.observations(X, lengths)?;
         let f = self.hmm.emissions().n_features();
@@ -426,6 +434,25 @@ impl PyHmm {
             min_covar,
             tie,
             shared_covariance,
+            priors: match (means_prior, means_weight, covars_prior, covars_weight) {
+                (None, None, None, None) => None,
+                (
+                    Some(means_prior),
+                    Some(means_weight),
+                    Some(covars_prior),
+                    Some(covars_weight),
+                ) => Some(EmissionPriors {
+                    means_prior,
+                    means_weight,
+                    covars_prior,
+                    covars_weight,
+                }),
+                _ => {
+                    return Err(invalid_argument(
+                        "means_prior/means_weight/covars_prior/covars_weight: expected all four or none",
+                    ));
+                }
+            },
         };
         // Train a copy, so that a failure leaves the model as it was.
         let mut hmm = self.hmm.clone();

@@ -35,5 +35,5 @@ pub use infer::{Hmm, Posteriors};
 pub use model::{ClassModel, Decoding};
 pub use online::{LaggedDecision, OnlineDecoder};
 pub use topology::Transitions;
-pub use train::{FitReport, ParamSet, SufficientStats, TrainOptions};
+pub use train::{EmissionPriors, FitReport, ParamSet, SufficientStats, TrainOptions};
 pub use transform::InputTransform;

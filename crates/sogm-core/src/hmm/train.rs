@@ -84,6 +84,34 @@ impl ParamSet {
     }
 }
 
+/// Conjugate priors of the emissions, hmmlearn's `means_prior`, `means_weight`,
+/// `covars_prior` and `covars_weight`: with them the M-step gives MAP estimates.
+///
+/// For component `k` of state `i` with responsibility sum `R`, weighted sums `S1 = sum r
+/// x` and `S2 = sum r x x^T`, the updates are hmmlearn `GaussianHMM`'s:
+///
+/// - `mu = (w_m mu_0 + S1) / (w_m + R)`;
+/// - diag: `var = (c_0 + w_m (mu - mu_0)^2 + S2 - 2 mu S1 + mu^2 R) / max(max(w_c - 1, 0)
+///   + R, 1e-5)` per feature; spherical: the mean of that over the features;
+/// - full: `C = (Psi + w_m (mu - mu_0)(mu - mu_0)^T + S2 - S1 mu^T - mu S1^T + mu mu^T R) /
+///   (max(w_c - F, 0) + R)`; tied: the numerators of the state's components summed over
+///   one `Psi`, divided by `max(w_c - F, 0) + R_i` (with a shared covariance, over all
+///   states, with the prior of state 0);
+///
+/// then the `min_covar` floor. `w_m = 0`, `c_0 = Psi = 0`, `w_c = 1` give the maximum
+/// likelihood update.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EmissionPriors {
+    /// Prior means `mu_0`, `(n, M, F)`.
+    pub means_prior: Vec<f64>,
+    /// Pseudo-counts `w_m` of the prior means, `(n, M)`, each `>= 0`.
+    pub means_weight: Vec<f64>,
+    /// Prior scatter `c_0` / `Psi`, in the shape of the model's `covars`.
+    pub covars_prior: Vec<f64>,
+    /// Degrees of freedom `w_c`, `(n, M)` (tied: `(n,)`).
+    pub covars_weight: Vec<f64>,
+}
+
 /// Settings of [`Hmm::fit`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOptions {
@@ -107,6 +135,8 @@ pub struct TrainOptions {
     /// `GaussianHMM`'s `"tied"`): the scatter matrices of all of them pooled. Needs full
     /// or tied covariances, no `tie` groups, and covariances that are already all equal.
     pub shared_covariance: bool,
+    /// Priors of the means and covariances (`None`: maximum likelihood).
+    pub priors: Option<EmissionPriors>,
 }
 
 impl Default for TrainOptions {
@@ -121,6 +151,7 @@ impl Default for TrainOptions {
             min_covar: 1e-3,
             tie: None,
             shared_covariance: false,
+            priors: None,
         }
     }
 }
@@ -379,6 +410,71 @@ impl Hmm {
                 if r <= 0.0 {
                     continue;
                 }
+                if let Some(pr) = &opts.priors {
+                    let map = MapComponent {
+                        kind,
+                        f,
+                        r,
+                        s1: &sum_x[gi * f..(gi + 1) * f],
+                        s2: &sum_xx[gi * cl..(gi + 1) * cl],
+                        mu0: &pr.means_prior[si * f..(si + 1) * f],
+                        w_m: pr.means_weight[si],
+                    };
+                    if opts.params.means {
+                        let mu = map.mean();
+                        means[si * f..(si + 1) * f].copy_from_slice(&mu);
+                    }
+                    if opts.params.covars {
+                        let c_n = map.scatter(&means[si * f..(si + 1) * f]);
+                        match kind {
+                            CovarianceType::Spherical | CovarianceType::Diag => {
+                                let w_c = pr.covars_weight[si];
+                                let c_d = ((w_c - 1.0).max(0.0) + r).max(1e-5);
+                                let v: Vec<f64> = (0..f)
+                                    .map(|d| {
+                                        let c0 = if kind == CovarianceType::Diag {
+                                            pr.covars_prior[si * f + d]
+                                        } else {
+                                            pr.covars_prior[si]
+                                        };
+                                        (c0 + c_n[d]) / c_d
+                                    })
+                                    .collect();
+                                if kind == CovarianceType::Diag {
+                                    for d in 0..f {
+                                        covars[si * f + d] = v[d].max(opts.min_covar);
+                                    }
+                                } else {
+                                    let mean = v.iter().sum::<f64>() / f as f64;
+                                    covars[si] = mean.max(opts.min_covar);
+                                }
+                            }
+                            CovarianceType::Full | CovarianceType::Tied
+                                if opts.shared_covariance =>
+                            {
+                                shared_scatter
+                                    .iter_mut()
+                                    .zip(&c_n)
+                                    .for_each(|(t, c)| *t += c);
+                                shared_weight += r;
+                            }
+                            CovarianceType::Full => {
+                                let w_c = pr.covars_weight[si];
+                                let c_d = (w_c - f as f64).max(0.0) + r;
+                                let psi = &pr.covars_prior[si * f * f..(si + 1) * f * f];
+                                let mut c: Vec<f64> =
+                                    c_n.iter().zip(psi).map(|(c, p)| (p + c) / c_d).collect();
+                                floor_eigenvalues(&mut c, f, opts.min_covar);
+                                covars[si * f * f..(si + 1) * f * f].copy_from_slice(&c);
+                            }
+                            CovarianceType::Tied => {
+                                tied_scatter.iter_mut().zip(&c_n).for_each(|(t, c)| *t += c);
+                                tied_weight += r;
+                            }
+                        }
+                    }
+                    continue;
+                }
                 let ex: Vec<f64> = (0..f).map(|d| sum_x[gi * f + d] / r).collect();
                 if opts.params.means {
                     means[si * f..(si + 1) * f].copy_from_slice(&ex);
@@ -431,13 +527,35 @@ impl Hmm {
                 }
             }
             if tied_weight > 0.0 {
-                let mut c: Vec<f64> = tied_scatter.iter().map(|t| t / tied_weight).collect();
+                let mut c: Vec<f64> = match &opts.priors {
+                    None => tied_scatter.iter().map(|t| t / tied_weight).collect(),
+                    Some(pr) => {
+                        let c_d = (pr.covars_weight[i] - f as f64).max(0.0) + tied_weight;
+                        let psi = &pr.covars_prior[i * f * f..(i + 1) * f * f];
+                        tied_scatter
+                            .iter()
+                            .zip(psi)
+                            .map(|(t, p)| (p + t) / c_d)
+                            .collect()
+                    }
+                };
                 floor_eigenvalues(&mut c, f, opts.min_covar);
                 covars[i * f * f..(i + 1) * f * f].copy_from_slice(&c);
             }
         }
         if shared_weight > 0.0 {
-            let mut c: Vec<f64> = shared_scatter.iter().map(|t| t / shared_weight).collect();
+            let mut c: Vec<f64> = match &opts.priors {
+                None => shared_scatter.iter().map(|t| t / shared_weight).collect(),
+                Some(pr) => {
+                    let c_d = (pr.covars_weight[0] - f as f64).max(0.0) + shared_weight;
+                    let psi = &pr.covars_prior[..f * f];
+                    shared_scatter
+                        .iter()
+                        .zip(psi)
+                        .map(|(t, p)| (p + t) / c_d)
+                        .collect()
+                }
+            };
             floor_eigenvalues(&mut c, f, opts.min_covar);
             for matrix in covars.chunks_exact_mut(f * f) {
                 matrix.copy_from_slice(&c);
@@ -486,6 +604,49 @@ impl Hmm {
             }
         }
         Ok(FitReport { history, converged })
+    }
+}
+
+/// One component's statistics and mean prior, for the MAP updates of [`EmissionPriors`].
+struct MapComponent<'a> {
+    kind: CovarianceType,
+    f: usize,
+    r: f64,
+    s1: &'a [f64],
+    /// `F` sums of squares (diagonal kinds) or the `F x F` sum of outer products.
+    s2: &'a [f64],
+    mu0: &'a [f64],
+    w_m: f64,
+}
+
+impl MapComponent<'_> {
+    /// `(w_m mu_0 + S1) / (w_m + R)`.
+    fn mean(&self) -> Vec<f64> {
+        (0..self.f)
+            .map(|d| (self.w_m * self.mu0[d] + self.s1[d]) / (self.w_m + self.r))
+            .collect()
+    }
+
+    /// The covariance numerator around `mu` without the prior scatter: per feature for
+    /// the diagonal kinds, `F x F` otherwise.
+    fn scatter(&self, mu: &[f64]) -> Vec<f64> {
+        let (f, r, s1, s2) = (self.f, self.r, self.s1, self.s2);
+        let dm: Vec<f64> = (0..f).map(|d| mu[d] - self.mu0[d]).collect();
+        if self.kind.is_diagonal() {
+            (0..f)
+                .map(|d| self.w_m * dm[d] * dm[d] + s2[d] - 2.0 * mu[d] * s1[d] + mu[d] * mu[d] * r)
+                .collect()
+        } else {
+            let mut c = vec![0.0; f * f];
+            for a in 0..f {
+                for b in 0..f {
+                    c[a * f + b] =
+                        self.w_m * dm[a] * dm[b] + s2[a * f + b] - s1[a] * mu[b] - mu[a] * s1[b]
+                            + mu[a] * mu[b] * r;
+                }
+            }
+            c
+        }
     }
 }
 
@@ -594,6 +755,46 @@ fn check_options(hmm: &Hmm, opts: &TrainOptions) -> Result<(), HmmError> {
             expected: "a number (-inf never stops early)".into(),
             got: format!("{}", opts.tol),
         });
+    }
+    if let Some(pr) = &opts.priors {
+        let e = hmm.emissions();
+        let (n, m, f) = (e.n_states(), e.n_mix(), e.n_features());
+        let weights_len = if e.covariance_type() == CovarianceType::Tied {
+            n
+        } else {
+            n * m
+        };
+        for (argument, len, expected) in [
+            ("means_prior", pr.means_prior.len(), n * m * f),
+            ("means_weight", pr.means_weight.len(), n * m),
+            ("covars_prior", pr.covars_prior.len(), e.covars().len()),
+            ("covars_weight", pr.covars_weight.len(), weights_len),
+        ] {
+            if len != expected {
+                return Err(HmmError::LengthMismatch {
+                    argument,
+                    expected,
+                    got: len,
+                });
+            }
+        }
+        for (argument, v) in [
+            ("means_prior", &pr.means_prior),
+            ("means_weight", &pr.means_weight),
+            ("covars_prior", &pr.covars_prior),
+            ("covars_weight", &pr.covars_weight),
+        ] {
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(HmmError::NonFinite { argument, index });
+            }
+        }
+        if let Some(w) = pr.means_weight.iter().find(|w| **w < 0.0) {
+            return Err(HmmError::InvalidArgument {
+                argument: "means_weight",
+                expected: "pseudo-counts >= 0".into(),
+                got: format!("{w}"),
+            });
+        }
     }
     if opts.shared_covariance {
         let e = hmm.emissions();
