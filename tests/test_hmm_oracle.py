@@ -400,3 +400,21 @@ def test_gmmhmm_means_prior_equals_hmmlearn_and_bad_priors_are_refused() -> None
             ours.fit(X, LENGTHS)
         np.testing.assert_array_equal(ours.means_, before)
         ours.set_params(means_prior=mu0, means_weight=w, covars_prior=0.0)
+
+
+def test_sampling_from_a_given_state_and_the_stationary_distribution() -> None:
+    rng = np.random.default_rng(13)
+    params = random_model(rng, n=4, m=2, f=3)
+    ours, theirs = pair(params)
+    for s in range(4):
+        x, states = ours.sample(30, random_state=5, currstate=s)
+        assert states[0] == s and x.shape == (30, 3)
+        np.testing.assert_array_equal(ours.sample(30, random_state=5, currstate=s)[1], states)
+        # Every step follows a stored edge.
+        assert all(params["transmat_"][a, b] > 0 for a, b in zip(states, states[1:]))
+    for bad in (4, -1, 1.5, True):
+        with pytest.raises(sogm.InvalidArgumentError, match="currstate"):
+            ours.sample(5, currstate=bad)  # type: ignore[arg-type]
+    pi = ours.get_stationary_distribution()
+    np.testing.assert_allclose(pi @ params["transmat_"], pi, atol=1e-12)
+    np.testing.assert_allclose(pi, theirs.get_stationary_distribution(), rtol=1e-10)

@@ -537,16 +537,49 @@ class GMMHMM(_Estimator):
         return float(-2 * self.score(X, lengths) + self._n_parameters() * np.log(n_samples))
 
     def sample(
-        self, n_samples: int = 1, random_state: int | None = None
+        self,
+        n_samples: int = 1,
+        random_state: int | None = None,
+        currstate: int | None = None,
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
-        """Draws a sequence ``(X (n_samples, F), states (n_samples,))``, seeded."""
+        """Draws a sequence, seeded.
+
+        Parameters
+        ----------
+        n_samples : int, default 1
+        random_state : int, optional
+            Seed; the estimator's ``random_state`` (or 0) when omitted.
+        currstate : int, optional
+            State of the first sample; drawn from ``startprob_`` when omitted.
+
+        Returns
+        -------
+        X : ndarray, shape (n_samples, F)
+        states : ndarray of int64, shape (n_samples,)
+        """
         if not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
             raise InvalidArgumentError(f"n_samples: expected an integer >= 1, got {n_samples!r}")
         _check_seed("random_state", random_state)
         seed = self.random_state if random_state is None else random_state
         _check_seed("random_state", seed)
         seed = 0 if seed is None else int(seed)
-        return self._core_model().sample(int(n_samples), seed)
+        if currstate is not None and (
+            isinstance(currstate, bool) or not isinstance(currstate, (int, np.integer))
+        ):
+            raise InvalidArgumentError(f"currstate: expected a state index, got {currstate!r}")
+        first = None if currstate is None else int(currstate)
+        return self._core_model().sample(int(n_samples), seed, first)
+
+    def get_stationary_distribution(self) -> npt.NDArray[np.float64]:
+        """The stationary distribution ``pi = pi A`` of ``transmat_`` ``(n,)``: the left
+        eigenvector of the eigenvalue nearest 1, normalised to sum 1 (as hmmlearn)."""
+        if not hasattr(self, "transmat_"):
+            raise NotFittedError(
+                f"{type(self).__name__} is not fitted: call fit() or set transmat_"
+            )
+        values, vectors = np.linalg.eig(np.asarray(self.transmat_, dtype=np.float64).T)
+        v = np.real(vectors[:, np.argmin(np.abs(values - 1.0))])
+        return np.asarray(v / v.sum(), dtype=np.float64)
 
 
 class GaussianHMM(GMMHMM):

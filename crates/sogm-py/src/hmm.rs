@@ -362,17 +362,28 @@ impl PyHmm {
         Ok((lp, PyArray1::from_vec(py, path)))
     }
 
-    /// Draws ``n`` observations (after the inverse transform) and their states, seeded.
-    fn sample<'py>(&self, py: Python<'py>, n: i128, seed: i128) -> PyResult<Sample<'py>> {
+    /// Draws ``n`` observations (after the inverse transform) and their states, seeded;
+    /// from state ``currstate`` when it is given, else from the start probabilities.
+    #[pyo3(signature = (n, seed, currstate = None))]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        n: i128,
+        seed: i128,
+        currstate: Option<i128>,
+    ) -> PyResult<Sample<'py>> {
         let (n, seed) = (
             convert::count(n, "n_samples")?,
             convert::seed(seed, "seed")?,
         );
+        let first = currstate
+            .map(|s| convert::count(s, "currstate"))
+            .transpose()?;
         let hmm = &self.hmm;
         let transform = self.transform;
         let (x, states) = py
             .detach(|| {
-                let (mut x, s) = hmm.sample(n, seed)?;
+                let (mut x, s) = hmm.sample_from(n, seed, first)?;
                 transform.invert(&mut x);
                 Ok::<_, sogm_core::hmm::HmmError>((x, s))
             })

@@ -45,6 +45,39 @@ impl Hmm {
     /// # Ok::<(), sogm_core::hmm::HmmError>(())
     /// ```
     pub fn sample(&self, n: usize, seed: u64) -> Result<(Vec<f64>, Vec<usize>), HmmError> {
+        self.sample_from(n, seed, None)
+    }
+
+    /// [`Hmm::sample`] with the first state given (`Some`, hmmlearn's `currstate`) instead
+    /// of drawn from the start probabilities.
+    ///
+    /// # Errors
+    /// As [`Hmm::sample`], and [`HmmError::InvalidArgument`] (argument `currstate`) for a
+    /// state that does not exist.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 1, 1.0), (1, 0, 1.0)])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-5.0, 5.0], vec![0.01, 0.01])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
+    /// assert_eq!(hmm.sample_from(3, 7, Some(1))?.1, vec![1, 0, 1]);
+    /// assert!(hmm.sample_from(3, 7, Some(2)).is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn sample_from(
+        &self,
+        n: usize,
+        seed: u64,
+        first: Option<usize>,
+    ) -> Result<(Vec<f64>, Vec<usize>), HmmError> {
+        if let Some(s) = first.filter(|&s| s >= self.n_states()) {
+            return Err(HmmError::InvalidArgument {
+                argument: "currstate",
+                expected: format!("a state below {}", self.n_states()),
+                got: format!("{s}"),
+            });
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let e = self.emissions();
         let (m, f) = (e.n_mix(), e.n_features());
@@ -58,7 +91,10 @@ impl Hmm {
         x.try_reserve_exact(n.checked_mul(f).ok_or_else(too_many)?)
             .map_err(|_| too_many())?;
         states.try_reserve_exact(n).map_err(|_| too_many())?;
-        let mut s = categorical(&mut rng, self.start().iter().copied().enumerate());
+        let mut s = match first {
+            Some(s) => s,
+            None => categorical(&mut rng, self.start().iter().copied().enumerate()),
+        };
         for t in 0..n {
             if t > 0 {
                 s = categorical(&mut rng, self.transitions().successors(s));
