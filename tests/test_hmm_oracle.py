@@ -155,6 +155,19 @@ def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update(kind: str) -> Non
         np.testing.assert_allclose(ours.covars_, ours._covars_[:, None, None] * np.eye(f))
 
 
+def assert_inference_equal(ours: sogm.GMMHMM, theirs: hmm.GMMHMM, X: np.ndarray) -> None:
+    """Score, posteriors and the Viterbi path with its log-probability, to the oracle's
+    tolerances."""
+    assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
+    np.testing.assert_allclose(
+        ours.predict_proba(X, LENGTHS), theirs.predict_proba(X, LENGTHS), atol=1e-8
+    )
+    lp, path = ours.decode(X, LENGTHS)
+    lp_h, path_h = theirs.decode(X, LENGTHS)
+    np.testing.assert_array_equal(path, path_h)
+    assert lp == pytest.approx(lp_h, rel=1e-9)
+
+
 def random_full(rng: np.random.Generator, n: int, m: int, f: int) -> np.ndarray:
     a = rng.normal(size=(n, m, f, f))
     return np.einsum("smij,smkj->smik", a, a) / f + 0.3 * np.eye(f)
@@ -188,14 +201,7 @@ def test_full_covariances_equal_hmmlearn_and_the_standard_update(seed: int) -> N
     for k, v in params.items():
         setattr(ours, k, v.copy())
         setattr(theirs, k, v.copy())
-    assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
-    np.testing.assert_allclose(
-        ours.predict_proba(X, LENGTHS), theirs.predict_proba(X, LENGTHS), atol=1e-8
-    )
-    lp, path = ours.decode(X, LENGTHS)
-    lp_h, path_h = theirs.decode(X, LENGTHS)
-    np.testing.assert_array_equal(path, path_h)
-    assert lp == pytest.approx(lp_h, rel=1e-9)
+    assert_inference_equal(ours, theirs, X)
     _, post = theirs.score_samples(X, LENGTHS)
     ours.fit(X, LENGTHS)
     theirs.fit(X, LENGTHS)
@@ -276,14 +282,7 @@ def test_spherical_and_tied_equal_hmmlearn_and_the_standard_update(kind: str, se
     for k, v in params.items():
         setattr(ours, k, v.copy())
         setattr(theirs, k, v.copy())
-    assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
-    np.testing.assert_allclose(
-        ours.predict_proba(X, LENGTHS), theirs.predict_proba(X, LENGTHS), atol=1e-8
-    )
-    lp, path = ours.decode(X, LENGTHS)
-    lp_h, path_h = theirs.decode(X, LENGTHS)
-    np.testing.assert_array_equal(path, path_h)
-    assert lp == pytest.approx(lp_h, rel=1e-9)
+    assert_inference_equal(ours, theirs, X)
     # Free parameters (for aic/bic): the covariances count as in hmmlearn, measured
     # against the same model with diagonal covariances.
     diag = sogm.GMMHMM(n, n_mix=m, init_params="")

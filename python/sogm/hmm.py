@@ -672,15 +672,9 @@ class GaussianHMM(GMMHMM):
     def _initial_covars(
         self, Z: npt.NDArray[np.float64], n: int, m: int
     ) -> npt.NDArray[np.float64]:
-        f = Z.shape[1]
-        kind = self.covariance_type
-        if kind in ("full", "tied"):
-            cov = np.atleast_2d(np.cov(Z.T)) + self.min_covar * np.eye(f)
-            return cov if kind == "tied" else np.broadcast_to(cov, (n, f, f)).copy()
-        var = Z.var(axis=0) + self.min_covar
-        return (
-            np.full(n, var.mean()) if kind == "spherical" else np.broadcast_to(var, (n, f)).copy()
-        )
+        # GMMHMM's, without the component axis (tied: one matrix for all states).
+        c = super()._initial_covars(Z, n, 1)
+        return c[0] if self.covariance_type == "tied" else c[:, 0]
 
     def _core_covars(self) -> tuple[npt.NDArray[np.float64], str]:
         """``_covars_`` as the core's ``(n, 1, ...)`` array and covariance type."""

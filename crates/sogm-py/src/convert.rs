@@ -40,7 +40,8 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "an object".into())
 }
 
-fn shape_text(shape: &[usize]) -> String {
+/// A shape as Python prints it: `(3,)`, `(3, 2)`.
+pub(crate) fn shape_text(shape: &[usize]) -> String {
     match shape.len() {
         1 => format!("({},)", shape[0]),
         _ => format!(

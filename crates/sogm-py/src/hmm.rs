@@ -76,12 +76,12 @@ pub(crate) fn build_hmm(
     if tshape != [n, n] || wshape != [n, m] || mshape[0] != n || cshape != want_c {
         return Err(invalid_argument(format!(
             "startprob/transmat/weights/means/covars: expected shapes ({n},), ({n}, {n}), ({n}, {m}), ({n}, {m}, {f}), {} ({}); got ({n},), {}, {}, {}, {}",
-            tuple(&want_c),
+            convert::shape_text(&want_c),
             kind.as_str(),
-            tuple(&tshape),
-            tuple(&wshape),
-            tuple(&mshape),
-            tuple(&cshape),
+            convert::shape_text(&tshape),
+            convert::shape_text(&wshape),
+            convert::shape_text(&mshape),
+            convert::shape_text(&cshape),
         )));
     }
     let edges: Vec<(usize, usize, f64)> = (0..n * n)
@@ -115,21 +115,6 @@ pub(crate) fn weights_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py
 /// Means `(n, M, F)`.
 pub(crate) fn means_array<'py>(py: Python<'py>, g: &Gmm) -> PyResult<Bound<'py, PyArray3<f64>>> {
     PyArray1::from_vec(py, g.means().to_vec()).reshape([g.n_states(), g.n_mix(), g.n_features()])
-}
-
-/// A shape as Python prints it: `(3,)`, `(3, 2)`.
-fn tuple(shape: &[usize]) -> String {
-    match shape {
-        [d] => format!("({d},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
 }
 
 /// hmmlearn's `GMMHMM` shape of the covariances of `kind`.
