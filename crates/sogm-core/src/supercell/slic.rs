@@ -428,10 +428,15 @@ fn check(
             index: i,
         });
     }
-    if let Some(s) = p.sigma.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+    let widest = (super::smoothing::MAX_RADIUS as f64 - 0.5) / super::smoothing::TRUNCATE;
+    if let Some(s) = p
+        .sigma
+        .iter()
+        .find(|s| !(s.is_finite() && **s >= 0.0 && **s < widest))
+    {
         return Err(SupercellError::InvalidArgument {
             argument: "sigma",
-            expected: "finite smoothing widths >= 0".into(),
+            expected: format!("finite smoothing widths >= 0 and below {widest} cells"),
             got: format!("{s}"),
         });
     }

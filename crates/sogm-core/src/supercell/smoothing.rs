@@ -12,6 +12,10 @@ use super::SupercellError;
 /// Truncation of the Gaussian kernel, in standard deviations.
 pub const TRUNCATE: f64 = 4.0;
 
+/// Largest kernel radius in cells (a width of about 250 000 cells): wider kernels are
+/// refused rather than allocated.
+pub const MAX_RADIUS: usize = 1 << 20;
+
 /// The normalised kernel `exp(-x^2 / (2 sigma^2))`, `x = -r..=r`, `r = floor(4 sigma +
 /// 0.5)`; `[1.0]` for `sigma = 0`.
 ///
@@ -33,6 +37,30 @@ pub fn gaussian_kernel(sigma: f64) -> Vec<f64> {
         .collect();
     let sum: f64 = k.iter().sum();
     k.into_iter().map(|v| v / sum).collect()
+}
+
+/// The taps `(offset, weight)` of `kernel` on an axis of length `n`: the kernel itself,
+/// or, when it is wider than the mirrored period `2 n`, folded onto that period (the
+/// extension repeats every `2 n` cells), so that the work stays `O(n)` per cell.
+fn taps(kernel: &[f64], n: usize) -> Vec<(i64, f64)> {
+    let r = (kernel.len() / 2) as i64;
+    let period = 2 * n as i64;
+    if (kernel.len() as i64) <= period {
+        return kernel
+            .iter()
+            .enumerate()
+            .map(|(t, &k)| (t as i64 - r, k))
+            .collect();
+    }
+    let mut folded = vec![0.0; period as usize];
+    for (t, &k) in kernel.iter().enumerate() {
+        folded[(t as i64 - r).rem_euclid(period) as usize] += k;
+    }
+    folded
+        .into_iter()
+        .enumerate()
+        .map(|(u, k)| (u as i64, k))
+        .collect()
 }
 
 /// Index `i` of an axis of length `n` extended by mirroring about its borders.
@@ -73,23 +101,28 @@ pub fn gaussian_filter(
             got: grid.len(),
         });
     }
-    if let Some(s) = sigma.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+    if let Some(s) = sigma
+        .iter()
+        .find(|s| !(s.is_finite() && **s >= 0.0 && TRUNCATE * **s + 0.5 < MAX_RADIUS as f64))
+    {
         return Err(SupercellError::InvalidArgument {
             argument: "sigma",
-            expected: "finite widths >= 0".into(),
+            expected: format!(
+                "finite widths >= 0 and below {} cells",
+                (MAX_RADIUS as f64 - 0.5) / TRUNCATE
+            ),
             got: format!("{s}"),
         });
     }
     // Along y: rows of the row-major grid are contiguous runs of `w c` values.
     if sigma[0] > 0.0 && h > 0 {
-        let kernel = gaussian_kernel(sigma[0]);
-        let r = (kernel.len() / 2) as i64;
+        let taps = taps(&gaussian_kernel(sigma[0]), h);
         let row = w * c;
         let source = grid.to_vec();
         for (y, out) in grid.chunks_exact_mut(row).enumerate() {
             out.fill(0.0);
-            for (t, &k) in kernel.iter().enumerate() {
-                let yy = reflect(y as i64 + t as i64 - r, h as i64);
+            for &(offset, k) in &taps {
+                let yy = reflect(y as i64 + offset, h as i64);
                 for (o, v) in out.iter_mut().zip(&source[yy * row..(yy + 1) * row]) {
                     *o += k * v;
                 }
@@ -98,16 +131,15 @@ pub fn gaussian_filter(
     }
     // Along x, one row at a time.
     if sigma[1] > 0.0 && w > 0 {
-        let kernel = gaussian_kernel(sigma[1]);
-        let r = (kernel.len() / 2) as i64;
+        let taps = taps(&gaussian_kernel(sigma[1]), w);
         let mut source = vec![0.0; w * c];
         for out in grid.chunks_exact_mut(w * c) {
             source.copy_from_slice(out);
             out.fill(0.0);
             for x in 0..w {
                 let o = &mut out[x * c..(x + 1) * c];
-                for (t, &k) in kernel.iter().enumerate() {
-                    let xx = reflect(x as i64 + t as i64 - r, w as i64);
+                for &(offset, k) in &taps {
+                    let xx = reflect(x as i64 + offset, w as i64);
                     for (o, v) in o.iter_mut().zip(&source[xx * c..(xx + 1) * c]) {
                         *o += k * v;
                     }
@@ -147,6 +179,22 @@ mod tests {
         gaussian_filter(&mut xy, h, w, c, [1.0, 0.0]).expect("y");
         assert!(both.iter().zip(&xy).all(|(a, b)| (a - b).abs() < 1e-12));
         assert!(gaussian_filter(&mut xy, h, w, c, [-1.0, 0.0]).is_err());
+        assert!(gaussian_filter(&mut xy, h, w, c, [0.0, 1e9]).is_err()); // not allocated
+        // A kernel far wider than the grid, folded onto the mirrored period: the same
+        // result as the kernel itself.
+        let wide = gaussian_kernel(30.0);
+        let direct = |i: i64, n: i64, src: &[f64]| -> f64 {
+            let r = (wide.len() / 2) as i64;
+            (0..wide.len())
+                .map(|t| wide[t] * src[reflect(i + t as i64 - r, n)])
+                .sum()
+        };
+        let line: Vec<f64> = (0..7).map(|i| (i * i) as f64).collect();
+        let mut smoothed = line.clone();
+        gaussian_filter(&mut smoothed, 1, 7, 1, [0.0, 30.0]).expect("filter");
+        for (i, v) in smoothed.iter().enumerate() {
+            assert!((v - direct(i as i64, 7, &line)).abs() < 1e-12);
+        }
         assert!(gaussian_filter(&mut xy[1..], h, w, c, [1.0, 0.0]).is_err());
     }
 }
