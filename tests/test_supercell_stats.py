@@ -42,6 +42,10 @@ def test_statistics_equal_numpy(rng) -> None:
         grown = ndimage.binary_dilation(m, structure=ndimage.generate_binary_structure(2, 1))
         neighbours = sorted(set(labels[grown & ~m]) - {-1, s})
         assert sc.adjacency[s] == neighbours
+    assert repr(sc) == (
+        f"Supercells(n={sc.n}, grid=(24, 30), features=2, feature_space='other', "
+        "resolution=0.5, origin=(1.0, -2.0))"
+    )
 
 
 def test_clustered_grid_and_probability_statistics(rng) -> None:

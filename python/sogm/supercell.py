@@ -282,6 +282,14 @@ class Supercells:
             self.mean_probability = pstats["mean"]
             self.var_probability = pstats["var"]
 
+    def __repr__(self) -> str:
+        h, w = self.labels.shape
+        return (
+            f"Supercells(n={self.n}, grid=({h}, {w}), features={self.features.shape[-1]}, "
+            f"feature_space={self.feature_space!r}, resolution={self.resolution}, "
+            f"origin={self.origin})"
+        )
+
     @classmethod
     def from_grid(
         cls, grid: _core.SemanticGrid, labels: npt.ArrayLike, eps: float = _core.DEFAULT_EPS
