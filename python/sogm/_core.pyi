@@ -42,6 +42,14 @@ _Layer = str | int
 _Path = str | os.PathLike[str]
 
 @type_check_only
+class RayCasts(TypedDict):
+    hit: npt.NDArray[np.bool_]
+    unknown: npt.NDArray[np.bool_]
+    cell: npt.NDArray[np.int64]
+    distance: npt.NDArray[np.float64]
+    point: npt.NDArray[np.float64]
+
+@type_check_only
 class ScanUpdate(TypedDict):
     passed_cells: int
     hit_cells: int
@@ -127,6 +135,15 @@ class SemanticGrid:
     def cell_to_world(self, cells: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
     def contains(self, points: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...
     def probabilities_at(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def cast_rays(
+        self,
+        origins: npt.ArrayLike,
+        directions: npt.ArrayLike,
+        max_range: float,
+        layer: _Layer | None = None,
+        threshold: float = 0.5,
+        ignore_unknown: bool = False,
+    ) -> RayCasts: ...
     def fuse(self, other: SemanticGrid) -> None: ...
     def copy(self) -> SemanticGrid: ...
     def crop(self, ix: int, iy: int, width: int, height: int) -> SemanticGrid: ...

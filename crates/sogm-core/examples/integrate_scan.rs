@@ -1,8 +1,10 @@
 //! The onboard-controller path, without Python: build a semantic grid, integrate a few
-//! laser scans with an inverse sensor model, and print a summary. Nothing is saved.
+//! laser scans with an inverse sensor model, check the way ahead by casting rays on the
+//! map, and print a summary. Nothing is saved.
 //!
 //! Run with `cargo run -p sogm-core --example integrate_scan`.
 
+use sogm_core::grid::raycast::{RayCast, RayCastParams};
 use sogm_core::grid::{GridError, GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
 
 fn main() -> Result<(), GridError> {
@@ -71,5 +73,30 @@ fn main() -> Result<(), GridError> {
         grid.probabilities_at(&[[1.305, 1.0]])?[obstacle],
         grid.probabilities_at(&[[1.0, 1.0]])?[obstacle]
     );
+
+    // The way ahead from (0.6, 1.0): the first occupied cell along three headings.
+    let params = RayCastParams {
+        layer: obstacle,
+        threshold: 0.65,
+        max_range: 1.5,
+        ignore_unknown: true,
+    };
+    let headings = [0.0f64, 0.3, -0.6];
+    let directions: Vec<[f64; 2]> = headings.iter().map(|a| [a.cos(), a.sin()]).collect();
+    for (a, found) in headings
+        .iter()
+        .zip(grid.cast_rays(&[[0.6, 1.0]], &directions, &params)?)
+    {
+        match found {
+            RayCast::Hit { cell, distance } => println!(
+                "heading {a:+.1} rad: obstacle at {distance:.3} m (cell {}, {})",
+                cell.0, cell.1
+            ),
+            RayCast::Unknown { distance, .. } => {
+                println!("heading {a:+.1} rad: unknown from {distance:.3} m")
+            }
+            RayCast::Free { distance } => println!("heading {a:+.1} rad: free for {distance:.3} m"),
+        }
+    }
     Ok(())
 }

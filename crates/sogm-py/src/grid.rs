@@ -6,6 +6,7 @@ use numpy::ndarray::{ArrayView3, ShapeBuilder};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
+use sogm_core::grid::raycast::{RayCast, RayCastParams};
 use sogm_core::grid::ros::{self, MapMode};
 use sogm_core::grid::{GridGeometry, InverseSensorModel, Layer, LayerModel, SemanticGrid};
 use std::path::PathBuf;
@@ -554,6 +555,100 @@ impl PySemanticGrid {
         let inner = &self.inner;
         let v = py.detach(|| inner.probabilities_at(&pts)).py()?;
         PyArray1::from_vec(py, v).reshape([pts.len(), self.inner.n_layers()])
+    }
+
+    /// The first occupied cell along each ray, as OctoMap's ``castRay``.
+    ///
+    /// Parameters
+    /// ----------
+    /// origins : array_like of float, shape (2,) or (n, 2)
+    ///     World start of every ray (one origin for all of them, or one each).
+    /// directions : array_like of float, shape (n, 2)
+    ///     Non-zero directions (any length).
+    /// max_range : float
+    ///     Longest ray, metres.
+    /// layer : str or int, default "obstacle"
+    ///     The layer whose occupancy stops a ray.
+    /// threshold : float, default 0.5
+    ///     Probability from which a cell is occupied (log-odds at least its logit).
+    /// ignore_unknown : bool, default False
+    ///     Walk through never-observed cells instead of stopping there.
+    ///
+    /// Returns
+    /// -------
+    /// dict of numpy.ndarray
+    ///     ``hit`` and ``unknown`` ``(n,)`` bool (a ray stopped at an occupied or an
+    ///     unknown cell; neither: free), ``cell`` ``(n, 2)`` int64 ``(ix, iy)`` of that
+    ///     cell (-1 when free), ``distance`` ``(n,)`` metres from the origin to where the
+    ///     ray enters it (free rays: how far they were checked), ``point`` ``(n, 2)``
+    ///     the world point at that distance.
+    #[pyo3(signature = (origins, directions, max_range, layer = None, threshold = 0.5, ignore_unknown = false))]
+    #[allow(clippy::too_many_arguments)]
+    fn cast_rays<'py>(
+        &self,
+        py: Python<'py>,
+        origins: &Bound<'py, PyAny>,
+        directions: &Bound<'py, PyAny>,
+        max_range: f64,
+        layer: Option<&Bound<'py, PyAny>>,
+        threshold: f64,
+        ignore_unknown: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let origins = match convert::floats(origins, "origins")?.1.len() {
+            1 => vec![convert::point(origins, "origins")?],
+            _ => convert::points(origins, "origins")?,
+        };
+        let directions = convert::points(directions, "directions")?;
+        let layer = match layer {
+            Some(l) => layer_arg(&self.inner, l)?,
+            None => self.inner.layer_index("obstacle").py()?,
+        };
+        let params = RayCastParams {
+            layer,
+            threshold,
+            max_range,
+            ignore_unknown,
+        };
+        let inner = &self.inner;
+        let found = py
+            .detach(|| inner.cast_rays(&origins, &directions, &params))
+            .py()?;
+        let n = found.len();
+        let (mut hit, mut unknown) = (vec![false; n], vec![false; n]);
+        let (mut cell, mut distance, mut point) =
+            (vec![-1i64; 2 * n], vec![0.0; n], vec![0.0; 2 * n]);
+        for (i, f) in found.iter().enumerate() {
+            let (c, d) = match *f {
+                RayCast::Hit { cell, distance } => {
+                    hit[i] = true;
+                    (Some(cell), distance)
+                }
+                RayCast::Unknown { cell, distance } => {
+                    unknown[i] = true;
+                    (Some(cell), distance)
+                }
+                RayCast::Free { distance } => (None, distance),
+            };
+            if let Some((ix, iy)) = c {
+                cell[2 * i] = ix as i64;
+                cell[2 * i + 1] = iy as i64;
+            }
+            distance[i] = d;
+            let (o, dir) = (
+                origins[if origins.len() == 1 { 0 } else { i }],
+                directions[i],
+            );
+            let norm = dir[0].hypot(dir[1]);
+            point[2 * i] = o[0] + dir[0] / norm * d;
+            point[2 * i + 1] = o[1] + dir[1] / norm * d;
+        }
+        let out = PyDict::new(py);
+        out.set_item("hit", PyArray1::from_vec(py, hit))?;
+        out.set_item("unknown", PyArray1::from_vec(py, unknown))?;
+        out.set_item("cell", PyArray1::from_vec(py, cell).reshape([n, 2])?)?;
+        out.set_item("distance", PyArray1::from_vec(py, distance))?;
+        out.set_item("point", PyArray1::from_vec(py, point).reshape([n, 2])?)?;
+        Ok(out)
     }
 
     /// Fuses another grid's evidence into this one (log-odds add, clamped; counts add).

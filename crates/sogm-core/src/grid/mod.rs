@@ -20,7 +20,8 @@
 //! Submodules: [`traverse`] (exact Amanatides–Woo cell traversal), [`scan`] (rays and
 //! scans with an inverse sensor model and OctoMap's once-per-scan rule), [`npz`]
 //! (self-describing `.npz` files), [`ros`] (`nav_msgs/OccupancyGrid` data and the
-//! `map_server` PGM + YAML pair).
+//! `map_server` PGM + YAML pair), [`raycast`] (the first occupied cell along a ray, as
+//! OctoMap's `castRay`).
 //!
 //! Every fallible operation checks all of its input before it changes anything, so an
 //! error leaves the grid exactly as it was.
@@ -28,6 +29,7 @@
 mod error;
 #[cfg(feature = "npz")]
 pub mod npz;
+pub mod raycast;
 pub mod ros;
 pub mod scan;
 pub mod traverse;

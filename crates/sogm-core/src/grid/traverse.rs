@@ -191,12 +191,28 @@ impl CellTraversal {
 /// Calls `f(ix, iy)` for every cell of a `width x height` map that the segment from
 /// `start` to `end` (grid coordinates, finite) passes, in order, each once. Parts of the
 /// segment outside the map are skipped without walking them.
+#[inline]
 pub(crate) fn for_each_map_cell(
     width: usize,
     height: usize,
     start: (f64, f64),
     end: (f64, f64),
     mut f: impl FnMut(usize, usize),
+) {
+    walk_map_cells(width, height, start, end, |ix, iy| {
+        f(ix, iy);
+        true
+    });
+}
+
+/// [`for_each_map_cell`] that stops as soon as `f` returns `false`.
+#[inline]
+pub(crate) fn walk_map_cells(
+    width: usize,
+    height: usize,
+    start: (f64, f64),
+    end: (f64, f64),
+    mut f: impl FnMut(usize, usize) -> bool,
 ) {
     let (w, h) = (width as f64, height as f64);
     let inside = |x: f64, y: f64| x >= 0.0 && y >= 0.0 && x < w && y < h;
@@ -206,7 +222,9 @@ pub(crate) fn for_each_map_cell(
         let (ix, iy) = t.current();
         let (mut ix, mut iy) = (ix as usize, iy as usize);
         let (sx, sy) = t.directions();
-        f(ix, iy);
+        if !f(ix, iy) {
+            return;
+        }
         while let Some((step_x, step_y)) = t.step() {
             if step_x {
                 ix = ix.wrapping_add_signed(sx as isize);
@@ -214,7 +232,9 @@ pub(crate) fn for_each_map_cell(
             if step_y {
                 iy = iy.wrapping_add_signed(sy as isize);
             }
-            f(ix, iy);
+            if !f(ix, iy) {
+                return;
+            }
         }
         return;
     }
@@ -234,7 +254,9 @@ pub(crate) fn for_each_map_cell(
             ix >= 0 && iy >= 0 && (ix as u64) < width as u64 && (iy as u64) < height as u64;
         if in_map {
             entered = true;
-            f(ix as usize, iy as usize);
+            if !f(ix as usize, iy as usize) {
+                return;
+            }
         } else if entered {
             // A map is convex: once left, the segment never comes back.
             return;
