@@ -189,3 +189,16 @@ def test_implementation_is_accepted_as_hmmlearn_spells_it(rng: np.random.Generat
         sogm.GMMHMM(2, implementation="fast").fit(X)
     assert sogm.BakisHMM(verbose=True).get_params()["verbose"] is True
     assert sogm.GaussianHMM(implementation="scaling").get_params()["implementation"] == "scaling"
+
+
+def test_without_a_seed_fits_are_reproducible(rng: np.random.Generator) -> None:
+    X = blocks(rng)
+    for make in (
+        lambda: sogm.GMMHMM(3, n_mix=2, n_iter=3),
+        lambda: sogm.BakisHMM(classes=("a", "b"), n_states=3, transform="identity", n_iter=3),
+    ):
+        a, b = make().fit(X), make().fit(X)
+        np.testing.assert_array_equal(a.means_, b.means_)
+        np.testing.assert_array_equal(a.transmat_, b.transmat_)
+    seeded = sogm.GMMHMM(3, n_mix=2, n_iter=3, random_state=0).fit(X)
+    np.testing.assert_array_equal(seeded.means_, sogm.GMMHMM(3, n_mix=2, n_iter=3).fit(X).means_)

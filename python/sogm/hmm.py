@@ -180,7 +180,8 @@ class GMMHMM(_Estimator):
     algorithm : {"viterbi", "map"}, default "viterbi"
         Decoder used by ``decode`` and ``predict``.
     random_state : int or None
-        Seed of the initialisation.
+        Seed of the initialisation and of ``sample``; ``None`` means seed 0, so that
+        every fit is reproducible (sogm draws nothing without a seed).
     n_iter : int, default 10
     tol : float, default 1e-2
     params, init_params : str, default "stmcw"
@@ -320,7 +321,7 @@ class GMMHMM(_Estimator):
         n, m = int(self.n_components), int(self.n_mix)
         Z = self._features(X)
         f = Z.shape[1]
-        rng = np.random.default_rng(self.random_state)
+        rng = np.random.default_rng(self._seed())
         if "s" in self.init_params or not hasattr(self, "startprob_"):
             self.startprob_ = np.full(n, 1.0 / n)
         if "t" in self.init_params or not hasattr(self, "transmat_"):
@@ -420,6 +421,10 @@ class GMMHMM(_Estimator):
 
     def _shared_covariance(self) -> bool:
         return False
+
+    def _seed(self) -> int:
+        """``random_state``, or 0 without one."""
+        return 0 if self.random_state is None else int(self.random_state)
 
     def _prior_shapes(self, n: int, m: int, f: int) -> dict[str, tuple[int, ...]]:
         """The shapes of the four prior arguments, in this estimator's conventions."""
@@ -956,7 +961,7 @@ class BakisHMM(GMMHMM):
         c = len(self.classes)
         given = self.class_means
         if given is None:
-            rng = np.random.default_rng(self.random_state)
+            rng = np.random.default_rng(self._seed())
             init = Z[rng.choice(Z.shape[0], size=c, replace=Z.shape[0] < c)]
             centres = _core.kmeans(Z, init, 100, 1e-8)[0]
             return centres[np.argsort(centres[:, 0], kind="stable")]
@@ -979,7 +984,7 @@ class BakisHMM(GMMHMM):
         n = c * j
         Z = self._features(X)
         f = Z.shape[1]
-        rng = np.random.default_rng(self.random_state)
+        rng = np.random.default_rng(self._seed())
         if "s" in self.init_params or not hasattr(self, "startprob_"):
             start = np.zeros(n)
             start[::j] = 1.0 / c
