@@ -37,6 +37,11 @@ def test_distances_and_the_unknown_rule_in_closed_form(room: sogm.SemanticGrid) 
     # Too short to reach it: free, checked to max_range.
     r = room.cast_rays([0.505, 0.205], [up], max_range=0.1, ignore_unknown=True)
     assert not r["hit"][0] and r["distance"][0] == pytest.approx(0.1)
+    # Any range, however long, gives the same answer (the walk ends past the map).
+    for huge in (1e6, 1e300, 1.7e308):
+        r = room.cast_rays([0.505, 0.205], [[0.3, 1.0]], huge, ignore_unknown=True)
+        near = room.cast_rays([0.505, 0.205], [[0.3, 1.0]], 2.0, ignore_unknown=True)
+        assert r["hit"][0] and r["distance"][0] == pytest.approx(near["distance"][0], rel=1e-12)
     # A threshold above the wall's probability (sigmoid(2) = 0.88) lets the ray through.
     r = room.cast_rays([0.505, 0.205], [up], 2.0, threshold=0.9, ignore_unknown=True)
     assert not r["hit"][0] and r["distance"][0] == pytest.approx(0.795)
@@ -78,6 +83,7 @@ def test_random_rays_stop_at_the_first_sampled_occupied_cell(rng) -> None:
         ({"directions": [1.0, 0.0]}, sogm.InvalidArgumentError, r"directions.*\(n, 2\)"),
         ({"origins": [[0.1, 0.1]] * 2}, sogm.InvalidArgumentError, "origins"),
         ({"origins": [np.nan, 0.1]}, sogm.InvalidArgumentError, "origins"),
+        ({"origins": [1e300, 0.1]}, sogm.InvalidArgumentError, "origins.*within"),
         ({"max_range": -1.0}, sogm.InvalidArgumentError, "max_range"),
         ({"threshold": 1.5}, sogm.InvalidArgumentError, "threshold"),
         ({"layer": "walls"}, sogm.UnknownLayerError, "walls"),

@@ -16,6 +16,9 @@ use super::traverse::walk_map_cells;
 use super::{GridError, SemanticGrid};
 use crate::logodds;
 
+/// Farthest origin from the map, in cells along either axis.
+const MAX_OFFSET: f64 = 1e15;
+
 /// What a cast ray found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RayCast {
@@ -147,6 +150,17 @@ impl SemanticGrid {
             );
         }
         let g = self.geometry;
+        // Far beyond the map the arithmetic of the walk loses every digit: refused.
+        if let Some(index) = origins.iter().position(|o| {
+            let (x, y) = g.to_grid_coords(o[0], o[1]);
+            !(x.abs() <= MAX_OFFSET && y.abs() <= MAX_OFFSET)
+        }) {
+            return Err(GridError::InvalidArgument {
+                argument: "origins",
+                expected: format!("points within {MAX_OFFSET:e} cells of the map"),
+                got: format!("{:?} at index {index}", origins[index]),
+            });
+        }
         let n = self.layers.len();
         let level = logodds::logit(params.threshold) as f32;
         let reach = params.max_range / g.resolution; // in cells
@@ -157,14 +171,23 @@ impl SemanticGrid {
                 let o = origins[if origins.len() == 1 { 0 } else { i }];
                 let norm = d[0].hypot(d[1]);
                 let p0 = g.to_grid_coords(o[0], o[1]);
-                let step = (d[0] / norm * reach, d[1] / norm * reach);
+                // No ray needs to go beyond the farthest corner of the map; a shorter
+                // walk keeps its arithmetic finite for any max_range.
+                let farthest = [(0.0, 0.0), (g.width as f64, 0.0), (0.0, g.height as f64)]
+                    .into_iter()
+                    .chain([(g.width as f64, g.height as f64)])
+                    .map(|(x, y)| (x - p0.0).hypot(y - p0.1))
+                    .fold(0.0, f64::max);
+                let walked = reach.min(farthest + 2.0);
+                let range = walked * g.resolution; // metres
+                let step = (d[0] / norm * walked, d[1] / norm * walked);
                 let p1 = (p0.0 + step.0, p0.1 + step.1);
                 let mut found = None;
                 let mut last = None;
                 walk_map_cells(g.width, g.height, p0, p1, |ix, iy| {
                     let k = (iy * g.width + ix) * n + params.layer;
                     last = Some((ix, iy));
-                    let distance = entry(p0, step, ix, iy) * params.max_range;
+                    let distance = entry(p0, step, ix, iy) * range;
                     if self.counts[k] == 0 {
                         if !params.ignore_unknown {
                             found = Some(RayCast::Unknown {
@@ -191,7 +214,7 @@ impl SemanticGrid {
                             if inside(p1.0, p1.1) {
                                 params.max_range
                             } else {
-                                exit(p0, step, ix, iy) * params.max_range
+                                exit(p0, step, ix, iy) * range
                             }
                         }
                     };
