@@ -202,3 +202,13 @@ def test_without_a_seed_fits_are_reproducible(rng: np.random.Generator) -> None:
         np.testing.assert_array_equal(a.transmat_, b.transmat_)
     seeded = sogm.GMMHMM(3, n_mix=2, n_iter=3, random_state=0).fit(X)
     np.testing.assert_array_equal(seeded.means_, sogm.GMMHMM(3, n_mix=2, n_iter=3).fit(X).means_)
+
+
+@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
+def test_a_single_observation_fits_without_warnings(kind: str) -> None:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model = sogm.GMMHMM(2, covariance_type=kind, random_state=0).fit(np.zeros((1, 2)))
+    assert np.all(np.isfinite(model.covars_))

@@ -342,7 +342,9 @@ class GMMHMM(_Estimator):
         f = Z.shape[1]
         kind = self.covariance_type
         if kind in ("full", "tied"):
-            cov = np.atleast_2d(np.cov(Z.T)) + self.min_covar * np.eye(f)
+            # One sample has no spread (np.cov would divide by zero): the floor alone.
+            spread = np.atleast_2d(np.cov(Z.T)) if Z.shape[0] > 1 else np.zeros((f, f))
+            cov = spread + self.min_covar * np.eye(f)
             shape = (n, m, f, f) if kind == "full" else (n, f, f)
             return np.array(np.broadcast_to(cov, shape), dtype=np.float64)
         if kind == "spherical":
