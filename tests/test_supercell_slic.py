@@ -192,6 +192,12 @@ def test_gaussian_filter_equals_scipy_with_reflected_borders(sigma, rng) -> None
     )
 
 
+@pytest.mark.parametrize("shape", [(0, 5, 3), (5, 0, 3), (4, 4, 0)])
+def test_gaussian_filter_of_an_empty_grid_is_empty(shape) -> None:
+    out = sogm.supercell.gaussian_filter(np.zeros(shape), 1.0)
+    assert out.shape == shape
+
+
 def test_rgb_to_lab_equals_scikit_image(rng) -> None:
     color = pytest.importorskip("skimage.color")
     rgb = rng.random((17, 13, 3))

@@ -114,8 +114,11 @@ pub fn gaussian_filter(
             got: format!("{s}"),
         });
     }
+    if grid.is_empty() {
+        return Ok(()); // nothing to smooth (and no row to walk)
+    }
     // Along y: rows of the row-major grid are contiguous runs of `w c` values.
-    if sigma[0] > 0.0 && h > 0 {
+    if sigma[0] > 0.0 {
         let taps = taps(&gaussian_kernel(sigma[0]), h);
         let row = w * c;
         let source = grid.to_vec();
@@ -130,7 +133,7 @@ pub fn gaussian_filter(
         }
     }
     // Along x, one row at a time.
-    if sigma[1] > 0.0 && w > 0 {
+    if sigma[1] > 0.0 {
         let taps = taps(&gaussian_kernel(sigma[1]), w);
         let mut source = vec![0.0; w * c];
         for out in grid.chunks_exact_mut(w * c) {
@@ -196,5 +199,9 @@ mod tests {
             assert!((v - direct(i as i64, 7, &line)).abs() < 1e-12);
         }
         assert!(gaussian_filter(&mut xy[1..], h, w, c, [1.0, 0.0]).is_err());
+        // Empty grids of every kind are left alone.
+        for (h, w, c) in [(0, 4, 2), (4, 0, 2), (4, 4, 0)] {
+            gaussian_filter(&mut [], h, w, c, [1.0, 1.0]).expect("empty");
+        }
     }
 }
