@@ -104,6 +104,7 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
         ({"compactness": -1.0}, "compactness"),
         ({"mask": np.ones((3, 3), bool)}, "mask"),
         ({"spacing": (1.0,)}, "spacing"),
+        ({"spacing": (0.0, 1.0)}, "spacing"),  # with the default sigma = 0 too
         ({"feature_weights": [1.0, 2.0]}, "feature_weights"),
         ({"min_size_factor": 5.0}, "size_factor"),
         ({"sigma": -1.0}, "sigma"),

@@ -146,7 +146,10 @@ def _sigma_arg(sigma: Any, spacing: tuple[float, float]) -> tuple[float, float]:
     """scikit-image's rule: one width is divided by the spacing, a pair is as given."""
     s = np.asarray(sigma, dtype=float)
     if s.ndim == 0:
-        widths = (float(s) / spacing[0], float(s) / spacing[1])
+        v = float(s)
+        # A bad spacing is left to the spacing check, with its own message.
+        scale = all(np.isfinite(d) and d > 0 for d in spacing)
+        widths = (v / spacing[0], v / spacing[1]) if v and scale else (v, v)
     elif s.shape == (2,):
         widths = (float(s[0]), float(s[1]))
     else:
