@@ -12,13 +12,17 @@
 //!
 //! - [`logodds`]: probabilities, log-odds and the logit clipping shared by every module.
 //! - [`grid`]: the semantic grid — geometry, log-odds layers with clamping, observation
-//!   counts, exact ray traversal, scan integration with an inverse sensor model, fusion,
-//!   cropping, and files (`.npz`, ROS `nav_msgs/OccupancyGrid`, `map_server` PGM + YAML).
+//!   counts, exact ray traversal, scan integration with an inverse sensor model, ray
+//!   casting (OctoMap's `castRay`), fusion, cropping, and files (`.npz`, ROS
+//!   `nav_msgs/OccupancyGrid`, `map_server` PGM + YAML).
 //! - [`hmm`]: HMMs with sparse transitions (the paper's hierarchical Bakis topology) and
-//!   Gaussian-mixture emissions; scaled forward–backward, Viterbi, Baum–Welch, sampling.
+//!   Gaussian-mixture emissions (hmmlearn's spherical, diagonal, full and tied
+//!   covariances); scaled forward–backward, Viterbi, Baum–Welch with optional MAP priors,
+//!   sampling.
 //! - [`kmeans`]: deterministic Lloyd's k-means from given centres.
-//! - [`supercell`]: multi-channel SLIC with masks, SLICO and connectivity enforcement;
-//!   statistics, clustered grid, point cloud, refinement and quality metrics.
+//! - [`supercell`]: multi-channel SLIC with masks, SLICO, connectivity enforcement,
+//!   optional Gaussian smoothing and CIELAB conversion; statistics, clustered grid, point
+//!   cloud, refinement and quality metrics.
 //! - [`path`]: the cells of a planned path, in order, with their distance along it.
 //! - [`classify`]: F1 scores and the confusion matrix of a decoding; the baselines.
 //!
