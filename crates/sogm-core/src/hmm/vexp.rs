@@ -273,8 +273,6 @@ pub(crate) fn diag_mixture_log_likelihoods(x: &[f64], forms: &DiagForms<'_>, out
             let Op(x, forms, out) = self;
             let (n, m) = (out.len(), forms.m);
             let mut acc = [[0.0f64; BLOCK]; 2];
-            let mut best = [0.0f64; BLOCK];
-            let mut sum = [0.0f64; BLOCK];
             let mut start = 0;
             while start < n {
                 let valid = BLOCK.min(n - start);
@@ -300,6 +298,8 @@ pub(crate) fn diag_mixture_log_likelihoods(x: &[f64], forms: &DiagForms<'_>, out
                         }
                     }
                     _ => {
+                        // Only more than two components need these two arrays.
+                        let (mut best, mut sum) = ([0.0f64; BLOCK], [0.0f64; BLOCK]);
                         let (best, sum) = (&mut best[..len], &mut sum[..len]);
                         best.fill(f64::NEG_INFINITY);
                         for k in 0..m {
