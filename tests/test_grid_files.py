@@ -143,6 +143,49 @@ def test_occupancy_grid_follows_nav_msgs(mapped: sogm.SemanticGrid) -> None:
     assert data[2 * 37 + 5] == expected.reshape(23, 37)[2, 5]
 
 
+def test_occupancy_grid_data_come_back_as_a_prior(mapped: sogm.SemanticGrid) -> None:
+    data, info = mapped.to_occupancy_grid("obstacle")
+    back = sogm.SemanticGrid.from_occupancy_grid(data, info, layers=["corner", "obstacle"])
+    assert back.width == 37 and back.height == 23
+    assert back.origin == (-0.4, 1.25) and back.resolution == 0.05
+    k = back.layer_index("obstacle")
+    known = data.reshape(23, 37) >= 0
+    np.testing.assert_array_equal(back.counts[..., k] > 0, known)
+    # Within the quantisation of 0..100, and round-tripping the data exactly.
+    p_in, p_out = mapped.probabilities()[..., k], back.probabilities()[..., k]
+    assert np.all(np.abs(p_in - p_out)[known] <= 0.005 + 1e-6)
+    np.testing.assert_array_equal(back.to_occupancy_grid("obstacle")[0], data)
+    # (H, W) data and a (x, y) origin work too; the other layer stays unobserved.
+    again = sogm.SemanticGrid.from_occupancy_grid(
+        data.reshape(23, 37), {**info, "origin": (-0.4, 1.25)}
+    )
+    assert np.all(again.counts[..., again.layer_index("corner")] == 0)
+    grid = sogm.SemanticGrid(37, 23, 0.05, origin=(-0.4, 1.25))
+    grid.set_prior_from_occupancy_grid("obstacle", data)
+    np.testing.assert_array_equal(grid.to_occupancy_grid("obstacle")[0], data)
+
+
+@pytest.mark.parametrize(
+    ("data", "info", "match"),
+    [
+        ([0] * 5, {}, "width"),
+        ([0] * 6, {"width": 3, "height": 2, "resolution": 0.1, "origin": (0, 0, 0.5)}, "axis"),
+        ([0] * 5, {"width": 3, "height": 2, "resolution": 0.1, "origin": (0, 0)}, r"\(6,\)"),
+        ([101] * 6, {"width": 3, "height": 2, "resolution": 0.1, "origin": (0, 0)}, "101"),
+        ([-2] * 6, {"width": 3, "height": 2, "resolution": 0.1, "origin": (0, 0)}, "-2"),
+        ([0] * 6, {"width": 3, "height": 2, "resolution": -1.0, "origin": (0, 0)}, "resolution"),
+    ],
+)
+def test_bad_occupancy_grids_are_refused(data, info, match) -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match=match):
+        sogm.SemanticGrid.from_occupancy_grid(np.array(data, dtype=np.int8), info)
+    grid = sogm.SemanticGrid(3, 2, 0.1)
+    if "width" in info and info["resolution"] > 0 and len(info["origin"]) == 2:
+        with pytest.raises(sogm.InvalidArgumentError, match=match):
+            grid.set_prior_from_occupancy_grid("obstacle", np.array(data, dtype=np.int8))
+        assert np.all(grid.counts == 0)  # left as it was
+
+
 def read_pgm(path: Path) -> np.ndarray:
     raw = path.read_bytes()
     tokens = []

@@ -170,6 +170,18 @@ class SemanticGrid:
     def set_prior_from_map_server(
         self, /, layer: _Layer, yaml_path: _Path, eps: float = 1e-06
     ) -> None: ...
+    def set_prior_from_occupancy_grid(
+        self, /, layer: _Layer, data: npt.ArrayLike, eps: float = 1e-06
+    ) -> None: ...
+    @staticmethod
+    def from_occupancy_grid(
+        data: npt.ArrayLike,
+        info: Mapping[str, Any],
+        layer: str = "obstacle",
+        layers: Sequence[str] | None = None,
+        clamp: npt.ArrayLike | None = None,
+        eps: float = 1e-06,
+    ) -> SemanticGrid: ...
     @staticmethod
     def from_map_server(
         yaml_path: _Path,

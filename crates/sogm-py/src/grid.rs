@@ -80,6 +80,29 @@ impl PyInverseSensorModel {
     }
 }
 
+/// ``nav_msgs/OccupancyGrid`` values for every cell of `grid`: `(H * W,)` or `(H, W)`
+/// integers in `-1..=100`.
+fn occupancy_arg(grid: &SemanticGrid, data: &Bound<'_, PyAny>) -> PyResult<Vec<i8>> {
+    let (v, shape) = convert::ints(data, "data")?;
+    let g = grid.geometry();
+    if shape != [g.width * g.height] && shape != [g.height, g.width] {
+        return Err(invalid_argument(format!(
+            "data: expected ({},) or ({}, {}) values, row-major from the origin cell, got shape {}",
+            g.width * g.height,
+            g.height,
+            g.width,
+            convert::shape_text(&shape)
+        )));
+    }
+    if let Some(i) = v.iter().position(|x| !(-1..=100).contains(x)) {
+        return Err(invalid_argument(format!(
+            "data: expected -1 (unknown) or 0..100, got {} at index {i}",
+            v[i]
+        )));
+    }
+    Ok(v.into_iter().map(|x| x as i8).collect())
+}
+
 /// A semantic occupancy grid map: one log-odds layer per classifier over a regular grid.
 ///
 /// Arrays are row-major ``(H, W, N)``, channel-last; cell ``(0, 0)`` lies at ``origin``
@@ -824,6 +847,84 @@ impl PySemanticGrid {
         let layer = layer_arg(&self.inner, layer)?;
         let map = py.detach(|| ros::load_map_server(&yaml_path)).py()?;
         self.inner.set_map_server_prior(layer, &map, eps).py()
+    }
+
+    /// Makes ``nav_msgs/OccupancyGrid`` data the prior of ``layer``: known cells get the
+    /// log-odds of ``value / 100`` (clipped to ``[eps, 1 - eps]`` and the layer's bounds)
+    /// and count as observed once; unknown cells (-1) are reset to never observed.
+    ///
+    /// Parameters
+    /// ----------
+    /// layer : str or int
+    /// data : array_like of int, shape (H * W,) or (H, W)
+    ///     Row-major from the origin cell, as ``to_occupancy_grid`` gives it.
+    /// eps : float, default 1e-6
+    #[pyo3(
+        signature = (layer, data, eps = sogm_core::logodds::DEFAULT_EPS),
+        text_signature = "($self, /, layer, data, eps=1e-06)"
+    )]
+    fn set_prior_from_occupancy_grid(
+        &mut self,
+        layer: &Bound<'_, PyAny>,
+        data: &Bound<'_, PyAny>,
+        eps: f64,
+    ) -> PyResult<()> {
+        let layer = layer_arg(&self.inner, layer)?;
+        let occupancy = occupancy_arg(&self.inner, data)?;
+        self.inner.set_occupancy_prior(layer, &occupancy, eps).py()
+    }
+
+    /// A new grid with the geometry of a ``nav_msgs/OccupancyGrid`` and its data as the
+    /// prior of ``layer``.
+    ///
+    /// Parameters
+    /// ----------
+    /// data : array_like of int, shape (H * W,) or (H, W)
+    /// info : mapping
+    ///     ``width``, ``height``, ``resolution`` and ``origin`` ``(x, y)`` or ``(x, y,
+    ///     yaw)`` with yaw 0, as ``to_occupancy_grid`` gives it (from a ROS message:
+    ///     ``msg.info.width``, ..., ``(msg.info.origin.position.x,
+    ///     msg.info.origin.position.y)``).
+    /// layer, layers, clamp, eps
+    ///     As in ``from_map_server``.
+    #[staticmethod]
+    #[pyo3(
+        signature = (data, info, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
+        text_signature = "(data, info, layer='obstacle', layers=None, clamp=None, eps=1e-06)"
+    )]
+    fn from_occupancy_grid(
+        py: Python<'_>,
+        data: &Bound<'_, PyAny>,
+        info: &Bound<'_, PyAny>,
+        layer: &str,
+        layers: Option<&Bound<'_, PyAny>>,
+        clamp: Option<&Bound<'_, PyAny>>,
+        eps: f64,
+    ) -> PyResult<Self> {
+        let field = |name: &str| {
+            info.get_item(name).map_err(|_| {
+                invalid_argument(format!(
+                    "info: expected a mapping with width, height, resolution and origin, missing {name:?}"
+                ))
+            })
+        };
+        let width: i64 = field("width")?.extract()?;
+        let height: i64 = field("height")?.extract()?;
+        let resolution: f64 = field("resolution")?.extract()?;
+        let origin: Vec<f64> = field("origin")?.extract()?;
+        let (x, y) = match origin[..] {
+            [x, y] | [x, y, 0.0] => (x, y),
+            _ => {
+                return Err(invalid_argument(format!(
+                    "info: expected origin (x, y) or (x, y, 0.0) (sogm grids are axis-aligned), got {origin:?}"
+                )));
+            }
+        };
+        let mut grid = Self::new(py, width, height, resolution, (x, y), layers, clamp)?;
+        let k = grid.inner.layer_index(layer).py()?;
+        let occupancy = occupancy_arg(&grid.inner, data)?;
+        grid.inner.set_occupancy_prior(k, &occupancy, eps).py()?;
+        Ok(grid)
     }
 
     /// A new grid with the geometry of a ROS ``map_server`` map and that map as the prior

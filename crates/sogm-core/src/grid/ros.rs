@@ -550,6 +550,14 @@ impl SemanticGrid {
         occupancy: &[i8],
         eps: f64,
     ) -> Result<(), GridError> {
+        self.check_layer(layer)?;
+        if occupancy.len() != self.geometry.n_cells() {
+            return Err(GridError::LengthMismatch {
+                argument: "occupancy",
+                expected: self.geometry.n_cells(),
+                got: occupancy.len(),
+            });
+        }
         if let Some(i) = occupancy.iter().position(|&v| !(-1..=100).contains(&v)) {
             return Err(GridError::InvalidArgument {
                 argument: "occupancy",
