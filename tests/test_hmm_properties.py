@@ -63,11 +63,18 @@ FIT_SCRIPT = textwrap.dedent(
     X = rng.normal(size=(4000, 3)) + np.repeat(rng.integers(0, 4, 200), 20)[:, None]
     m = sogm.GMMHMM(4, n_mix=2, n_iter=5, random_state=0).fit(X, [400] * 10)
     print(repr((m.monitor_.history, m.means_.tolist(), m.transmat_.tolist())))
+    # Scoring and decoding many sequences, which also run in parallel.
+    lengths = [400, 1, 399, 1200, 2000]
+    print(repr((m.score(X, lengths), m.predict(X, lengths).tolist(),
+                m.predict_proba(X, lengths).round(12).tolist())))
+    b = sogm.BakisHMM(classes=("a", "b"), n_states=3, transform="identity", n_iter=3).fit(X)
+    print(repr((b.predict_classes(X, lengths).tolist(),
+                b.predict_class_proba(X, lengths).round(12).tolist())))
     """
 )
 
 
-def test_fit_is_identical_with_one_and_two_threads() -> None:
+def test_fit_and_decoding_are_identical_with_one_and_two_threads() -> None:
     out = []
     for threads in ("1", "2"):
         env = dict(os.environ, RAYON_NUM_THREADS=threads)

@@ -98,6 +98,18 @@ impl PyClassModel {
     }
 }
 
+/// `x` cut into consecutive pieces of `sizes` values.
+fn split<'a>(x: &'a [f64], sizes: &[usize]) -> Vec<&'a [f64]> {
+    let mut at = 0;
+    sizes
+        .iter()
+        .map(|&s| {
+            at += s;
+            &x[at - s..at]
+        })
+        .collect()
+}
+
 #[pymethods]
 impl PyClassModel {
     #[new]
@@ -193,19 +205,10 @@ impl PyClassModel {
     ) -> PyResult<(f64, Bound<'py, PyArray2<f64>>)> {
         let (x, sizes) = self.sequences(X, lengths)?;
         let inner = &self.inner;
-        let (ll, post) = py
-            .detach(|| {
-                let (mut ll, mut post) = (0.0, Vec::new());
-                let mut at = 0;
-                for s in sizes {
-                    let (l, p) = inner.class_posteriors(&x[at..at + s])?;
-                    ll += l;
-                    post.extend(p);
-                    at += s;
-                }
-                Ok::<_, sogm_core::hmm::HmmError>((ll, post))
-            })
-            .py()?;
+        let seqs = split(&x, &sizes);
+        let per = py.detach(|| inner.class_posteriors_sequences(&seqs)).py()?;
+        let ll = per.iter().map(|(l, _)| l).sum();
+        let post: Vec<f64> = per.into_iter().flat_map(|(_, p)| p).collect();
         let c = self.inner.classes().len();
         let rows = post.len() / c;
         Ok((ll, PyArray1::from_vec(py, post).reshape([rows, c])?))
@@ -232,20 +235,13 @@ impl PyClassModel {
         };
         let (x, sizes) = self.sequences(X, lengths)?;
         let inner = &self.inner;
-        let classes = py
-            .detach(|| {
-                let mut out = Vec::new();
-                let mut at = 0;
-                for s in sizes {
-                    out.extend(inner.decode_classes(&x[at..at + s], decoding)?);
-                    at += s;
-                }
-                Ok::<_, sogm_core::hmm::HmmError>(out)
-            })
+        let seqs = split(&x, &sizes);
+        let per = py
+            .detach(|| inner.decode_classes_sequences(&seqs, decoding))
             .py()?;
         Ok(PyArray1::from_vec(
             py,
-            classes.into_iter().map(|c| c as i64).collect(),
+            per.into_iter().flatten().map(|c| c as i64).collect(),
         ))
     }
 

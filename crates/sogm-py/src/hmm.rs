@@ -284,8 +284,8 @@ impl PyHmm {
         let f = self.hmm.emissions().n_features();
         let seqs = sequences(&x, t, f, lengths)?;
         let hmm = &self.hmm;
-        py.detach(|| seqs.iter().map(|s| hmm.score(s)).sum::<Result<f64, _>>())
-            .py()
+        let scores = py.detach(|| hmm.score_sequences(&seqs)).py()?;
+        Ok(scores.iter().sum())
     }
 
     /// Summed log-likelihood and state posteriors ``(T, n)``.
@@ -301,18 +301,9 @@ impl PyHmm {
         let f = self.hmm.emissions().n_features();
         let seqs = sequences(&x, t, f, lengths)?;
         let hmm = &self.hmm;
-        let (ll, gamma) = py
-            .detach(|| {
-                let mut ll = 0.0;
-                let mut gamma = Vec::with_capacity(t * hmm.n_states());
-                for s in &seqs {
-                    let p = hmm.posteriors(s)?;
-                    ll += p.log_likelihood;
-                    gamma.extend(p.gamma);
-                }
-                Ok::<_, sogm_core::hmm::HmmError>((ll, gamma))
-            })
-            .py()?;
+        let per = py.detach(|| hmm.posteriors_sequences(&seqs)).py()?;
+        let ll = per.iter().map(|p| p.log_likelihood).sum();
+        let gamma: Vec<f64> = per.into_iter().flat_map(|p| p.gamma).collect();
         Ok((
             ll,
             PyArray1::from_vec(py, gamma).reshape([t, self.hmm.n_states()])?,
@@ -332,18 +323,12 @@ impl PyHmm {
         let f = self.hmm.emissions().n_features();
         let seqs = sequences(&x, t, f, lengths)?;
         let hmm = &self.hmm;
-        let (lp, path) = py
-            .detach(|| {
-                let mut lp = 0.0;
-                let mut path = Vec::with_capacity(t);
-                for s in &seqs {
-                    let (l, p) = hmm.viterbi(s)?;
-                    lp += l;
-                    path.extend(p.into_iter().map(|v| v as i64));
-                }
-                Ok::<_, sogm_core::hmm::HmmError>((lp, path))
-            })
-            .py()?;
+        let per = py.detach(|| hmm.viterbi_sequences(&seqs)).py()?;
+        let lp = per.iter().map(|(l, _)| l).sum();
+        let path: Vec<i64> = per
+            .into_iter()
+            .flat_map(|(_, p)| p.into_iter().map(|v| v as i64))
+            .collect();
         Ok((lp, PyArray1::from_vec(py, path)))
     }
 

@@ -15,7 +15,8 @@
 //! Layout: [`topology`] (sparse transitions, Bakis chains), [`gmm`] (emissions),
 //! [`transform`] (logit input), [`infer`] (forward–backward, Viterbi), [`train`]
 //! (Baum–Welch), [`sample`], [`model`] (states grouped into classes: the path decoder),
-//! [`online`] (streaming and fixed-lag decoding), [`file`](mod@file) (JSON model files).
+//! [`online`] (streaming and fixed-lag decoding), [`file`](mod@file) (JSON model files),
+//! [`sequences`] (batches of sequences, in parallel).
 
 mod error;
 pub mod file;
@@ -24,6 +25,7 @@ pub mod infer;
 pub mod model;
 pub mod online;
 pub mod sample;
+pub mod sequences;
 pub mod topology;
 pub mod train;
 pub mod transform;

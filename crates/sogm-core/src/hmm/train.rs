@@ -304,20 +304,10 @@ impl Hmm {
         if sequences.is_empty() {
             return Err(HmmError::EmptySequence);
         }
-        #[cfg(feature = "rayon")]
-        let per: Vec<Result<SufficientStats, HmmError>> = {
-            use rayon::prelude::*;
-            sequences
-                .par_iter()
-                .map(|x| self.sequence_stats(x))
-                .collect()
-        };
-        #[cfg(not(feature = "rayon"))]
-        let per: Vec<Result<SufficientStats, HmmError>> =
-            sequences.iter().map(|x| self.sequence_stats(x)).collect();
+        let per = super::sequences::each_sequence(sequences, |x| self.sequence_stats(x))?;
         let mut total = SufficientStats::zeros(self);
-        for s in per {
-            total.add(&s?);
+        for s in &per {
+            total.add(s);
         }
         Ok(total)
     }

@@ -1,0 +1,89 @@
+//! Many sequences at once: scoring, posteriors and decoding of a batch of sequences, in
+//! parallel over the sequences with the `rayon` feature.
+//!
+//! Each sequence is computed on its own, and the results come back in sequence order,
+//! with the first error in sequence order, so they do not depend on the number of
+//! threads.
+
+use super::{ClassModel, Decoding, Hmm, HmmError, Posteriors};
+
+/// `f` of every sequence, in sequence order (in parallel with the `rayon` feature).
+pub(crate) fn each_sequence<T, F>(sequences: &[&[f64]], f: F) -> Result<Vec<T>, HmmError>
+where
+    T: Send,
+    F: Fn(&[f64]) -> Result<T, HmmError> + Sync,
+{
+    #[cfg(feature = "rayon")]
+    let per: Vec<Result<T, HmmError>> = {
+        use rayon::prelude::*;
+        sequences.par_iter().map(|x| f(x)).collect()
+    };
+    #[cfg(not(feature = "rayon"))]
+    let per: Vec<Result<T, HmmError>> = sequences.iter().map(|x| f(x)).collect();
+    per.into_iter().collect()
+}
+
+impl Hmm {
+    /// [`Hmm::score`] of every sequence, in order.
+    ///
+    /// # Errors
+    /// The first error of a sequence, in sequence order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+    /// let hmm = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+    /// let (a, b) = (vec![0.1, -0.2], vec![1.5]);
+    /// let scores = hmm.score_sequences(&[&a, &b])?;
+    /// assert_eq!(scores, vec![hmm.score(&a)?, hmm.score(&b)?]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn score_sequences(&self, sequences: &[&[f64]]) -> Result<Vec<f64>, HmmError> {
+        each_sequence(sequences, |x| self.score(x))
+    }
+
+    /// [`Hmm::posteriors`] of every sequence, in order.
+    ///
+    /// # Errors
+    /// The first error of a sequence, in sequence order.
+    pub fn posteriors_sequences(&self, sequences: &[&[f64]]) -> Result<Vec<Posteriors>, HmmError> {
+        each_sequence(sequences, |x| self.posteriors(x))
+    }
+
+    /// [`Hmm::viterbi`] of every sequence, in order.
+    ///
+    /// # Errors
+    /// The first error of a sequence, in sequence order.
+    pub fn viterbi_sequences(
+        &self,
+        sequences: &[&[f64]],
+    ) -> Result<Vec<(f64, Vec<usize>)>, HmmError> {
+        each_sequence(sequences, |x| self.viterbi(x))
+    }
+}
+
+impl ClassModel {
+    /// [`ClassModel::class_posteriors`] of every sequence, in order.
+    ///
+    /// # Errors
+    /// The first error of a sequence, in sequence order.
+    pub fn class_posteriors_sequences(
+        &self,
+        sequences: &[&[f64]],
+    ) -> Result<Vec<(f64, Vec<f64>)>, HmmError> {
+        each_sequence(sequences, |x| self.class_posteriors(x))
+    }
+
+    /// [`ClassModel::decode_classes`] of every sequence, in order.
+    ///
+    /// # Errors
+    /// The first error of a sequence, in sequence order.
+    pub fn decode_classes_sequences(
+        &self,
+        sequences: &[&[f64]],
+        decoding: Decoding,
+    ) -> Result<Vec<Vec<usize>>, HmmError> {
+        each_sequence(sequences, |x| self.decode_classes(x, decoding))
+    }
+}
