@@ -104,10 +104,11 @@ def test_one_em_step_equals_hmmlearn_and_the_standard_covariance_update(seed: in
     assert ours.startprob_[-1] == 0.0
 
 
-@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
-def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update(kind: str) -> None:
-    rng = np.random.default_rng(7)
-    n, f = 4, 3
+def gaussian_case(
+    rng: np.random.Generator, kind: str, n: int, f: int
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """A random one-Gaussian-per-state model and its covariances in GaussianHMM's shape
+    for ``kind`` (every structure draws the same numbers)."""
     params = random_model(rng, n=n, m=1, f=f)
     covars = {
         "diag": params["covars_"][:, 0],
@@ -115,6 +116,22 @@ def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update(kind: str) -> Non
         "full": random_full(rng, n, 1, f)[:, 0],
         "tied": random_full(rng, 1, 1, f)[0, 0],
     }[kind]
+    return params, covars
+
+
+def set_gaussian(models, params: dict[str, np.ndarray], covars: np.ndarray) -> None:
+    for model in models:
+        model.startprob_ = params["startprob_"].copy()
+        model.transmat_ = params["transmat_"].copy()
+        model.means_ = params["means_"][:, 0].copy()
+        model.covars_ = covars.copy()
+
+
+@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
+def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update(kind: str) -> None:
+    rng = np.random.default_rng(7)
+    n, f = 4, 3
+    params, covars = gaussian_case(rng, kind, n, f)
     X = data(rng, f)
     ours = sogm.GaussianHMM(n, covariance_type=kind, init_params="", n_iter=1, tol=-np.inf)
     # covars_prior=0, covars_weight=1 make hmmlearn's update the standard one.
@@ -127,11 +144,7 @@ def test_gaussian_hmm_equals_hmmlearn_with_the_standard_update(kind: str) -> Non
         covars_weight=1.0,
         implementation="log",
     )
-    for model in (ours, theirs):
-        model.startprob_ = params["startprob_"].copy()
-        model.transmat_ = params["transmat_"].copy()
-        model.means_ = params["means_"][:, 0].copy()
-        model.covars_ = covars.copy()
+    set_gaussian((ours, theirs), params, covars)
     assert ours.score(X, LENGTHS) == pytest.approx(theirs.score(X, LENGTHS), rel=1e-9)
     np.testing.assert_array_equal(ours.predict(X, LENGTHS), theirs.predict(X, LENGTHS))
     # Free parameters for aic/bic: hmmlearn's count less the structural zeros.
@@ -330,13 +343,7 @@ def test_every_structure_fits_from_scratch_and_the_likelihood_rises(kind: str) -
 def test_gaussian_hmm_map_updates_equal_hmmlearn_with_priors(kind: str) -> None:
     rng = np.random.default_rng(11)
     n, f = 3, 2
-    params = random_model(rng, n=n, m=1, f=f)
-    covars = {
-        "diag": params["covars_"][:, 0],
-        "spherical": params["covars_"][:, 0, 0],
-        "full": random_full(rng, n, 1, f)[:, 0],
-        "tied": random_full(rng, 1, 1, f)[0, 0],
-    }[kind]
+    params, covars = gaussian_case(rng, kind, n, f)
     priors = {
         "means_prior": rng.normal(size=(n, f)),
         # Scalar weights: hmmlearn 0.3.3 broadcasts per-state weights wrongly.
@@ -360,11 +367,7 @@ def test_gaussian_hmm_map_updates_equal_hmmlearn_with_priors(kind: str) -> None:
     theirs = hmm.GaussianHMM(
         n, covariance_type=kind, init_params="", n_iter=1, implementation="log", **theirs_priors
     )
-    for model in (ours, theirs):
-        model.startprob_ = params["startprob_"].copy()
-        model.transmat_ = params["transmat_"].copy()
-        model.means_ = params["means_"][:, 0].copy()
-        model.covars_ = covars.copy()
+    set_gaussian((ours, theirs), params, covars)
     ours.fit(X, LENGTHS)
     theirs.fit(X, LENGTHS)
     np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-9)
@@ -372,8 +375,7 @@ def test_gaussian_hmm_map_updates_equal_hmmlearn_with_priors(kind: str) -> None:
     np.testing.assert_allclose(ours._covars_, theirs_c, rtol=1e-9)
     # The priors moved the estimate: without them the update is another one.
     plain = sogm.GaussianHMM(n, covariance_type=kind, init_params="", n_iter=1, tol=-np.inf)
-    plain.startprob_, plain.transmat_ = params["startprob_"], params["transmat_"]
-    plain.means_, plain.covars_ = params["means_"][:, 0], covars
+    set_gaussian((plain,), params, covars)
     plain.fit(X, LENGTHS)
     assert not np.allclose(plain.means_, ours.means_)
 
