@@ -12,8 +12,10 @@ python -m pip install --quiet --disable-pip-version-check ".[test]"
 
 step "cargo fmt --check"
 cargo fmt --all --check
-step "cargo clippy (workspace default members, then the bindings)"
+step "cargo clippy (workspace default members, the core without and with its optional features, then the bindings)"
 cargo clippy --all-targets -- -D warnings
+cargo clippy -p sogm-core --no-default-features --all-targets -- -D warnings
+cargo clippy -p sogm-core --features rayon --all-targets -- -D warnings
 cargo clippy -p sogm-py --all-targets -- -D warnings
 step "cargo test"
 cargo test

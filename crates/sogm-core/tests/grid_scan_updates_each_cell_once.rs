@@ -146,6 +146,7 @@ fn crop_keeps_values_and_world_positions() {
     assert!(g.crop(8, 0, 5, 1).is_err());
 }
 
+#[cfg(feature = "npz")]
 #[test]
 fn npz_round_trip_is_bit_exact() {
     let mut g = grid(7, 5);
