@@ -91,13 +91,7 @@ def test_one_em_step_equals_hmmlearn_and_the_standard_covariance_update(seed: in
     params = random_model(rng, n=4, m=2, f=2)
     X = data(rng, 2)
     ours, theirs = pair(params, n_iter=1, tol=-np.inf)
-    _, post = theirs.score_samples(X, LENGTHS)
-    ours.fit(X, LENGTHS)
-    theirs.fit(X, LENGTHS)
-    for attr in ("startprob_", "transmat_", "weights_", "means_"):
-        np.testing.assert_allclose(
-            getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
-        )
+    post = assert_em_step_equal(ours, theirs, X)
     np.testing.assert_allclose(ours.covars_, standard_em_covars(params, X, post), rtol=1e-7)
     # Structural zeros stay zero.
     np.testing.assert_array_equal(ours.transmat_ == 0, params["transmat_"] == 0)
@@ -181,6 +175,19 @@ def assert_inference_equal(ours: sogm.GMMHMM, theirs: hmm.GMMHMM, X: np.ndarray)
     assert lp == pytest.approx(lp_h, rel=1e-9)
 
 
+def assert_em_step_equal(ours: sogm.GMMHMM, theirs: hmm.GMMHMM, X: np.ndarray) -> np.ndarray:
+    """One EM step of both models: start, transitions, weights and means to rtol 1e-7.
+    Returns the state posteriors before the step (for the covariance references)."""
+    _, post = theirs.score_samples(X, LENGTHS)
+    ours.fit(X, LENGTHS)
+    theirs.fit(X, LENGTHS)
+    for attr in ("startprob_", "transmat_", "weights_", "means_"):
+        np.testing.assert_allclose(
+            getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
+        )
+    return np.asarray(post)
+
+
 def random_full(rng: np.random.Generator, n: int, m: int, f: int) -> np.ndarray:
     a = rng.normal(size=(n, m, f, f))
     return np.einsum("smij,smkj->smik", a, a) / f + 0.3 * np.eye(f)
@@ -215,13 +222,7 @@ def test_full_covariances_equal_hmmlearn_and_the_standard_update(seed: int) -> N
         setattr(ours, k, v.copy())
         setattr(theirs, k, v.copy())
     assert_inference_equal(ours, theirs, X)
-    _, post = theirs.score_samples(X, LENGTHS)
-    ours.fit(X, LENGTHS)
-    theirs.fit(X, LENGTHS)
-    for attr in ("startprob_", "transmat_", "weights_", "means_"):
-        np.testing.assert_allclose(
-            getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
-        )
+    post = assert_em_step_equal(ours, theirs, X)
     assert ours.covars_.shape == (4, 2, 3, 3)
     np.testing.assert_allclose(ours.covars_, standard_em_full(params, X, post), rtol=1e-7)
     # A sample from the fitted model has the model's shapes.
@@ -309,13 +310,7 @@ def test_spherical_and_tied_equal_hmmlearn_and_the_standard_update(kind: str, se
     assert ours._n_parameters() - diag._n_parameters() == (
         theirs._get_n_fit_scalars_per_param()["c"] - diag_h._get_n_fit_scalars_per_param()["c"]
     )
-    _, post = theirs.score_samples(X, LENGTHS)
-    ours.fit(X, LENGTHS)
-    theirs.fit(X, LENGTHS)
-    for attr in ("startprob_", "transmat_", "weights_", "means_"):
-        np.testing.assert_allclose(
-            getattr(ours, attr), getattr(theirs, attr), rtol=1e-7, atol=1e-12
-        )
+    post = assert_em_step_equal(ours, theirs, X)
     assert ours.covars_.shape == theirs.covars_.shape
     np.testing.assert_allclose(
         ours.covars_, standard_em_structured(kind, params, X, post), rtol=1e-7
