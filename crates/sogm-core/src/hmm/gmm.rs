@@ -541,6 +541,7 @@ impl Gmm {
                 &x[..self.n_features],
                 &forms,
                 &mut out[..self.n_states],
+                comps,
             );
             return;
         }

@@ -5,13 +5,14 @@
 //! compiler vectorises; `pulp` compiles each loop once more with AVX2 and picks that
 //! version at run time where the CPU has it (safe code, no `unsafe` here).
 //!
-//! - `exp`: rounding to the nearest multiple of ln 2 (Cody–Waite split of ln 2), a
-//!   degree-13 Taylor polynomial on `|r| <= ln 2 / 2`, and the power of two built from
-//!   the exponent bits; within 2 ulp of libm. Inputs below −708
-//!   (results under 3.3e-308) and `-inf` give 0.
+//! - `exp`: rounding to the nearest multiple of ln 2 (Cody–Waite split of ln 2),
+//!   `e^r = 1 + r + r^2 q(r)` on `|r| <= ln 2 / 2` with `q` a degree-9 near-minimax
+//!   polynomial (a Chebyshev fit, 2e-17 relative error), and the power of two built from
+//!   the exponent bits; within 1 ulp of libm. Inputs below −708 (results under
+//!   3.3e-308) and `-inf` give 0.
 //! - `ln` on `[1, 2^1023)`: the exponent from the bits, the mantissa moved to
-//!   `[sqrt(1/2), sqrt 2)`, then `ln m = 2 atanh((m−1)/(m+1))` by its series (10 terms);
-//!   within 2 ulp.
+//!   `[sqrt(1/2), sqrt 2)`, then `ln m = 2 atanh(s)`, `s = (m−1)/(m+1)`, with
+//!   `atanh(s) / s` a degree-6 near-minimax polynomial in `s^2`; within 2 ulp.
 //!
 //! Polynomials are evaluated by Estrin's scheme, whose short dependency chains keep the
 //! vector units busy.
@@ -31,40 +32,47 @@ const ROUND: f64 = 6_755_399_441_055_744.0;
 const EXP_MIN: f64 = -708.0;
 const EXP_MAX: f64 = 709.0;
 
+/// `a b + c`, the one place that says how products and sums combine in the kernels: a
+/// product rounded, then a sum rounded. A fused multiply-add would be 6 % faster on the
+/// AVX2 path but would give other bits than CPUs without FMA, or a slow software `fma`
+/// there.
+#[inline(always)]
+fn madd(a: f64, b: f64, c: f64) -> f64 {
+    a * b + c
+}
+
 /// `e^x` (see the module docs for range and accuracy).
 #[inline(always)]
 fn exp(x: f64) -> f64 {
-    const C: [f64; 14] = [
-        1.0,
-        1.0,
-        1.0 / 2.0,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
+    // (e^r - 1 - r) / r^2 on |r| <= ln 2 / 2: a near-minimax polynomial of degree 9
+    // (Chebyshev fit), 2e-17 relative error in e^r.
+    const Q: [f64; 10] = [
+        0.5000000000000001,
+        0.16666666666666669,
+        0.04166666666662413,
+        0.008333333333330062,
+        0.0013888888917213717,
+        0.00019841269863053618,
+        2.4801521295954376e-05,
+        2.7557268459997064e-06,
+        2.7620088445409746e-07,
+        2.510038549551032e-08,
     ];
     let xc = x.clamp(EXP_MIN - 1.0, EXP_MAX);
-    let t = xc * LOG2_E + ROUND;
+    let t = madd(xc, LOG2_E, ROUND);
     let k = t - ROUND;
-    let r = (xc - k * LN2_HI) - k * LN2_LO;
-    // The Taylor polynomial of degree 13 by Estrin's scheme (short dependency chains).
+    let r = madd(-k, LN2_LO, madd(-k, LN2_HI, xc));
+    // q by Estrin's scheme (short dependency chains).
     let (r2, r4) = (r * r, r * r * (r * r));
     let r8 = r4 * r4;
-    let q = |i: usize| C[i] + C[i + 1] * r;
-    let w0 = (q(0) + q(2) * r2) + (q(4) + q(6) * r2) * r4;
-    let w1 = (q(8) + q(10) * r2) + q(12) * r4;
-    let p = w0 + w1 * r8;
+    let p = |i: usize| madd(Q[i + 1], r, Q[i]);
+    let w0 = madd(madd(p(6), r2, p(4)), r4, madd(p(2), r2, p(0)));
+    let q = madd(p(8), r8, w0);
+    let e = 1.0 + madd(r2, q, r);
     // 2^k from the integer in t's low bits (k >= -1022 wherever the result is kept).
     let kbits = t.to_bits().wrapping_sub(ROUND.to_bits());
     let scale = f64::from_bits(kbits.wrapping_add(1023) << 52);
-    if x < EXP_MIN { 0.0 } else { p * scale }
+    if x < EXP_MIN { 0.0 } else { e * scale }
 }
 
 /// `ln y` for `1 <= y < 2^1023` (a sum of exponentials relative to their maximum).
@@ -90,18 +98,16 @@ fn ln_one_to_two(y: f64) -> f64 {
 /// `ln m = 2 atanh((m - 1) / (m + 1))` by its series.
 #[inline(always)]
 fn ln_mantissa(m: f64, e: f64) -> f64 {
-    // atanh(s) / s = sum_k s^(2k) / (2k + 1), k = 0..9, enough for |s| <= 3 - 2 sqrt 2.
-    const C: [f64; 10] = [
-        1.0,
-        1.0 / 3.0,
-        1.0 / 5.0,
-        1.0 / 7.0,
-        1.0 / 9.0,
-        1.0 / 11.0,
-        1.0 / 13.0,
-        1.0 / 15.0,
-        1.0 / 17.0,
-        1.0 / 19.0,
+    // (atanh(s) / s - 1) / s^2 as a polynomial in z = s^2 on [0, (3 - 2 sqrt 2)^2]: a
+    // near-minimax fit of degree 6 (Chebyshev), 5e-18 relative error in ln m.
+    const TAIL: [f64; 7] = [
+        0.3333333333333335,
+        0.19999999999949722,
+        0.14285714313001635,
+        0.11111105565129939,
+        0.09091444727837474,
+        0.07665855309105386,
+        0.07308292712444311,
     ];
     // m in [sqrt(1/2), sqrt 2), so that s = (m - 1) / (m + 1) is at most 0.172 in size.
     let high = m > std::f64::consts::SQRT_2;
@@ -109,10 +115,9 @@ fn ln_mantissa(m: f64, e: f64) -> f64 {
     let s = (m - 1.0) / (m + 1.0);
     let z = s * s;
     let (z2, z4) = (z * z, z * z * (z * z));
-    let z8 = z4 * z4;
     // The series without its leading 1, added last to the (nearly exact) 2 s.
-    let q = |i: usize| C[i] + C[i + 1] * z;
-    let tail = (q(1) + q(3) * z2) + (q(5) + q(7) * z2) * z4 + C[9] * z8;
+    let q = |i: usize| madd(TAIL[i + 1], z, TAIL[i]);
+    let tail = madd(madd(TAIL[6], z2, q(4)), z4, madd(q(2), z2, q(0)));
     let t = 2.0 * s;
     e * LN2_HI + (e * LN2_LO + (t + t * (z * tail)))
 }
@@ -260,47 +265,49 @@ fn component_forms_of<const F: usize>(
     }
 }
 
-/// `out[s] = ln sum_k w_sk N(x | mu_sk, diag var_sk)` for every state, block by block of
-/// states: the quadratic forms, the log-sum-exp over the components and the logarithm
-/// run over small stack arrays in whole vectors. The same bits as summing the forms
-/// component by component and calling [`log_sum_exp_rows`].
-pub(crate) fn diag_mixture_log_likelihoods(x: &[f64], forms: &DiagForms<'_>, out: &mut [f64]) {
-    struct Op<'a>(&'a [f64], &'a DiagForms<'a>, &'a mut [f64]);
+/// `out[s] = ln sum_k w_sk N(x | mu_sk, diag var_sk)` for every state: the quadratic
+/// forms, the log-sum-exp over the components and the logarithm run over whole rows of
+/// states, which vectorise. `scratch` holds at least `n` values (one component's forms);
+/// more than two components run block by block over small stack arrays. The same bits
+/// as summing the forms component by component and calling [`log_sum_exp_rows`].
+pub(crate) fn diag_mixture_log_likelihoods(
+    x: &[f64],
+    forms: &DiagForms<'_>,
+    out: &mut [f64],
+    scratch: &mut [f64],
+) {
+    struct Op<'a>(&'a [f64], &'a DiagForms<'a>, &'a mut [f64], &'a mut [f64]);
     impl WithSimd for Op<'_> {
         type Output = ();
         #[inline(always)]
         fn with_simd<S: Simd>(self, _: S) {
-            let Op(x, forms, out) = self;
+            let Op(x, forms, out, scratch) = self;
             let (n, m) = (out.len(), forms.m);
-            let mut acc = [[0.0f64; BLOCK]; 2];
-            let mut start = 0;
-            while start < n {
-                let valid = BLOCK.min(n - start);
-                // Whole vectors: the padded rows hold at least `valid` rounded up to 4.
-                let len = valid.next_multiple_of(4).min(BLOCK);
-                let [a0, a1] = &mut acc;
-                let (a0, a1) = (&mut a0[..len], &mut a1[..len]);
-                match m {
-                    1 => component_forms(x, forms, 0, start, a0),
-                    2 => {
-                        component_forms(x, forms, 0, start, a0);
-                        component_forms(x, forms, 1, start, a1);
-                        // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|). Two
-                        // loops of short independent iterations, which overlap.
-                        for (c0, c1) in a0.iter_mut().zip(a1.iter_mut()) {
-                            let b = c0.max(*c1);
-                            *c1 = exp(-(*c0 - *c1).abs());
-                            *c0 = b;
-                        }
-                        for (b, &e) in a0.iter_mut().zip(a1.iter()) {
-                            let r = *b + ln_one_to_two(1.0 + e);
-                            *b = if *b == f64::NEG_INFINITY { *b } else { r };
-                        }
+            match m {
+                1 => component_forms(x, forms, 0, 0, out),
+                2 => {
+                    let (a0, a1) = (&mut *out, &mut scratch[..n]);
+                    component_forms(x, forms, 0, 0, a0);
+                    component_forms(x, forms, 1, 0, a1);
+                    // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|). Two loops
+                    // of short independent iterations, which overlap.
+                    for (c0, c1) in a0.iter_mut().zip(a1.iter_mut()) {
+                        let b = c0.max(*c1);
+                        *c1 = exp(-(*c0 - *c1).abs());
+                        *c0 = b;
                     }
-                    _ => {
-                        // Only more than two components need these two arrays.
-                        let (mut best, mut sum) = ([0.0f64; BLOCK], [0.0f64; BLOCK]);
-                        let (best, sum) = (&mut best[..len], &mut sum[..len]);
+                    for (b, &e) in a0.iter_mut().zip(a1.iter()) {
+                        let r = *b + ln_one_to_two(1.0 + e);
+                        *b = if *b == f64::NEG_INFINITY { *b } else { r };
+                    }
+                }
+                _ => {
+                    let (mut best, mut sum, mut a1) =
+                        ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
+                    let mut start = 0;
+                    while start < n {
+                        let len = BLOCK.min(n - start);
+                        let (best, sum, a1) = (&mut best[..len], &mut sum[..len], &mut a1[..len]);
                         best.fill(f64::NEG_INFINITY);
                         for k in 0..m {
                             component_forms(x, forms, k, start, a1);
@@ -315,18 +322,18 @@ pub(crate) fn diag_mixture_log_likelihoods(x: &[f64], forms: &DiagForms<'_>, out
                                 *v += exp(c - b);
                             }
                         }
-                        for ((o, &b), &v) in a0.iter_mut().zip(best.iter()).zip(sum.iter()) {
+                        let o = &mut out[start..start + len];
+                        for ((o, &b), &v) in o.iter_mut().zip(best.iter()).zip(sum.iter()) {
                             let r = b + ln_at_least_one(v);
                             *o = if b == f64::NEG_INFINITY { b } else { r };
                         }
+                        start += len;
                     }
                 }
-                out[start..start + valid].copy_from_slice(&a0[..valid]);
-                start += valid;
             }
         }
     }
-    Arch::new().dispatch(Op(x, forms, out));
+    Arch::new().dispatch(Op(x, forms, out, scratch));
 }
 
 #[cfg(test)]
@@ -411,8 +418,8 @@ mod tests {
                         quad: &quad,
                         lin: &lin,
                     };
-                    let mut out = vec![0.0; n];
-                    diag_mixture_log_likelihoods(&x, &forms, &mut out);
+                    let (mut out, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+                    diag_mixture_log_likelihoods(&x, &forms, &mut out, &mut scratch);
                     // The reference: each component's form summed feature by feature,
                     // state-major, then the log-sum-exp over the components.
                     let mut comps = vec![0.0; n * m];
