@@ -134,3 +134,77 @@ fn bad_models_and_sequences_are_refused() {
         Err(HmmError::NonFinite { index: 1, .. })
     ));
 }
+
+/// Log-space Viterbi over the dense transition matrix, `O(T n^2)`: the textbook recursion.
+fn dense_viterbi(hmm: &Hmm, x: &[f64]) -> (f64, Vec<usize>) {
+    let n = hmm.n_states();
+    let t_len = x.len() / hmm.emissions().n_features();
+    let logb = hmm.emission_log_likelihoods(x).expect("emissions");
+    let loga: Vec<f64> = hmm
+        .transitions()
+        .to_dense()
+        .iter()
+        .map(|p| p.ln())
+        .collect();
+    let mut delta: Vec<f64> = (0..n).map(|i| hmm.start()[i].ln() + logb[i]).collect();
+    let mut back = vec![0usize; t_len * n];
+    for t in 1..t_len {
+        let mut next = vec![f64::NEG_INFINITY; n];
+        for j in 0..n {
+            for i in 0..n {
+                let v = delta[i] + loga[i * n + j];
+                if v > next[j] {
+                    next[j] = v;
+                    back[t * n + j] = i;
+                }
+            }
+            next[j] += logb[t * n + j];
+        }
+        delta = next;
+    }
+    let mut state = (0..n).fold(0, |b, i| if delta[i] > delta[b] { i } else { b });
+    let best = delta[state];
+    let mut path = vec![0; t_len];
+    for t in (0..t_len).rev() {
+        path[t] = state;
+        state = back[t * n + state];
+    }
+    (best, path)
+}
+
+#[test]
+fn viterbi_equals_the_dense_recursion_for_long_predecessor_lists() {
+    // 7 states keep lists longer than the padded form's; 300 states with about 290
+    // predecessors each need back pointers wider than a byte. The last 30 states explain
+    // the data best, so that the best path runs through the far ends of the lists.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for (n, t_len) in [(7, 60), (300, 12)] {
+        let mut edges = Vec::new();
+        for i in 0..n {
+            let targets: Vec<usize> = (0..n)
+                .filter(|&j| j == i || rng.random_bool(0.97))
+                .collect();
+            let p = random_distribution(&mut rng, targets.len());
+            edges.extend(targets.into_iter().zip(p).map(|(j, p)| (i, j, p)));
+        }
+        let t = Transitions::from_edges(n, &edges).expect("transitions");
+        let means: Vec<f64> = (0..n * 2)
+            .map(|i| {
+                let spread = if i / 2 + 30 >= n { 1.0 } else { 4.0 };
+                spread * rng.random_range(-1.0..1.0)
+            })
+            .collect();
+        let e = Gmm::diag(n, 1, 2, vec![1.0; n], means, vec![0.5; n * 2]).expect("emissions");
+        let hmm = Hmm::new(random_distribution(&mut rng, n), t, e).expect("model");
+        let x: Vec<f64> = (0..t_len * 2)
+            .map(|_| rng.random_range(-3.0..3.0))
+            .collect();
+        let (lp, path) = hmm.viterbi(&x).expect("viterbi");
+        let (want_lp, want_path) = dense_viterbi(&hmm, &x);
+        assert!(
+            (lp - want_lp).abs() <= 1e-10 * want_lp.abs(),
+            "n={n}: {lp} vs {want_lp}"
+        );
+        assert_eq!(path, want_path, "n={n}");
+    }
+}

@@ -363,7 +363,7 @@ impl Hmm {
     /// The most probable state path and its log-probability `ln P(O, path)`, in log space
     /// over the sparse predecessor lists (ties go to the lowest predecessor index).
     pub fn viterbi(&self, x: &[f64]) -> Result<(f64, Vec<usize>), HmmError> {
-        let t_len = self.check(x)?;
+        self.check(x)?;
         let n = self.n_states();
         let f = self.emissions.n_features();
         // Emissions are evaluated step by step (never a (T, n) table) into `logb`.
@@ -371,10 +371,32 @@ impl Hmm {
         let mut comps = vec![0.0; n * self.emissions.n_mix()];
         self.emissions
             .log_likelihoods_with(&x[..f], &mut logb, &mut comps);
-        let mut delta: Vec<f64> = (0..n).map(|i| self.start[i].ln() + logb[i]).collect();
-        let mut next = vec![f64::NEG_INFINITY; n];
-        let mut back = vec![0u32; t_len * n];
+        let delta: Vec<f64> = (0..n).map(|i| self.start[i].ln() + logb[i]).collect();
         let edges = MaxPlusEdges::new(&self.transitions);
+        // Back pointers are slots in the target's predecessor list: one byte each where
+        // no state has more than 256 predecessors (a quarter of the memory traffic).
+        if edges.widest <= 256 {
+            self.viterbi_from::<u8>(x, &edges, delta, logb, comps)
+        } else {
+            self.viterbi_from::<u32>(x, &edges, delta, logb, comps)
+        }
+    }
+
+    /// The Viterbi recursion from the first step's `delta`, with back pointers of type
+    /// `B`, and the backtrack.
+    fn viterbi_from<B: BackPointer>(
+        &self,
+        x: &[f64],
+        edges: &MaxPlusEdges,
+        mut delta: Vec<f64>,
+        mut logb: Vec<f64>,
+        mut comps: Vec<f64>,
+    ) -> Result<(f64, Vec<usize>), HmmError> {
+        let n = self.n_states();
+        let f = self.emissions.n_features();
+        let t_len = x.len() / f;
+        let mut next = vec![f64::NEG_INFINITY; n];
+        let mut back = vec![B::default(); t_len * n];
         for t in 1..t_len {
             self.emissions
                 .log_likelihoods_with(&x[t * f..(t + 1) * f], &mut logb, &mut comps);
@@ -392,10 +414,11 @@ impl Hmm {
             return Err(HmmError::ImpossibleSequence { step: t_len - 1 });
         }
         let mut path = vec![0usize; t_len];
-        for t in (0..t_len).rev() {
+        for t in (1..t_len).rev() {
             path[t] = state;
-            state = back[t * n + state] as usize;
+            state = edges.predecessor(state, back[t * n + state].slot());
         }
+        path[0] = state;
         Ok((best, path))
     }
 }
@@ -410,6 +433,8 @@ impl Hmm {
 struct MaxPlusEdges {
     /// Predecessors per state after padding (0: unpadded, use `offsets`).
     width: usize,
+    /// The longest predecessor list.
+    widest: usize,
     offsets: Vec<usize>,
     from: Vec<u32>,
     logp: Vec<f64>,
@@ -429,6 +454,7 @@ impl MaxPlusEdges {
         if widest == 0 || widest > Self::PADDED {
             return Self {
                 width: 0,
+                widest,
                 offsets: offsets.to_vec(),
                 from: from.iter().map(|&i| i as u32).collect(),
                 logp: prob.iter().map(|p| p.ln()).collect(),
@@ -436,6 +462,7 @@ impl MaxPlusEdges {
         }
         let mut padded = Self {
             width: widest,
+            widest,
             offsets: Vec::new(),
             from: vec![0; n * widest],
             logp: vec![f64::NEG_INFINITY; n * widest],
@@ -456,56 +483,99 @@ impl MaxPlusEdges {
         padded
     }
 
-    /// One step: `next[j] = max_i (delta[i] + ln a_ij) + logb[j]` and the arg max.
+    /// The predecessor in slot `slot` of state `j`'s list.
+    fn predecessor(&self, j: usize, slot: usize) -> usize {
+        let first = if self.width == 0 {
+            self.offsets[j]
+        } else {
+            j * self.width
+        };
+        self.from[first + slot] as usize
+    }
+
+    /// One step: `next[j] = max_i (delta[i] + ln a_ij) + logb[j]` and the arg max, as its
+    /// slot in `j`'s predecessor list.
     #[inline]
-    fn step(&self, delta: &[f64], logb: &[f64], next: &mut [f64], back: &mut [u32]) {
+    fn step<B: BackPointer>(&self, delta: &[f64], logb: &[f64], next: &mut [f64], back: &mut [B]) {
         match self.width {
-            1 => self.padded_step::<1>(delta, logb, next, back),
-            2 => self.padded_step::<2>(delta, logb, next, back),
-            3 => self.padded_step::<3>(delta, logb, next, back),
-            4 => self.padded_step::<4>(delta, logb, next, back),
+            1 => self.padded_step::<1, B>(delta, logb, next, back),
+            2 => self.padded_step::<2, B>(delta, logb, next, back),
+            3 => self.padded_step::<3, B>(delta, logb, next, back),
+            4 => self.padded_step::<4, B>(delta, logb, next, back),
             _ => {
                 for j in 0..next.len() {
                     let mut best = f64::NEG_INFINITY;
-                    let mut arg = 0u32;
+                    let mut arg = 0;
                     let r = self.offsets[j]..self.offsets[j + 1];
-                    for (&i, &lp) in self.from[r.clone()].iter().zip(&self.logp[r]) {
+                    for (slot, (&i, &lp)) in
+                        self.from[r.clone()].iter().zip(&self.logp[r]).enumerate()
+                    {
                         let v = delta[i as usize] + lp;
                         if v > best {
                             best = v;
-                            arg = i;
+                            arg = slot;
                         }
                     }
                     next[j] = best + logb[j];
-                    back[j] = arg;
+                    back[j] = B::from_slot(arg);
                 }
             }
         }
     }
 
     #[inline(always)]
-    fn padded_step<const P: usize>(
+    fn padded_step<const P: usize, B: BackPointer>(
         &self,
         delta: &[f64],
         logb: &[f64],
         next: &mut [f64],
-        back: &mut [u32],
+        back: &mut [B],
     ) {
         let rows = self.from.chunks_exact(P).zip(self.logp.chunks_exact(P));
         for (((from, logp), (o, b)), &lb) in
             rows.zip(next.iter_mut().zip(back.iter_mut())).zip(logb)
         {
             let mut best = f64::NEG_INFINITY;
-            let mut arg = 0u32;
+            let mut arg = 0;
             for p in 0..P {
                 let v = delta[from[p] as usize] + logp[p];
                 if v > best {
                     best = v;
-                    arg = from[p];
+                    arg = p;
                 }
             }
             *o = best + lb;
-            *b = arg;
+            *b = B::from_slot(arg);
         }
+    }
+}
+
+/// A Viterbi back pointer: the winning slot in the target state's predecessor list.
+trait BackPointer: Copy + Default {
+    /// `slot` as a pointer (it fits: the caller chose the type by the longest list).
+    fn from_slot(slot: usize) -> Self;
+    /// The slot.
+    fn slot(self) -> usize;
+}
+
+impl BackPointer for u8 {
+    #[inline(always)]
+    fn from_slot(slot: usize) -> Self {
+        slot as u8
+    }
+    #[inline(always)]
+    fn slot(self) -> usize {
+        self as usize
+    }
+}
+
+impl BackPointer for u32 {
+    #[inline(always)]
+    fn from_slot(slot: usize) -> Self {
+        slot as u32
+    }
+    #[inline(always)]
+    fn slot(self) -> usize {
+        self as usize
     }
 }
