@@ -414,3 +414,50 @@ def test_sampling_from_a_given_state_and_the_stationary_distribution() -> None:
     pi = ours.get_stationary_distribution()
     np.testing.assert_allclose(pi @ params["transmat_"], pi, atol=1e-12)
     np.testing.assert_allclose(pi, theirs.get_stationary_distribution(), rtol=1e-10)
+
+
+def test_posteriors_and_em_stay_exact_where_the_filter_ruled_the_truth_out() -> None:
+    """Two left-right chains of 30 states. 37 steps fit the early states of chain 0 and
+    push chain 1's filtered probability below 1e-308; the next 45 steps fit chain 1 only,
+    so the smoothed posterior is almost all on states the filter found impossible.
+    Rabiner's scaled backward variables overflow there (they gave NaN posteriors and a
+    failed EM step until the log-space fallback); the posteriors and one EM step must
+    equal hmmlearn's log-space implementation."""
+    n = 60
+    trans = np.zeros((n, n))
+    for c in range(2):
+        for s in range(30):
+            i = c * 30 + s
+            if s < 29:
+                targets = [i, i + 1] + ([i + 2] if s < 28 else [])
+                trans[i, targets] = 1.0 / len(targets)
+            else:
+                trans[i, i], trans[i, (1 - c) * 30] = 0.9, 0.1
+    start = np.zeros(n)
+    start[[0, 30]] = 0.5
+    means = np.array([1.0] * 10 + [6.0] * 20 + [-1.0] * 30)
+    model = {
+        "startprob_": start,
+        "transmat_": trans,
+        "weights_": np.ones((n, 1)),
+        "means_": means.reshape(n, 1, 1),
+        "covars_": np.full((n, 1, 1), 0.1),
+    }
+    X = np.array([1.0] * 37 + [-1.0] * 45)[:, None]
+    ours, theirs = pair(model, n_iter=1)
+    ours.params = theirs.params = "stm"
+    post = ours.predict_proba(X)
+    assert np.isfinite(post).all()
+    assert post[40, 30:].sum() > 0.99  # the case meant: the posterior is on chain 1
+    np.testing.assert_allclose(post, theirs.predict_proba(X), atol=1e-8)
+    assert ours.score(X) == pytest.approx(theirs.score(X), rel=1e-9)
+    ours.fit(X)
+    theirs.fit(X)
+    # States the posterior barely visits differ: hmmlearn renormalises their rows from
+    # vanishing statistics (1e-98 and less here), where sogm's round to zero and the rows
+    # keep their values.
+    used = post[:-1].sum(axis=0) > 1e-6
+    assert used.sum() > 20
+    np.testing.assert_allclose(ours.startprob_, theirs.startprob_, atol=1e-7)
+    np.testing.assert_allclose(ours.transmat_[used], theirs.transmat_[used], atol=1e-7)
+    np.testing.assert_allclose(ours.means_[used], theirs.means_[used], atol=1e-7)

@@ -208,3 +208,105 @@ fn viterbi_equals_the_dense_recursion_for_long_predecessor_lists() {
         assert_eq!(path, want_path, "n={n}");
     }
 }
+
+/// State posteriors by the forward-backward recursions in log space over the dense
+/// matrix: no scaling, so nothing can overflow.
+fn log_space_posteriors(hmm: &Hmm, x: &[f64]) -> Vec<f64> {
+    let n = hmm.n_states();
+    let t_len = x.len() / hmm.emissions().n_features();
+    let logb = hmm.emission_log_likelihoods(x).expect("emissions");
+    let loga: Vec<f64> = hmm
+        .transitions()
+        .to_dense()
+        .iter()
+        .map(|p| p.ln())
+        .collect();
+    let lse = |v: &[f64]| {
+        let m = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if m == f64::NEG_INFINITY {
+            m
+        } else {
+            m + v.iter().map(|a| (a - m).exp()).sum::<f64>().ln()
+        }
+    };
+    let mut la = vec![f64::NEG_INFINITY; t_len * n];
+    let mut lb = vec![0.0; t_len * n];
+    for i in 0..n {
+        la[i] = hmm.start()[i].ln() + logb[i];
+    }
+    for t in 1..t_len {
+        for j in 0..n {
+            let terms: Vec<f64> = (0..n)
+                .map(|i| la[(t - 1) * n + i] + loga[i * n + j])
+                .collect();
+            la[t * n + j] = lse(&terms) + logb[t * n + j];
+        }
+    }
+    for t in (0..t_len - 1).rev() {
+        for i in 0..n {
+            let terms: Vec<f64> = (0..n)
+                .map(|j| loga[i * n + j] + logb[(t + 1) * n + j] + lb[(t + 1) * n + j])
+                .collect();
+            lb[t * n + i] = lse(&terms);
+        }
+    }
+    let total = lse(&la[(t_len - 1) * n..]);
+    la.iter()
+        .zip(&lb)
+        .map(|(a, b)| (a + b - total).exp())
+        .collect()
+}
+
+#[test]
+fn posteriors_stay_exact_when_a_nearly_impossible_state_explains_the_data() {
+    // Two chains of 30. The first k steps fit the early states of chain 0 (mean 1; its
+    // later states have mean 6, so the filter stays early and cannot leave the chain)
+    // and cost chain 1 (mean -1) about e^-19 a step; the next 45 steps fit chain 1
+    // only. For k = 37 chain 1's forward mass is subnormal (below 2e-308) when the
+    // data turns, while the smoothed posterior is almost all there: Rabiner's scaled
+    // backward variables of chain 1 overflow, and the forward variables have lost their
+    // precision. The posteriors must still equal the log-space recursion's. (From k = 38
+    // the forward mass of chain 1 is below the smallest double: the scaled forward pass
+    // takes chain 1 for impossible, the documented limit of `Hmm::score`.)
+    let t = Transitions::bakis(2, 30, 2, 0.1).expect("topology");
+    let n = t.n_states();
+    let means: Vec<f64> = (0..n)
+        .map(|s| match s {
+            0..10 => 1.0,
+            10..30 => 6.0,
+            _ => -1.0,
+        })
+        .collect();
+    let e = Gmm::diag(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("emissions");
+    let mut start = vec![0.0; n];
+    start[0] = 0.5;
+    start[30] = 0.5;
+    let hmm = Hmm::new(start, t, e).expect("model");
+    for k in 30..38 {
+        let x: Vec<f64> = (0..k + 45)
+            .map(|i| if i < k { 1.0 } else { -1.0 })
+            .collect();
+        let post = hmm.posteriors(&x).expect("posteriors");
+        let want = log_space_posteriors(&hmm, &x);
+        for (i, (g, w)) in post.gamma.iter().zip(&want).enumerate() {
+            assert!(
+                (g - w).abs() < 1e-9,
+                "k={k} gamma[{}, {}]: {g} vs {w}",
+                i / n,
+                i % n
+            );
+        }
+        assert!((post.log_likelihood - hmm.score(&x).expect("score")).abs() < 1e-9);
+        // The E-step reads the same posteriors: finite statistics whose state
+        // occupancies sum to the sequence length.
+        let stats = hmm.sequence_stats(&x).expect("statistics");
+        assert!((stats.post.iter().sum::<f64>() - (k + 45) as f64).abs() < 1e-9);
+        assert!(
+            stats
+                .trans
+                .iter()
+                .chain(&stats.sum_x)
+                .all(|v| v.is_finite())
+        );
+    }
+}

@@ -121,3 +121,44 @@ fn save_load_decode_is_identical() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn fixed_lag_decisions_stay_finite_when_the_filter_ruled_the_true_class_out() {
+    // Chain 1 falls to a subnormal filtered probability during 37 steps that fit chain 0,
+    // then the data fit chain 1 only (see the offline test of the same case): the scaled
+    // backward recursion over the lag window overflows, and the decoder smooths the
+    // window in log space instead.
+    let n = 60;
+    let means: Vec<f64> = (0..n)
+        .map(|s| match s {
+            0..10 => 1.0,
+            10..30 => 6.0,
+            _ => -1.0,
+        })
+        .collect();
+    let e = Gmm::diag(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("gmm");
+    let m = ClassModel::bakis(
+        vec!["a".into(), "b".into()],
+        30,
+        2,
+        0.1,
+        e,
+        InputTransform::Identity,
+    )
+    .expect("model");
+    let x: Vec<f64> = (0..82).map(|i| if i < 37 { 1.0 } else { -1.0 }).collect();
+    let lag = 40;
+    let mut online = OnlineDecoder::new(m.clone(), lag);
+    let mut worst: f64 = 0.0;
+    for (t, obs) in x.chunks_exact(1).enumerate() {
+        let Some(d) = online.push(obs).expect("push") else {
+            continue;
+        };
+        let (_, post) = m.class_posteriors(&x[..t + 1]).expect("offline");
+        for (a, b) in d.posterior.iter().zip(&post[2 * d.step..2 * d.step + 2]) {
+            assert!(a.is_finite());
+            worst = worst.max((a - b).abs());
+        }
+    }
+    assert!(worst < 1e-6, "largest difference {worst}");
+}

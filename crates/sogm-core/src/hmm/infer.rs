@@ -1,5 +1,13 @@
 //! Inference: emission log-likelihoods, scaled forward–backward, score, state posteriors,
 //! and Viterbi over the sparse structure.
+//!
+//! The forward pass normalises the forward variables at every step (Rabiner's scaling),
+//! which keeps sequences of any length in range. Its one limit: a state whose filtered
+//! probability falls below the smallest double (about 5e-324) counts as impossible from
+//! then on, although a log-space recursion would keep it; that matters only when the
+//! data later turn to states the model had ruled out at those odds. The backward pass
+//! (module `backward`) is checked step by step and falls back to log space where the
+//! scaling overflows, so posteriors and EM statistics stay finite and exact.
 
 use super::{Gmm, HmmError, Transitions};
 
@@ -199,13 +207,13 @@ impl Hmm {
     pub fn posteriors(&self, x: &[f64]) -> Result<Posteriors, HmmError> {
         let lattice = self.forward(x)?;
         let n = self.n_states();
-        let mut gamma = lattice.alpha.clone();
-        self.backward(&lattice, |t, beta, _| {
-            let row = &mut gamma[t * n..(t + 1) * n];
-            row.iter_mut().zip(beta).for_each(|(g, b)| *g *= b);
-            let s: f64 = row.iter().sum();
-            row.iter_mut().for_each(|g| *g /= s);
-        });
+        let mut gamma = vec![0.0; lattice.alpha.len()];
+        self.smooth(
+            &lattice,
+            false,
+            || {},
+            |t, g, _| gamma[t * n..(t + 1) * n].copy_from_slice(g),
+        );
         Ok(Posteriors {
             log_likelihood: lattice.log_likelihood(),
             gamma,
@@ -333,31 +341,6 @@ impl Hmm {
         }
         alpha_t.iter_mut().for_each(|v| *v /= c_t);
         Ok((top, c_t))
-    }
-
-    /// The scaled backward pass, from the last step to the first: calls
-    /// `f(t, beta_t, beta_{t+1})` (`beta_{t+1}` is all ones at the last step), where
-    /// `alpha_t * beta_t` are the state posteriors at `t`.
-    pub(crate) fn backward(&self, lattice: &Lattice, mut f: impl FnMut(usize, &[f64], &[f64])) {
-        let n = lattice.n;
-        let t_len = lattice.scale.len();
-        let mut beta_next = vec![1.0; n];
-        let mut beta = vec![1.0; n];
-        f(t_len - 1, &beta, &beta_next);
-        for t in (0..t_len - 1).rev() {
-            std::mem::swap(&mut beta, &mut beta_next);
-            let c = lattice.scale[t + 1];
-            let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
-            for (i, bi) in beta.iter_mut().enumerate() {
-                *bi = self
-                    .transitions
-                    .successors(i)
-                    .map(|(j, p)| p * b_next[j] * beta_next[j])
-                    .sum::<f64>()
-                    / c;
-            }
-            f(t, &beta, &beta_next);
-        }
     }
 
     /// The most probable state path and its log-probability `ln P(O, path)`, in log space

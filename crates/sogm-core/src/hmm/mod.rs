@@ -18,6 +18,7 @@
 //! [`online`] (streaming and fixed-lag decoding), [`file`](mod@file) (JSON model files),
 //! [`sequences`] (batches of sequences, in parallel).
 
+mod backward;
 mod error;
 pub mod file;
 pub mod gmm;

@@ -8,6 +8,7 @@
 //! smoothing. At the last step of a stream the filtered posterior equals the offline
 //! posterior of that step.
 
+use super::backward::log_sum_exp;
 use super::infer::ForwardScratch;
 use super::model::argmax;
 use super::{ClassModel, HmmError};
@@ -157,6 +158,9 @@ impl OnlineDecoder {
         let hmm = self.model.hmm();
         let n = hmm.n_states();
         let t = hmm.transitions();
+        let alpha = &self.window[0].0;
+        // Rabiner's scaled recursion over the window, checked as in the offline pass
+        // (`backward`); in log space where it fails.
         let mut beta = vec![1.0; n];
         let mut next = vec![0.0; n];
         for k in (1..self.window.len()).rev() {
@@ -170,10 +174,29 @@ impl OnlineDecoder {
             }
             std::mem::swap(&mut beta, &mut next);
         }
-        let alpha = &self.window[0].0;
         let mut gamma: Vec<f64> = alpha.iter().zip(&beta).map(|(a, b)| a * b).collect();
         let s: f64 = gamma.iter().sum();
-        gamma.iter_mut().for_each(|g| *g /= s);
+        if (s - 1.0).abs() < 1e-6 && beta.iter().all(|b| b.is_finite()) {
+            gamma.iter_mut().for_each(|g| *g /= s);
+        } else {
+            let mut lbeta = vec![0.0; n];
+            for k in (1..self.window.len()).rev() {
+                let (_, b_next, c_next) = &self.window[k];
+                for (i, lb) in next.iter_mut().enumerate() {
+                    let terms = t
+                        .row(i)
+                        .map(|e| (t.targets()[e], t.probs()[e]))
+                        .map(|(j, p)| p.ln() + b_next[j].ln() + lbeta[j]);
+                    *lb = log_sum_exp(terms) - c_next.ln();
+                }
+                std::mem::swap(&mut lbeta, &mut next);
+            }
+            let lg: Vec<f64> = alpha.iter().zip(&lbeta).map(|(a, b)| a.ln() + b).collect();
+            let total = log_sum_exp(lg.iter().copied());
+            gamma = lg.iter().map(|l| (l - total).exp()).collect();
+            let s: f64 = gamma.iter().sum();
+            gamma.iter_mut().for_each(|g| *g /= s);
+        }
         self.model.to_classes(&gamma)
     }
 }

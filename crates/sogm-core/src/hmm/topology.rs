@@ -243,6 +243,19 @@ impl Transitions {
         self.from.iter().copied().zip(self.to.iter().copied())
     }
 
+    /// Target state of every edge, in edge order (sorted by source, then target).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 1, 1.0)])?;
+    /// assert_eq!(t.targets(), &[0, 1, 1]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn targets(&self) -> &[usize] {
+        &self.to
+    }
+
     /// Index range (into [`probs`](Self::probs)) of the edges leaving `i`.
     pub fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.succ_offsets[i]..self.succ_offsets[i + 1]

@@ -220,81 +220,65 @@ impl Hmm {
     /// Expected sufficient statistics of one sequence `(T, F)` row-major.
     pub fn sequence_stats(&self, x: &[f64]) -> Result<SufficientStats, HmmError> {
         let lattice = self.forward_keeping_components(x)?;
-        let mut stats = SufficientStats::zeros(self);
-        stats.log_likelihood = lattice.log_likelihood();
         let e = self.emissions();
         let (n, m, f) = (self.n_states(), e.n_mix(), e.n_features());
-        let t_len = lattice.scale.len();
-        let probs = self.transitions().probs();
-        let targets: Vec<usize> = self.transitions().edges().map(|(_, j)| j).collect();
-        let rows: Vec<std::ops::Range<usize>> = (0..n).map(|i| self.transitions().row(i)).collect();
-        let mut gamma = vec![0.0; n];
-        let mut comp = vec![0.0; m];
         let full = !e.covariance_type().is_diagonal();
-        self.backward(&lattice, |t, beta, beta_next| {
-            let alpha = &lattice.alpha[t * n..(t + 1) * n];
-            gamma
-                .iter_mut()
-                .zip(alpha.iter().zip(beta))
-                .for_each(|(g, (a, b))| *g = a * b);
-            let norm: f64 = gamma.iter().sum();
-            gamma.iter_mut().for_each(|g| *g /= norm);
-            if t == 0 {
-                stats
-                    .start
-                    .iter_mut()
-                    .zip(&gamma)
-                    .for_each(|(s, g)| *s += g);
-            }
-            if t + 1 < t_len {
-                let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
-                let c = lattice.scale[t + 1] * norm;
-                for (i, row) in rows.iter().enumerate() {
-                    let a = alpha[i] / c;
-                    if a == 0.0 {
+        let fresh = || {
+            let mut s = SufficientStats::zeros(self);
+            s.log_likelihood = lattice.log_likelihood();
+            s
+        };
+        let stats = std::cell::RefCell::new(fresh());
+        let mut comp = vec![0.0; m];
+        self.smooth(
+            &lattice,
+            true,
+            || *stats.borrow_mut() = fresh(),
+            |t, gamma, xi| {
+                let stats = &mut *stats.borrow_mut();
+                if t == 0 {
+                    stats.start.iter_mut().zip(gamma).for_each(|(s, g)| *s += g);
+                }
+                if let Some(xi) = xi {
+                    xi.add_to(&mut stats.trans);
+                }
+                let xt = &x[t * f..(t + 1) * f];
+                for (i, &g) in gamma.iter().enumerate() {
+                    if g == 0.0 {
                         continue;
                     }
-                    for edge in row.clone() {
-                        let j = targets[edge];
-                        stats.trans[edge] += a * probs[edge] * b_next[j] * beta_next[j];
-                    }
-                }
-            }
-            let xt = &x[t * f..(t + 1) * f];
-            for (i, &g) in gamma.iter().enumerate() {
-                if g == 0.0 {
-                    continue;
-                }
-                stats.post[i] += g;
-                if m == 1 {
-                    comp[0] = 1.0;
-                } else {
-                    // Responsibilities from the forward pass's scaled densities.
-                    let ce = &lattice.comp_exp[(t * n + i) * m..(t * n + i + 1) * m];
-                    let bj = lattice.b[t * n + i];
-                    comp.iter_mut().zip(ce).for_each(|(c, v)| *c = v / bj);
-                }
-                for (k, &rk) in comp.iter().enumerate() {
-                    let r = g * rk;
-                    let idx = i * m + k;
-                    stats.post_mix[idx] += r;
-                    let sx = &mut stats.sum_x[idx * f..(idx + 1) * f];
-                    sx.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v);
-                    if full {
-                        let sxx = &mut stats.sum_xx[idx * f * f..(idx + 1) * f * f];
-                        for a in 0..f {
-                            let ra = r * xt[a];
-                            for b in 0..f {
-                                sxx[a * f + b] += ra * xt[b];
-                            }
-                        }
+                    stats.post[i] += g;
+                    if m == 1 {
+                        comp[0] = 1.0;
                     } else {
-                        let sx2 = &mut stats.sum_xx[idx * f..(idx + 1) * f];
-                        sx2.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v * v);
+                        // Responsibilities from the forward pass's scaled densities.
+                        let ce = &lattice.comp_exp[(t * n + i) * m..(t * n + i + 1) * m];
+                        let bj = lattice.b[t * n + i];
+                        comp.iter_mut().zip(ce).for_each(|(c, v)| *c = v / bj);
+                    }
+                    for (k, &rk) in comp.iter().enumerate() {
+                        let r = g * rk;
+                        let idx = i * m + k;
+                        stats.post_mix[idx] += r;
+                        let sx = &mut stats.sum_x[idx * f..(idx + 1) * f];
+                        sx.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v);
+                        if full {
+                            let sxx = &mut stats.sum_xx[idx * f * f..(idx + 1) * f * f];
+                            for a in 0..f {
+                                let ra = r * xt[a];
+                                for b in 0..f {
+                                    sxx[a * f + b] += ra * xt[b];
+                                }
+                            }
+                        } else {
+                            let sx2 = &mut stats.sum_xx[idx * f..(idx + 1) * f];
+                            sx2.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v * v);
+                        }
                     }
                 }
-            }
-        });
+            },
+        );
+        let stats = stats.into_inner();
         Ok(stats)
     }
 
@@ -711,7 +695,10 @@ pub(crate) fn floor_eigenvalues(a: &mut [f64], f: usize, floor: f64) {
 
 /// `p ∝ max(counts + prior - 1, 0)`; a row with nothing left keeps its old values.
 fn dirichlet_update(p: &mut [f64], counts: &[f64], prior: f64) {
-    let new: Vec<f64> = counts.iter().map(|c| (c + prior - 1.0).max(0.0)).collect();
+    // `prior - 1` first: with no prior it is exactly 0 and tiny counts keep their value
+    // (`c + 1 - 1` would round them to 0).
+    let a1 = prior - 1.0;
+    let new: Vec<f64> = counts.iter().map(|c| (c + a1).max(0.0)).collect();
     let s: f64 = new.iter().sum();
     if s > 0.0 && s.is_finite() {
         p.iter_mut().zip(new).for_each(|(x, v)| *x = v / s);
@@ -823,4 +810,22 @@ fn check_options(hmm: &Hmm, opts: &TrainOptions) -> Result<(), HmmError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dirichlet_update;
+
+    #[test]
+    fn tiny_counts_are_normalised_without_a_prior_and_an_empty_row_is_kept() {
+        let mut p = [0.5, 0.5];
+        dirichlet_update(&mut p, &[1e-30, 3e-30], 1.0);
+        assert!((p[0] - 0.25).abs() < 1e-15 && (p[1] - 0.75).abs() < 1e-15);
+        let before = p;
+        dirichlet_update(&mut p, &[0.0, 0.0], 1.0);
+        assert_eq!(p, before);
+        // A prior of 2 adds one pseudo-count to each entry.
+        dirichlet_update(&mut p, &[1.0, 0.0], 2.0);
+        assert!((p[0] - 2.0 / 3.0).abs() < 1e-15);
+    }
 }

@@ -1,0 +1,247 @@
+//! The backward pass: smoothed state posteriors `gamma_t` and transition posteriors
+//! `xi_t` of every step, from the forward lattice.
+//!
+//! The fast path is Rabiner's scaled recursion: `beta_t = (sum_j a_ij b'_{t+1}(j)
+//! beta_{t+1}(j)) / c_{t+1}` with the forward pass's normalisers `c_t`, so that
+//! `sum_i alpha_t(i) beta_t(i) = 1`. It fails when a state that the filter finds nearly
+//! impossible explains the coming data far better than the likely ones: its `beta` grows
+//! by `1 / c` a step and overflows (a chain entered by an almost-zero transition, many
+//! steps of data that only it fits). Every step is checked (finite values, `sum alpha
+//! beta` within `1e-6` of 1); on the first failure the sequence is smoothed again with
+//! the recursion in log space, which cannot overflow, and the caller starts over.
+//!
+//! Both paths call back in the same order (last step first), so statistics summed in the
+//! callback keep their order.
+
+use super::infer::Lattice;
+use super::{Hmm, Transitions};
+
+/// The transition posteriors `xi_t(i -> j)` of one step, added into per-edge sums by
+/// [`Xi::add_to`].
+pub(crate) enum Xi<'a> {
+    /// From the scaled recursion: `alpha_t(i) / c * a_ij * b'_{t+1}(j) * beta_{t+1}(j)`.
+    Scaled {
+        alpha: &'a [f64],
+        c: f64,
+        b_next: &'a [f64],
+        beta_next: &'a [f64],
+        transitions: &'a Transitions,
+    },
+    /// Computed in log space, per edge.
+    Log(&'a [f64]),
+}
+
+impl Xi<'_> {
+    /// Adds `xi_t` of every edge to `sums` (in edge order).
+    #[inline]
+    pub(crate) fn add_to(&self, sums: &mut [f64]) {
+        match self {
+            Xi::Scaled {
+                alpha,
+                c,
+                b_next,
+                beta_next,
+                transitions,
+            } => {
+                let (probs, targets) = (transitions.probs(), transitions.targets());
+                for (i, &alpha_i) in alpha.iter().enumerate() {
+                    let a = alpha_i / c;
+                    if a == 0.0 {
+                        continue;
+                    }
+                    for edge in transitions.row(i) {
+                        let j = targets[edge];
+                        sums[edge] += a * probs[edge] * b_next[j] * beta_next[j];
+                    }
+                }
+            }
+            Xi::Log(xi) => sums.iter_mut().zip(*xi).for_each(|(s, v)| *s += v),
+        }
+    }
+}
+
+/// The scaled recursion failed; smooth in log space instead.
+#[derive(Debug)]
+pub(crate) struct ScaledOverflow;
+
+/// `ln sum_k exp(v_k)` over the values given, `-inf` for none or all `-inf`.
+pub(crate) fn log_sum_exp(v: impl Iterator<Item = f64> + Clone) -> f64 {
+    let top = v.clone().fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY {
+        return top;
+    }
+    top + v.map(|a| (a - top).exp()).sum::<f64>().ln()
+}
+
+impl Hmm {
+    /// Smoothed posteriors of every step, last step first: `f(t, gamma_t, xi_t)` with
+    /// `xi_t` for `t < T - 1` when `with_xi`, else `None`.
+    /// Rabiner's scaling first, then log space if it fails (the callbacks of the failed
+    /// attempt are to be discarded: see [`Hmm::smooth_scaled`]).
+    pub(crate) fn smooth(
+        &self,
+        lattice: &Lattice,
+        with_xi: bool,
+        mut start_over: impl FnMut(),
+        mut f: impl FnMut(usize, &[f64], Option<Xi<'_>>),
+    ) {
+        if self.smooth_scaled(lattice, with_xi, &mut f).is_err() {
+            start_over();
+            self.smooth_log(lattice, with_xi, &mut f);
+        }
+    }
+
+    /// The scaled recursion; `Err` at the first step that fails its check (after the
+    /// callbacks of the later steps).
+    fn smooth_scaled(
+        &self,
+        lattice: &Lattice,
+        with_xi: bool,
+        f: &mut impl FnMut(usize, &[f64], Option<Xi<'_>>),
+    ) -> Result<(), ScaledOverflow> {
+        let n = lattice.n;
+        let t_len = lattice.scale.len();
+        let tr = self.transitions();
+        let mut beta_next = vec![1.0; n];
+        let mut beta = vec![1.0; n];
+        let (mut beta_max, mut beta_next_max) = (1.0f64, 1.0f64);
+        let mut gamma = vec![0.0; n];
+        for t in (0..t_len).rev() {
+            if t + 1 < t_len {
+                std::mem::swap(&mut beta, &mut beta_next);
+                let c = lattice.scale[t + 1];
+                let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
+                let (probs, targets) = (tr.probs(), tr.targets());
+                beta_next_max = beta_max;
+                beta_max = 0.0;
+                for (i, bi) in beta.iter_mut().enumerate() {
+                    let mut sum = 0.0;
+                    for e in tr.row(i) {
+                        let j = targets[e];
+                        sum += probs[e] * b_next[j] * beta_next[j];
+                    }
+                    *bi = sum / c;
+                    beta_max = beta_max.max(*bi);
+                }
+            }
+            let alpha = &lattice.alpha[t * n..(t + 1) * n];
+            gamma
+                .iter_mut()
+                .zip(alpha.iter().zip(&beta))
+                .for_each(|(g, (a, b))| *g = a * b);
+            let norm: f64 = gamma.iter().sum();
+            // An infinite or NaN beta makes the sum infinite or NaN (0 * inf is NaN).
+            let healthy = (norm - 1.0).abs() < 1e-6;
+            if !healthy {
+                return Err(ScaledOverflow);
+            }
+            gamma.iter_mut().for_each(|g| *g /= norm);
+            let xi_t = if with_xi && t + 1 < t_len {
+                let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
+                let c = lattice.scale[t + 1] * norm;
+                // alpha, a_ij and b' are at most 1, so every product a * p * b' * beta
+                // is at most this bound: finite.
+                let bound = beta_next_max / c;
+                if bound.is_nan() || bound >= 1e300 {
+                    return Err(ScaledOverflow);
+                }
+                Some(Xi::Scaled {
+                    alpha,
+                    c,
+                    b_next,
+                    beta_next: &beta_next,
+                    transitions: tr,
+                })
+            } else {
+                None
+            };
+            f(t, &gamma, xi_t);
+        }
+        Ok(())
+    }
+
+    /// The same posteriors in log space: `ln alpha_t(j) = lse_i(ln alpha_{t-1}(i) + ln
+    /// a_ij) + ln b'_t(j) - ln c_t`,
+    /// `ln beta_t(i) = lse_j(ln a_ij + ln b'_{t+1}(j) + ln beta_{t+1}(j)) - ln c_{t+1}`,
+    /// `gamma_t(i) ∝ exp(ln alpha_t(i) + ln beta_t(i))`, and `xi_t(i -> j) ∝
+    /// exp(ln alpha_t(i) + ln a_ij + ln b'_{t+1}(j) + ln beta_{t+1}(j) - ln c_{t+1})`, both
+    /// normalised by the same sum of `gamma_t`.
+    fn smooth_log(
+        &self,
+        lattice: &Lattice,
+        with_xi: bool,
+        f: &mut impl FnMut(usize, &[f64], Option<Xi<'_>>),
+    ) {
+        let n = lattice.n;
+        let t_len = lattice.scale.len();
+        let tr = self.transitions();
+        let log_p: Vec<f64> = tr.probs().iter().map(|p| p.ln()).collect();
+        let targets = tr.targets();
+        // ln alpha again, in log space: the scaled forward variables lose their precision
+        // where they are subnormal, which is where this path is needed.
+        let mut log_alpha = vec![f64::NEG_INFINITY; t_len * n];
+        for t in 0..t_len {
+            let log_c = lattice.scale[t].ln();
+            for j in 0..n {
+                let prior = if t == 0 {
+                    self.start()[j].ln()
+                } else {
+                    let (from, prob) = tr.predecessor_slices(j);
+                    let prev = &log_alpha[(t - 1) * n..t * n];
+                    log_sum_exp(from.iter().zip(prob).map(|(&i, p)| prev[i] + p.ln()))
+                };
+                log_alpha[t * n + j] = prior + lattice.b[t * n + j].ln() - log_c;
+            }
+        }
+        let mut lbeta_next = vec![0.0; n];
+        let mut lbeta = vec![0.0; n];
+        let mut log_b_next = vec![0.0; n];
+        let mut lg = vec![0.0; n];
+        let mut gamma = vec![0.0; n];
+        let mut xi = vec![0.0; if with_xi { log_p.len() } else { 0 }];
+        for t in (0..t_len).rev() {
+            if t + 1 < t_len {
+                std::mem::swap(&mut lbeta, &mut lbeta_next);
+                let log_c = lattice.scale[t + 1].ln();
+                for (l, b) in log_b_next
+                    .iter_mut()
+                    .zip(&lattice.b[(t + 1) * n..(t + 2) * n])
+                {
+                    *l = b.ln();
+                }
+                for (i, lb) in lbeta.iter_mut().enumerate() {
+                    let terms = tr
+                        .row(i)
+                        .map(|e| log_p[e] + log_b_next[targets[e]] + lbeta_next[targets[e]]);
+                    *lb = log_sum_exp(terms) - log_c;
+                }
+            }
+            let log_alpha_t = &log_alpha[t * n..(t + 1) * n];
+            for ((l, a), b) in lg.iter_mut().zip(log_alpha_t).zip(&lbeta) {
+                *l = a + b;
+            }
+            let total = log_sum_exp(lg.iter().copied());
+            for (g, l) in gamma.iter_mut().zip(&lg) {
+                *g = (l - total).exp();
+            }
+            let xi_t = if with_xi && t + 1 < t_len {
+                let log_c = lattice.scale[t + 1].ln();
+                xi.fill(0.0);
+                for (i, &log_alpha_i) in log_alpha_t.iter().enumerate() {
+                    if log_alpha_i == f64::NEG_INFINITY {
+                        continue;
+                    }
+                    let la = log_alpha_i - log_c - total;
+                    for edge in tr.row(i) {
+                        let j = targets[edge];
+                        xi[edge] = (la + log_p[edge] + log_b_next[j] + lbeta_next[j]).exp();
+                    }
+                }
+                Some(Xi::Log(&xi))
+            } else {
+                None
+            };
+            f(t, &gamma, xi_t);
+        }
+    }
+}
