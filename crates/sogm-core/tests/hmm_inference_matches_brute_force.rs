@@ -310,3 +310,50 @@ fn posteriors_stay_exact_when_a_nearly_impossible_state_explains_the_data() {
         );
     }
 }
+
+#[test]
+fn viterbi_on_bakis_chains_equals_the_dense_recursion_ties_included() {
+    // Bakis chains put most edges on three diagonals (self, next, skip), the chain-to-chain
+    // edges off them. Random emissions, and emissions equal within each class (a tied
+    // model: many exactly equal candidates, where the lowest predecessor must win).
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for (classes, per_class, jump) in [(3, 30, 2), (2, 5, 1), (4, 7, 3), (3, 1, 2)] {
+        let t = Transitions::bakis(classes, per_class, jump, 0.2).expect("topology");
+        let n = t.n_states();
+        for tied in [false, true] {
+            let means: Vec<f64> = (0..n * 2)
+                .map(|i| {
+                    if tied {
+                        ((i / 2) / per_class) as f64 - 1.0 + 0.3 * (i % 2) as f64
+                    } else {
+                        rng.random_range(-2.0..2.0)
+                    }
+                })
+                .collect();
+            let e = Gmm::diag(n, 1, 2, vec![1.0; n], means, vec![0.6; n * 2]).expect("gmm");
+            let mut start = vec![0.0; n];
+            for c in 0..classes {
+                start[c * per_class] = 1.0 / classes as f64;
+            }
+            let hmm = Hmm::new(start, t.clone(), e).expect("model");
+            // Constant data on the tied model: equal paths everywhere.
+            let x: Vec<f64> = (0..2 * 120)
+                .map(|_| {
+                    if tied {
+                        0.25
+                    } else {
+                        rng.random_range(-2.5..2.5)
+                    }
+                })
+                .collect();
+            let (lp, path) = hmm.viterbi(&x).expect("viterbi");
+            let (want_lp, want_path) = dense_viterbi(&hmm, &x);
+            assert_eq!(
+                lp.to_bits(),
+                want_lp.to_bits(),
+                "{classes}x{per_class} tied={tied}"
+            );
+            assert_eq!(path, want_path, "{classes}x{per_class} tied={tied}");
+        }
+    }
+}

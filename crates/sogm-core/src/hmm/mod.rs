@@ -23,6 +23,7 @@ mod error;
 pub mod file;
 pub mod gmm;
 pub mod infer;
+mod max_plus;
 pub mod model;
 pub mod online;
 pub mod sample;
