@@ -422,7 +422,14 @@ fn check(
             got: features.len(),
         });
     }
-    if let Some(i) = features.iter().position(|v| !v.is_finite()) {
+    // Whole chunks first (a loop without an early exit vectorises), then the position.
+    let all_finite = features
+        .chunks(4096)
+        .all(|chunk| chunk.iter().fold(true, |ok, v| ok & v.is_finite()));
+    if let Some(i) = (!all_finite)
+        .then(|| features.iter().position(|v| !v.is_finite()))
+        .flatten()
+    {
         return Err(SupercellError::NonFinite {
             argument: "image",
             index: i,
@@ -541,13 +548,47 @@ pub fn slic(
     let weights: Vec<f64> = p.feature_weights.clone().unwrap_or_else(|| vec![1.0; c]);
     // scikit-image's meaning of `compactness`: features are first rescaled jointly to
     // [0, 1] over the unmasked cells, so that the value does not depend on their scale.
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for i in (0..h * w).filter(|&i| unmasked(i)) {
-        for v in &features[i * c..(i + 1) * c] {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
+    // The features are finite, so minima and maxima taken in any order are the same.
+    let (lo, hi) = match mask {
+        None => {
+            let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+            let mut quads = features.chunks_exact(4);
+            for q in &mut quads {
+                for lane in 0..4 {
+                    lo[lane] = if q[lane] < lo[lane] {
+                        q[lane]
+                    } else {
+                        lo[lane]
+                    };
+                    hi[lane] = if q[lane] > hi[lane] {
+                        q[lane]
+                    } else {
+                        hi[lane]
+                    };
+                }
+            }
+            let rest = quads.remainder().iter();
+            let lo = lo
+                .into_iter()
+                .chain(rest.clone().copied())
+                .fold(f64::INFINITY, f64::min);
+            let hi = hi
+                .into_iter()
+                .chain(rest.copied())
+                .fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi)
         }
-    }
+        Some(_) => {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for i in (0..h * w).filter(|&i| unmasked(i)) {
+                for v in &features[i * c..(i + 1) * c] {
+                    lo = lo.min(*v);
+                    hi = hi.max(*v);
+                }
+            }
+            (lo, hi)
+        }
+    };
     let range = if hi > lo { hi - lo } else { 1.0 };
     // scikit-image's order: rescale, then colour conversion, then smoothing; the result
     // is segmented as it is.
@@ -572,12 +613,26 @@ pub fn slic(
     // and half the bytes is twice the lanes; sums and centres stay in double precision.
     let mut planar = vec![0.0f32; c * h * w];
     let root_weights: Vec<f64> = weights.iter().map(|v| v.sqrt()).collect();
-    for (k, plane) in planar.chunks_exact_mut(h * w).enumerate() {
+    let to_planar = |(k, plane): (usize, &mut [f32])| {
         let wk = root_weights[k];
         for (p, cell) in plane.iter_mut().zip(features.chunks_exact(c)) {
             *p = ((cell[k] - lo) / range * wk * inv_m) as f32;
         }
+    };
+    // One plane per task: each value as before, bit for bit.
+    #[cfg(feature = "rayon")]
+    {
+        use rayon::prelude::*;
+        planar
+            .par_chunks_exact_mut(h * w)
+            .enumerate()
+            .for_each(to_planar);
     }
+    #[cfg(not(feature = "rayon"))]
+    planar
+        .chunks_exact_mut(h * w)
+        .enumerate()
+        .for_each(to_planar);
     let step = (n_cells as f64 / p.n_segments as f64).sqrt();
     let (sy2, sx2) = (
         p.spacing[0] * p.spacing[0] / (step * step),
