@@ -72,6 +72,20 @@ def test_point_cloud_nearest_equals_brute_force(rng) -> None:
     np.testing.assert_array_equal(got, cloud["label"][d.argmin(axis=1)])
 
 
+@pytest.mark.parametrize("shape", [(7, 1), (1, 50), (40, 2)])
+def test_nearest_is_exact_for_supercells_on_a_line_and_far_queries(rng, shape) -> None:
+    """Centroids on a line (a one-cell-wide grid) once made a bucket grid of 4096 buckets
+    for 7 points, and a query far outside it scanned every ring square by square (it
+    hung); the answers must equal brute force, also for queries far from the points."""
+    h, w = shape
+    labels = np.arange(h * w).reshape(h, w)
+    sc = sogm.Supercells(labels, rng.normal(size=(h, w, 2)))
+    xy = sc.point_cloud()["xy"]
+    q = np.concatenate([rng.uniform(-1, 50, (400, 2)), rng.uniform(-1e4, 1e4, (100, 2))])
+    d = ((q[:, None, :] - xy[None]) ** 2).sum(-1)
+    np.testing.assert_array_equal(sc.nearest(q), d.argmin(axis=1))
+
+
 def test_refinement_split_lowers_within_variance_and_merge_joins_equals() -> None:
     rng = np.random.default_rng(1)
     h, w = 20, 40

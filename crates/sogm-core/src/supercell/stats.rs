@@ -246,9 +246,14 @@ impl PointCloud {
             hi = [1.0; 2];
         }
         let extent = [(hi[0] - lo[0]).max(1e-9), (hi[1] - lo[1]).max(1e-9)];
-        let cell = ((extent[0] * extent[1]) / points.len().max(1) as f64)
+        // About one point per bucket, also when the points lie on a line (then the area
+        // says nothing: one bucket per point along the longer side).
+        let n = points.len().max(1) as f64;
+        let longer = extent[0].max(extent[1]);
+        let cell = ((extent[0] * extent[1]) / n)
             .sqrt()
-            .max(extent[0].max(extent[1]) / 4096.0)
+            .max(longer / n)
+            .max(longer / 4096.0)
             .max(1e-9);
         let nx = ((extent[0] / cell).floor() as usize + 1).min(4096);
         let ny = ((extent[1] / cell).floor() as usize + 1).min(4096);
@@ -292,16 +297,22 @@ impl PointCloud {
         let (cx, cy) = (clamp(bx, self.nx), clamp(by, self.ny));
         let mut best: Option<(f64, usize)> = None;
         let max_ring = self.nx.max(self.ny) as i64;
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
         for r in 0..=max_ring {
-            for yy in (cy - r)..=(cy + r) {
-                if yy < 0 || yy >= self.ny as i64 {
-                    continue;
-                }
-                for xx in (cx - r)..=(cx + r) {
-                    if xx < 0 || xx >= self.nx as i64 {
-                        continue;
-                    }
-                    if (yy - cy).abs() != r && (xx - cx).abs() != r {
+            // The ring's buckets inside the grid: its top and bottom rows whole, the two
+            // side columns between them.
+            for yy in (cy - r).max(0)..=(cy + r).min(ny - 1) {
+                let whole_row = (yy - cy).abs() == r;
+                let columns = if whole_row {
+                    ((cx - r).max(0)..=(cx + r).min(nx - 1)).step_by(1)
+                } else {
+                    // Only cx - r and cx + r (one of them when r = 0 cannot happen here).
+                    let lo = cx - r;
+                    let step = (2 * r) as usize;
+                    (lo..=cx + r).step_by(step.max(1))
+                };
+                for xx in columns {
+                    if xx < 0 || xx >= nx {
                         continue;
                     }
                     for &i in &self.buckets[yy as usize * self.nx + xx as usize] {
