@@ -416,6 +416,9 @@ def test_sampling_from_a_given_state_and_the_stationary_distribution() -> None:
     np.testing.assert_allclose(pi, theirs.get_stationary_distribution(), rtol=1e-10)
 
 
+# hmmlearn's GMMHMM runs k-means on the data in fit even with init_params="" (its result
+# is not used then); 82 points of two values make it warn.
+@pytest.mark.filterwarnings("ignore:Number of distinct clusters")
 def test_posteriors_and_em_stay_exact_where_the_filter_ruled_the_truth_out() -> None:
     """Two left-right chains of 30 states. 37 steps fit the early states of chain 0 and
     push chain 1's filtered probability below 1e-308; the next 45 steps fit chain 1 only,
