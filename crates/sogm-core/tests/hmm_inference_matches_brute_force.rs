@@ -4,6 +4,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sogm_core::hmm::{Gmm, Hmm, HmmError, Transitions};
 
+mod common;
+
 fn random_distribution(rng: &mut ChaCha8Rng, k: usize) -> Vec<f64> {
     let v: Vec<f64> = (0..k).map(|_| rng.random_range(0.05..1.0)).collect();
     let s: f64 = v.iter().sum();
@@ -135,17 +137,23 @@ fn bad_models_and_sequences_are_refused() {
     ));
 }
 
-/// Log-space Viterbi over the dense transition matrix, `O(T n^2)`: the textbook recursion.
-fn dense_viterbi(hmm: &Hmm, x: &[f64]) -> (f64, Vec<usize>) {
+/// `(n, T, ln b (T, n), ln A (n, n) dense)` of a model and a sequence.
+fn dense_log_model(hmm: &Hmm, x: &[f64]) -> (usize, usize, Vec<f64>, Vec<f64>) {
     let n = hmm.n_states();
     let t_len = x.len() / hmm.emissions().n_features();
     let logb = hmm.emission_log_likelihoods(x).expect("emissions");
-    let loga: Vec<f64> = hmm
+    let loga = hmm
         .transitions()
         .to_dense()
         .iter()
         .map(|p| p.ln())
         .collect();
+    (n, t_len, logb, loga)
+}
+
+/// Log-space Viterbi over the dense transition matrix, `O(T n^2)`: the textbook recursion.
+fn dense_viterbi(hmm: &Hmm, x: &[f64]) -> (f64, Vec<usize>) {
+    let (n, t_len, logb, loga) = dense_log_model(hmm, x);
     let mut delta: Vec<f64> = (0..n).map(|i| hmm.start()[i].ln() + logb[i]).collect();
     let mut back = vec![0usize; t_len * n];
     for t in 1..t_len {
@@ -212,15 +220,7 @@ fn viterbi_equals_the_dense_recursion_for_long_predecessor_lists() {
 /// State posteriors by the forward-backward recursions in log space over the dense
 /// matrix: no scaling, so nothing can overflow.
 fn log_space_posteriors(hmm: &Hmm, x: &[f64]) -> Vec<f64> {
-    let n = hmm.n_states();
-    let t_len = x.len() / hmm.emissions().n_features();
-    let logb = hmm.emission_log_likelihoods(x).expect("emissions");
-    let loga: Vec<f64> = hmm
-        .transitions()
-        .to_dense()
-        .iter()
-        .map(|p| p.ln())
-        .collect();
+    let (n, t_len, logb, loga) = dense_log_model(hmm, x);
     let lse = |v: &[f64]| {
         let m = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         if m == f64::NEG_INFINITY {
@@ -270,14 +270,7 @@ fn posteriors_stay_exact_when_a_nearly_impossible_state_explains_the_data() {
     // takes chain 1 for impossible, the documented limit of `Hmm::score`.)
     let t = Transitions::bakis(2, 30, 2, 0.1).expect("topology");
     let n = t.n_states();
-    let means: Vec<f64> = (0..n)
-        .map(|s| match s {
-            0..10 => 1.0,
-            10..30 => 6.0,
-            _ => -1.0,
-        })
-        .collect();
-    let e = Gmm::diag(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("emissions");
+    let e = common::ruled_out_emissions();
     let mut start = vec![0.0; n];
     start[0] = 0.5;
     start[30] = 0.5;

@@ -1,6 +1,8 @@
 //! The streaming decoder against offline forward–backward, and model files round trips.
 use sogm_core::hmm::{ClassModel, Decoding, Gmm, InputTransform, OnlineDecoder};
 
+mod common;
+
 fn model() -> ClassModel {
     // Three classes of three states, two features, two components; probabilities in.
     let n = 9;
@@ -128,15 +130,7 @@ fn fixed_lag_decisions_stay_finite_when_the_filter_ruled_the_true_class_out() {
     // then the data fit chain 1 only (see the offline test of the same case): the scaled
     // backward recursion over the lag window overflows, and the decoder smooths the
     // window in log space instead.
-    let n = 60;
-    let means: Vec<f64> = (0..n)
-        .map(|s| match s {
-            0..10 => 1.0,
-            10..30 => 6.0,
-            _ => -1.0,
-        })
-        .collect();
-    let e = Gmm::diag(n, 1, 1, vec![1.0; n], means, vec![0.1; n]).expect("gmm");
+    let e = common::ruled_out_emissions();
     let m = ClassModel::bakis(
         vec!["a".into(), "b".into()],
         30,
