@@ -6,9 +6,12 @@
 //! `sum_i alpha_t(i) beta_t(i) = 1`. It fails when a state that the filter finds nearly
 //! impossible explains the coming data far better than the likely ones: its `beta` grows
 //! by `1 / c` a step and overflows (a chain entered by an almost-zero transition, many
-//! steps of data that only it fits). Every step is checked (finite values, `sum alpha
-//! beta` within `1e-6` of 1); on the first failure the sequence is smoothed again with
-//! the recursion in log space, which cannot overflow, and the caller starts over.
+//! steps of data that only it fits). Every step is checked (`sum alpha beta` within
+//! `1e-6` of 1, which an infinite or NaN `beta` fails, and a bound on the transition
+//! terms); on the first failure the caller is told to start over (`start_over`) and the
+//! sequence is smoothed again with both recursions in log space: the backward one cannot
+//! overflow there, and the forward one keeps the precision that the scaled forward
+//! variables lose where they are subnormal.
 //!
 //! Both paths call back in the same order (last step first), so statistics summed in the
 //! callback keep their order.
