@@ -17,16 +17,21 @@ fn dist(rng: &mut ChaCha8Rng, k: usize) -> Vec<f64> {
     v.into_iter().map(|x| x / s).collect()
 }
 
+/// A random dense transition matrix over `N` states.
+fn dense_transitions(rng: &mut ChaCha8Rng) -> Transitions {
+    let mut edges = Vec::new();
+    for i in 0..N {
+        let p = dist(rng, N);
+        edges.extend((0..N).zip(p).map(|(j, p)| (i, j, p)));
+    }
+    Transitions::from_edges(N, &edges).expect("transitions")
+}
+
 /// Start, transitions, weights and means of a random model (the same for every
 /// structure built from the same seed).
 fn parts(seed: u64) -> (Vec<f64>, Transitions, Vec<f64>, Vec<f64>, ChaCha8Rng) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut edges = Vec::new();
-    for i in 0..N {
-        let p = dist(&mut rng, N);
-        edges.extend((0..N).zip(p).map(|(j, p)| (i, j, p)));
-    }
-    let t = Transitions::from_edges(N, &edges).expect("transitions");
+    let t = dense_transitions(&mut rng);
     let w: Vec<f64> = (0..N).flat_map(|_| dist(&mut rng, M)).collect();
     let mu: Vec<f64> = (0..N * M * F)
         .map(|_| rng.random_range(-2.0..2.0))
@@ -250,12 +255,7 @@ fn malformed_spherical_and_tied_covariances_are_refused() {
 /// A full model with one Gaussian per state, every state's covariance the same matrix.
 fn gaussian_full(seed: u64) -> Hmm {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut edges = Vec::new();
-    for i in 0..N {
-        let p = dist(&mut rng, N);
-        edges.extend((0..N).zip(p).map(|(j, p)| (i, j, p)));
-    }
-    let t = Transitions::from_edges(N, &edges).expect("transitions");
+    let t = dense_transitions(&mut rng);
     let mu: Vec<f64> = (0..N * F).map(|_| rng.random_range(-2.0..2.0)).collect();
     let c = spd(&mut rng).repeat(N);
     let gmm = Gmm::full(N, 1, F, vec![1.0; N], mu, c).expect("full");

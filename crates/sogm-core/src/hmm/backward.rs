@@ -105,6 +105,7 @@ impl Hmm {
         let n = lattice.n;
         let t_len = lattice.scale.len();
         let tr = self.transitions();
+        let (probs, targets) = (tr.probs(), tr.targets());
         let mut beta_next = vec![1.0; n];
         let mut beta = vec![1.0; n];
         let (mut beta_max, mut beta_next_max) = (1.0f64, 1.0f64);
@@ -114,7 +115,6 @@ impl Hmm {
                 std::mem::swap(&mut beta, &mut beta_next);
                 let c = lattice.scale[t + 1];
                 let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
-                let (probs, targets) = (tr.probs(), tr.targets());
                 beta_next_max = beta_max;
                 beta_max = 0.0;
                 for (i, bi) in beta.iter_mut().enumerate() {
