@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("matplotlib")
@@ -23,3 +26,55 @@ def test_make_figures_draws_every_picture(tmp_path: Path) -> None:
         png = tmp_path / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert png.stat().st_size > 5000
+
+
+def _load_example(name: str):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bakis_length_errors_splits_wrong_steps_by_kind() -> None:
+    errors = _load_example("bakis_length_errors")
+    true = [np.array([0, 0, 0, 1, 1, 1, 1, 1]), np.full(10, 2)]
+    decoded = [np.array([0, 0, 1, 1, 1, 1, 0, 1]), np.full(10, 2)]
+    # Two wrong steps: index 2 next to the true change 2 -> 3, index 6 inside a stretch;
+    # decoded stretches 2, 4, 1, 1 and 10 steps long.
+    assert errors.error_kinds(true, decoded) == (2, 0.5, 1.0, 0.8)
+
+
+def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> None:
+    config = tmp_path / "tiny.json"
+    config.write_text(
+        json.dumps(
+            {
+                "scenes": {"train": 1, "test": 1, "n_objects": 3},
+                "mapping": {"resolution": 0.02, "max_duration": 20.0},
+                "supercells": {"cells_per_supercell": 30},
+                "paths": {"per_scene": 10},
+                "hmm": {"n_iter": 2},
+            }
+        )
+    )
+    script = ROOT / "examples" / "bakis_length_errors.py"
+    args = ["--config", str(config), "--repetitions", "1", "--lengths", "3", "5"]
+    env = {**os.environ, "SOGM_CACHE": str(tmp_path / "cache")}
+    r = subprocess.run(
+        [sys.executable, str(script), *args], capture_output=True, text=True, env=env
+    )
+    assert r.returncode == 0, r.stderr
+    rows = [line.split() for line in r.stdout.splitlines() if line.startswith("  0  ")]
+    assert [(row[1], row[2]) for row in rows] == [
+        ("clustered", "3"),
+        ("clustered", "5"),
+        ("cell", "3"),
+        ("cell", "5"),
+    ]
+    for row in rows:
+        f1, boundary, short, under5 = (float(row[i]) for i in (3, 5, 6, 7))
+        assert 0 < f1 <= 1 and 0 <= boundary <= 1 and 0 <= short <= 1 and 0 <= under5 <= 1
+    assert "object" in r.stdout.split("per class")[1]

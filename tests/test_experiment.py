@@ -186,3 +186,31 @@ def test_missing_files_are_one_line_errors(tmp_path: Path, capsys) -> None:
         err = capsys.readouterr().err
         assert err.startswith(f"sogm {argv[0]}: ") and "missing.npz" in err
         assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_repetition_paths_align_observations_with_classes(tiny_config: dict) -> None:
+    train, test, train_cls, test_cls = experiment.repetition_paths(tiny_config, 1)
+    assert set(train) == set(test) == set(tiny_config["sources"])
+    for obs, cls in ((train, train_cls), (test, test_cls)):
+        assert len(cls) > 0
+        for source in tiny_config["sources"]:
+            assert [o.shape for o in obs[source]] == [(len(c), 3) for c in cls]
+            x = np.concatenate(obs[source])
+            assert ((x >= 0) & (x <= 1)).all()
+        assert set(np.unique(np.concatenate(cls))) <= {0, 1, 2}
+    # The same seeds give the same paths; another repetition gives other ones.
+    again = experiment.repetition_paths(tiny_config, 1)
+    assert all(np.array_equal(a, b) for a, b in zip(test_cls, again[3]))
+    other = experiment.repetition_paths(tiny_config, 0)[3]
+    assert [len(c) for c in other] != [len(c) for c in test_cls]
+    with pytest.raises(sogm.InvalidArgumentError, match="repetition: expected >= 0, got -1"):
+        experiment.repetition_paths(tiny_config, -1)
+
+
+def test_bakis_model_carries_the_configured_settings(tiny_config: dict) -> None:
+    model = experiment.bakis_model(tiny_config, 7, 3)
+    hmm = tiny_config["hmm"]
+    assert model.n_states == 7 and model.random_state == 3
+    assert model.params == hmm["params"] and model.init_var == hmm["init_var"]
+    assert model.n_iter == hmm["n_iter"] == 3
+    assert not hasattr(model, "transmat_")  # unfitted

@@ -50,9 +50,11 @@ __all__ = [
     "DEFAULT_CONFIG",
     "PAPER",
     "QUICK",
+    "bakis_model",
     "config_document",
     "load_config",
     "pretrain",
+    "repetition_paths",
     "run",
     "run_repetition",
 ]
@@ -369,11 +371,33 @@ def _scene_paths(
     return obs, classes
 
 
-def _repetition_paths(
+def repetition_paths(
     config: dict[str, Any], repetition: int
 ) -> tuple[_Observations, _Observations, list[np.ndarray], list[np.ndarray]]:
-    """Observations per source and true classes of the training and the test paths of
-    one repetition."""
+    """The training and test paths of one repetition: what :func:`run_repetition` trains
+    and scores on, for analyses of your own.
+
+    Parameters
+    ----------
+    config : dict
+        From :func:`load_config`.
+    repetition : int
+        Which repetition (its seeds follow from ``config["scenes"]["seed"]`` and it).
+
+    Returns
+    -------
+    train_obs, test_obs : dict of str to list of ndarray
+        Per source in ``config["sources"]``, one ``(T_i, 3)`` float array of
+        probabilities (anomaly, corner, obstacle) per path.
+    train_classes, test_classes : list of ndarray
+        One ``(T_i,)`` integer array of true classes per path (indices into
+        ``("ground", "table", "object")``), aligned with the observations.
+    """
+    _validate(config)
+    if isinstance(repetition, bool) or not isinstance(repetition, (int, np.integer)):
+        raise InvalidArgumentError(f"repetition: expected an integer, got {repetition!r}")
+    if repetition < 0:
+        raise InvalidArgumentError(f"repetition: expected >= 0, got {repetition}")
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
     n_train, n_test = int(config["scenes"]["train"]), int(config["scenes"]["test"])
@@ -394,7 +418,23 @@ def _base_seed(config: dict[str, Any], repetition: int) -> int:
     return int(config["scenes"]["seed"]) * 100_000 + repetition * 1000
 
 
-def _model(config: dict[str, Any], n_states: int, repetition: int) -> BakisHMM:
+def bakis_model(config: dict[str, Any], n_states: int, repetition: int) -> BakisHMM:
+    """The unfitted :class:`~sogm.hmm.BakisHMM` that the protocol trains for one Bakis
+    length in one repetition (``config["hmm"]``'s settings, seeded by ``repetition``).
+
+    Parameters
+    ----------
+    config : dict
+        From :func:`load_config`.
+    n_states : int
+        The Bakis length J (states per class chain).
+    repetition : int
+        The repetition, used as the model's ``random_state``.
+
+    Returns
+    -------
+    BakisHMM
+    """
     hmm_cfg = config["hmm"]
     return BakisHMM(
         classes=CLASSES,
@@ -433,8 +473,8 @@ def pretrain(config: dict[str, Any] | None = None, source: str = "clustered") ->
         raise InvalidArgumentError(f"source: expected one of {SOURCES}, got {source!r}")
     config = copy.deepcopy(config)
     config["sources"] = [source]
-    train_obs, _, _, _ = _repetition_paths(config, 0)
-    model = _model(config, int(config["hmm"]["default_length"]), 0)
+    train_obs, _, _, _ = repetition_paths(config, 0)
+    model = bakis_model(config, int(config["hmm"]["default_length"]), 0)
     model.fit(np.concatenate(train_obs[source]), [len(o) for o in train_obs[source]])
     return model
 
@@ -444,7 +484,7 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
     (so local processes and a cluster give identical rows)."""
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
-    train_obs, test_obs, train_cls, test_cls = _repetition_paths(config, repetition)
+    train_obs, test_obs, train_cls, test_cls = repetition_paths(config, repetition)
     y_train = np.concatenate(train_cls)
     y_test = np.concatenate(test_cls)
     hmm_cfg = config["hmm"]
@@ -470,7 +510,7 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
         lengths_test = [len(o) for o in test_obs[source]]
         todo = hmm_cfg["bakis_lengths"] if source == "clustered" else [default]
         for j in todo:
-            model = _model(config, int(j), repetition)
+            model = bakis_model(config, int(j), repetition)
             model.fit(x_train, lengths_train)
             row("hmm", source, int(j), model.predict_classes(x_test, lengths_test))
     x_test = np.concatenate(test_obs[sources[0]])
