@@ -107,8 +107,19 @@ pub struct ScanUpdate {
     pub dropped_hits: usize,
 }
 
-/// Cells whose first values are read ahead of their updates (see `integrate_scan`).
-const TOUCH_AHEAD: usize = 64;
+/// How many cells ahead of its update a cell's values are requested from memory (see
+/// `integrate_scan`).
+const PREFETCH_AHEAD: usize = 32;
+
+/// Asks the CPU to start loading the cache line that holds `value`: a hint, which changes
+/// no value and cannot fault (`prefetcht0` on x86-64, nothing elsewhere).
+#[inline(always)]
+fn prefetch<T>(value: &T) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
+    safe_arch::prefetch_t0(value);
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse")))]
+    let _ = value;
+}
 
 /// Reusable per-cell marks for the once-per-scan rule. Cloning gives a fresh, empty one.
 #[derive(Debug, Default)]
@@ -248,7 +259,9 @@ impl SemanticGrid {
         update.passed_cells = passes.len();
         update.hit_cells = hit_cells.len();
         // 3. Apply the updates: a tight loop over the collected cells, all modelled
-        //    layers of a cell together (they share a cache line).
+        //    layers of a cell together (they share a cache line). Each cell's lines are
+        //    requested PREFETCH_AHEAD cells before its update: the misses of many cells
+        //    overlap, and none of them holds up the updates (as a load would).
         let layer_updates: Vec<(usize, f32, f32, f32, f32)> = models
             .iter()
             .map(|m| {
@@ -258,27 +271,27 @@ impl SemanticGrid {
             .collect();
         let log_odds = &mut self.log_odds;
         let counts = &mut self.counts;
+        let apply = |log_odds: &mut [f32], counts: &mut [u32], c: u32, is_hit: bool| {
+            let base = c as usize * n;
+            let (lo_cell, ct_cell) = (&mut log_odds[base..base + n], &mut counts[base..base + n]);
+            for &(k, pass, hit, lo, hi) in &layer_updates {
+                let inc = if is_hit { hit } else { pass };
+                lo_cell[k] = (lo_cell[k] + inc).clamp(lo, hi);
+                ct_cell[k] = ct_cell[k].saturating_add(1);
+            }
+        };
         for (cells, is_hit) in [(&*passes, false), (&*hit_cells, true)] {
-            for batch in cells.chunks(TOUCH_AHEAD) {
-                // Read one value of every cell of the batch first: the loads do not
-                // depend on each other, so their cache misses overlap far more than
-                // the updates' own loads would (each waits behind a longer chain).
-                let mut touched = 0u32;
-                for &c in batch {
-                    let base = c as usize * n;
-                    touched ^= log_odds[base].to_bits() ^ counts[base];
+            let ahead = cells.get(PREFETCH_AHEAD..).unwrap_or_default();
+            for (&c, &later) in cells.iter().zip(ahead) {
+                let base = later as usize * n;
+                if let (Some(lo), Some(ct)) = (log_odds.get(base), counts.get(base)) {
+                    prefetch(lo);
+                    prefetch(ct);
                 }
-                std::hint::black_box(touched);
-                for &c in batch {
-                    let base = c as usize * n;
-                    let (lo_cell, ct_cell) =
-                        (&mut log_odds[base..base + n], &mut counts[base..base + n]);
-                    for &(k, pass, hit, lo, hi) in &layer_updates {
-                        let inc = if is_hit { hit } else { pass };
-                        lo_cell[k] = (lo_cell[k] + inc).clamp(lo, hi);
-                        ct_cell[k] = ct_cell[k].saturating_add(1);
-                    }
-                }
+                apply(log_odds, counts, c, is_hit);
+            }
+            for &c in &cells[ahead.len()..] {
+                apply(log_odds, counts, c, is_hit);
             }
         }
         Ok(update)
