@@ -162,3 +162,84 @@ fn npz_round_trip_is_bit_exact() {
     let back = SemanticGrid::read_npz(buf).expect("read");
     assert_eq!(back, g);
 }
+
+/// Hundreds of random scans of many beams (more than the update loop's prefetch distance,
+/// and past the 127 scans after which the scan marks are renewed) give what a plain
+/// reference gives: per scan, the hit end cells get the hit value, every other cell some
+/// beam passes gets the pass value once, a beam's own end cell only through other beams.
+#[test]
+fn many_random_scans_match_a_once_per_scan_reference() {
+    use rand::{RngExt, SeedableRng};
+    use sogm_core::grid::CellTraversal;
+    use std::collections::BTreeSet;
+
+    let (w, h) = (61usize, 47usize);
+    let mut g = grid(w, h);
+    let models = [
+        LayerModel::new(0, InverseSensorModel::new(-0.25, 0.6).expect("model")),
+        LayerModel::new(1, InverseSensorModel::new(-0.4, 0.85).expect("model")),
+    ];
+    let mut expected = vec![0.0f32; w * h * 2];
+    let mut counts = vec![0u32; w * h * 2];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for scan in 0..300 {
+        let origin = [
+            rng.random_range(0.0..w as f64),
+            rng.random_range(0.0..h as f64),
+        ];
+        let beams = rng.random_range(1..120);
+        let ends: Vec<[f64; 2]> = (0..beams)
+            .map(|_| {
+                if scan % 7 == 0 {
+                    // Now and then a beam exactly to a cell corner.
+                    [
+                        rng.random_range(0..=w) as f64,
+                        rng.random_range(0..=h) as f64,
+                    ]
+                } else {
+                    [
+                        rng.random_range(0.0..w as f64),
+                        rng.random_range(0.0..h as f64),
+                    ]
+                }
+            })
+            .map(|e: [f64; 2]| [e[0].min(w as f64 - 1e-9), e[1].min(h as f64 - 1e-9)])
+            .collect();
+        let hits: Vec<bool> = (0..beams).map(|_| rng.random_bool(0.7)).collect();
+        let update = g
+            .integrate_scan(origin, &ends, &hits, &models)
+            .expect("scan");
+
+        let cell = |p: [f64; 2]| (p[0].floor() as usize, p[1].floor() as usize);
+        let hit_cells: BTreeSet<(usize, usize)> = ends
+            .iter()
+            .zip(&hits)
+            .filter(|(_, h)| **h)
+            .map(|(e, _)| cell(*e))
+            .collect();
+        let mut passed = BTreeSet::new();
+        for e in &ends {
+            let end = cell(*e);
+            for (ix, iy) in CellTraversal::new((origin[0], origin[1]), (e[0], e[1])) {
+                let c = (ix as usize, iy as usize);
+                if c != end && !hit_cells.contains(&c) {
+                    passed.insert(c);
+                }
+            }
+        }
+        assert_eq!(update.hit_cells, hit_cells.len(), "scan {scan}");
+        assert_eq!(update.passed_cells, passed.len(), "scan {scan}");
+        for (set, is_hit) in [(&passed, false), (&hit_cells, true)] {
+            for &(ix, iy) in set {
+                for m in &models {
+                    let i = (iy * w + ix) * 2 + m.layer;
+                    let inc = if is_hit { m.model.hit } else { m.model.pass };
+                    expected[i] = (expected[i] + inc).clamp(-2.0, 3.5);
+                    counts[i] += 1;
+                }
+            }
+        }
+        assert_eq!(g.counts(), &counts[..], "scan {scan}");
+        assert_eq!(g.log_odds(), &expected[..], "scan {scan}");
+    }
+}
