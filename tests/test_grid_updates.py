@@ -80,6 +80,25 @@ def test_a_scan_updates_each_cell_once_and_a_hit_wins() -> None:
     assert h.counts.max() > 1
 
 
+def test_long_beams_from_beside_the_map_end_at_its_border() -> None:
+    # From just below the map, beams of 10^9 m: those that point away touch nothing (they
+    # used to be walked cell by cell to their ends, which never finished), those that
+    # point into the map pass its cells up to the border.
+    g = sogm.SemanticGrid(68, 51, 1.0, origin=(0.64, 0.10))
+    model = sogm.InverseSensorModel(-0.4, 0.85)
+    origin = (2.36, -0.71)
+    away = [(-1.0e8, -6.9e8), (1e9, -1e9), (-1e9, -0.71)]
+    into = [(2.36 + 1e8, 1e9)]
+    update = g.integrate_scan(origin, away + into, [True] * 4, {"obstacle": model})
+    assert update["hit_cells"] == 0 and update["dropped_hits"] == 4
+    counts = g.counts[:, :, 2]
+    assert counts.max() == 1 and update["passed_cells"] == counts.sum() > 0
+    # The beam into the map rises 10 cells per cell to the right: from x = 1.72 in grid
+    # coordinates below row 0 to x = 6.9 at the top border, row 50.
+    rows, cols = np.nonzero(counts)
+    assert rows.min() == 0 and rows.max() == 50 and set(cols) == set(range(1, 7))
+
+
 def test_a_scan_writes_only_the_modelled_layers(grid: sogm.SemanticGrid) -> None:
     grid.integrate_scan(
         (0.0, 0.0),

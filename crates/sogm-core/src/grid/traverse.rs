@@ -248,6 +248,11 @@ pub(crate) fn walk_map_cells(
             None => return,
         }
     };
+    // The walk starts in the map widened by two cells and ends where it leaves the map,
+    // or that wider box without having entered the map: a segment does not come back to
+    // a convex box, and a long one that passes by the map is not walked to its end. (One
+    // more cell of margin for the rounding of the clipped start.)
+    let (w_out, h_out) = (width as i64 + 3, height as i64 + 3);
     let mut entered = false;
     for (ix, iy) in CellTraversal::starting_at(start, end, t_start) {
         let in_map =
@@ -257,8 +262,7 @@ pub(crate) fn walk_map_cells(
             if !f(ix as usize, iy as usize) {
                 return;
             }
-        } else if entered {
-            // A map is convex: once left, the segment never comes back.
+        } else if entered || ix < -3 || iy < -3 || ix > w_out || iy > h_out {
             return;
         }
     }
@@ -306,6 +310,32 @@ mod tests {
         CellTraversal::new(p0, p1)
             .filter(|&(ix, iy)| ix >= 0 && iy >= 0 && ix < w as i64 && iy < h as i64)
             .collect()
+    }
+
+    #[test]
+    fn long_segments_that_pass_by_the_map_end_where_they_leave_it() {
+        // Each of these would take up to 10^15 steps if walked to its end (found by
+        // fuzzing: a scan from just below a map with beams of 10^9 cells never ended).
+        let (w, h) = (40, 30);
+        for (p0, p1) in [
+            ((1.7, -0.8), (-1e8, -7e8)),
+            ((-1.0, -1.0), (-1e15, 3e14)),
+            ((-5.0, -1.5), (1e15, -1.5)),
+            ((41.5, 10.0), (41.5, 1e15)),
+        ] {
+            assert_eq!(walked(w, h, p0, p1), vec![], "{p0:?} -> {p1:?}");
+        }
+        // Passing through the map from far away: the map's cells, as the plain traversal
+        // gives them.
+        for (p0, p1) in [
+            ((-1e5, 10.3), (1e5, 20.7)),
+            ((20.2, -3e4), (10.9, 5e4)),
+            ((-1.5, -1.2), (1e5, 5e4)),
+        ] {
+            let cells = walked(w, h, p0, p1);
+            assert!(!cells.is_empty());
+            assert_eq!(cells, iterated(w, h, p0, p1), "{p0:?} -> {p1:?}");
+        }
     }
 
     #[test]
