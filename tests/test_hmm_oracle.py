@@ -464,3 +464,43 @@ def test_posteriors_and_em_stay_exact_where_the_filter_ruled_the_truth_out() -> 
     np.testing.assert_allclose(ours.startprob_, theirs.startprob_, atol=1e-7)
     np.testing.assert_allclose(ours.transmat_[used], theirs.transmat_[used], atol=1e-7)
     np.testing.assert_allclose(ours.means_[used], theirs.means_[used], atol=1e-7)
+
+
+@pytest.mark.parametrize("n_mix", [1, 2])
+def test_score_posteriors_and_em_stay_exact_where_the_filter_dropped_the_only_way_on(
+    n_mix: int,
+) -> None:
+    """From state 0 the chain goes to a dead end (state 3) or on through states 1 and 2.
+    The second step fits state 1 some 5000 nats worse than the dead end, so the scaled
+    filter keeps state 1 as exactly 0; the steps after it fit only state 2, which only
+    state 1 leads to. The scaled pass then gave a score 35000 nats too low and the
+    posteriors of the dead end; its bound on the dropped mass now sends the sequence to
+    the log-space pass. Score, posteriors and one EM step must equal hmmlearn's log
+    implementation, in a batch with an ordinary sequence."""
+    n = 4
+    trans = np.array([[0, 0.5, 0, 0.5], [0, 0, 1.0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1.0]])
+    centres = np.array([-50.0, 0.0, 300.0, 100.0])
+    offsets = np.array([0.0, 1.5])[:n_mix]
+    model = {
+        "startprob_": np.array([1.0, 0, 0, 0]),
+        "transmat_": trans,
+        "weights_": np.full((n, n_mix), 1.0 / n_mix),
+        "means_": (centres[:, None] + offsets[None, :])[:, :, None],
+        "covars_": np.full((n, n_mix, 1), 1.0),
+    }
+    X = np.array([-50.0, 100.0, 300.5, 299.0, 301.0, -49.0, 101.0, 99.5, 100.2])[:, None]
+    lengths = [5, 4]  # the second sequence stays in the dead end: the scaled pass
+    ours, theirs = pair(model, n_iter=1)
+    ours.params = theirs.params = "stmw"
+    score = ours.score(X, lengths)
+    assert score == pytest.approx(theirs.score(X, lengths), rel=1e-12)
+    assert score > -6000  # the path through states 1 and 2, not the dead end's -40000
+    post = ours.predict_proba(X, lengths)
+    assert post[1, 1] > 0.99 and post[2:5, 2].min() > 0.99
+    np.testing.assert_allclose(post, theirs.predict_proba(X, lengths), atol=1e-10)
+    ours.fit(X, lengths)
+    theirs.fit(X, lengths)
+    np.testing.assert_allclose(ours.startprob_, theirs.startprob_, atol=1e-9)
+    np.testing.assert_allclose(ours.transmat_, theirs.transmat_, atol=1e-9)
+    np.testing.assert_allclose(ours.weights_, theirs.weights_, atol=1e-9)
+    np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-9)

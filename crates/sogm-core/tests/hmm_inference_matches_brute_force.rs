@@ -217,9 +217,9 @@ fn viterbi_equals_the_dense_recursion_for_long_predecessor_lists() {
     }
 }
 
-/// State posteriors by the forward-backward recursions in log space over the dense
-/// matrix: no scaling, so nothing can overflow.
-fn log_space_posteriors(hmm: &Hmm, x: &[f64]) -> Vec<f64> {
+/// State posteriors and the log-likelihood by the forward-backward recursions in log
+/// space over the dense matrix: no scaling, so nothing can overflow or underflow.
+fn log_space_posteriors(hmm: &Hmm, x: &[f64]) -> (Vec<f64>, f64) {
     let (n, t_len, logb, loga) = dense_log_model(hmm, x);
     let lse = |v: &[f64]| {
         let m = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -251,10 +251,12 @@ fn log_space_posteriors(hmm: &Hmm, x: &[f64]) -> Vec<f64> {
         }
     }
     let total = lse(&la[(t_len - 1) * n..]);
-    la.iter()
+    let gamma = la
+        .iter()
         .zip(&lb)
         .map(|(a, b)| (a + b - total).exp())
-        .collect()
+        .collect();
+    (gamma, total)
 }
 
 #[test]
@@ -265,9 +267,10 @@ fn posteriors_stay_exact_when_a_nearly_impossible_state_explains_the_data() {
     // only. For k = 37 chain 1's forward mass is subnormal (below 2e-308) when the
     // data turns, while the smoothed posterior is almost all there: Rabiner's scaled
     // backward variables of chain 1 overflow, and the forward variables have lost their
-    // precision. The posteriors must still equal the log-space recursion's. (From k = 38
-    // the forward mass of chain 1 is below the smallest double: the scaled forward pass
-    // takes chain 1 for impossible, the documented limit of `Hmm::score`.)
+    // precision. From k = 38 chain 1's forward mass is below the smallest double: the
+    // scaled forward pass keeps it as 0 (it gave a score hundreds of nats too low and the
+    // posteriors of chain 0), and its bound on the dropped mass sends the sequence to
+    // the log-space pass. Posteriors and score must equal the log-space recursion's.
     let t = Transitions::bakis(2, 30, 2, 0.1).expect("topology");
     let n = t.n_states();
     let e = common::ruled_out_emissions();
@@ -275,12 +278,17 @@ fn posteriors_stay_exact_when_a_nearly_impossible_state_explains_the_data() {
     start[0] = 0.5;
     start[30] = 0.5;
     let hmm = Hmm::new(start, t, e).expect("model");
-    for k in 30..38 {
+    for k in (30..45).chain([60, 100]) {
         let x: Vec<f64> = (0..k + 45)
             .map(|i| if i < k { 1.0 } else { -1.0 })
             .collect();
         let post = hmm.posteriors(&x).expect("posteriors");
-        let want = log_space_posteriors(&hmm, &x);
+        let (want, log_likelihood) = log_space_posteriors(&hmm, &x);
+        assert!(
+            (post.log_likelihood - log_likelihood).abs() < 1e-9 * log_likelihood.abs(),
+            "k={k}: {} vs {log_likelihood}",
+            post.log_likelihood
+        );
         for (i, (g, w)) in post.gamma.iter().zip(&want).enumerate() {
             assert!(
                 (g - w).abs() < 1e-9,

@@ -88,9 +88,13 @@ impl Hmm {
         mut start_over: impl FnMut(),
         mut f: impl FnMut(usize, &[f64], Option<Xi<'_>>),
     ) {
-        if self.smooth_scaled(lattice, with_xi, &mut f).is_err() {
+        if let Some(log) = &lattice.log {
+            self.smooth_log(lattice.n, &log.log_b, &log.log_c, with_xi, &mut f);
+        } else if self.smooth_scaled(lattice, with_xi, &mut f).is_err() {
             start_over();
-            self.smooth_log(lattice, with_xi, &mut f);
+            let log_b: Vec<f64> = lattice.b.iter().map(|b| b.ln()).collect();
+            let log_c: Vec<f64> = lattice.scale.iter().map(|c| c.ln()).collect();
+            self.smooth_log(lattice.n, &log_b, &log_c, with_xi, &mut f);
         }
     }
 
@@ -163,20 +167,22 @@ impl Hmm {
         Ok(())
     }
 
-    /// The same posteriors in log space: `ln alpha_t(j) = lse_i(ln alpha_{t-1}(i) + ln
-    /// a_ij) + ln b'_t(j) - ln c_t`,
-    /// `ln beta_t(i) = lse_j(ln a_ij + ln b'_{t+1}(j) + ln beta_{t+1}(j)) - ln c_{t+1}`,
-    /// `gamma_t(i) ∝ exp(ln alpha_t(i) + ln beta_t(i))`, and `xi_t(i -> j) ∝
-    /// exp(ln alpha_t(i) + ln a_ij + ln b'_{t+1}(j) + ln beta_{t+1}(j) - ln c_{t+1})`, both
-    /// normalised by the same sum of `gamma_t`.
+    /// The same posteriors in log space, from the logarithms of the scaled emissions,
+    /// `log_b` `(T, n)`, and of the normalisers, `log_c`:
+    /// - `ln alpha_t(j) = lse_i(ln alpha_{t-1}(i) + ln a_ij) + ln b'_t(j) - ln c_t`;
+    /// - `ln beta_t(i) = lse_j(ln a_ij + ln b'_{t+1}(j) + ln beta_{t+1}(j)) - ln c_{t+1}`;
+    /// - `gamma_t(i) ∝ exp(ln alpha_t(i) + ln beta_t(i))`;
+    /// - `xi_t(i -> j) ∝ exp(ln alpha_t(i) + ln a_ij + ln b'_{t+1}(j) + ln beta_{t+1}(j) -
+    ///   ln c_{t+1})`, normalised by the same sum as `gamma_t`.
     fn smooth_log(
         &self,
-        lattice: &Lattice,
+        n: usize,
+        log_b: &[f64],
+        log_c: &[f64],
         with_xi: bool,
         f: &mut impl FnMut(usize, &[f64], Option<Xi<'_>>),
     ) {
-        let n = lattice.n;
-        let t_len = lattice.scale.len();
+        let t_len = log_c.len();
         let tr = self.transitions();
         let log_p: Vec<f64> = tr.probs().iter().map(|p| p.ln()).collect();
         let targets = tr.targets();
@@ -184,7 +190,7 @@ impl Hmm {
         // where they are subnormal, which is where this path is needed.
         let mut log_alpha = vec![f64::NEG_INFINITY; t_len * n];
         for t in 0..t_len {
-            let log_c = lattice.scale[t].ln();
+            let log_c = log_c[t];
             for j in 0..n {
                 let prior = if t == 0 {
                     self.start()[j].ln()
@@ -193,25 +199,19 @@ impl Hmm {
                     let prev = &log_alpha[(t - 1) * n..t * n];
                     log_sum_exp(from.iter().zip(prob).map(|(&i, p)| prev[i] + p.ln()))
                 };
-                log_alpha[t * n + j] = prior + lattice.b[t * n + j].ln() - log_c;
+                log_alpha[t * n + j] = prior + log_b[t * n + j] - log_c;
             }
         }
         let mut lbeta_next = vec![0.0; n];
         let mut lbeta = vec![0.0; n];
-        let mut log_b_next = vec![0.0; n];
         let mut lg = vec![0.0; n];
         let mut gamma = vec![0.0; n];
         let mut xi = vec![0.0; if with_xi { log_p.len() } else { 0 }];
         for t in (0..t_len).rev() {
             if t + 1 < t_len {
                 std::mem::swap(&mut lbeta, &mut lbeta_next);
-                let log_c = lattice.scale[t + 1].ln();
-                for (l, b) in log_b_next
-                    .iter_mut()
-                    .zip(&lattice.b[(t + 1) * n..(t + 2) * n])
-                {
-                    *l = b.ln();
-                }
+                let log_b_next = &log_b[(t + 1) * n..(t + 2) * n];
+                let log_c = log_c[t + 1];
                 for (i, lb) in lbeta.iter_mut().enumerate() {
                     let terms = tr
                         .row(i)
@@ -228,7 +228,8 @@ impl Hmm {
                 *g = (l - total).exp();
             }
             let xi_t = if with_xi && t + 1 < t_len {
-                let log_c = lattice.scale[t + 1].ln();
+                let log_b_next = &log_b[(t + 1) * n..(t + 2) * n];
+                let log_c = log_c[t + 1];
                 xi.fill(0.0);
                 for (i, &log_alpha_i) in log_alpha_t.iter().enumerate() {
                     if log_alpha_i == f64::NEG_INFINITY {

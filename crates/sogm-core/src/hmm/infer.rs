@@ -2,13 +2,14 @@
 //! and Viterbi over the sparse structure.
 //!
 //! The forward pass normalises the forward variables at every step (Rabiner's scaling),
-//! which keeps sequences of any length in range. Its one limit: a state whose filtered
-//! probability falls below the smallest double (about 5e-324) counts as impossible from
-//! then on, although a log-space recursion would keep it; that matters only when the
-//! data later turn to states the model had ruled out at those odds. The backward pass
-//! (module `backward`) is checked step by step and falls back to log space where the
+//! which keeps sequences of any length in range. A state whose filtered probability
+//! falls below the smallest normal double is then kept as 0: the pass bounds the mass it
+//! drops that way, and a sequence whose bound is not negligible (the data later turn to
+//! such a state) is computed in log space instead (module `log_space`). The backward
+//! pass (module `backward`) is checked step by step and falls back to log space where the
 //! scaling overflows, so posteriors and EM statistics stay finite and exact.
 
+use super::log_space::LostMass;
 use super::max_plus::{BackPointer, MaxPlusEdges};
 use super::{Gmm, HmmError, Transitions};
 
@@ -35,19 +36,48 @@ pub(crate) struct Lattice {
     /// Scaled component densities `(T, n M)` (only from
     /// [`Hmm::forward_keeping_components`]; empty otherwise).
     pub(crate) comp_exp: Vec<f64>,
+    /// The same lattice in log space, for a sequence the scaled pass could not hold
+    /// (then `b`, `alpha`, `scale` and `comp_exp` are empty).
+    pub(crate) log: Option<LogLattice>,
+}
+
+/// A forward lattice in log space (module `log_space`).
+#[derive(Debug, Clone)]
+pub(crate) struct LogLattice {
+    /// `ln b_t(j)` minus the step's offset, `(T, n)`.
+    pub(crate) log_b: Vec<f64>,
+    /// The per-step log normalisers.
+    pub(crate) log_c: Vec<f64>,
+    /// Every component's `ln(w N)` minus the step's offset, `(T, n M)` (when kept).
+    pub(crate) log_comp: Vec<f64>,
 }
 
 impl Lattice {
     pub(crate) fn log_likelihood(&self) -> f64 {
-        self.offset + self.scale.iter().map(|c| c.ln()).sum::<f64>()
+        match &self.log {
+            Some(l) => self.offset + l.log_c.iter().sum::<f64>(),
+            None => self.offset + self.scale.iter().map(|c| c.ln()).sum::<f64>(),
+        }
+    }
+
+    /// Steps of the sequence.
+    pub(crate) fn len(&self) -> usize {
+        match &self.log {
+            Some(l) => l.log_c.len(),
+            None => self.scale.len(),
+        }
     }
 }
 
 /// Buffers of [`Hmm::forward_step`], allocated once per sequence or stream.
 #[derive(Debug, Clone)]
 pub(crate) struct ForwardScratch {
-    comps: Vec<f64>,
-    pred: Vec<f64>,
+    /// Every component's density relative to the step's offset, `(n, M)`.
+    pub(crate) comps: Vec<f64>,
+    /// The predicted probabilities `sum_i alpha_{t-1}(i) a_ij`.
+    pub(crate) pred: Vec<f64>,
+    /// The bound on the mass the steps so far have dropped.
+    pub(crate) lost: LostMass,
 }
 
 impl ForwardScratch {
@@ -55,6 +85,7 @@ impl ForwardScratch {
         Self {
             comps: vec![0.0; hmm.n_states() * hmm.emissions().n_mix()],
             pred: vec![0.0; hmm.n_states()],
+            lost: LostMass::new(hmm.n_states()),
         }
     }
 }
@@ -197,6 +228,9 @@ impl Hmm {
                     None,
                 )
                 .map_err(|_| HmmError::ImpossibleSequence { step: t })?;
+            if !scratch.lost.within_tolerance() {
+                return Ok(self.log_lattice(x, false)?.log_likelihood());
+            }
             offset += top;
             log_scale += c.ln();
             std::mem::swap(&mut prev, &mut cur);
@@ -208,7 +242,7 @@ impl Hmm {
     pub fn posteriors(&self, x: &[f64]) -> Result<Posteriors, HmmError> {
         let lattice = self.forward(x)?;
         let n = self.n_states();
-        let mut gamma = vec![0.0; lattice.alpha.len()];
+        let mut gamma = vec![0.0; lattice.len() * n];
         self.smooth(
             &lattice,
             false,
@@ -222,7 +256,8 @@ impl Hmm {
     }
 
     /// The scaled forward pass: emissions `b'_t = exp(ln b_t - max_t)`, normalised
-    /// `alpha_t` and the scales `c_t`, so that `ln P(O) = sum_t (max_t + ln c_t)`.
+    /// `alpha_t` and the scales `c_t`, so that `ln P(O) = sum_t (max_t + ln c_t)`; or the
+    /// lattice in log space where the scaled one would drop mass that matters.
     pub(crate) fn forward(&self, x: &[f64]) -> Result<Lattice, HmmError> {
         self.forward_impl(x, false)
     }
@@ -263,6 +298,9 @@ impl Hmm {
                     keep_t,
                 )
                 .map_err(|_| HmmError::ImpossibleSequence { step: t })?;
+            if !scratch.lost.within_tolerance() {
+                return self.log_lattice(x, keep);
+            }
             offset += top;
             scale[t] = c;
         }
@@ -273,6 +311,7 @@ impl Hmm {
             scale,
             offset,
             comp_exp,
+            log: None,
         })
     }
 
@@ -280,6 +319,7 @@ impl Hmm {
     /// (`None` at the first step) and the observation `x_t` (already transformed), writes
     /// the scaled emissions `b_t` and the normalised `alpha_t`, and returns the emission
     /// offset and the normaliser `c_t`, so that `ln P(x_t | x_<t) = offset + ln c_t`.
+    /// `scratch` keeps the step's predicted probabilities and component densities.
     ///
     /// Emissions are taken relative to the best component among the states the chain can
     /// be in at `t`, so that the scaled values cannot all underflow when unreachable
@@ -295,9 +335,26 @@ impl Hmm {
     ) -> Result<(f64, f64), HmmError> {
         let n = self.n_states();
         let m = self.emissions.n_mix();
-        let ForwardScratch { comps, pred } = scratch;
+        let ForwardScratch { comps, pred, lost } = scratch;
         match prev {
-            None => pred.copy_from_slice(&self.start),
+            None => {
+                pred.copy_from_slice(&self.start);
+                lost.reset();
+            }
+            Some(prev) if lost.active => {
+                // The bound on the dropped mass moves with the same transitions.
+                let (lost_prev, carried) = (&lost.lost, &mut lost.carried);
+                for (j, (pj, cj)) in pred.iter_mut().zip(carried.iter_mut()).enumerate() {
+                    let (from, prob) = self.transitions.predecessor_slices(j);
+                    let (mut kept, mut dropped) = (0.0, 0.0);
+                    for (&i, p) in from.iter().zip(prob) {
+                        kept += prev[i] * p;
+                        dropped += lost_prev[i] * p;
+                    }
+                    *pj = kept;
+                    *cj = dropped;
+                }
+            }
             Some(prev) => {
                 for (j, pj) in pred.iter_mut().enumerate() {
                     let (from, prob) = self.transitions.predecessor_slices(j);
@@ -341,6 +398,7 @@ impl Hmm {
             return Err(HmmError::ImpossibleSequence { step: 0 });
         }
         alpha_t.iter_mut().for_each(|v| *v /= c_t);
+        lost.finish_step(pred, comps, b_t, alpha_t, c_t);
         Ok((top, c_t))
     }
 

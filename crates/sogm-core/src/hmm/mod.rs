@@ -23,6 +23,7 @@ mod error;
 pub mod file;
 pub mod gmm;
 pub mod infer;
+mod log_space;
 mod max_plus;
 pub mod model;
 pub mod online;

@@ -7,6 +7,11 @@
 //! last `L + 1` steps. The cost per push is `O(edges + n M F)` plus `O(L edges)` for the
 //! smoothing. At the last step of a stream the filtered posterior equals the offline
 //! posterior of that step.
+//!
+//! The filter is the scaled forward recursion. A state whose filtered probability falls
+//! below the smallest normal double (`2.2e-308`) is kept as 0. Offline, a sequence where
+//! that comes to matter is computed again in log space (module `log_space`); a stream
+//! cannot go back, so its filter stays as it is there.
 
 use super::backward::log_sum_exp;
 use super::infer::ForwardScratch;

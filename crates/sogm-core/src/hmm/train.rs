@@ -250,6 +250,13 @@ impl Hmm {
                     stats.post[i] += g;
                     if m == 1 {
                         comp[0] = 1.0;
+                    } else if let Some(log) = &lattice.log {
+                        // From the log-space lattice's component densities.
+                        let lc = &log.log_comp[(t * n + i) * m..(t * n + i + 1) * m];
+                        let lb = log.log_b[t * n + i];
+                        comp.iter_mut()
+                            .zip(lc)
+                            .for_each(|(c, v)| *c = (v - lb).exp());
                     } else {
                         // Responsibilities from the forward pass's scaled densities.
                         let ce = &lattice.comp_exp[(t * n + i) * m..(t * n + i + 1) * m];
