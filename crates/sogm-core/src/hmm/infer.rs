@@ -11,6 +11,7 @@
 
 use super::log_space::LostMass;
 use super::max_plus::{BackPointer, MaxPlusEdges};
+use super::sum_product::SumProductEdges;
 use super::{Gmm, HmmError, Transitions};
 
 /// An HMM: start probabilities, sparse transitions, diagonal-GMM emissions.
@@ -78,6 +79,8 @@ pub(crate) struct ForwardScratch {
     pub(crate) pred: Vec<f64>,
     /// The bound on the mass the steps so far have dropped.
     pub(crate) lost: LostMass,
+    /// The transitions, laid out for the prediction step.
+    edges: SumProductEdges,
 }
 
 impl ForwardScratch {
@@ -86,6 +89,7 @@ impl ForwardScratch {
             comps: vec![0.0; hmm.n_states() * hmm.emissions().n_mix()],
             pred: vec![0.0; hmm.n_states()],
             lost: LostMass::new(hmm.n_states()),
+            edges: SumProductEdges::new(hmm.transitions()),
         }
     }
 }
@@ -335,32 +339,22 @@ impl Hmm {
     ) -> Result<(f64, f64), HmmError> {
         let n = self.n_states();
         let m = self.emissions.n_mix();
-        let ForwardScratch { comps, pred, lost } = scratch;
+        let ForwardScratch {
+            comps,
+            pred,
+            lost,
+            edges,
+        } = scratch;
         match prev {
             None => {
                 pred.copy_from_slice(&self.start);
                 lost.reset();
             }
+            // The bound on the dropped mass moves with the same transitions.
             Some(prev) if lost.active => {
-                // The bound on the dropped mass moves with the same transitions.
-                let (lost_prev, carried) = (&lost.lost, &mut lost.carried);
-                for (j, (pj, cj)) in pred.iter_mut().zip(carried.iter_mut()).enumerate() {
-                    let (from, prob) = self.transitions.predecessor_slices(j);
-                    let (mut kept, mut dropped) = (0.0, 0.0);
-                    for (&i, p) in from.iter().zip(prob) {
-                        kept += prev[i] * p;
-                        dropped += lost_prev[i] * p;
-                    }
-                    *pj = kept;
-                    *cj = dropped;
-                }
+                edges.predict_both(prev, pred, &lost.lost, &mut lost.carried)
             }
-            Some(prev) => {
-                for (j, pj) in pred.iter_mut().enumerate() {
-                    let (from, prob) = self.transitions.predecessor_slices(j);
-                    *pj = from.iter().zip(prob).map(|(&i, p)| prev[i] * p).sum();
-                }
-            }
+            Some(prev) => edges.predict(prev, pred),
         }
         self.emissions.all_component_log_likelihoods(x_t, comps);
         let mut top = f64::NEG_INFINITY;
@@ -390,7 +384,9 @@ impl Hmm {
                 alpha_t[j] = pred[j] * bj;
                 c_t += alpha_t[j];
             } else {
-                b_t[j] = 0.0;
+                // No forward mass here, but the bound on the dropped mass may be: it
+                // moves with every state's emission (kept finite: it only bounds).
+                b_t[j] = comps[j * m..(j + 1) * m].iter().sum::<f64>().min(f64::MAX);
                 alpha_t[j] = 0.0;
             }
         }
@@ -398,7 +394,7 @@ impl Hmm {
             return Err(HmmError::ImpossibleSequence { step: 0 });
         }
         alpha_t.iter_mut().for_each(|v| *v /= c_t);
-        lost.finish_step(pred, comps, b_t, alpha_t, c_t);
+        lost.finish_step(pred, b_t, alpha_t, c_t);
         Ok((top, c_t))
     }
 

@@ -72,51 +72,26 @@ impl LostMass {
     }
 
     /// Ends one scaled forward step, after `carried` holds the previous bound moved by
-    /// the transitions: the predicted probabilities `pred`, every component's density
-    /// relative to the step's offset `comps` (`(n, M)`), the scaled emissions `b_t` and
-    /// the normalised `alpha_t` with their normaliser `c`.
-    pub(crate) fn finish_step(
-        &mut self,
-        pred: &[f64],
-        comps: &[f64],
-        b_t: &[f64],
-        alpha_t: &[f64],
-        c: f64,
-    ) {
-        let n = pred.len();
-        let m = comps.len() / n;
-        let (inv_c, per_state) = (1.0 / c, Self::PER_STATE / c);
+    /// the transitions: the predicted probabilities `pred`, the scaled emissions of every
+    /// state `b_t` (finite, of the unreachable ones too) and the normalised `alpha_t` with
+    /// their normaliser `c`.
+    pub(crate) fn finish_step(&mut self, pred: &[f64], b_t: &[f64], alpha_t: &[f64], c: f64) {
+        let fresh = |p: f64, a: f64| p > 0.0 && a * c < f64::MIN_POSITIVE;
         if !self.active {
             // Nothing carried: only new losses can start the bound.
-            if !pred
-                .iter()
-                .zip(alpha_t)
-                .any(|(&p, &a)| p > 0.0 && a * c < f64::MIN_POSITIVE)
-            {
+            if !pred.iter().zip(alpha_t).any(|(&p, &a)| fresh(p, a)) {
                 return;
             }
             self.carried.fill(0.0);
             self.active = true;
         }
+        let (inv_c, per_state) = (1.0 / c, Self::PER_STATE / c);
+        // Branch-free, one pass: the moved bound, a new loss, and the floor (never below
+        // the smallest value held, unless 0).
         let mut total = 0.0;
-        for (j, l) in self.carried.iter_mut().enumerate() {
-            let (p, a) = (pred[j], alpha_t[j]);
-            if *l > 0.0 {
-                // The dropped mass may sit where the kept mass does not: every state's
-                // emission counts, not only the reachable ones'.
-                let b = if p > 0.0 {
-                    b_t[j]
-                } else {
-                    comps[j * m..(j + 1) * m].iter().sum()
-                };
-                *l *= b * inv_c;
-            }
-            if p > 0.0 && a * c < f64::MIN_POSITIVE {
-                *l += per_state;
-            }
-            if *l > 0.0 {
-                *l = l.max(Self::FLOOR);
-            }
+        for (((l, &b), &p), &a) in self.carried.iter_mut().zip(b_t).zip(pred).zip(alpha_t) {
+            let v = *l * b * inv_c + if fresh(p, a) { per_state } else { 0.0 };
+            *l = v.max(if v > 0.0 { Self::FLOOR } else { 0.0 });
             total += *l;
         }
         std::mem::swap(&mut self.lost, &mut self.carried);

@@ -29,6 +29,7 @@ pub mod model;
 pub mod online;
 pub mod sample;
 pub mod sequences;
+mod sum_product;
 pub mod topology;
 pub mod train;
 pub mod transform;
