@@ -31,42 +31,25 @@ impl MaxPlusEdges {
     const PADDED: usize = 4;
 
     pub(crate) fn new(transitions: &super::Transitions) -> Self {
-        let (offsets, from, prob) = transitions.predecessor_layout();
-        let n = offsets.len() - 1;
-        let widest = (0..n)
-            .map(|j| offsets[j + 1] - offsets[j])
-            .max()
-            .unwrap_or(0);
-        if widest == 0 || widest > Self::PADDED {
+        let widest = transitions.widest_predecessor_list();
+        // Padding edges have probability 0: `-inf` here.
+        if let Some((width, from, prob)) = transitions.padded_predecessors(Self::PADDED) {
             return Self {
-                width: 0,
+                width,
                 widest,
-                offsets: offsets.to_vec(),
-                from: from.iter().map(|&i| i as u32).collect(),
+                offsets: Vec::new(),
+                from,
                 logp: prob.iter().map(|p| p.ln()).collect(),
             };
         }
-        let mut padded = Self {
-            width: widest,
+        let (offsets, from, prob) = transitions.predecessor_layout();
+        Self {
+            width: 0,
             widest,
-            offsets: Vec::new(),
-            from: vec![0; n * widest],
-            logp: vec![f64::NEG_INFINITY; n * widest],
-        };
-        for j in 0..n {
-            let r = offsets[j]..offsets[j + 1];
-            for slot in 0..widest {
-                let e = offsets[j] + slot;
-                let (i, lp) = if r.contains(&e) {
-                    (from[e], prob[e].ln())
-                } else {
-                    (j, f64::NEG_INFINITY)
-                };
-                padded.from[j * widest + slot] = i as u32;
-                padded.logp[j * widest + slot] = lp;
-            }
+            offsets: offsets.to_vec(),
+            from: from.iter().map(|&i| i as u32).collect(),
+            logp: prob.iter().map(|p| p.ln()).collect(),
         }
-        padded
     }
 
     /// The predecessor in slot `slot` of state `j`'s list.

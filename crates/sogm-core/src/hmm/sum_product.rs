@@ -24,39 +24,21 @@ impl SumProductEdges {
     const PADDED: usize = 4;
 
     pub(crate) fn new(transitions: &super::Transitions) -> Self {
-        let (offsets, from, prob) = transitions.predecessor_layout();
-        let n = offsets.len() - 1;
-        let widest = (0..n)
-            .map(|j| offsets[j + 1] - offsets[j])
-            .max()
-            .unwrap_or(0);
-        if widest == 0 || widest > Self::PADDED {
+        if let Some((width, from, prob)) = transitions.padded_predecessors(Self::PADDED) {
             return Self {
-                width: 0,
-                offsets: offsets.to_vec(),
-                from: from.iter().map(|&i| i as u32).collect(),
-                prob: prob.to_vec(),
+                width,
+                offsets: Vec::new(),
+                from,
+                prob,
             };
         }
-        let mut padded = Self {
-            width: widest,
-            offsets: Vec::new(),
-            from: vec![0; n * widest],
-            prob: vec![0.0; n * widest],
-        };
-        for j in 0..n {
-            for slot in 0..widest {
-                let e = offsets[j] + slot;
-                let (i, p) = if e < offsets[j + 1] {
-                    (from[e], prob[e])
-                } else {
-                    (j, 0.0)
-                };
-                padded.from[j * widest + slot] = i as u32;
-                padded.prob[j * widest + slot] = p;
-            }
+        let (offsets, from, prob) = transitions.predecessor_layout();
+        Self {
+            width: 0,
+            offsets: offsets.to_vec(),
+            from: from.iter().map(|&i| i as u32).collect(),
+            prob: prob.to_vec(),
         }
-        padded
     }
 
     /// `pred[j] = sum_i alpha[i] a_ij`.

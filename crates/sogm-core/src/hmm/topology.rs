@@ -226,6 +226,43 @@ impl Transitions {
         (&self.pred_offsets, &self.pred_from, &self.pred_prob)
     }
 
+    /// The longest predecessor list's length.
+    pub(crate) fn widest_predecessor_list(&self) -> usize {
+        self.pred_offsets
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The predecessor lists padded to the longest one's length `width`, where that is
+    /// between 1 and `max_width`: sources and probabilities `(n, width)` row-major, each
+    /// list in its order and then padding edges from the state itself with probability
+    /// 0. `None` for longer lists or none at all.
+    pub(crate) fn padded_predecessors(
+        &self,
+        max_width: usize,
+    ) -> Option<(usize, Vec<u32>, Vec<f64>)> {
+        let width = self.widest_predecessor_list();
+        if width == 0 || width > max_width {
+            return None;
+        }
+        let n = self.n_states();
+        let (mut from, mut prob) = (vec![0u32; n * width], vec![0.0; n * width]);
+        for j in 0..n {
+            let (f, p) = self.predecessor_slices(j);
+            for slot in 0..width {
+                let (i, q) = f
+                    .get(slot)
+                    .zip(p.get(slot))
+                    .map_or((j, 0.0), |(&i, &q)| (i, q));
+                from[j * width + slot] = i as u32;
+                prob[j * width + slot] = q;
+            }
+        }
+        Some((width, from, prob))
+    }
+
     /// Sources and probabilities of the edges entering `j`, as two slices.
     #[inline]
     pub(crate) fn predecessor_slices(&self, j: usize) -> (&[usize], &[f64]) {
