@@ -504,3 +504,25 @@ def test_score_posteriors_and_em_stay_exact_where_the_filter_dropped_the_only_wa
     np.testing.assert_allclose(ours.transmat_, theirs.transmat_, atol=1e-9)
     np.testing.assert_allclose(ours.weights_, theirs.weights_, atol=1e-9)
     np.testing.assert_allclose(ours.means_, theirs.means_, rtol=1e-9)
+
+
+def test_the_dropped_mass_bound_survives_an_emission_that_underflowed() -> None:
+    """Found by fuzzing against hmmlearn. State 0 absorbs; state 1 stays or moves to it.
+    The emissions differ by some 1200 nats, and the data switch back and forth. The best
+    path stays in state 1 through the first switch to state 0's data: there the scaled
+    pass drops state 1, and the next step's emission of state 1 underflows to 0, which
+    made the bound on the dropped mass vanish too (it now keeps a floor). When the data
+    return to state 1, only the dropped path explains them."""
+    model = {
+        "startprob_": np.array([0.2, 0.8]),
+        "transmat_": np.array([[1.0, 0.0], [0.55, 0.45]]),
+        "weights_": np.ones((2, 1)),
+        "means_": np.array([-206.0, -255.0]).reshape(2, 1, 1),
+        "covars_": np.ones((2, 1, 1)),
+    }
+    X = np.array([-253.5] * 7 + [-204.6] * 3 + [-253.5] * 4 + [-204.6] * 2 + [-253.5])[:, None]
+    ours, theirs = pair(model)
+    assert ours.score(X) == pytest.approx(theirs.score(X), rel=1e-12)
+    post = ours.predict_proba(X)
+    assert post[7:14, 1].min() > 0.99  # in state 1 through the first switch
+    np.testing.assert_allclose(post, theirs.predict_proba(X), atol=1e-10)

@@ -12,8 +12,9 @@
 //! pass has dropped, relative to what it keeps. Each reachable state whose scaled value
 //! underflows adds at most `3.4e-308` (a scaled emission below `e^-708` reads 0). What
 //! was dropped before moves on with the model's own transitions and emissions, as the
-//! kept mass does (and is never rounded below the smallest normal double, so the bound
-//! stays a bound). Where the kept mass stays ahead, the bound stays negligible. A
+//! kept mass does. A state that receives any of it keeps at least the smallest normal
+//! double, so that the bound stays a bound where an emission underflowed (transition
+//! probabilities below `1e-300` are the one way a bound can still vanish). Where the kept mass stays ahead, the bound stays negligible. A
 //! sequence whose bound passes `1e-13` of the kept mass is computed again here: log
 //! emissions, log forward variables and the per-step log normalisers, which [`Lattice`]
 //! carries to the log-space backward pass and to EM's component responsibilities.
@@ -25,8 +26,9 @@ use super::{Hmm, HmmError};
 /// A bound on the forward mass the scaled pass has dropped, per state, relative to the
 /// kept (normalised) forward variables. [`Hmm::forward_step`] carries it along with the
 /// forward variables (one more product per transition, and only after a first loss).
-/// The bound is held multiplied by `2^600`, so that its values, which start near the
-/// smallest normal double, stay clear of subnormal arithmetic (many times slower).
+/// The bound is held multiplied by `2^1000`, so that its values, which start near the
+/// smallest normal double, stay clear of subnormal arithmetic (many times slower) and
+/// of underflow when they move along an edge (of probability `1e-300` or more).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct LostMass {
     /// The bound at the last step.
@@ -47,8 +49,8 @@ impl LostMass {
     /// The smallest value the bound of a state is rounded up to (never below what it
     /// bounds).
     const FLOOR: f64 = f64::MIN_POSITIVE * Self::UNIT;
-    /// The scale the bound is held in: `2^600`.
-    const UNIT: f64 = 4.149515568880993e180;
+    /// The scale the bound is held in: `2^1000`.
+    const UNIT: f64 = 1.0715086071862673e301;
 
     pub(crate) fn new(n: usize) -> Self {
         Self {
@@ -86,12 +88,14 @@ impl LostMass {
             self.active = true;
         }
         let (inv_c, per_state) = (1.0 / c, Self::PER_STATE / c);
-        // Branch-free, one pass: the moved bound, a new loss, and the floor (never below
-        // the smallest value held, unless 0).
+        // Branch-free, one pass: the moved bound and a new loss. A state that received
+        // any bound keeps at least the floor: its emission may have underflowed to 0 in
+        // the scaled pass (below `e^-708`, not 0), and the bound must not vanish with it.
         let mut total = 0.0;
         for (((l, &b), &p), &a) in self.carried.iter_mut().zip(b_t).zip(pred).zip(alpha_t) {
-            let v = *l * b * inv_c + if fresh(p, a) { per_state } else { 0.0 };
-            *l = v.max(if v > 0.0 { Self::FLOOR } else { 0.0 });
+            let new = fresh(p, a);
+            let v = *l * b * inv_c + if new { per_state } else { 0.0 };
+            *l = v.max(if *l > 0.0 || new { Self::FLOOR } else { 0.0 });
             total += *l;
         }
         std::mem::swap(&mut self.lost, &mut self.carried);
