@@ -29,7 +29,7 @@ use super::{Hmm, HmmError};
 /// The bound is held multiplied by `2^1000`, so that its values, which start near the
 /// smallest normal double, stay clear of subnormal arithmetic (many times slower) and
 /// of underflow when they move along an edge (of probability `1e-300` or more).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub(crate) struct LostMass {
     /// The bound at the last step.
     pub(crate) lost: Vec<f64>,
