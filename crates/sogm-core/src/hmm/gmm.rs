@@ -528,29 +528,37 @@ impl Gmm {
     /// length `n M` for the components.
     #[inline]
     pub fn log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
-        let m = self.n_mix;
+        let (n, f) = (self.n_states, self.n_features);
+        self.block_log_likelihoods_with(&x[..f], &mut out[..n], comps);
+    }
+
+    /// Log-likelihoods of a block of observations (`x` holds `B` steps of `F` features,
+    /// `out` `B n` values, step-major) under every state's mixture, with a buffer of at
+    /// least `B n M` values for the components. The same bits as
+    /// [`Self::log_likelihoods_with`] step by step; diagonal mixtures of two components
+    /// run the block's exponentials and logarithms in one loop.
+    #[inline]
+    pub fn block_log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
+        let (m, n, f) = (self.n_mix, self.n_states, self.n_features);
         if self.kind.is_diagonal() {
             let forms = super::vexp::DiagForms {
                 m,
-                stride: self.n_states.next_multiple_of(4),
+                stride: n.next_multiple_of(4),
                 konst: &self.konst_cm,
                 quad: &self.quad_cm,
                 lin: &self.lin_cm,
             };
-            super::vexp::diag_mixture_log_likelihoods(
-                &x[..self.n_features],
-                &forms,
-                &mut out[..self.n_states],
-                comps,
-            );
+            super::vexp::diag_mixture_log_likelihoods(x, &forms, n, out, comps);
             return;
         }
-        self.all_component_log_likelihoods(x, comps);
-        if m == 1 {
-            out[..self.n_states].copy_from_slice(&comps[..self.n_states]);
-            return;
+        for (xt, o) in x.chunks_exact(f).zip(out.chunks_exact_mut(n)) {
+            self.all_component_log_likelihoods(xt, comps);
+            if m == 1 {
+                o.copy_from_slice(&comps[..n]);
+            } else {
+                super::vexp::log_sum_exp_rows(&comps[..n * m], m, o);
+            }
         }
-        super::vexp::log_sum_exp_rows(&comps[..self.n_states * m], m, &mut out[..self.n_states]);
     }
 
     /// Log-likelihood of one observation `x` (length `F`) under every state's mixture,

@@ -14,6 +14,10 @@ use super::max_plus::{BackPointer, MaxPlusEdges};
 use super::sum_product::SumProductEdges;
 use super::{Gmm, HmmError, Transitions};
 
+/// Steps whose emissions are evaluated in one call: enough for long vector loops, few
+/// enough that the block stays in the first-level cache.
+const EMISSION_BLOCK: usize = 64;
+
 /// An HMM: start probabilities, sparse transitions, diagonal-GMM emissions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hmm {
@@ -204,9 +208,12 @@ impl Hmm {
         let t_len = self.check(x)?;
         let (n, f) = (self.n_states(), self.emissions.n_features());
         let mut out = vec![0.0; t_len * n];
-        let mut comps = vec![0.0; n * self.emissions.n_mix()];
-        for (xt, o) in x.chunks_exact(f).zip(out.chunks_exact_mut(n)) {
-            self.emissions.log_likelihoods_with(xt, o, &mut comps);
+        let mut comps = vec![0.0; EMISSION_BLOCK * n * self.emissions.n_mix()];
+        for (xb, o) in x
+            .chunks(EMISSION_BLOCK * f)
+            .zip(out.chunks_mut(EMISSION_BLOCK * n))
+        {
+            self.emissions.block_log_likelihoods_with(xb, o, &mut comps);
         }
         Ok(out)
     }
@@ -435,11 +442,24 @@ impl Hmm {
         let t_len = x.len() / f;
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut back = vec![B::default(); t_len * n];
-        for t in 1..t_len {
-            self.emissions
-                .log_likelihoods_with(&x[t * f..(t + 1) * f], &mut logb, &mut comps);
-            edges.step(&delta, &logb, &mut next, &mut back[t * n..(t + 1) * n]);
-            std::mem::swap(&mut delta, &mut next);
+        // Emissions a block of steps at a time, into buffers that stay in the caches.
+        logb.resize(EMISSION_BLOCK * n, 0.0);
+        comps.resize(EMISSION_BLOCK * comps.len(), 0.0);
+        let mut t = 1;
+        while t < t_len {
+            let steps = EMISSION_BLOCK.min(t_len - t);
+            let block = &mut logb[..steps * n];
+            self.emissions.block_log_likelihoods_with(
+                &x[t * f..(t + steps) * f],
+                block,
+                &mut comps,
+            );
+            for (s, lb) in block.chunks_exact(n).enumerate() {
+                let bt = (t + s) * n;
+                edges.step(&delta, lb, &mut next, &mut back[bt..bt + n]);
+                std::mem::swap(&mut delta, &mut next);
+            }
+            t += steps;
         }
         let (mut state, &best) =
             delta

@@ -265,30 +265,53 @@ fn component_forms_of<const F: usize>(
     }
 }
 
-/// `out[s] = ln sum_k w_sk N(x | mu_sk, diag var_sk)` for every state: the quadratic
-/// forms, the log-sum-exp over the components and the logarithm run over whole rows of
-/// states, which vectorise. `scratch` holds at least `n` values (one component's forms);
-/// more than two components run block by block over small stack arrays. The same bits
-/// as summing the forms component by component and calling [`log_sum_exp_rows`].
+/// `out[t n + s] = ln sum_k w_sk N(x_t | mu_sk, diag var_sk)` for every state `s` of
+/// every step `t` of a block (`x` holds the steps' `F` features one after the other,
+/// `out` `n` values per step): the quadratic forms, the log-sum-exp over the components
+/// and the logarithm run over whole rows of states, and with two components over the
+/// whole block at once, which vectorise without a remainder per step. `scratch` holds at
+/// least `out.len()` values (one component's forms); more than two components run step
+/// by step, block by block over small stack arrays. The same bits as summing the forms
+/// component by component and calling [`log_sum_exp_rows`], step by step.
 pub(crate) fn diag_mixture_log_likelihoods(
     x: &[f64],
     forms: &DiagForms<'_>,
+    n: usize,
     out: &mut [f64],
     scratch: &mut [f64],
 ) {
-    struct Op<'a>(&'a [f64], &'a DiagForms<'a>, &'a mut [f64], &'a mut [f64]);
+    struct Op<'a>(
+        &'a [f64],
+        &'a DiagForms<'a>,
+        usize,
+        &'a mut [f64],
+        &'a mut [f64],
+    );
     impl WithSimd for Op<'_> {
         type Output = ();
         #[inline(always)]
         fn with_simd<S: Simd>(self, _: S) {
-            let Op(x, forms, out, scratch) = self;
-            let (n, m) = (out.len(), forms.m);
+            let Op(x, forms, n, out, scratch) = self;
+            let m = forms.m;
+            let steps = out.len() / n;
+            let f = x.len() / steps.max(1);
+            let step_x = |t: usize| &x[t * f..(t + 1) * f];
             match m {
-                1 => component_forms(x, forms, 0, 0, out),
+                1 => {
+                    for (t, o) in out.chunks_exact_mut(n).enumerate() {
+                        component_forms(step_x(t), forms, 0, 0, o);
+                    }
+                }
                 2 => {
-                    let (a0, a1) = (&mut *out, &mut scratch[..n]);
-                    component_forms(x, forms, 0, 0, a0);
-                    component_forms(x, forms, 1, 0, a1);
+                    let (a0, a1) = (&mut *out, &mut scratch[..steps * n]);
+                    for (t, (o0, o1)) in a0
+                        .chunks_exact_mut(n)
+                        .zip(a1.chunks_exact_mut(n))
+                        .enumerate()
+                    {
+                        component_forms(step_x(t), forms, 0, 0, o0);
+                        component_forms(step_x(t), forms, 1, 0, o1);
+                    }
                     // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|). Two loops
                     // of short independent iterations, which overlap.
                     for (c0, c1) in a0.iter_mut().zip(a1.iter_mut()) {
@@ -304,36 +327,41 @@ pub(crate) fn diag_mixture_log_likelihoods(
                 _ => {
                     let (mut best, mut sum, mut a1) =
                         ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
-                    let mut start = 0;
-                    while start < n {
-                        let len = BLOCK.min(n - start);
-                        let (best, sum, a1) = (&mut best[..len], &mut sum[..len], &mut a1[..len]);
-                        best.fill(f64::NEG_INFINITY);
-                        for k in 0..m {
-                            component_forms(x, forms, k, start, a1);
-                            for (b, &c) in best.iter_mut().zip(a1.iter()) {
-                                *b = b.max(c);
+                    for (t, out) in out.chunks_exact_mut(n).enumerate() {
+                        let x = step_x(t);
+                        let mut start = 0;
+                        while start < n {
+                            let len = BLOCK.min(n - start);
+                            let (best, sum, a1) =
+                                (&mut best[..len], &mut sum[..len], &mut a1[..len]);
+                            best.fill(f64::NEG_INFINITY);
+                            for k in 0..m {
+                                component_forms(x, forms, k, start, a1);
+                                for (b, &c) in best.iter_mut().zip(a1.iter()) {
+                                    *b = b.max(c);
+                                }
                             }
-                        }
-                        sum.fill(0.0);
-                        for k in 0..m {
-                            component_forms(x, forms, k, start, a1);
-                            for ((v, &c), &b) in sum.iter_mut().zip(a1.iter()).zip(best.iter()) {
-                                *v += exp(c - b);
+                            sum.fill(0.0);
+                            for k in 0..m {
+                                component_forms(x, forms, k, start, a1);
+                                for ((v, &c), &b) in sum.iter_mut().zip(a1.iter()).zip(best.iter())
+                                {
+                                    *v += exp(c - b);
+                                }
                             }
+                            let o = &mut out[start..start + len];
+                            for ((o, &b), &v) in o.iter_mut().zip(best.iter()).zip(sum.iter()) {
+                                let r = b + ln_at_least_one(v);
+                                *o = if b == f64::NEG_INFINITY { b } else { r };
+                            }
+                            start += len;
                         }
-                        let o = &mut out[start..start + len];
-                        for ((o, &b), &v) in o.iter_mut().zip(best.iter()).zip(sum.iter()) {
-                            let r = b + ln_at_least_one(v);
-                            *o = if b == f64::NEG_INFINITY { b } else { r };
-                        }
-                        start += len;
                     }
                 }
             }
         }
     }
-    Arch::new().dispatch(Op(x, forms, out, scratch));
+    Arch::new().dispatch(Op(x, forms, n, out, scratch));
 }
 
 #[cfg(test)]
@@ -401,7 +429,7 @@ mod tests {
     }
 
     #[test]
-    fn the_fused_diagonal_kernel_gives_the_bits_of_forms_then_log_sum_exp() {
+    fn the_fused_diagonal_kernel_gives_the_bits_of_forms_then_log_sum_exp_step_by_step() {
         for m in [1usize, 2, 3] {
             for f in [1usize, 2, 3, 4, 6] {
                 for n in [1usize, 5, 64, 65, 90, 131] {
@@ -419,7 +447,7 @@ mod tests {
                         lin: &lin,
                     };
                     let (mut out, mut scratch) = (vec![0.0; n], vec![0.0; n]);
-                    diag_mixture_log_likelihoods(&x, &forms, &mut out, &mut scratch);
+                    diag_mixture_log_likelihoods(&x, &forms, n, &mut out, &mut scratch);
                     // The reference: each component's form summed feature by feature,
                     // state-major, then the log-sum-exp over the components.
                     let mut comps = vec![0.0; n * m];
@@ -441,6 +469,21 @@ mod tests {
                     }
                     for (s, (o, w)) in out.iter().zip(&want).enumerate() {
                         assert_eq!(o.to_bits(), w.to_bits(), "m={m} f={f} n={n} s={s}");
+                    }
+                    // A block of steps: each step's row as the step alone.
+                    let steps = 5;
+                    let xs: Vec<f64> = (0..steps * f).map(|i| v(i + 11, 2.5)).collect();
+                    let mut block = vec![0.0; steps * n];
+                    let mut scratch = vec![0.0; steps * n];
+                    diag_mixture_log_likelihoods(&xs, &forms, n, &mut block, &mut scratch);
+                    for t in 0..steps {
+                        let mut one = vec![0.0; n];
+                        let xt = &xs[t * f..(t + 1) * f];
+                        diag_mixture_log_likelihoods(xt, &forms, n, &mut one, &mut scratch);
+                        let row = &block[t * n..(t + 1) * n];
+                        for (s, (o, w)) in row.iter().zip(&one).enumerate() {
+                            assert_eq!(o.to_bits(), w.to_bits(), "m={m} f={f} n={n} t={t} s={s}");
+                        }
                     }
                 }
             }
