@@ -417,13 +417,13 @@ impl Hmm {
         self.emissions
             .log_likelihoods_with(&x[..f], &mut logb, &mut comps);
         let delta: Vec<f64> = (0..n).map(|i| self.start[i].ln() + logb[i]).collect();
-        let edges = MaxPlusEdges::new(&self.transitions);
+        let mut edges = MaxPlusEdges::new(&self.transitions);
         // Back pointers are slots in the target's predecessor list: one byte each where
         // no state has more than 256 predecessors (a quarter of the memory traffic).
         if edges.widest <= 256 {
-            self.viterbi_from::<u8>(x, &edges, delta, logb, comps)
+            self.viterbi_from::<u8>(x, &mut edges, delta, logb, comps)
         } else {
-            self.viterbi_from::<u32>(x, &edges, delta, logb, comps)
+            self.viterbi_from::<u32>(x, &mut edges, delta, logb, comps)
         }
     }
 
@@ -432,7 +432,7 @@ impl Hmm {
     fn viterbi_from<B: BackPointer>(
         &self,
         x: &[f64],
-        edges: &MaxPlusEdges,
+        edges: &mut MaxPlusEdges,
         mut delta: Vec<f64>,
         mut logb: Vec<f64>,
         mut comps: Vec<f64>,
@@ -454,11 +454,12 @@ impl Hmm {
                 block,
                 &mut comps,
             );
-            for (s, lb) in block.chunks_exact(n).enumerate() {
-                let bt = (t + s) * n;
-                edges.step(&delta, lb, &mut next, &mut back[bt..bt + n]);
-                std::mem::swap(&mut delta, &mut next);
-            }
+            edges.steps(
+                &mut delta,
+                &mut next,
+                block,
+                &mut back[t * n..(t + steps) * n],
+            );
             t += steps;
         }
         let (mut state, &best) =

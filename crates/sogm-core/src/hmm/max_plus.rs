@@ -3,15 +3,21 @@
 //! forms chosen by the structure.
 //!
 //! - **Padded**: where no state has more than four predecessors (Bakis chains have
-//!   three), each list is padded with `-inf` edges to a fixed length, so that the states'
-//!   maxima run side by side instead of waiting on each other's loop exits.
+//!   three), each list is padded with `-inf` edges to a fixed length. The states are cut
+//!   into runs over which each slot's predecessor is the state plus a fixed offset (a
+//!   Bakis chain is three runs: its first state, its second, the rest), so that a run
+//!   reads `delta` contiguously and its states' maxima run side by side in vector lanes,
+//!   with no gather (W-HMM Viterbi 22.8 -> 20.5 ms for 20 000 steps; gathering the
+//!   predecessors slot by slot first gained nothing).
 //! - **General**: the predecessor lists as they are.
 //!
 //! Both forms give the same maxima (bit for bit) and the same arg max: the lowest
-//! predecessor index among equal maxima. Back pointers are slots in a state's
-//! predecessor list, decoded by [`MaxPlusEdges::predecessor`]. (A banded form, the
-//! diagonals of a left-right model as whole rows in vector lanes, was measured slower
-//! than the padded form on W-HMM: 29 ms against 25 ms for 20 000 steps.)
+//! predecessor slot among equal maxima. Back pointers are slots in a state's
+//! predecessor list, decoded by [`MaxPlusEdges::predecessor`]. The steps of a block of
+//! emissions run in one dispatch to the best instruction set the CPU has (AVX2 where
+//! present; only additions and comparisons, so the same bits on any).
+
+use pulp::{Arch, Simd, WithSimd};
 
 /// The edges of the Viterbi recursion, by target (see the [module docs](self)). In the
 /// padded form, padding edges come from the state itself with `-inf` and never win (a
@@ -24,6 +30,12 @@ pub(crate) struct MaxPlusEdges {
     offsets: Vec<usize>,
     from: Vec<u32>,
     logp: Vec<f64>,
+    /// The padded form's log-probabilities slot-major, `[p n + j]`: slot `p` of every
+    /// state side by side, so that the maxima over the states vectorise.
+    logp_by_slot: Vec<f64>,
+    /// The padded form's states in runs over which each slot's predecessor is the state
+    /// plus a fixed offset: a run reads contiguous `delta`, no gather.
+    runs: Vec<OffsetRun>,
 }
 
 impl MaxPlusEdges {
@@ -34,12 +46,17 @@ impl MaxPlusEdges {
         let widest = transitions.widest_predecessor_list();
         // Padding edges have probability 0: `-inf` here.
         if let Some((width, from, prob)) = transitions.padded_predecessors(Self::PADDED) {
+            let n = from.len() / width;
+            let by_slot = |j_p: usize| (j_p % n) * width + j_p / n;
+            let logp: Vec<f64> = prob.iter().map(|p| p.ln()).collect();
             return Self {
                 width,
                 widest,
                 offsets: Vec::new(),
+                logp_by_slot: (0..n * width).map(|i| logp[by_slot(i)]).collect(),
+                runs: OffsetRun::split(&from, width),
                 from,
-                logp: prob.iter().map(|p| p.ln()).collect(),
+                logp,
             };
         }
         let (offsets, from, prob) = transitions.predecessor_layout();
@@ -49,6 +66,8 @@ impl MaxPlusEdges {
             offsets: offsets.to_vec(),
             from: from.iter().map(|&i| i as u32).collect(),
             logp: prob.iter().map(|p| p.ln()).collect(),
+            logp_by_slot: Vec::new(),
+            runs: Vec::new(),
         }
     }
 
@@ -62,11 +81,44 @@ impl MaxPlusEdges {
         self.from[first + slot] as usize
     }
 
+    /// The steps of a block of emissions (`logb` `n` values per step, `back` likewise):
+    /// [`Self::step`] after step, `delta` holding the last step's values at the end; one
+    /// dispatch to the best instruction set the CPU has for the whole block (the same
+    /// bits on any: only additions and comparisons).
+    pub(crate) fn steps<B: BackPointer>(
+        &mut self,
+        delta: &mut Vec<f64>,
+        next: &mut Vec<f64>,
+        logb: &[f64],
+        back: &mut [B],
+    ) {
+        struct Op<'a, B>(
+            &'a mut MaxPlusEdges,
+            &'a mut Vec<f64>,
+            &'a mut Vec<f64>,
+            &'a [f64],
+            &'a mut [B],
+        );
+        impl<B: BackPointer> WithSimd for Op<'_, B> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, _: S) {
+                let Op(edges, delta, next, logb, back) = self;
+                let n = delta.len();
+                for (lb, bk) in logb.chunks_exact(n).zip(back.chunks_exact_mut(n)) {
+                    edges.step(delta, lb, next, bk);
+                    std::mem::swap(delta, next);
+                }
+            }
+        }
+        Arch::new().dispatch(Op(self, delta, next, logb, back));
+    }
+
     /// One step: `next[j] = max_i (delta[i] + ln a_ij) + logb[j]` and the arg max, as its
     /// slot in `j`'s predecessor list.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn step<B: BackPointer>(
-        &self,
+        &mut self,
         delta: &[f64],
         logb: &[f64],
         next: &mut [f64],
@@ -100,28 +152,72 @@ impl MaxPlusEdges {
 
     #[inline(always)]
     fn padded_step<const P: usize, B: BackPointer>(
-        &self,
+        &mut self,
         delta: &[f64],
         logb: &[f64],
         next: &mut [f64],
         back: &mut [B],
     ) {
-        let rows = self.from.chunks_exact(P).zip(self.logp.chunks_exact(P));
-        for (((from, logp), (o, b)), &lb) in
-            rows.zip(next.iter_mut().zip(back.iter_mut())).zip(logb)
-        {
-            let mut best = f64::NEG_INFINITY;
-            let mut arg = 0;
+        let n = next.len();
+        let (delta, logb, back) = (&delta[..n], &logb[..n], &mut back[..n]);
+        for run in &self.runs {
+            let (a, len) = (run.start, run.len);
+            let mut rows_d: [&[f64]; P] = [&[]; P];
+            let mut rows_lp: [&[f64]; P] = [&[]; P];
             for p in 0..P {
-                let v = delta[from[p] as usize] + logp[p];
-                if v > best {
-                    best = v;
-                    arg = p;
-                }
+                let from = a.wrapping_add_signed(run.offset[p]);
+                rows_d[p] = &delta[from..from + len];
+                rows_lp[p] = &self.logp_by_slot[p * n + a..p * n + a + len];
             }
-            *o = best + lb;
-            *b = B::from_slot(arg);
+            let (next, back, logb) = (
+                &mut next[a..a + len],
+                &mut back[a..a + len],
+                &logb[a..a + len],
+            );
+            // Branch-free, so that the states run side by side in vector lanes.
+            for j in 0..len {
+                let mut best = rows_d[0][j] + rows_lp[0][j];
+                let mut arg = 0u32;
+                for p in 1..P {
+                    let v = rows_d[p][j] + rows_lp[p][j];
+                    let better = v > best;
+                    best = if better { v } else { best };
+                    arg = if better { p as u32 } else { arg };
+                }
+                next[j] = best + logb[j];
+                back[j] = B::from_slot(arg as usize);
+            }
         }
+    }
+}
+
+/// States `start..start + len` whose slot `p` predecessor is the state plus `offset[p]`.
+struct OffsetRun {
+    start: usize,
+    len: usize,
+    offset: [isize; MaxPlusEdges::PADDED],
+}
+
+impl OffsetRun {
+    /// The padded predecessor lists (`width` slots per state) cut into the longest runs of
+    /// equal offsets, in state order.
+    fn split(from: &[u32], width: usize) -> Vec<Self> {
+        let mut runs: Vec<Self> = Vec::new();
+        for (j, row) in from.chunks_exact(width).enumerate() {
+            let mut offset = [0isize; MaxPlusEdges::PADDED];
+            for (o, &i) in offset.iter_mut().zip(row) {
+                *o = i as isize - j as isize;
+            }
+            match runs.last_mut() {
+                Some(run) if run.offset == offset => run.len += 1,
+                _ => runs.push(Self {
+                    start: j,
+                    len: 1,
+                    offset,
+                }),
+            }
+        }
+        runs
     }
 }
 
@@ -190,7 +286,7 @@ mod tests {
             (Transitions::from_edges(6, &dense).expect("dense"), 0),
         ];
         for (t, width) in cases {
-            let edges = MaxPlusEdges::new(&t);
+            let mut edges = MaxPlusEdges::new(&t);
             assert_eq!(edges.width, width);
             let n = t.n_states();
             // Few distinct values: many exact ties among the candidates.
