@@ -504,7 +504,7 @@ impl Gmm {
     }
 
     /// `ln(w_k N(x))` of all `n M` components at once into `out` (state-major).
-    #[inline]
+    #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let k = self.n_states * self.n_mix;
         if self.kind.is_diagonal() {

@@ -98,6 +98,142 @@ impl ForwardScratch {
     }
 }
 
+/// One scaled forward step (see [`Hmm::forward_step`]), compiled for the best
+/// instruction set the CPU has: the prediction, the component densities relative to the
+/// best reachable one, the scaled emissions, the normaliser `c_t`, the normalised
+/// `alpha_t` and the bound on the dropped mass. The loops over the states are branch-free
+/// so that they vectorise; sums over the states are added state by state in order, as in
+/// scalar code, so that every value has the same bits on any CPU.
+struct ForwardStep<'a> {
+    hmm: &'a Hmm,
+    prev: Option<&'a [f64]>,
+    x_t: &'a [f64],
+    scratch: &'a mut ForwardScratch,
+    b_t: &'a mut [f64],
+    alpha_t: &'a mut [f64],
+    comp_exp: Option<&'a mut [f64]>,
+}
+
+impl ForwardStep<'_> {
+    /// `(offset, c_t)`; an error where no reachable state can emit `x_t`.
+    fn run(self) -> Result<(f64, f64), HmmError> {
+        pulp::Arch::new().dispatch(self)
+    }
+}
+
+impl pulp::WithSimd for ForwardStep<'_> {
+    type Output = Result<(f64, f64), HmmError>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let ForwardStep {
+            hmm,
+            prev,
+            x_t,
+            scratch,
+            b_t,
+            alpha_t,
+            comp_exp,
+        } = self;
+        let ForwardScratch {
+            comps,
+            pred,
+            lost,
+            edges,
+        } = scratch;
+        match prev {
+            None => {
+                pred.copy_from_slice(&hmm.start);
+                lost.reset();
+            }
+            // The bound on the dropped mass moves with the same transitions.
+            Some(prev) if lost.active => {
+                edges.predict_both(prev, pred, &lost.lost, &mut lost.carried)
+            }
+            Some(prev) => edges.predict(prev, pred),
+        }
+        let (pred, emissions) = (&pred[..], &hmm.emissions);
+        let (n, m) = (pred.len(), emissions.n_mix());
+        emissions.all_component_log_likelihoods(x_t, comps);
+        let comps = &mut comps[..n * m];
+        // The best component among the states the chain can be in (maxima in any order
+        // are the same value).
+        let mut top = f64::NEG_INFINITY;
+        match m {
+            1 => {
+                for (&c, &p) in comps.iter().zip(pred) {
+                    top = top.max(if p > 0.0 { c } else { f64::NEG_INFINITY });
+                }
+            }
+            2 => {
+                for (c, &p) in comps.chunks_exact(2).zip(pred) {
+                    top = top.max(if p > 0.0 {
+                        c[0].max(c[1])
+                    } else {
+                        f64::NEG_INFINITY
+                    });
+                }
+            }
+            _ => {
+                for (c, &p) in comps.chunks_exact(m).zip(pred) {
+                    if p > 0.0 {
+                        top = c.iter().cloned().fold(top, f64::max);
+                    }
+                }
+            }
+        }
+        if top == f64::NEG_INFINITY {
+            return Err(HmmError::ImpossibleSequence { step: 0 });
+        }
+        // Every component's density relative to the best, four lanes at a time.
+        super::vexp::exp_shifted_in_place(comps, top);
+        if let Some(out) = comp_exp {
+            // The densities of the reachable states (the others stay as they were).
+            let rows = out[..n * m].chunks_exact_mut(m).zip(comps.chunks_exact(m));
+            for ((o, c), &p) in rows.zip(pred) {
+                if p > 0.0 {
+                    o.copy_from_slice(c);
+                }
+            }
+        }
+        // The scaled emissions: the sum over the components, in order. No forward mass
+        // where unreachable, but the bound on the dropped mass may be there: it moves with
+        // every state's emission (kept finite: it only bounds).
+        let sums = b_t.iter_mut().zip(alpha_t.iter_mut()).zip(pred);
+        match m {
+            1 => {
+                for (((b, a), &p), &bj) in sums.zip(comps.iter()) {
+                    let reach = p > 0.0;
+                    *b = if reach { bj } else { bj.min(f64::MAX) };
+                    *a = if reach { p * bj } else { 0.0 };
+                }
+            }
+            2 => {
+                for (((b, a), &p), c) in sums.zip(comps.chunks_exact(2)) {
+                    let (reach, bj) = (p > 0.0, c[0] + c[1]);
+                    *b = if reach { bj } else { bj.min(f64::MAX) };
+                    *a = if reach { p * bj } else { 0.0 };
+                }
+            }
+            _ => {
+                for (((b, a), &p), c) in sums.zip(comps.chunks_exact(m)) {
+                    let (reach, bj) = (p > 0.0, c.iter().sum::<f64>());
+                    *b = if reach { bj } else { bj.min(f64::MAX) };
+                    *a = if reach { p * bj } else { 0.0 };
+                }
+            }
+        }
+        // State by state in order (unreachable states add +0, which changes nothing).
+        let c_t = alpha_t.iter().fold(0.0, |s, &a| s + a);
+        if c_t <= 0.0 || !c_t.is_finite() {
+            return Err(HmmError::ImpossibleSequence { step: 0 });
+        }
+        alpha_t.iter_mut().for_each(|v| *v /= c_t);
+        lost.finish_step(pred, b_t, alpha_t, c_t);
+        Ok((top, c_t))
+    }
+}
+
 /// The result of forward–backward on one sequence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Posteriors {
@@ -342,67 +478,19 @@ impl Hmm {
         scratch: &mut ForwardScratch,
         b_t: &mut [f64],
         alpha_t: &mut [f64],
-        mut comp_exp: Option<&mut [f64]>,
+        comp_exp: Option<&mut [f64]>,
     ) -> Result<(f64, f64), HmmError> {
         let n = self.n_states();
-        let m = self.emissions.n_mix();
-        let ForwardScratch {
-            comps,
-            pred,
-            lost,
-            edges,
-        } = scratch;
-        match prev {
-            None => {
-                pred.copy_from_slice(&self.start);
-                lost.reset();
-            }
-            // The bound on the dropped mass moves with the same transitions.
-            Some(prev) if lost.active => {
-                edges.predict_both(prev, pred, &lost.lost, &mut lost.carried)
-            }
-            Some(prev) => edges.predict(prev, pred),
+        ForwardStep {
+            hmm: self,
+            prev,
+            x_t,
+            scratch,
+            b_t: &mut b_t[..n],
+            alpha_t: &mut alpha_t[..n],
+            comp_exp,
         }
-        self.emissions.all_component_log_likelihoods(x_t, comps);
-        let mut top = f64::NEG_INFINITY;
-        for (j, c) in comps.chunks_exact(m).enumerate() {
-            if pred[j] > 0.0 {
-                top = c.iter().cloned().fold(top, f64::max);
-            }
-        }
-        if top == f64::NEG_INFINITY {
-            return Err(HmmError::ImpossibleSequence { step: 0 });
-        }
-        // Every component's density relative to the best, four lanes at a time.
-        super::vexp::exp_shifted_in_place(comps, top);
-        let mut c_t = 0.0;
-        for j in 0..n {
-            if pred[j] > 0.0 {
-                let cj = &comps[j * m..(j + 1) * m];
-                let bj: f64 = match comp_exp.as_deref_mut() {
-                    Some(out) => {
-                        out[j * m..(j + 1) * m].copy_from_slice(cj);
-                        cj.iter().sum()
-                    }
-                    None if m == 1 => cj[0],
-                    None => cj.iter().sum(),
-                };
-                b_t[j] = bj;
-                alpha_t[j] = pred[j] * bj;
-                c_t += alpha_t[j];
-            } else {
-                // No forward mass here, but the bound on the dropped mass may be: it
-                // moves with every state's emission (kept finite: it only bounds).
-                b_t[j] = comps[j * m..(j + 1) * m].iter().sum::<f64>().min(f64::MAX);
-                alpha_t[j] = 0.0;
-            }
-        }
-        if c_t <= 0.0 || !c_t.is_finite() {
-            return Err(HmmError::ImpossibleSequence { step: 0 });
-        }
-        alpha_t.iter_mut().for_each(|v| *v /= c_t);
-        lost.finish_step(pred, b_t, alpha_t, c_t);
-        Ok((top, c_t))
+        .run()
     }
 
     /// The most probable state path and its log-probability `ln P(O, path)`, in log space

@@ -77,6 +77,7 @@ impl LostMass {
     /// the transitions: the predicted probabilities `pred`, the scaled emissions of every
     /// state `b_t` (finite, of the unreachable ones too) and the normalised `alpha_t` with
     /// their normaliser `c`.
+    #[inline(always)]
     pub(crate) fn finish_step(&mut self, pred: &[f64], b_t: &[f64], alpha_t: &[f64], c: f64) {
         let fresh = |p: f64, a: f64| p > 0.0 && a * c < f64::MIN_POSITIVE;
         if !self.active {

@@ -42,7 +42,7 @@ impl SumProductEdges {
     }
 
     /// `pred[j] = sum_i alpha[i] a_ij`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn predict(&self, alpha: &[f64], pred: &mut [f64]) {
         match self.width {
             1 => self.padded::<1, false>(alpha, pred, &[], &mut []),
@@ -55,7 +55,7 @@ impl SumProductEdges {
 
     /// [`predict`](Self::predict) for `alpha` into `pred` and for `other` into
     /// `other_pred` along the same edges.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn predict_both(
         &self,
         alpha: &[f64],
