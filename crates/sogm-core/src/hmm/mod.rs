@@ -19,6 +19,7 @@
 //! [`sequences`] (batches of sequences, in parallel).
 
 mod backward;
+mod emission_stats;
 mod error;
 pub mod file;
 pub mod gmm;

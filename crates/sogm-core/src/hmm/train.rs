@@ -27,6 +27,7 @@
 //! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
 //! of all states of a group are pooled and every state of the group gets the same mixture.
 
+use super::emission_stats::DiagEmissionStats;
 use super::{CovarianceType, Gmm, Hmm, HmmError};
 
 /// Which parameter groups EM updates (or initialises), in hmmlearn's letters: `s` start
@@ -229,11 +230,20 @@ impl Hmm {
             s
         };
         let stats = std::cell::RefCell::new(fresh());
+        // Diagonal mixtures from the scaled lattice: the emission statistics in vector
+        // lanes, with the same bits as the loop below.
+        let diag = (!full && lattice.log.is_none())
+            .then(|| std::cell::RefCell::new(DiagEmissionStats::new(n, m, f)));
         let mut comp = vec![0.0; m];
         self.smooth(
             &lattice,
             true,
-            || *stats.borrow_mut() = fresh(),
+            || {
+                *stats.borrow_mut() = fresh();
+                if let Some(d) = &diag {
+                    d.borrow_mut().clear();
+                }
+            },
             |t, gamma, xi| {
                 let stats = &mut *stats.borrow_mut();
                 if t == 0 {
@@ -243,6 +253,14 @@ impl Hmm {
                     xi.add_to(&mut stats.trans);
                 }
                 let xt = &x[t * f..(t + 1) * f];
+                if let Some(d) = &diag {
+                    let (ce, b) = (
+                        &lattice.comp_exp[t * n * m..(t + 1) * n * m],
+                        &lattice.b[t * n..(t + 1) * n],
+                    );
+                    d.borrow_mut().add_step(gamma, ce, b, xt);
+                    return;
+                }
                 for (i, &g) in gamma.iter().enumerate() {
                     if g == 0.0 {
                         continue;
@@ -285,7 +303,10 @@ impl Hmm {
                 }
             },
         );
-        let stats = stats.into_inner();
+        let mut stats = stats.into_inner();
+        if let Some(d) = diag {
+            d.into_inner().finish(&mut stats);
+        }
         Ok(stats)
     }
 
