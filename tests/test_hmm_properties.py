@@ -67,6 +67,10 @@ FIT_SCRIPT = textwrap.dedent(
     lengths = [400, 1, 399, 1200, 2000]
     print(repr((m.score(X, lengths), m.predict(X, lengths).tolist(),
                 m.predict_proba(X, lengths).round(12).tolist())))
+    # One long sequence: Viterbi evaluates emissions ahead on the other threads.
+    for t in (2049, 3073, 12000):
+        log_prob, states = m.decode(np.tile(X, (3, 1))[:t])
+        print(repr((log_prob, states.tolist())))
     b = sogm.BakisHMM(classes=("a", "b"), n_states=3, transform="identity", n_iter=3).fit(X)
     print(repr((b.predict_classes(X, lengths).tolist(),
                 b.predict_class_proba(X, lengths).round(12).tolist())))

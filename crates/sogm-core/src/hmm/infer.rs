@@ -18,6 +18,11 @@ use super::{Gmm, HmmError, Transitions};
 /// enough that the block stays in the first-level cache.
 const EMISSION_BLOCK: usize = 64;
 
+/// Steps per chunk of a Viterbi pass over several threads: the next chunk's emissions
+/// are evaluated while this chunk's steps run.
+#[cfg(feature = "rayon")]
+const PARALLEL_CHUNK: usize = 1024;
+
 /// An HMM: start probabilities, sparse transitions, diagonal-GMM emissions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hmm {
@@ -499,7 +504,7 @@ impl Hmm {
         self.check(x)?;
         let n = self.n_states();
         let f = self.emissions.n_features();
-        // Emissions are evaluated step by step (never a (T, n) table) into `logb`.
+        // Emissions are evaluated a block of steps at a time (never a (T, n) table).
         let mut logb = vec![0.0; n];
         let mut comps = vec![0.0; n * self.emissions.n_mix()];
         self.emissions
@@ -517,7 +522,7 @@ impl Hmm {
 
     /// The Viterbi recursion from the first step's `delta`, with back pointers of type
     /// `B`, and the backtrack.
-    fn viterbi_from<B: BackPointer>(
+    fn viterbi_from<B: BackPointer + Send>(
         &self,
         x: &[f64],
         edges: &mut MaxPlusEdges,
@@ -530,6 +535,11 @@ impl Hmm {
         let t_len = x.len() / f;
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut back = vec![B::default(); t_len * n];
+        #[cfg(feature = "rayon")]
+        if rayon::current_num_threads() > 1 && t_len > 2 * PARALLEL_CHUNK {
+            self.viterbi_steps_in_parallel(x, edges, &mut delta, &mut next, &mut back);
+            return self.viterbi_backtrack(edges, &delta, &back, t_len);
+        }
         // Emissions a block of steps at a time, into buffers that stay in the caches.
         logb.resize(EMISSION_BLOCK * n, 0.0);
         comps.resize(EMISSION_BLOCK * comps.len(), 0.0);
@@ -550,6 +560,62 @@ impl Hmm {
             );
             t += steps;
         }
+        self.viterbi_backtrack(edges, &delta, &back, t_len)
+    }
+
+    /// The recursion's steps `1..T` with the emissions of the next chunk of steps
+    /// evaluated on the other threads while this chunk's max-plus steps run: the same
+    /// values as one thread (each emission is computed alone, the steps in order).
+    #[cfg(feature = "rayon")]
+    fn viterbi_steps_in_parallel<B: BackPointer + Send>(
+        &self,
+        x: &[f64],
+        edges: &mut MaxPlusEdges,
+        delta: &mut Vec<f64>,
+        next: &mut Vec<f64>,
+        back: &mut [B],
+    ) {
+        use rayon::prelude::*;
+        let (n, f) = (self.n_states(), self.emissions.n_features());
+        let k = n * self.emissions.n_mix();
+        let t_len = x.len() / f;
+        let emissions = |range: std::ops::Range<usize>, out: &mut [f64]| {
+            out[..range.len() * n]
+                .par_chunks_mut(EMISSION_BLOCK * n)
+                .zip(x[range.start * f..range.end * f].par_chunks(EMISSION_BLOCK * f))
+                .for_each_init(
+                    || vec![0.0; EMISSION_BLOCK * k],
+                    |comps, (o, xb)| self.emissions.block_log_likelihoods_with(xb, o, comps),
+                );
+        };
+        let chunk = |c: usize| {
+            let a = 1 + c * PARALLEL_CHUNK;
+            a.min(t_len)..(a + PARALLEL_CHUNK).min(t_len)
+        };
+        let (mut cur, mut ahead) = (vec![0.0; PARALLEL_CHUNK * n], vec![0.0; PARALLEL_CHUNK * n]);
+        emissions(chunk(0), &mut cur);
+        let mut c = 0;
+        while !chunk(c).is_empty() {
+            let (now, then) = (chunk(c), chunk(c + 1));
+            let back_now = &mut back[now.start * n..now.end * n];
+            rayon::join(
+                || edges.steps(delta, next, &cur[..now.len() * n], back_now),
+                || emissions(then, &mut ahead),
+            );
+            std::mem::swap(&mut cur, &mut ahead);
+            c += 1;
+        }
+    }
+
+    /// The best final state and the path back from it through the back pointers.
+    fn viterbi_backtrack<B: BackPointer>(
+        &self,
+        edges: &MaxPlusEdges,
+        delta: &[f64],
+        back: &[B],
+        t_len: usize,
+    ) -> Result<(f64, Vec<usize>), HmmError> {
+        let n = self.n_states();
         let (mut state, &best) =
             delta
                 .iter()
