@@ -156,3 +156,43 @@ fn fixed_lag_decisions_stay_finite_when_the_filter_ruled_the_true_class_out() {
     }
     assert!(worst < 1e-6, "largest difference {worst}");
 }
+
+#[test]
+fn the_filter_keeps_a_state_that_falls_below_the_smallest_double() {
+    // The offline case of a nearly impossible state (see the brute-force tests): for k
+    // from 38 on, chain 1's filtered probability is below the smallest double when the
+    // data turn to it. A scaled filter keeps it as 0 and then follows chain 0 with a
+    // log-likelihood hundreds of nats too low; the log-space filter follows the data.
+    let e = common::ruled_out_emissions();
+    let m = ClassModel::bakis(
+        vec!["a".into(), "b".into()],
+        30,
+        2,
+        0.1,
+        e,
+        InputTransform::Identity,
+    )
+    .expect("model");
+    for k in [36, 38, 60, 100] {
+        let x: Vec<f64> = (0..k + 45)
+            .map(|i| if i < k { 1.0 } else { -1.0 })
+            .collect();
+        let mut online = OnlineDecoder::new(m.clone(), 0);
+        for t in 0..x.len() {
+            online.push(&x[t..t + 1]).expect("push");
+            if t + 1 < k || (t + 1 - k) % 5 != 0 {
+                continue;
+            }
+            let (ll, post) = m.class_posteriors(&x[..t + 1]).expect("offline");
+            for (a, b) in online.filtered().iter().zip(&post[2 * t..2 * t + 2]) {
+                assert!((a - b).abs() < 1e-9, "k={k} step {t}: {a} vs {b}");
+            }
+            let diff = (online.log_likelihood() - ll).abs();
+            assert!(diff < 1e-9 * ll.abs(), "k={k} step {t}: {diff}");
+        }
+        // Chain 1 costs e^-19 a step while the data fit chain 0 and saves e^-20 a step
+        // after: up to k = 47 the last 45 steps win it back.
+        let want = if k <= 47 { 1 } else { 0 };
+        assert_eq!(online.filtered_class(), want, "k={k}");
+    }
+}

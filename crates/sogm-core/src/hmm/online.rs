@@ -8,13 +8,16 @@
 //! smoothing. At the last step of a stream the filtered posterior equals the offline
 //! posterior of that step.
 //!
-//! The filter is the scaled forward recursion. A state whose filtered probability falls
-//! below the smallest normal double (`2.2e-308`) is kept as 0. Offline, a sequence where
-//! that comes to matter is computed again in log space (module `log_space`); a stream
-//! cannot go back, so its filter stays as it is there.
+//! The filter runs in log space, `ln alpha_t(j) = lse_i(ln alpha_{t-1}(i) + ln a_ij) +
+//! ln b_j(o_t) - ln c_t`, normalised at every step: no state is ever rounded to 0, so a
+//! state that falls thousands of nats behind and is later the only one the data fit
+//! keeps its exact share (a scaled filter drops it below the smallest double, and a
+//! stream cannot go back to compute it again, as the offline passes do). A push costs
+//! one log-sum-exp per state over its predecessors, a few microseconds for 90 states.
+//! The fixed-lag smoother runs Rabiner's scaled backward recursion over the window,
+//! and the same recursion in log space where that fails.
 
 use super::backward::log_sum_exp;
-use super::infer::ForwardScratch;
 use super::model::argmax;
 use super::{ClassModel, HmmError};
 use std::collections::VecDeque;
@@ -50,21 +53,43 @@ pub struct LaggedDecision {
 pub struct OnlineDecoder {
     model: ClassModel,
     lag: usize,
-    scratch: ForwardScratch,
-    /// The last `lag + 1` steps: (normalised alpha, scaled emissions, normaliser).
-    window: VecDeque<(Vec<f64>, Vec<f64>, f64)>,
+    /// `ln` of the start probabilities.
+    log_start: Vec<f64>,
+    /// `ln a_ij` of each state's predecessor edges, in the order of the predecessor
+    /// lists.
+    log_pred_prob: Vec<f64>,
+    /// One observation's component log-densities, `(n M)`.
+    comps: Vec<f64>,
+    /// The last `lag + 1` steps.
+    window: VecDeque<FilterStep>,
     steps: usize,
     log_likelihood: f64,
+}
+
+/// One step of the filter.
+#[derive(Debug, Clone)]
+struct FilterStep {
+    /// The normalised `ln alpha_t`, `(n)`.
+    log_alpha: Vec<f64>,
+    /// The emission log-likelihoods `ln b_j(o_t)`, `(n)`.
+    log_b: Vec<f64>,
+    /// `ln c_t = ln P(o_t | o_1..o_{t-1})`.
+    log_c: f64,
+    /// `b_j(o_t) / c_t`, for the smoother's scaled recursion (kept only with a lag).
+    ratio: Vec<f64>,
 }
 
 impl OnlineDecoder {
     /// A decoder at the start of a stream, smoothing with `lag` steps (0: filtering only).
     pub fn new(model: ClassModel, lag: usize) -> Self {
-        let scratch = ForwardScratch::new(model.hmm());
+        let hmm = model.hmm();
+        let (_, _, prob) = hmm.transitions().predecessor_layout();
         Self {
+            log_start: hmm.start().iter().map(|p| p.ln()).collect(),
+            log_pred_prob: prob.iter().map(|p| p.ln()).collect(),
+            comps: vec![0.0; hmm.n_states() * hmm.emissions().n_mix()],
             model,
             lag,
-            scratch,
             // The window grows as needed: a huge lag must not be an allocation up front.
             window: VecDeque::with_capacity(lag.saturating_add(1).min(1024)),
             steps: 0,
@@ -117,17 +142,44 @@ impl OnlineDecoder {
         }
         let z = self.model.transform().apply(x)?;
         let n = hmm.n_states();
-        let (mut alpha, mut b) = (vec![0.0; n], vec![0.0; n]);
-        let prev = self.window.back().map(|w| w.0.as_slice());
-        let result = hmm.forward_step(prev, &z, &mut self.scratch, &mut b, &mut alpha, None);
-        let (top, c) = match result {
-            Ok(v) => v,
-            Err(_) => {
-                return Err(HmmError::ImpossibleSequence { step: self.steps });
+        let mut log_b = vec![0.0; n];
+        hmm.emissions()
+            .log_likelihoods_with(&z, &mut log_b, &mut self.comps);
+        let mut log_alpha = match self.window.back() {
+            None => self.log_start.clone(),
+            Some(prev) => {
+                let (offsets, from, _) = hmm.transitions().predecessor_layout();
+                (0..n)
+                    .map(|j| {
+                        let r = offsets[j]..offsets[j + 1];
+                        log_sum_exp(
+                            from[r.clone()]
+                                .iter()
+                                .zip(&self.log_pred_prob[r])
+                                .map(|(&i, lp)| prev.log_alpha[i] + lp),
+                        )
+                    })
+                    .collect()
             }
         };
-        self.log_likelihood += top + c.ln();
-        self.window.push_back((alpha, b, c));
+        log_alpha.iter_mut().zip(&log_b).for_each(|(a, b)| *a += b);
+        let log_c = log_sum_exp(log_alpha.iter().copied());
+        if !(log_c > f64::NEG_INFINITY && log_c.is_finite()) {
+            return Err(HmmError::ImpossibleSequence { step: self.steps });
+        }
+        log_alpha.iter_mut().for_each(|a| *a -= log_c);
+        self.log_likelihood += log_c;
+        let ratio = if self.lag > 0 {
+            log_b.iter().map(|lb| (lb - log_c).exp()).collect()
+        } else {
+            Vec::new()
+        };
+        self.window.push_back(FilterStep {
+            log_alpha,
+            log_b,
+            log_c,
+            ratio,
+        });
         if self.window.len() > self.lag.saturating_add(1) {
             self.window.pop_front();
         }
@@ -149,7 +201,10 @@ impl OnlineDecoder {
         let c = self.model.classes().len();
         match self.window.back() {
             None => vec![1.0 / c as f64; c],
-            Some((alpha, _, _)) => self.model.to_classes(alpha),
+            Some(last) => {
+                let alpha: Vec<f64> = last.log_alpha.iter().map(|a| a.exp()).collect();
+                self.model.to_classes(&alpha)
+            }
         }
     }
 
@@ -163,19 +218,19 @@ impl OnlineDecoder {
         let hmm = self.model.hmm();
         let n = hmm.n_states();
         let t = hmm.transitions();
-        let alpha = &self.window[0].0;
-        // Rabiner's scaled recursion over the window, checked as in the offline pass
-        // (`backward`); in log space where it fails.
+        let log_alpha = &self.window[0].log_alpha;
+        let alpha: Vec<f64> = log_alpha.iter().map(|a| a.exp()).collect();
+        // Rabiner's scaled recursion over the window, with b_j / c = exp(ln b_j - ln c),
+        // checked as in the offline pass (`backward`); in log space where it fails.
         let mut beta = vec![1.0; n];
         let mut next = vec![0.0; n];
         for k in (1..self.window.len()).rev() {
-            let (_, b_next, c_next) = &self.window[k];
+            let ratio = &self.window[k].ratio;
             for (i, bi) in next.iter_mut().enumerate() {
                 *bi = t
                     .successors(i)
-                    .map(|(j, p)| p * b_next[j] * beta[j])
-                    .sum::<f64>()
-                    / c_next;
+                    .map(|(j, p)| p * ratio[j] * beta[j])
+                    .sum::<f64>();
             }
             std::mem::swap(&mut beta, &mut next);
         }
@@ -186,17 +241,17 @@ impl OnlineDecoder {
         } else {
             let mut lbeta = vec![0.0; n];
             for k in (1..self.window.len()).rev() {
-                let (_, b_next, c_next) = &self.window[k];
+                let step = &self.window[k];
                 for (i, lb) in next.iter_mut().enumerate() {
                     let terms = t
                         .row(i)
                         .map(|e| (t.targets()[e], t.probs()[e]))
-                        .map(|(j, p)| p.ln() + b_next[j].ln() + lbeta[j]);
-                    *lb = log_sum_exp(terms) - c_next.ln();
+                        .map(|(j, p)| p.ln() + step.log_b[j] + lbeta[j]);
+                    *lb = log_sum_exp(terms) - step.log_c;
                 }
                 std::mem::swap(&mut lbeta, &mut next);
             }
-            let lg: Vec<f64> = alpha.iter().zip(&lbeta).map(|(a, b)| a.ln() + b).collect();
+            let lg: Vec<f64> = log_alpha.iter().zip(&lbeta).map(|(a, b)| a + b).collect();
             let total = log_sum_exp(lg.iter().copied());
             gamma = lg.iter().map(|l| (l - total).exp()).collect();
             let s: f64 = gamma.iter().sum();
