@@ -124,22 +124,27 @@ fn save_load_decode_is_identical() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Two Bakis chains of 30 over the emissions of the offline tests' nearly impossible
+/// state (`common::ruled_out_emissions`).
+fn ruled_out_model() -> ClassModel {
+    ClassModel::bakis(
+        vec!["a".into(), "b".into()],
+        30,
+        2,
+        0.1,
+        common::ruled_out_emissions(),
+        InputTransform::Identity,
+    )
+    .expect("model")
+}
+
 #[test]
 fn fixed_lag_decisions_stay_finite_when_the_filter_ruled_the_true_class_out() {
     // Chain 1 falls to a subnormal filtered probability during 37 steps that fit chain 0,
     // then the data fit chain 1 only (see the offline test of the same case): the scaled
     // backward recursion over the lag window overflows, and the decoder smooths the
     // window in log space instead.
-    let e = common::ruled_out_emissions();
-    let m = ClassModel::bakis(
-        vec!["a".into(), "b".into()],
-        30,
-        2,
-        0.1,
-        e,
-        InputTransform::Identity,
-    )
-    .expect("model");
+    let m = ruled_out_model();
     let x: Vec<f64> = (0..82).map(|i| if i < 37 { 1.0 } else { -1.0 }).collect();
     let lag = 40;
     let mut online = OnlineDecoder::new(m.clone(), lag);
@@ -163,16 +168,7 @@ fn the_filter_keeps_a_state_that_falls_below_the_smallest_double() {
     // from 38 on, chain 1's filtered probability is below the smallest double when the
     // data turn to it. A scaled filter keeps it as 0 and then follows chain 0 with a
     // log-likelihood hundreds of nats too low; the log-space filter follows the data.
-    let e = common::ruled_out_emissions();
-    let m = ClassModel::bakis(
-        vec!["a".into(), "b".into()],
-        30,
-        2,
-        0.1,
-        e,
-        InputTransform::Identity,
-    )
-    .expect("model");
+    let m = ruled_out_model();
     for k in [36, 38, 60, 100] {
         let x: Vec<f64> = (0..k + 45)
             .map(|i| if i < k { 1.0 } else { -1.0 })
