@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -95,6 +97,36 @@ def test_online_decoder_matches_the_offline_posteriors(fitted) -> None:
     assert step == 16
     np.testing.assert_allclose(post, model.predict_class_proba(x[:20])[16], atol=1e-10)
     assert name in model.classes_
+
+
+def test_a_stream_checkpoint_pickles_copies_and_resumes_bit_for_bit(fitted) -> None:
+    model, X, _ = fitted
+    x = X[:60]
+    online = model.online(lag=2)
+    for v in x[:25]:
+        online.push(v)
+    text = online.to_json()
+    assert json.loads(text)["format"] == "sogm.online_decoder"
+    resumed = sogm.hmm.OnlineDecoder.from_json(text)
+    pickled = pickle.loads(pickle.dumps(online))
+    branch = copy.deepcopy(online)
+    assert (resumed.steps, resumed.lag, resumed.classes_) == (25, 2, model.classes_)
+    assert "lag=2" in repr(resumed)
+    # A branch explores other data without touching the original.
+    branch.push(x[40])
+    assert branch.steps == 26 and online.steps == 25
+    for v in x[25:]:
+        want = online.push(v)
+        for other in (resumed, pickled):
+            step, name, post = other.push(v)
+            assert (step, name) == want[:2]
+            np.testing.assert_array_equal(post, want[2])
+    for other in (resumed, pickled):
+        np.testing.assert_array_equal(other.filtered, online.filtered)
+        assert other.log_likelihood == online.log_likelihood
+    for broken in (text[:50], text.replace("sogm.online_decoder", "x"), 3):
+        with pytest.raises(sogm.InvalidArgumentError, match=r"text|checkpoint"):
+            sogm.hmm.OnlineDecoder.from_json(broken)  # type: ignore[arg-type]
 
 
 def test_save_load_decode_is_identical(fitted, tmp_path: Path) -> None:

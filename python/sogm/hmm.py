@@ -788,9 +788,50 @@ class OnlineDecoder:
         """``ln P`` of the observations pushed so far."""
         return self._core.log_likelihood
 
+    @property
+    def lag(self) -> int:
+        """The smoothing lag (0: filtering only)."""
+        return self._core.lag
+
     def reset(self) -> None:
         """Forgets the stream."""
         self._core.reset()
+
+    def to_json(self) -> str:
+        """The stream as a JSON checkpoint: the model and the filter's last ``lag + 1``
+        steps, every number written so that it reads back to the same bits.
+
+        Returns
+        -------
+        str
+            A ``sogm.online_decoder`` document (version 1), readable by
+            :meth:`from_json` here and ``OnlineDecoder::from_json`` in Rust.
+        """
+        return self._core.to_json()
+
+    @classmethod
+    def from_json(cls, text: str) -> OnlineDecoder:
+        """Resumes a stream from :meth:`to_json`'s checkpoint; pushes after it give
+        exactly what the original decoder would have given.
+
+        Parameters
+        ----------
+        text : str
+            The checkpoint.
+
+        Raises
+        ------
+        InvalidArgumentError
+            Another format, a newer version, an invalid model, or a window that does not
+            fit the model, the lag and the step count.
+        """
+        if not isinstance(text, str):
+            raise InvalidArgumentError(f"text: expected a str, got {type(text).__name__}")
+        core = _core.OnlineDecoder.from_json(text)
+        return cls(core, json.loads(text)["model"]["classes"])
+
+    def __repr__(self) -> str:
+        return f"OnlineDecoder(classes={self.classes_!r}, lag={self._core.lag}, steps={self.steps})"
 
 
 class BakisHMM(GMMHMM):

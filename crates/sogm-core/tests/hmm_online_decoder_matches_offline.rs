@@ -192,3 +192,66 @@ fn the_filter_keeps_a_state_that_falls_below_the_smallest_double() {
         assert_eq!(online.filtered_class(), want, "k={k}");
     }
 }
+
+#[test]
+fn a_resumed_checkpoint_continues_the_stream_bit_for_bit() {
+    let x = stream();
+    for lag in [0, 3] {
+        for cut in [0, 1, 2, 17, 59] {
+            let mut whole = OnlineDecoder::new(model(), lag);
+            for obs in x[..2 * cut].chunks_exact(2) {
+                whole.push(obs).expect("push");
+            }
+            let text = whole.to_json();
+            let mut resumed = OnlineDecoder::from_json(&text).expect("resume");
+            assert_eq!(resumed.to_json(), text);
+            assert_eq!(resumed.steps(), cut);
+            for obs in x[2 * cut..].chunks_exact(2) {
+                assert_eq!(
+                    resumed.push(obs).expect("push"),
+                    whole.push(obs).expect("push")
+                );
+                assert_eq!(resumed.filtered(), whole.filtered());
+                assert_eq!(
+                    resumed.log_likelihood().to_bits(),
+                    whole.log_likelihood().to_bits()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn broken_checkpoints_are_refused() {
+    let mut online = OnlineDecoder::new(model(), 2);
+    for obs in stream()[..10].chunks_exact(2) {
+        online.push(obs).expect("push");
+    }
+    let text = online.to_json();
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut w = v.clone();
+        f(&mut w);
+        w.to_string()
+    };
+    for broken in [
+        text[..text.len() / 2].to_string(),
+        edit(&|w| w["format"] = "sogm.class_hmm".into()),
+        edit(&|w| w["version"] = 2.into()),
+        edit(&|w| w["surprise"] = 1.into()),
+        edit(&|w| w["steps"] = 2.into()),
+        edit(&|w| w["lag"] = 7.into()),
+        edit(&|w| w["log_likelihood"] = serde_json::Value::Null),
+        edit(&|w| {
+            w["window"][0]["log_alpha"]
+                .as_array_mut()
+                .expect("an array")
+                .pop();
+        }),
+        edit(&|w| w["window"][1]["log_alpha"][0] = 3.0.into()),
+        edit(&|w| w["window"][2]["log_c"] = serde_json::Value::Null),
+        edit(&|w| w["model"]["startprob"][0] = 0.9.into()),
+    ] {
+        assert!(OnlineDecoder::from_json(&broken).is_err(), "{broken}");
+    }
+}

@@ -339,4 +339,35 @@ impl PyOnlineDecoder {
     fn reset(&mut self) {
         self.inner.reset();
     }
+
+    /// The stream as a JSON checkpoint (model and filter window; see ``from_json``).
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// Resumes a stream from ``to_json``'s checkpoint; it continues bit for bit.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: OnlineDecoder::from_json(text).py()?,
+        })
+    }
+
+    /// Pickling goes through ``to_json`` / ``from_json``.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = slf.py().get_type::<Self>().getattr("from_json")?;
+        Ok((from_json, (slf.borrow().to_json(),)))
+    }
+
+    /// An independent copy of the stream.
+    fn __copy__(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+        }
+    }
+
+    /// An independent copy of the stream (it holds no Python objects).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.__copy__()
+    }
 }

@@ -16,10 +16,29 @@
 //! one log-sum-exp per state over its predecessors, a few microseconds for 90 states.
 //! The fixed-lag smoother runs Rabiner's scaled backward recursion over the window,
 //! and the same recursion in log space where that fails.
+//!
+//! A stream can be checkpointed and resumed ([`OnlineDecoder::to_json`],
+//! [`OnlineDecoder::from_json`]): a versioned JSON document of the model (the model file
+//! format of [`file`](super::file)) and the filter's window, every number written so that
+//! it reads back to the same bits, so a resumed decoder continues exactly as the original
+//! would have:
+//!
+//! ```json
+//! {
+//!   "format": "sogm.online_decoder",
+//!   "version": 1,
+//!   "model": {...},                 // a sogm.class_hmm model file
+//!   "lag": 4, "steps": 120, "log_likelihood": -301.2,
+//!   "window": [                     // the last min(steps, lag + 1) steps, oldest first
+//!     {"log_alpha": [...], "log_b": [...], "log_c": -2.5}   // null for -inf
+//!   ]
+//! }
+//! ```
 
 use super::backward::log_sum_exp;
 use super::model::argmax;
 use super::{ClassModel, HmmError};
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// A decision of the fixed-lag smoother.
@@ -77,6 +96,23 @@ struct FilterStep {
     log_c: f64,
     /// `b_j(o_t) / c_t`, for the smoother's scaled recursion (kept only with a lag).
     ratio: Vec<f64>,
+}
+
+impl FilterStep {
+    /// A step of a decoder smoothing with `lag` steps.
+    fn new(log_alpha: Vec<f64>, log_b: Vec<f64>, log_c: f64, lag: usize) -> Self {
+        let ratio = if lag > 0 {
+            log_b.iter().map(|lb| (lb - log_c).exp()).collect()
+        } else {
+            Vec::new()
+        };
+        Self {
+            log_alpha,
+            log_b,
+            log_c,
+            ratio,
+        }
+    }
 }
 
 impl OnlineDecoder {
@@ -169,17 +205,8 @@ impl OnlineDecoder {
         }
         log_alpha.iter_mut().for_each(|a| *a -= log_c);
         self.log_likelihood += log_c;
-        let ratio = if self.lag > 0 {
-            log_b.iter().map(|lb| (lb - log_c).exp()).collect()
-        } else {
-            Vec::new()
-        };
-        self.window.push_back(FilterStep {
-            log_alpha,
-            log_b,
-            log_c,
-            ratio,
-        });
+        self.window
+            .push_back(FilterStep::new(log_alpha, log_b, log_c, self.lag));
         if self.window.len() > self.lag.saturating_add(1) {
             self.window.pop_front();
         }
@@ -258,5 +285,143 @@ impl OnlineDecoder {
             gamma.iter_mut().for_each(|g| *g /= s);
         }
         self.model.to_classes(&gamma)
+    }
+}
+
+/// The `format` field of a stream checkpoint.
+pub const STREAM_FORMAT: &str = "sogm.online_decoder";
+/// The checkpoint version this library writes and the newest it reads.
+pub const STREAM_VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StreamFile {
+    format: String,
+    version: u32,
+    model: serde_json::Value,
+    lag: usize,
+    steps: usize,
+    log_likelihood: f64,
+    window: Vec<StepFile>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepFile {
+    /// `None` for `-inf`.
+    log_alpha: Vec<Option<f64>>,
+    log_b: Vec<Option<f64>>,
+    log_c: f64,
+}
+
+fn bad_stream(reason: impl Into<String>) -> HmmError {
+    HmmError::InvalidArgument {
+        argument: "stream checkpoint",
+        expected: format!("a {STREAM_FORMAT} document of version <= {STREAM_VERSION}"),
+        got: reason.into(),
+    }
+}
+
+impl OnlineDecoder {
+    /// The stream as a JSON checkpoint (see the [module docs](self)), to resume with
+    /// [`Self::from_json`].
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 2, 1, 0.2, e,
+    ///     InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m, 1);
+    /// online.push(&[-2.1])?;
+    /// let mut resumed = OnlineDecoder::from_json(&online.to_json())?;
+    /// assert_eq!(resumed.push(&[2.0])?, online.push(&[2.0])?);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn to_json(&self) -> String {
+        let finite = |v: &[f64]| -> Vec<Option<f64>> {
+            v.iter()
+                .map(|&x| (x > f64::NEG_INFINITY).then_some(x))
+                .collect()
+        };
+        let model = serde_json::from_str(&self.model.to_json(None)).unwrap_or_default();
+        let file = StreamFile {
+            format: STREAM_FORMAT.into(),
+            version: STREAM_VERSION,
+            model,
+            lag: self.lag,
+            steps: self.steps,
+            log_likelihood: self.log_likelihood,
+            window: self
+                .window
+                .iter()
+                .map(|s| StepFile {
+                    log_alpha: finite(&s.log_alpha),
+                    log_b: finite(&s.log_b),
+                    log_c: s.log_c,
+                })
+                .collect(),
+        };
+        serde_json::to_string(&file).unwrap_or_default()
+    }
+
+    /// Resumes a stream from a checkpoint written by [`Self::to_json`].
+    ///
+    /// # Errors
+    /// Another format, a newer version, unknown or missing fields, an invalid model, or a
+    /// window that does not fit the model, the lag and the step count (wrong lengths,
+    /// NaN, a filter that does not sum to one).
+    pub fn from_json(text: &str) -> Result<Self, HmmError> {
+        let f: StreamFile =
+            serde_json::from_str(text).map_err(|e| bad_stream(format!("unreadable: {e}")))?;
+        if f.format != STREAM_FORMAT {
+            return Err(bad_stream(format!("format {:?}", f.format)));
+        }
+        if f.version > STREAM_VERSION || f.version == 0 {
+            return Err(bad_stream(format!("version {}", f.version)));
+        }
+        let (model, _) = ClassModel::from_json(&f.model.to_string())?;
+        let n = model.hmm().n_states();
+        let want = f.steps.min(f.lag.saturating_add(1));
+        if f.window.len() != want {
+            return Err(bad_stream(format!(
+                "{} window steps for {} steps with lag {} (expected {want})",
+                f.window.len(),
+                f.steps,
+                f.lag
+            )));
+        }
+        if !f.log_likelihood.is_finite() {
+            return Err(bad_stream("a log-likelihood that is not finite"));
+        }
+        let mut decoder = Self::new(model, f.lag);
+        for (k, step) in f.window.into_iter().enumerate() {
+            let values = |v: Vec<Option<f64>>, what: &str| -> Result<Vec<f64>, HmmError> {
+                if v.len() != n || v.iter().any(|x| x.is_some_and(|x| !x.is_finite())) {
+                    return Err(bad_stream(format!(
+                        "window step {k}: {what} of {} finite values or null expected",
+                        n
+                    )));
+                }
+                Ok(v.into_iter()
+                    .map(|x| x.unwrap_or(f64::NEG_INFINITY))
+                    .collect())
+            };
+            let log_alpha = values(step.log_alpha, "log_alpha")?;
+            let log_b = values(step.log_b, "log_b")?;
+            let total = log_sum_exp(log_alpha.iter().copied());
+            if !(total.abs() < 1e-9 && step.log_c.is_finite()) {
+                return Err(bad_stream(format!(
+                    "window step {k}: a filter that sums to exp({total}) with log_c {}",
+                    step.log_c
+                )));
+            }
+            decoder
+                .window
+                .push_back(FilterStep::new(log_alpha, log_b, step.log_c, f.lag));
+        }
+        decoder.steps = f.steps;
+        decoder.log_likelihood = f.log_likelihood;
+        Ok(decoder)
     }
 }
