@@ -208,7 +208,7 @@ impl PyClassModel {
         let seqs = split(&x, &sizes);
         let per = py.detach(|| inner.class_posteriors_sequences(&seqs)).py()?;
         let ll = per.iter().map(|(l, _)| l).sum();
-        let post: Vec<f64> = per.into_iter().flat_map(|(_, p)| p).collect();
+        let post = convert::concat(per.into_iter().map(|(_, p)| p).collect());
         let c = self.inner.classes().len();
         let rows = post.len() / c;
         Ok((ll, PyArray1::from_vec(py, post).reshape([rows, c])?))

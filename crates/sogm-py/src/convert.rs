@@ -192,3 +192,16 @@ pub fn seed(v: i128, name: &str) -> PyResult<u64> {
         ))
     })
 }
+
+/// Per-sequence results one after the other, for one numpy array: a single sequence's
+/// vector as it is (no copy of a `(T, n)` posterior table), several by block copies.
+pub fn concat<T: Copy>(parts: Vec<Vec<T>>) -> Vec<T> {
+    if parts.len() == 1 {
+        return parts.into_iter().next().unwrap_or_default();
+    }
+    let mut out = Vec::with_capacity(parts.iter().map(Vec::len).sum());
+    for p in &parts {
+        out.extend_from_slice(p);
+    }
+    out
+}

@@ -303,7 +303,7 @@ impl PyHmm {
         let hmm = &self.hmm;
         let per = py.detach(|| hmm.posteriors_sequences(&seqs)).py()?;
         let ll = per.iter().map(|p| p.log_likelihood).sum();
-        let gamma: Vec<f64> = per.into_iter().flat_map(|p| p.gamma).collect();
+        let gamma = crate::convert::concat(per.into_iter().map(|p| p.gamma).collect());
         Ok((
             ll,
             PyArray1::from_vec(py, gamma).reshape([t, self.hmm.n_states()])?,
