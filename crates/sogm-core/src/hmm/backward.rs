@@ -17,7 +17,9 @@
 //! callback keep their order.
 
 use super::infer::Lattice;
+use super::topology::OffsetRun;
 use super::{Hmm, Transitions};
+use pulp::{Arch, Simd, WithSimd};
 
 /// The transition posteriors `xi_t(i -> j)` of one step, added into per-edge sums by
 /// [`Xi::add_to`].
@@ -59,6 +61,112 @@ impl Xi<'_> {
                 }
             }
             Xi::Log(xi) => sums.iter_mut().zip(*xi).for_each(|(s, v)| *s += v),
+        }
+    }
+}
+
+/// The successor edges of the scaled backward step, `beta_t(i) = (sum_j a_ij b'_{t+1}(j)
+/// beta_{t+1}(j)) / c_{t+1}`. Where no state has more than four successors (Bakis chains
+/// have three), the lists are padded with edges of probability 0 to the state itself
+/// (adding `+0`, which changes no sum) and cut into runs of fixed target offsets, so that
+/// the states' sums read contiguous slices in vector lanes; each sum still adds its
+/// terms in edge order, with the same products, so the values have the bits of the plain
+/// walk over the successor lists.
+struct BetaEdges {
+    /// Slots per padded list (0: the lists as they are).
+    width: usize,
+    /// The padded probabilities slot-major, `[k n + i]`.
+    prob_by_slot: Vec<f64>,
+    runs: Vec<OffsetRun>,
+}
+
+impl BetaEdges {
+    fn new(tr: &Transitions) -> Self {
+        match tr.padded_successors(OffsetRun::SLOTS) {
+            Some((width, to, prob)) => {
+                let n = to.len() / width;
+                Self {
+                    width,
+                    prob_by_slot: (0..n * width)
+                        .map(|i| prob[(i % n) * width + i / n])
+                        .collect(),
+                    runs: OffsetRun::split(&to, width),
+                }
+            }
+            None => Self {
+                width: 0,
+                prob_by_slot: Vec::new(),
+                runs: Vec::new(),
+            },
+        }
+    }
+
+    /// `beta` from `beta_next`, `b_next` and `c`; returns the largest `beta`.
+    fn step(
+        &self,
+        tr: &Transitions,
+        b_next: &[f64],
+        beta_next: &[f64],
+        c: f64,
+        beta: &mut [f64],
+    ) -> f64 {
+        struct Op<'a>(
+            &'a BetaEdges,
+            &'a Transitions,
+            &'a [f64],
+            &'a [f64],
+            f64,
+            &'a mut [f64],
+        );
+        impl WithSimd for Op<'_> {
+            type Output = f64;
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, _: S) -> f64 {
+                let Op(edges, tr, b_next, beta_next, c, beta) = self;
+                match edges.width {
+                    1 => edges.padded::<1>(b_next, beta_next, c, beta),
+                    2 => edges.padded::<2>(b_next, beta_next, c, beta),
+                    3 => edges.padded::<3>(b_next, beta_next, c, beta),
+                    4 => edges.padded::<4>(b_next, beta_next, c, beta),
+                    _ => {
+                        let (probs, targets) = (tr.probs(), tr.targets());
+                        for (i, bi) in beta.iter_mut().enumerate() {
+                            let mut sum = 0.0;
+                            for e in tr.row(i) {
+                                let j = targets[e];
+                                sum += probs[e] * b_next[j] * beta_next[j];
+                            }
+                            *bi = sum / c;
+                        }
+                    }
+                }
+                beta.iter().fold(0.0f64, |m, &b| m.max(b))
+            }
+        }
+        Arch::new().dispatch(Op(self, tr, b_next, beta_next, c, beta))
+    }
+
+    #[inline(always)]
+    fn padded<const W: usize>(&self, b_next: &[f64], beta_next: &[f64], c: f64, beta: &mut [f64]) {
+        let n = beta.len();
+        for run in &self.runs {
+            let (a, len) = (run.start, run.len);
+            let mut rows_b: [&[f64]; W] = [&[]; W];
+            let mut rows_beta: [&[f64]; W] = [&[]; W];
+            let mut rows_p: [&[f64]; W] = [&[]; W];
+            for k in 0..W {
+                let to = a.wrapping_add_signed(run.offset[k]);
+                rows_b[k] = &b_next[to..to + len];
+                rows_beta[k] = &beta_next[to..to + len];
+                rows_p[k] = &self.prob_by_slot[k * n + a..k * n + a + len];
+            }
+            for (i, out) in beta[a..a + len].iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for k in 0..W {
+                    sum += rows_p[k][i] * rows_b[k][i] * rows_beta[k][i];
+                }
+                *out = sum / c;
+            }
         }
     }
 }
@@ -109,7 +217,7 @@ impl Hmm {
         let n = lattice.n;
         let t_len = lattice.scale.len();
         let tr = self.transitions();
-        let (probs, targets) = (tr.probs(), tr.targets());
+        let edges = BetaEdges::new(tr);
         let mut beta_next = vec![1.0; n];
         let mut beta = vec![1.0; n];
         let (mut beta_max, mut beta_next_max) = (1.0f64, 1.0f64);
@@ -120,16 +228,7 @@ impl Hmm {
                 let c = lattice.scale[t + 1];
                 let b_next = &lattice.b[(t + 1) * n..(t + 2) * n];
                 beta_next_max = beta_max;
-                beta_max = 0.0;
-                for (i, bi) in beta.iter_mut().enumerate() {
-                    let mut sum = 0.0;
-                    for e in tr.row(i) {
-                        let j = targets[e];
-                        sum += probs[e] * b_next[j] * beta_next[j];
-                    }
-                    *bi = sum / c;
-                    beta_max = beta_max.max(*bi);
-                }
+                beta_max = edges.step(tr, b_next, &beta_next, c, &mut beta);
             }
             let alpha = &lattice.alpha[t * n..(t + 1) * n];
             gamma
@@ -246,6 +345,48 @@ impl Hmm {
                 None
             };
             f(t, &gamma, xi_t);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The padded step (Bakis chains, a ring with wrapping successors) and the general
+    /// one (a dense model) give the bits of the plain walk over the successor lists.
+    #[test]
+    fn the_backward_step_gives_the_sums_of_the_successor_lists() {
+        let ring: Vec<(usize, usize, f64)> = (0..9)
+            .flat_map(|i| [(i, i, 0.5), (i, (i + 1) % 9, 0.25), (i, (i + 4) % 9, 0.25)])
+            .collect();
+        let dense: Vec<(usize, usize, f64)> = (0..6)
+            .flat_map(|i| (0..6).map(move |j| (i, j, 1.0 / 6.0)))
+            .collect();
+        let cases = [
+            (Transitions::bakis(3, 7, 2, 0.2).expect("bakis"), 3),
+            (Transitions::from_edges(9, &ring).expect("ring"), 3),
+            (Transitions::from_edges(6, &dense).expect("dense"), 0),
+        ];
+        for (tr, width) in cases {
+            let edges = BetaEdges::new(&tr);
+            assert_eq!(edges.width, width);
+            let n = tr.n_states();
+            let b: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.77).sin().abs()).collect();
+            let beta_next: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64 * 1.3).cos()).collect();
+            let mut beta = vec![0.0; n];
+            let most = edges.step(&tr, &b, &beta_next, 0.37, &mut beta);
+            let mut want_most = 0.0f64;
+            for (i, &got) in beta.iter().enumerate() {
+                let mut sum = 0.0;
+                for (j, p) in tr.successors(i) {
+                    sum += p * b[j] * beta_next[j];
+                }
+                let want = sum / 0.37;
+                want_most = want_most.max(want);
+                assert_eq!(got.to_bits(), want.to_bits(), "state {i}");
+            }
+            assert_eq!(most, want_most);
         }
     }
 }

@@ -17,6 +17,7 @@
 //! emissions run in one dispatch to the best instruction set the CPU has (AVX2 where
 //! present; only additions and comparisons, so the same bits on any).
 
+use super::topology::OffsetRun;
 use pulp::{Arch, Simd, WithSimd};
 
 /// The edges of the Viterbi recursion, by target (see the [module docs](self)). In the
@@ -188,36 +189,6 @@ impl MaxPlusEdges {
                 back[j] = B::from_slot(arg as usize);
             }
         }
-    }
-}
-
-/// States `start..start + len` whose slot `p` predecessor is the state plus `offset[p]`.
-struct OffsetRun {
-    start: usize,
-    len: usize,
-    offset: [isize; MaxPlusEdges::PADDED],
-}
-
-impl OffsetRun {
-    /// The padded predecessor lists (`width` slots per state) cut into the longest runs of
-    /// equal offsets, in state order.
-    fn split(from: &[u32], width: usize) -> Vec<Self> {
-        let mut runs: Vec<Self> = Vec::new();
-        for (j, row) in from.chunks_exact(width).enumerate() {
-            let mut offset = [0isize; MaxPlusEdges::PADDED];
-            for (o, &i) in offset.iter_mut().zip(row) {
-                *o = i as isize - j as isize;
-            }
-            match runs.last_mut() {
-                Some(run) if run.offset == offset => run.len += 1,
-                _ => runs.push(Self {
-                    start: j,
-                    len: 1,
-                    offset,
-                }),
-            }
-        }
-        runs
     }
 }
 

@@ -228,11 +228,7 @@ impl Transitions {
 
     /// The longest predecessor list's length.
     pub(crate) fn widest_predecessor_list(&self) -> usize {
-        self.pred_offsets
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .max()
-            .unwrap_or(0)
+        widest_list(&self.pred_offsets)
     }
 
     /// The predecessor lists padded to the longest one's length `width`, where that is
@@ -243,24 +239,22 @@ impl Transitions {
         &self,
         max_width: usize,
     ) -> Option<(usize, Vec<u32>, Vec<f64>)> {
-        let width = self.widest_predecessor_list();
-        if width == 0 || width > max_width {
-            return None;
-        }
-        let n = self.n_states();
-        let (mut from, mut prob) = (vec![0u32; n * width], vec![0.0; n * width]);
-        for j in 0..n {
-            let (f, p) = self.predecessor_slices(j);
-            for slot in 0..width {
-                let (i, q) = f
-                    .get(slot)
-                    .zip(p.get(slot))
-                    .map_or((j, 0.0), |(&i, &q)| (i, q));
-                from[j * width + slot] = i as u32;
-                prob[j * width + slot] = q;
-            }
-        }
-        Some((width, from, prob))
+        pad_lists(
+            &self.pred_offsets,
+            &self.pred_from,
+            &self.pred_prob,
+            max_width,
+        )
+    }
+
+    /// The successor lists padded as [`Self::padded_predecessors`] pads the predecessor
+    /// lists: targets and probabilities `(n, width)`, each list in edge order, then
+    /// padding edges to the state itself with probability 0.
+    pub(crate) fn padded_successors(
+        &self,
+        max_width: usize,
+    ) -> Option<(usize, Vec<u32>, Vec<f64>)> {
+        pad_lists(&self.succ_offsets, &self.to, &self.prob, max_width)
     }
 
     /// Sources and probabilities of the edges entering `j`, as two slices.
@@ -326,5 +320,79 @@ impl Transitions {
             m[self.from[e] * self.n + self.to[e]] = self.prob[e];
         }
         m
+    }
+}
+
+/// The longest of the lists delimited by `offsets`.
+fn widest_list(offsets: &[usize]) -> usize {
+    offsets.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0)
+}
+
+/// Lists delimited by `offsets` over `ends` and `probs`, padded to the longest one's
+/// length `width` (between 1 and `max_width`) with edges of probability 0 to or from the
+/// list's own state.
+fn pad_lists(
+    offsets: &[usize],
+    ends: &[usize],
+    probs: &[f64],
+    max_width: usize,
+) -> Option<(usize, Vec<u32>, Vec<f64>)> {
+    let width = widest_list(offsets);
+    if width == 0 || width > max_width {
+        return None;
+    }
+    let n = offsets.len() - 1;
+    let (mut other, mut prob) = (vec![0u32; n * width], vec![0.0; n * width]);
+    for j in 0..n {
+        let r = offsets[j]..offsets[j + 1];
+        let (e, p) = (&ends[r.clone()], &probs[r]);
+        for slot in 0..width {
+            let (i, q) = e
+                .get(slot)
+                .zip(p.get(slot))
+                .map_or((j, 0.0), |(&i, &q)| (i, q));
+            other[j * width + slot] = i as u32;
+            prob[j * width + slot] = q;
+        }
+    }
+    Some((width, other, prob))
+}
+
+/// States `start..start + len` of a padded predecessor or successor layout
+/// ([`Transitions::padded_predecessors`], [`Transitions::padded_successors`]) whose slot
+/// `p` is the state plus `offset[p]`: over a run, each slot reads a contiguous slice.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct OffsetRun {
+    /// The first state.
+    pub(crate) start: usize,
+    /// States in the run.
+    pub(crate) len: usize,
+    /// The other end of slot `p` is the state plus `offset[p]`.
+    pub(crate) offset: [isize; OffsetRun::SLOTS],
+}
+
+impl OffsetRun {
+    /// The most slots of a padded list that a run describes.
+    pub(crate) const SLOTS: usize = 4;
+
+    /// Padded lists (`width <= SLOTS` slots per state) cut into the longest runs of equal
+    /// offsets, in state order.
+    pub(crate) fn split(other: &[u32], width: usize) -> Vec<Self> {
+        let mut runs: Vec<Self> = Vec::new();
+        for (j, row) in other.chunks_exact(width).enumerate() {
+            let mut offset = [0isize; Self::SLOTS];
+            for (o, &i) in offset.iter_mut().zip(row) {
+                *o = i as isize - j as isize;
+            }
+            match runs.last_mut() {
+                Some(run) if run.offset == offset => run.len += 1,
+                _ => runs.push(Self {
+                    start: j,
+                    len: 1,
+                    offset,
+                }),
+            }
+        }
+        runs
     }
 }
