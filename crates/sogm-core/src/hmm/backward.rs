@@ -66,13 +66,14 @@ impl Xi<'_> {
 }
 
 /// The successor edges of the scaled backward step, `beta_t(i) = (sum_j a_ij b'_{t+1}(j)
-/// beta_{t+1}(j)) / c_{t+1}`. Where no state has more than four successors (Bakis chains
+/// beta_{t+1}(j)) / c_{t+1}`, and of the transition posteriors summed by
+/// [`TransitionSums`]. Where no state has more than four successors (Bakis chains
 /// have three), the lists are padded with edges of probability 0 to the state itself
 /// (adding `+0`, which changes no sum) and cut into runs of fixed target offsets, so that
 /// the states' sums read contiguous slices in vector lanes; each sum still adds its
 /// terms in edge order, with the same products, so the values have the bits of the plain
 /// walk over the successor lists.
-struct BetaEdges {
+struct SuccessorEdges {
     /// Slots per padded list (0: the lists as they are).
     width: usize,
     /// The padded probabilities slot-major, `[k n + i]`.
@@ -80,7 +81,7 @@ struct BetaEdges {
     runs: Vec<OffsetRun>,
 }
 
-impl BetaEdges {
+impl SuccessorEdges {
     fn new(tr: &Transitions) -> Self {
         match tr.padded_successors(OffsetRun::SLOTS) {
             Some((width, to, prob)) => {
@@ -111,7 +112,7 @@ impl BetaEdges {
         beta: &mut [f64],
     ) -> f64 {
         struct Op<'a>(
-            &'a BetaEdges,
+            &'a SuccessorEdges,
             &'a Transitions,
             &'a [f64],
             &'a [f64],
@@ -171,6 +172,124 @@ impl BetaEdges {
     }
 }
 
+/// Per-edge sums of the transition posteriors `xi_t` over the steps of a sequence (EM's
+/// transition statistics). Scaled steps are added in the padded successor layout, run by
+/// run in vector lanes; every sum still adds its terms in step order with the products
+/// of [`Xi::add_to`], so [`Self::finish`] gives the bits of adding `xi_t` edge by edge.
+pub(crate) struct TransitionSums<'a> {
+    transitions: &'a Transitions,
+    edges: SuccessorEdges,
+    /// Sums of the padded slots, `[k n + i]`.
+    by_slot: Vec<f64>,
+    /// Sums of the steps added edge by edge (log-space steps, unpadded models).
+    by_edge: Vec<f64>,
+    /// One step's `alpha_t(i) / c`, `(n)`.
+    a_over_c: Vec<f64>,
+}
+
+impl<'a> TransitionSums<'a> {
+    pub(crate) fn new(transitions: &'a Transitions) -> Self {
+        let edges = SuccessorEdges::new(transitions);
+        let n = transitions.n_states();
+        Self {
+            transitions,
+            by_slot: vec![0.0; edges.width * n],
+            by_edge: vec![0.0; transitions.n_edges()],
+            a_over_c: vec![0.0; n],
+            edges,
+        }
+    }
+
+    /// All sums back to zero.
+    pub(crate) fn clear(&mut self) {
+        self.by_slot.fill(0.0);
+        self.by_edge.fill(0.0);
+    }
+
+    /// Adds one step's `xi_t`.
+    pub(crate) fn add(&mut self, xi: &Xi<'_>) {
+        match xi {
+            Xi::Scaled {
+                alpha,
+                c,
+                b_next,
+                beta_next,
+                ..
+            } if self.edges.width > 0 => {
+                struct Op<'s, 'a>(
+                    &'s mut TransitionSums<'a>,
+                    &'s [f64],
+                    f64,
+                    &'s [f64],
+                    &'s [f64],
+                );
+                impl WithSimd for Op<'_, '_> {
+                    type Output = ();
+                    #[inline(always)]
+                    fn with_simd<S: Simd>(self, _: S) {
+                        let Op(sums, alpha, c, b_next, beta_next) = self;
+                        match sums.edges.width {
+                            1 => sums.add_padded::<1>(alpha, c, b_next, beta_next),
+                            2 => sums.add_padded::<2>(alpha, c, b_next, beta_next),
+                            3 => sums.add_padded::<3>(alpha, c, b_next, beta_next),
+                            _ => sums.add_padded::<4>(alpha, c, b_next, beta_next),
+                        }
+                    }
+                }
+                Arch::new().dispatch(Op(self, alpha, *c, b_next, beta_next));
+            }
+            other => other.add_to(&mut self.by_edge),
+        }
+    }
+
+    #[inline(always)]
+    fn add_padded<const W: usize>(
+        &mut self,
+        alpha: &[f64],
+        c: f64,
+        b_next: &[f64],
+        beta_next: &[f64],
+    ) {
+        let n = self.a_over_c.len();
+        for (a, &alpha) in self.a_over_c.iter_mut().zip(&alpha[..n]) {
+            *a = alpha / c;
+        }
+        let (a_over_c, prob) = (&self.a_over_c, &self.edges.prob_by_slot);
+        for run in &self.edges.runs {
+            let (s, len) = (run.start, run.len);
+            let a = &a_over_c[s..s + len];
+            for k in 0..W {
+                let to = s.wrapping_add_signed(run.offset[k]);
+                let (b, beta) = (&b_next[to..to + len], &beta_next[to..to + len]);
+                let p = &prob[k * n + s..k * n + s + len];
+                let sums = &mut self.by_slot[k * n + s..k * n + s + len];
+                for i in 0..len {
+                    // A source without forward mass adds nothing (its terms are not even
+                    // formed edge by edge).
+                    let v = a[i] * p[i] * b[i] * beta[i];
+                    sums[i] += if a[i] == 0.0 { 0.0 } else { v };
+                }
+            }
+        }
+    }
+
+    /// Adds the per-edge sums into `out` (in edge order).
+    pub(crate) fn finish(&self, out: &mut [f64]) {
+        let tr = self.transitions;
+        let n = tr.n_states();
+        for i in 0..n {
+            for (k, e) in tr.row(i).enumerate() {
+                let padded = if self.edges.width > 0 {
+                    self.by_slot[k * n + i]
+                } else {
+                    0.0
+                };
+                out[e] += padded + self.by_edge[e];
+            }
+        }
+    }
+}
+
 /// The scaled recursion failed; smooth in log space instead.
 #[derive(Debug)]
 pub(crate) struct ScaledOverflow;
@@ -217,7 +336,7 @@ impl Hmm {
         let n = lattice.n;
         let t_len = lattice.scale.len();
         let tr = self.transitions();
-        let edges = BetaEdges::new(tr);
+        let edges = SuccessorEdges::new(tr);
         let mut beta_next = vec![1.0; n];
         let mut beta = vec![1.0; n];
         let (mut beta_max, mut beta_next_max) = (1.0f64, 1.0f64);
@@ -356,7 +475,7 @@ mod tests {
     /// The padded step (Bakis chains, a ring with wrapping successors) and the general
     /// one (a dense model) give the bits of the plain walk over the successor lists.
     #[test]
-    fn the_backward_step_gives_the_sums_of_the_successor_lists() {
+    fn the_backward_step_and_the_transition_sums_give_the_bits_of_the_successor_lists() {
         let ring: Vec<(usize, usize, f64)> = (0..9)
             .flat_map(|i| [(i, i, 0.5), (i, (i + 1) % 9, 0.25), (i, (i + 4) % 9, 0.25)])
             .collect();
@@ -369,7 +488,7 @@ mod tests {
             (Transitions::from_edges(6, &dense).expect("dense"), 0),
         ];
         for (tr, width) in cases {
-            let edges = BetaEdges::new(&tr);
+            let edges = SuccessorEdges::new(&tr);
             assert_eq!(edges.width, width);
             let n = tr.n_states();
             let b: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.77).sin().abs()).collect();
@@ -387,6 +506,34 @@ mod tests {
                 assert_eq!(got.to_bits(), want.to_bits(), "state {i}");
             }
             assert_eq!(most, want_most);
+            // Transition posteriors of a few steps, summed: the bits of adding them edge
+            // by edge (a source without mass included).
+            let mut sums = TransitionSums::new(&tr);
+            let mut want = vec![0.0; tr.n_edges()];
+            for step in 0..3 {
+                let alpha: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if (i + step) % 4 == 0 {
+                            0.0
+                        } else {
+                            b[(i + step) % n]
+                        }
+                    })
+                    .collect();
+                let xi = Xi::Scaled {
+                    alpha: &alpha,
+                    c: 0.61,
+                    b_next: &b,
+                    beta_next: &beta_next,
+                    transitions: &tr,
+                };
+                sums.add(&xi);
+                xi.add_to(&mut want);
+            }
+            let mut got = vec![0.0; tr.n_edges()];
+            sums.finish(&mut got);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want));
         }
     }
 }

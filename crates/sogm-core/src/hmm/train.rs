@@ -27,6 +27,7 @@
 //! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
 //! of all states of a group are pooled and every state of the group gets the same mixture.
 
+use super::backward::TransitionSums;
 use super::emission_stats::DiagEmissionStats;
 use super::{CovarianceType, Gmm, Hmm, HmmError};
 
@@ -234,12 +235,14 @@ impl Hmm {
         // lanes, with the same bits as the loop below.
         let diag = (!full && lattice.log.is_none())
             .then(|| std::cell::RefCell::new(DiagEmissionStats::new(n, m, f)));
+        let trans = std::cell::RefCell::new(TransitionSums::new(self.transitions()));
         let mut comp = vec![0.0; m];
         self.smooth(
             &lattice,
             true,
             || {
                 *stats.borrow_mut() = fresh();
+                trans.borrow_mut().clear();
                 if let Some(d) = &diag {
                     d.borrow_mut().clear();
                 }
@@ -250,7 +253,7 @@ impl Hmm {
                     stats.start.iter_mut().zip(gamma).for_each(|(s, g)| *s += g);
                 }
                 if let Some(xi) = xi {
-                    xi.add_to(&mut stats.trans);
+                    trans.borrow_mut().add(&xi);
                 }
                 let xt = &x[t * f..(t + 1) * f];
                 if let Some(d) = &diag {
@@ -304,6 +307,7 @@ impl Hmm {
             },
         );
         let mut stats = stats.into_inner();
+        trans.into_inner().finish(&mut stats.trans);
         if let Some(d) = diag {
             d.into_inner().finish(&mut stats);
         }
