@@ -2,10 +2,11 @@
 
 3 classes x J = 30 Bakis states (self, next, skip-one; the last state of a chain moves to
 the first state of another chain) = 90 states, 2 mixture components, diagonal
-covariances, 3 features. Decode (Viterbi) and score one sequence of T = 100 000; fit 10
-EM iterations on 20 sequences of 2 000. hmmlearn runs with implementation="log" in the
-same run (one EM iteration of it by default: it takes several seconds). sogm is timed in
-subprocesses with RAYON_NUM_THREADS=1 and 2. Prints the ratios; the last line is JSON.
+covariances, 3 features. Decode (Viterbi), score and posteriors (predict_proba) of one
+sequence of T = 100 000; fit 10 EM iterations on 20 sequences of 2 000. hmmlearn runs
+with implementation="log" in the same run (one EM iteration of it by default: it takes
+several seconds). sogm is timed in subprocesses with RAYON_NUM_THREADS=1 and 2. Prints
+the ratios; the last line is JSON.
 
 Run: python benches/bench_hmm.py [--hmmlearn-em-iters 1] [--repeats 3]
 """
@@ -90,6 +91,7 @@ def time_sogm(repeats: int) -> dict[str, float]:
     out = {
         "decode": best_of(lambda: model.decode(long), repeats),
         "score": best_of(lambda: model.score(long), repeats),
+        "posteriors": best_of(lambda: model.predict_proba(long), repeats),
     }
 
     def fit() -> None:
@@ -141,6 +143,7 @@ def main() -> None:
     peer = {
         "decode": best_of(lambda: theirs.decode(long), 1),
         "score": best_of(lambda: theirs.score(long), 1),
+        "posteriors": best_of(lambda: theirs.predict_proba(long), 1),
     }
     set_params(theirs, params)
     t = time.perf_counter()
@@ -155,6 +158,7 @@ def main() -> None:
     rows = [
         ("decode T=100k", "decode"),
         ("score T=100k", "score"),
+        ("predict_proba T=100k", "posteriors"),
         ("EM iter 20x2000", "em_iter"),
     ]
     for label, key in rows:
