@@ -135,6 +135,10 @@ def _calls() -> list[tuple[str, Callable[[sogm.SemanticGrid], Any], type[Excepti
             "point 1",
         ),
         ("nan point", lambda g: g.probabilities_at([[np.nan, 0.0]]), ValueError, "points"),
+        ("cell outside", lambda g: g.probabilities_of_cells([[0, 0], [40, 0]]), IndexError, "40"),
+        ("negative cell", lambda g: g.probabilities_of_cells([[-1, 0]]), IndexError, "-1"),
+        ("cells shape", lambda g: g.probabilities_of_cells([1, 2]), ValueError, "shape"),
+        ("cells dtype", lambda g: g.probabilities_of_cells([[0.5, 1.0]]), TypeError, "cells"),
         (
             "fuse other geometry",
             lambda g: g.fuse(sogm.SemanticGrid(40, 30, 0.2, origin=(-1.0, -0.5))),

@@ -122,6 +122,15 @@ def test_probabilities_at_world_points(grid: sogm.SemanticGrid) -> None:
     np.testing.assert_allclose(p[2], 0.5)
 
 
+def test_probabilities_of_cells_equal_the_whole_map_there(grid: sogm.SemanticGrid) -> None:
+    grid.add_log_odds([10, 3, 39], [5, 29, 0], "corner", [2.0, -1.3, 0.4])
+    cells = np.array([[10, 5], [3, 29], [39, 0], [0, 0], [10, 5]])
+    p = grid.probabilities_of_cells(cells)
+    assert p.shape == (5, 3)
+    np.testing.assert_array_equal(p, grid.probabilities()[cells[:, 1], cells[:, 0]])
+    assert grid.probabilities_of_cells(np.zeros((0, 2), dtype=int)).shape == (0, 3)
+
+
 def test_world_cell_conversion(grid: sogm.SemanticGrid) -> None:
     cells = grid.world_to_cell([[-1.0, -0.5], [0.0, 0.0], [-1.01, 2.55], [2.99, 2.49]])
     np.testing.assert_array_equal(cells, [[0, 0], [10, 5], [-1, 30], [39, 29]])

@@ -82,7 +82,7 @@ def observations(
         raise InvalidArgumentError("cells: expected cells inside the map")
     ix, iy = c[:, 0], c[:, 1]
     if source == "cell":
-        return np.asarray(grid.probabilities()[iy, ix])
+        return grid.probabilities_of_cells(c)
     if source not in SOURCES:
         raise InvalidArgumentError(f"source: expected one of {SOURCES}, got {source!r}")
     if supercells is None:

@@ -580,6 +580,37 @@ impl PySemanticGrid {
         PyArray1::from_vec(py, v).reshape([pts.len(), self.inner.n_layers()])
     }
 
+    /// Probabilities of every layer at many cells (the same values as ``probabilities()``
+    /// there, without converting the whole map).
+    ///
+    /// Parameters
+    /// ----------
+    /// cells : array_like of int, shape (n, 2)
+    ///     ``(ix, iy)`` of each cell (as ``traverse`` returns them).
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(n, N)`` float64.
+    fn probabilities_of_cells<'py>(
+        &self,
+        py: Python<'py>,
+        cells: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (v, shape) = convert::ints(cells, "cells")?;
+        if shape.len() != 2 || shape[1] != 2 {
+            return Err(invalid_argument(format!(
+                "cells: expected integers of shape (n, 2), got shape {shape:?}"
+            )));
+        }
+        let (ix, iy): (Vec<i64>, Vec<i64>) = v.chunks_exact(2).map(|c| (c[0], c[1])).unzip();
+        let g = self.inner.geometry();
+        let (ix, iy) = convert::cells(&ix, &iy, g.width, g.height)?;
+        let inner = &self.inner;
+        let p = py.detach(|| inner.probabilities_of_cells(&ix, &iy)).py()?;
+        PyArray1::from_vec(py, p).reshape([ix.len(), self.inner.n_layers()])
+    }
+
     /// The first occupied cell along each ray, as OctoMap's ``castRay``.
     ///
     /// Parameters

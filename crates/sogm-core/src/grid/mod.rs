@@ -616,6 +616,52 @@ impl SemanticGrid {
         Ok(out)
     }
 
+    /// Probabilities of every layer at many cells: row `i` of the result (length
+    /// `ix.len() * N`) holds the `N` layer probabilities of cell `(ix[i], iy[i])`, the
+    /// same values as [`Self::probabilities`] there (for the steps of a path, without
+    /// converting the whole map).
+    ///
+    /// # Errors
+    /// [`GridError::LengthMismatch`] for index arrays of different lengths,
+    /// [`GridError::CellOutOfRange`] naming the first cell outside the map.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g =
+    ///     SemanticGrid::with_layer_names(GridGeometry::new(4, 3, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// g.add_log_odds(2, 1, 1, 0.85)?;
+    /// let p = g.probabilities_of_cells(&[2, 0], &[1, 0])?;
+    /// assert_eq!(p[..2], [0.5, g.probability(2, 1, 1)?]);
+    /// assert_eq!(p[2..], [0.5, 0.5]);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
+    pub fn probabilities_of_cells(
+        &self,
+        ix: &[usize],
+        iy: &[usize],
+    ) -> Result<Vec<f64>, GridError> {
+        if ix.len() != iy.len() {
+            return Err(GridError::LengthMismatch {
+                argument: "iy",
+                expected: ix.len(),
+                got: iy.len(),
+            });
+        }
+        let n = self.layers.len();
+        let mut out = Vec::with_capacity(ix.len() * n);
+        for (&x, &y) in ix.iter().zip(iy) {
+            self.check_cell(x, y)?;
+            let base = self.cell_index(x, y) * n;
+            out.extend(
+                self.log_odds[base..base + n]
+                    .iter()
+                    .map(|&l| logodds::probability(l as f64)),
+            );
+        }
+        Ok(out)
+    }
+
     /// Fuses the evidence of `other` into this grid: log-odds add (independent evidence),
     /// clamped to this grid's bounds; counts add.
     ///
