@@ -155,3 +155,37 @@ fn a_state_without_responsibility_keeps_its_parameters() {
     assert_eq!(hmm.transitions().prob(1, 0), 0.5);
     assert!(hmm.emissions().means().iter().all(|m| m.is_finite()));
 }
+
+#[test]
+fn training_start_and_transitions_only_equals_the_full_e_step() {
+    // Without `m`, `c` or `w`, fit skips the emission statistics; every parameter and
+    // log-likelihood must be what the full E-step and the same M-step give.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for (m, letters) in [(1, "st"), (2, "t"), (2, "s")] {
+        let hmm = model(&mut rng, 4, m, 2);
+        let seqs: Vec<Vec<f64>> = (0..3)
+            .map(|k| {
+                (0..2 * (40 + 7 * k))
+                    .map(|_| rng.random_range(-2.0..2.0))
+                    .collect()
+            })
+            .collect();
+        let seqs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
+        let opts = TrainOptions {
+            params: ParamSet::parse(letters).expect("letters"),
+            n_iter: 4,
+            tol: f64::NEG_INFINITY,
+            ..TrainOptions::default()
+        };
+        let mut fitted = hmm.clone();
+        let report = fitted.fit(&seqs, &opts).expect("fit");
+        let mut stepped = hmm.clone();
+        for k in 0..4 {
+            let stats = stepped.expectation(&seqs).expect("e-step");
+            assert!(stats.post.iter().sum::<f64>() > 0.0);
+            assert_eq!(stats.log_likelihood.to_bits(), report.history[k].to_bits());
+            stepped.maximize(&stats, &opts).expect("m-step");
+        }
+        assert_eq!(fitted, stepped, "{letters}");
+    }
+}

@@ -221,7 +221,18 @@ pub struct FitReport {
 impl Hmm {
     /// Expected sufficient statistics of one sequence `(T, F)` row-major.
     pub fn sequence_stats(&self, x: &[f64]) -> Result<SufficientStats, HmmError> {
-        let lattice = self.forward_keeping_components(x)?;
+        self.sequence_stats_of(x, true)
+    }
+
+    /// [`Self::sequence_stats`], with the emission statistics (`post`, `post_mix`,
+    /// `sum_x`, `sum_xx`) left at zero unless `emissions`: an EM that trains neither
+    /// means, covariances nor weights reads none of them.
+    fn sequence_stats_of(&self, x: &[f64], emissions: bool) -> Result<SufficientStats, HmmError> {
+        let lattice = if emissions {
+            self.forward_keeping_components(x)?
+        } else {
+            self.forward(x)?
+        };
         let e = self.emissions();
         let (n, m, f) = (self.n_states(), e.n_mix(), e.n_features());
         let full = !e.covariance_type().is_diagonal();
@@ -233,7 +244,7 @@ impl Hmm {
         let stats = std::cell::RefCell::new(fresh());
         // Diagonal mixtures from the scaled lattice: the emission statistics in vector
         // lanes, with the same bits as the loop below.
-        let diag = (!full && lattice.log.is_none())
+        let diag = (emissions && !full && lattice.log.is_none())
             .then(|| std::cell::RefCell::new(DiagEmissionStats::new(n, m, f)));
         let trans = std::cell::RefCell::new(TransitionSums::new(self.transitions()));
         let mut comp = vec![0.0; m];
@@ -254,6 +265,9 @@ impl Hmm {
                 }
                 if let Some(xi) = xi {
                     trans.borrow_mut().add(&xi);
+                }
+                if !emissions {
+                    return;
                 }
                 let xt = &x[t * f..(t + 1) * f];
                 if let Some(d) = &diag {
@@ -317,10 +331,20 @@ impl Hmm {
     /// The E-step over many sequences: statistics summed in sequence order (in parallel
     /// with the `rayon` feature; the result is the same for any number of threads).
     pub fn expectation(&self, sequences: &[&[f64]]) -> Result<SufficientStats, HmmError> {
+        self.expectation_of(sequences, true)
+    }
+
+    /// [`Self::expectation`], with the emission statistics only if `emissions`.
+    fn expectation_of(
+        &self,
+        sequences: &[&[f64]],
+        emissions: bool,
+    ) -> Result<SufficientStats, HmmError> {
         if sequences.is_empty() {
             return Err(HmmError::EmptySequence);
         }
-        let per = super::sequences::each_sequence(sequences, |x| self.sequence_stats(x))?;
+        let per =
+            super::sequences::each_sequence(sequences, |x| self.sequence_stats_of(x, emissions))?;
         let mut total = SufficientStats::zeros(self);
         for s in &per {
             total.add(s);
@@ -599,8 +623,11 @@ impl Hmm {
         // Reserved for at most 1024 iterations: `n_iter` is a limit, not a promise.
         let mut history = Vec::with_capacity(opts.n_iter.min(1024));
         let mut converged = false;
+        // Without `m`, `c` or `w` the M-step reads no emission statistics.
+        let p = opts.params;
+        let emissions = p.means || p.covars || p.weights;
         for _ in 0..opts.n_iter {
-            let stats = self.expectation(sequences)?;
+            let stats = self.expectation_of(sequences, emissions)?;
             self.maximize(&stats, opts)?;
             history.push(stats.log_likelihood);
             let k = history.len();
