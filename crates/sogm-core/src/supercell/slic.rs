@@ -394,6 +394,39 @@ fn add_run<const C: usize>(
     sums[..C].copy_from_slice(&acc);
 }
 
+/// Adds the features of the run of `row[start]`'s label that starts at `start` to `sums`,
+/// cell by cell in order (the additions of [`add_run`]), finding its end on the way;
+/// returns the end. `base` is the row's first cell in a plane.
+#[inline]
+fn sum_run<const C: usize>(
+    row: &[i32],
+    planar: &[f32],
+    plane: usize,
+    base: usize,
+    start: usize,
+    sums: &mut [f64],
+) -> usize {
+    let label = row[start];
+    let mut acc = [0.0f64; C];
+    let mut rows: [&[f32]; C] = [&[]; C];
+    for k in 0..C {
+        acc[k] = sums[k];
+        rows[k] = &planar[k * plane + base..k * plane + base + row.len()];
+    }
+    let mut x = start;
+    loop {
+        for k in 0..C {
+            acc[k] += rows[k][x] as f64;
+        }
+        x += 1;
+        if x == row.len() || row[x] != label {
+            break;
+        }
+    }
+    sums[..C].copy_from_slice(&acc);
+    x
+}
+
 struct Centre {
     y: f64,
     x: f64,
@@ -747,6 +780,31 @@ pub fn slic(
             let mut s = BandSums::new(k_n, c);
             for y in b * BAND..((b + 1) * BAND).min(h) {
                 let row = &cell_labels[y * w..(y + 1) * w];
+                if !p.slic_zero && c <= 4 {
+                    // Runs found and summed in one pass (one loop exit per run).
+                    let mut x = 0;
+                    while x < w {
+                        let l = row[x];
+                        if l < 0 {
+                            x += 1;
+                            continue;
+                        }
+                        let l = l as usize;
+                        let sums = &mut s.sum_f[l * c..(l + 1) * c];
+                        let end = match c {
+                            1 => sum_run::<1>(row, &planar, h * w, y * w, x, sums),
+                            2 => sum_run::<2>(row, &planar, h * w, y * w, x, sums),
+                            3 => sum_run::<3>(row, &planar, h * w, y * w, x, sums),
+                            _ => sum_run::<4>(row, &planar, h * w, y * w, x, sums),
+                        };
+                        let n = end - x;
+                        s.count[l] += n;
+                        s.sum_y[l] += (n * y) as u64;
+                        s.sum_x[l] += ((x + end - 1) * n / 2) as u64;
+                        x = end;
+                    }
+                    continue;
+                }
                 for (l, columns) in super::runs::Runs::of(row) {
                     let (x, end) = (columns.start, columns.end);
                     if l >= 0 {
