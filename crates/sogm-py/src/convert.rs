@@ -205,3 +205,15 @@ pub fn concat<T: Copy>(parts: Vec<Vec<T>>) -> Vec<T> {
     }
     out
 }
+
+/// An `(n, 2)` integer array of cells `(ix, iy)`, flat; an `InvalidArgumentError` naming
+/// the argument for another shape.
+pub fn cell_pairs(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<i64>> {
+    let (v, shape) = ints(obj, name)?;
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(invalid_argument(format!(
+            "{name}: expected integers of shape (n, 2), got shape {shape:?}"
+        )));
+    }
+    Ok(v)
+}

@@ -529,18 +529,13 @@ impl PySemanticGrid {
         py: Python<'py>,
         cells: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (v, shape) = convert::ints(cells, "cells")?;
-        if shape.len() != 2 || shape[1] != 2 {
-            return Err(invalid_argument(format!(
-                "cells: expected an array of shape (n, 2), got shape {shape:?}"
-            )));
-        }
+        let v = convert::cell_pairs(cells, "cells")?;
         let g = self.inner.geometry();
         let out: Vec<f64> = v
             .chunks_exact(2)
             .flat_map(|c| g.cell_center(c[0], c[1]))
             .collect();
-        PyArray1::from_vec(py, out).reshape([shape[0], 2])
+        PyArray1::from_vec(py, out).reshape([v.len() / 2, 2])
     }
 
     /// Whether world points lie in the map, ``(n,)`` bool.
@@ -597,12 +592,7 @@ impl PySemanticGrid {
         py: Python<'py>,
         cells: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (v, shape) = convert::ints(cells, "cells")?;
-        if shape.len() != 2 || shape[1] != 2 {
-            return Err(invalid_argument(format!(
-                "cells: expected integers of shape (n, 2), got shape {shape:?}"
-            )));
-        }
+        let v = convert::cell_pairs(cells, "cells")?;
         let (ix, iy): (Vec<i64>, Vec<i64>) = v.chunks_exact(2).map(|c| (c[0], c[1])).unzip();
         let g = self.inner.geometry();
         let (ix, iy) = convert::cells(&ix, &iy, g.width, g.height)?;

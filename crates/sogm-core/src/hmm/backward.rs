@@ -476,17 +476,7 @@ mod tests {
     /// one (a dense model) give the bits of the plain walk over the successor lists.
     #[test]
     fn the_backward_step_and_the_transition_sums_give_the_bits_of_the_successor_lists() {
-        let ring: Vec<(usize, usize, f64)> = (0..9)
-            .flat_map(|i| [(i, i, 0.5), (i, (i + 1) % 9, 0.25), (i, (i + 4) % 9, 0.25)])
-            .collect();
-        let dense: Vec<(usize, usize, f64)> = (0..6)
-            .flat_map(|i| (0..6).map(move |j| (i, j, 1.0 / 6.0)))
-            .collect();
-        let cases = [
-            (Transitions::bakis(3, 7, 2, 0.2).expect("bakis"), 3),
-            (Transitions::from_edges(9, &ring).expect("ring"), 3),
-            (Transitions::from_edges(6, &dense).expect("dense"), 0),
-        ];
+        let cases = crate::hmm::topology::layout_test_topologies();
         for (tr, width) in cases {
             let edges = SuccessorEdges::new(&tr);
             assert_eq!(edges.width, width);

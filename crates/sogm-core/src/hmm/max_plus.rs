@@ -242,20 +242,9 @@ mod tests {
 
     #[test]
     fn every_form_gives_the_maximum_and_the_lowest_predecessor_on_ties() {
-        let bakis = Transitions::bakis(3, 7, 2, 0.25).expect("bakis");
-        let ring: Vec<(usize, usize, f64)> = (0..9)
-            .flat_map(|i| [(i, i, 0.5), (i, (i + 1) % 9, 0.25), (i, (i + 4) % 9, 0.25)])
-            .collect();
-        let dense: Vec<(usize, usize, f64)> = (0..6)
-            .flat_map(|i| (0..6).map(move |j| (i, j, 1.0 / 6.0)))
-            .collect();
         // Bakis chains and a ring (three predecessors each) take the padded form, a dense
         // model of six the general one.
-        let cases = [
-            (bakis, 3),
-            (Transitions::from_edges(9, &ring).expect("ring"), 3),
-            (Transitions::from_edges(6, &dense).expect("dense"), 0),
-        ];
+        let cases = crate::hmm::topology::layout_test_topologies();
         for (t, width) in cases {
             let mut edges = MaxPlusEdges::new(&t);
             assert_eq!(edges.width, width);

@@ -396,3 +396,21 @@ impl OffsetRun {
         runs
     }
 }
+
+/// Topologies for the tests of the padded layouts, with the padded width each takes:
+/// Bakis chains (three predecessors and successors a state), a ring whose lists wrap
+/// around (three), and a dense model of six (unpadded: 0).
+#[cfg(test)]
+pub(crate) fn layout_test_topologies() -> Vec<(Transitions, usize)> {
+    let ring: Vec<(usize, usize, f64)> = (0..9)
+        .flat_map(|i| [(i, i, 0.5), (i, (i + 1) % 9, 0.25), (i, (i + 4) % 9, 0.25)])
+        .collect();
+    let dense: Vec<(usize, usize, f64)> = (0..6)
+        .flat_map(|i| (0..6).map(move |j| (i, j, 1.0 / 6.0)))
+        .collect();
+    vec![
+        (Transitions::bakis(3, 7, 2, 0.25).expect("bakis"), 3),
+        (Transitions::from_edges(9, &ring).expect("ring"), 3),
+        (Transitions::from_edges(6, &dense).expect("dense"), 0),
+    ]
+}
