@@ -367,6 +367,20 @@ impl OnlineDecoder {
 
     /// Resumes a stream from a checkpoint written by [`Self::to_json`].
     ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.1; 2])?;
+    /// let m = ClassModel::bakis(vec!["a".into(), "b".into()], 1, 1, 0.2, e,
+    ///     InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m, 0);
+    /// online.push(&[0.9])?;
+    /// let resumed = OnlineDecoder::from_json(&online.to_json())?;
+    /// assert_eq!((resumed.steps(), resumed.filtered()), (1, online.filtered()));
+    /// assert!(OnlineDecoder::from_json("{}").is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    ///
     /// # Errors
     /// Another format, a newer version, unknown or missing fields, an invalid model, or a
     /// window that does not fit the model, the lag and the step count (wrong lengths,
