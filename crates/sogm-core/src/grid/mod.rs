@@ -606,14 +606,21 @@ impl SemanticGrid {
                         y: p[1],
                         geometry: self.geometry.to_string(),
                     })?;
-            let base = self.cell_index(ix, iy) * n;
-            out.extend(
-                self.log_odds[base..base + n]
-                    .iter()
-                    .map(|&l| logodds::probability(l as f64)),
-            );
+            self.push_probabilities(ix, iy, &mut out);
         }
         Ok(out)
+    }
+
+    /// Appends the layer probabilities of cell `(ix, iy)` (inside the map) to `out`.
+    #[inline]
+    fn push_probabilities(&self, ix: usize, iy: usize, out: &mut Vec<f64>) {
+        let n = self.layers.len();
+        let base = self.cell_index(ix, iy) * n;
+        out.extend(
+            self.log_odds[base..base + n]
+                .iter()
+                .map(|&l| logodds::probability(l as f64)),
+        );
     }
 
     /// Probabilities of every layer at many cells: row `i` of the result (length
@@ -652,12 +659,7 @@ impl SemanticGrid {
         let mut out = Vec::with_capacity(ix.len() * n);
         for (&x, &y) in ix.iter().zip(iy) {
             self.check_cell(x, y)?;
-            let base = self.cell_index(x, y) * n;
-            out.extend(
-                self.log_odds[base..base + n]
-                    .iter()
-                    .map(|&l| logodds::probability(l as f64)),
-            );
+            self.push_probabilities(x, y, &mut out);
         }
         Ok(out)
     }
