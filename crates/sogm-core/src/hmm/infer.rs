@@ -15,7 +15,8 @@ use super::sum_product::SumProductEdges;
 use super::{Gmm, HmmError, Transitions};
 
 /// Steps whose emissions are evaluated in one call: enough for long vector loops, few
-/// enough that the block stays in the first-level cache.
+/// enough that the block and its component buffer stay in the second-level cache (92 KB
+/// for 90 states of two components).
 const EMISSION_BLOCK: usize = 64;
 
 /// Steps per chunk of a Viterbi pass over several threads: the next chunk's emissions
