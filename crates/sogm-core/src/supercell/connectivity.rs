@@ -10,8 +10,10 @@
 //! The breadth-first search is only needed where a piece can reach `max_size`: the
 //! 4-connected components of equal labels are found first, by union-find over the runs
 //! of each row, and a component no larger than `max_size` becomes its piece in one step
-//! (a search from its first cell would take exactly its cells). Larger components are
-//! grown cell by cell as described, so the result is the same either way.
+//! (a search from its first cell would take exactly its cells), written and measured
+//! run by run. Larger components are grown cell by cell as described, so the result is
+//! the same either way. Runs are visited in raster order, and the cells of a run in
+//! order, which is the raster order of the cells.
 
 /// Enforces connectivity in place and returns the number of labels.
 ///
@@ -35,6 +37,7 @@ pub fn enforce_connectivity(
     let mut out = vec![-1i32; n];
     let mut piece: Vec<usize> = Vec::new();
     let mut piece_x: Vec<usize> = Vec::new();
+    let mut border: Vec<(i32, usize)> = Vec::new();
     let mut next = 0i32;
     let neighbours = |i: usize| {
         let (y, x) = (i / w, i % w);
@@ -54,19 +57,44 @@ pub fn enforce_connectivity(
         v
     };
     let components = Components::of(labels, h, w);
-    for start in 0..n {
-        if labels[start] < 0 || out[start] >= 0 {
+    let mut taken = vec![false; components.size.len()];
+    for (r, run) in components.runs.iter().enumerate() {
+        let k = components.component_of_run[r] as usize;
+        if components.size[k] <= max_size {
+            // A component this small is taken whole at its first run (a search from its
+            // first cell would take exactly its cells).
+            if taken[k] {
+                continue;
+            }
+            taken[k] = true;
+            let runs = components.runs_of(k);
+            for &q in runs {
+                let run = components.runs[q as usize];
+                out[run.start as usize..run.end as usize].fill(next);
+            }
+            if components.size[k] < min_size
+                && let Some(target) = longest_border_of_runs(
+                    runs.iter().map(|&q| components.runs[q as usize]),
+                    &out,
+                    next,
+                    w,
+                    n,
+                    &mut border,
+                )
+            {
+                for &q in runs {
+                    let run = components.runs[q as usize];
+                    out[run.start as usize..run.end as usize].fill(target);
+                }
+                continue;
+            }
+            next += 1;
             continue;
         }
-        let component = components.cells(components.of_cell[start] as usize);
-        let piece: &[usize] = if component.len() <= max_size {
-            // Untouched (a component this small is always taken whole) and within the
-            // size limit: the search from `start` would take exactly these cells.
-            for &i in component {
-                out[i] = next;
+        for start in run.start as usize..run.end as usize {
+            if out[start] >= 0 {
+                continue;
             }
-            component
-        } else {
             let original = labels[start];
             piece.clear();
             piece_x.clear();
@@ -97,18 +125,16 @@ pub fn enforce_connectivity(
                     piece_x.push(xj);
                 }
             }
-            &piece
-        };
-        if piece.len() < min_size {
-            // Join the final neighbour piece with the longest shared border.
-            if let Some(target) = longest_border(piece, &out, next, &neighbours) {
-                for &i in piece {
+            if piece.len() < min_size
+                && let Some(target) = longest_border(&piece, &out, next, &neighbours)
+            {
+                for &i in &piece {
                     out[i] = target;
                 }
                 continue;
             }
+            next += 1;
         }
-        next += 1;
     }
     // Pieces that stayed below the minimum because nothing was final next to them yet
     // (the first pieces in raster order) join a neighbour now.
@@ -174,36 +200,53 @@ fn longest_border(
         .map(|&(l, _)| l)
 }
 
-/// The 4-connected components of equal labels (masked cells belong to none), with the
-/// cells of each in raster order.
+/// A run of equal labels along a row: cells `start..end` (raster indices).
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    start: u32,
+    end: u32,
+}
+
+/// The 4-connected components of equal labels (masked cells belong to none), as runs.
 struct Components {
-    /// Component of every cell (`u32::MAX` for masked cells).
-    of_cell: Vec<u32>,
-    /// `cells[offsets[k]..offsets[k + 1]]` are the cells of component `k`.
-    offsets: Vec<usize>,
-    cells: Vec<usize>,
+    /// Every run of unmasked cells, in raster order.
+    runs: Vec<Run>,
+    /// Component of every run; components are numbered in raster order of their first
+    /// cell.
+    component_of_run: Vec<u32>,
+    /// Cells per component.
+    size: Vec<usize>,
+    /// `run_ids[offsets[k]..offsets[k + 1]]` are the runs of component `k`, in raster
+    /// order.
+    offsets: Vec<u32>,
+    run_ids: Vec<u32>,
 }
 
 impl Components {
     /// Union-find over the runs of equal labels in each row: a run joins every run of
     /// the row above with the same label that shares a column with it.
     fn of(labels: &[i32], h: usize, w: usize) -> Self {
-        // Runs: (row start index, first column, end column exclusive); run ids in raster
-        // order.
-        let mut run_start: Vec<usize> = Vec::new();
-        let mut run_end: Vec<usize> = Vec::new();
+        assert!(
+            labels.len() < u32::MAX as usize,
+            "grids of fewer than 2^32 cells"
+        );
+        let mut runs: Vec<Run> = Vec::new();
+        let mut run_label: Vec<i32> = Vec::new();
         let mut row_first_run = Vec::with_capacity(h + 1);
         for y in 0..h {
-            row_first_run.push(run_start.len());
+            row_first_run.push(runs.len());
             for (l, columns) in super::runs::Runs::of(&labels[y * w..(y + 1) * w]) {
                 if l >= 0 {
-                    run_start.push(y * w + columns.start);
-                    run_end.push(y * w + columns.end);
+                    runs.push(Run {
+                        start: (y * w + columns.start) as u32,
+                        end: (y * w + columns.end) as u32,
+                    });
+                    run_label.push(l);
                 }
             }
         }
-        row_first_run.push(run_start.len());
-        let n_runs = run_start.len();
+        row_first_run.push(runs.len());
+        let n_runs = runs.len();
         let mut parent: Vec<u32> = (0..n_runs as u32).collect();
         fn find(parent: &mut [u32], mut a: u32) -> u32 {
             while parent[a as usize] != a {
@@ -218,16 +261,17 @@ impl Components {
                 row_first_run[y - 1]..row_first_run[y],
                 row_first_run[y]..row_first_run[y + 1],
             );
+            let (row_above, row_here) = (((y - 1) * w) as u32, (y * w) as u32);
             let mut a = above.start;
             for r in here {
-                let (x0, x1) = (run_start[r] - y * w, run_end[r] - y * w);
+                let (x0, x1) = (runs[r].start - row_here, runs[r].end - row_here);
                 // Runs above that end at or before this run's start cannot touch it.
-                while a < above.end && run_end[a] - (y - 1) * w <= x0 {
+                while a < above.end && runs[a].end - row_above <= x0 {
                     a += 1;
                 }
                 let mut b = a;
-                while b < above.end && run_start[b] - (y - 1) * w < x1 {
-                    if labels[run_start[b]] == labels[run_start[r]] {
+                while b < above.end && runs[b].start - row_above < x1 {
+                    if run_label[b] == run_label[r] {
                         let (ra, rb) = (find(&mut parent, r as u32), find(&mut parent, b as u32));
                         // The root is always the earlier run, so roots are first runs.
                         let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
@@ -239,44 +283,83 @@ impl Components {
         }
         // Components numbered in raster order of their first run (= first cell).
         let mut component_of_run = vec![0u32; n_runs];
-        let mut n_components = 0u32;
+        let mut size: Vec<usize> = Vec::new();
         for r in 0..n_runs {
             let root = find(&mut parent, r as u32) as usize;
-            component_of_run[r] = if root == r {
-                n_components += 1;
-                n_components - 1
+            let k = if root == r {
+                size.push(0);
+                (size.len() - 1) as u32
             } else {
                 component_of_run[root]
             };
+            component_of_run[r] = k;
+            size[k as usize] += (runs[r].end - runs[r].start) as usize;
         }
-        let mut of_cell = vec![u32::MAX; labels.len()];
-        let mut offsets = vec![0usize; n_components as usize + 1];
-        for r in 0..n_runs {
-            let k = component_of_run[r];
-            of_cell[run_start[r]..run_end[r]].fill(k);
-            offsets[k as usize + 1] += run_end[r] - run_start[r];
+        let mut offsets = vec![0u32; size.len() + 1];
+        for &k in &component_of_run {
+            offsets[k as usize + 1] += 1;
         }
-        for k in 0..n_components as usize {
+        for k in 0..size.len() {
             offsets[k + 1] += offsets[k];
         }
         let mut fill = offsets.clone();
-        let mut cells = vec![0usize; offsets[n_components as usize]];
-        for r in 0..n_runs {
-            let k = component_of_run[r] as usize;
-            for i in run_start[r]..run_end[r] {
-                cells[fill[k]] = i;
-                fill[k] += 1;
-            }
+        let mut run_ids = vec![0u32; n_runs];
+        for (r, &k) in component_of_run.iter().enumerate() {
+            run_ids[fill[k as usize] as usize] = r as u32;
+            fill[k as usize] += 1;
         }
         Self {
-            of_cell,
+            runs,
+            component_of_run,
+            size,
             offsets,
-            cells,
+            run_ids,
         }
     }
 
-    /// The cells of component `k`, in raster order.
-    fn cells(&self, k: usize) -> &[usize] {
-        &self.cells[self.offsets[k]..self.offsets[k + 1]]
+    /// The runs of component `k`, in raster order.
+    fn runs_of(&self, k: usize) -> &[u32] {
+        &self.run_ids[self.offsets[k] as usize..self.offsets[k + 1] as usize]
     }
+}
+
+/// [`longest_border`] of the cells of `runs` (one piece, labelled `own` in `out`),
+/// neighbour by neighbour in the same order, run by run: the cells left of a run's
+/// first cell and right of its last, and the cells above and below it.
+fn longest_border_of_runs(
+    runs: impl Iterator<Item = Run>,
+    out: &[i32],
+    own: i32,
+    w: usize,
+    n: usize,
+    border: &mut Vec<(i32, usize)>,
+) -> Option<i32> {
+    border.clear();
+    let mut count = |l: i32| {
+        if l >= 0 && l != own {
+            match border.iter_mut().find(|b| b.0 == l) {
+                Some(b) => b.1 += 1,
+                None => border.push((l, 1)),
+            }
+        }
+    };
+    for run in runs {
+        let (start, end) = (run.start as usize, run.end as usize);
+        if start % w > 0 {
+            count(out[start - 1]);
+        }
+        if end % w > 0 {
+            count(out[end]);
+        }
+        if start >= w {
+            out[start - w..end - w].iter().for_each(|&l| count(l));
+        }
+        if end + w <= n {
+            out[start + w..end + w].iter().for_each(|&l| count(l));
+        }
+    }
+    border
+        .iter()
+        .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|&(l, _)| l)
 }
