@@ -19,6 +19,7 @@ mod error;
 pub mod metrics;
 pub mod refine;
 mod runs;
+mod search_window;
 pub mod slic;
 pub mod smoothing;
 pub mod stats;

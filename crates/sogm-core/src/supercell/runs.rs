@@ -1,5 +1,5 @@
-//! Runs of equal labels along a row: the unit in which SLIC's update step sums features
-//! and connectivity enforcement finds components.
+//! Runs of equal labels along a row: the unit in which connectivity enforcement finds
+//! components.
 
 /// The maximal runs of equal labels of a row, left to right, as `(label, columns)`
 /// (masked runs, label `-1`, included).

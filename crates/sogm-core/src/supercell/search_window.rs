@@ -1,0 +1,862 @@
+//! A SLIC centre's search window, and one k-means iteration over the windows.
+//!
+//! A centre at `(cy, cx)` searches the cells within `radius` of its rounded position
+//! (clipped to the grid): the original paper's `2S x 2S` window. An iteration runs band
+//! by band ([`assign_and_sum_band`]), and each band in strips of a few rows that stay in
+//! the second cache level:
+//!
+//! - **Assignment**: every centre whose window reaches the strip, in centre order (ties
+//!   go to the centre created first), visits its rows of the strip over whole vectors of
+//!   8 cells; a cell takes the centre where its distance is smaller than the best so
+//!   far. The spatial term along a row, `(dx sx)^2 / S^2`, is the same in every row of a
+//!   window and is computed once per window and band; the lanes a row is widened by (to
+//!   whole vectors) get `+inf` there, so that they are never taken and the loop needs no
+//!   mask.
+//! - **Sums for the update**: once a strip is assigned its labels are final. A centre's
+//!   cells all lie in its window, so its sums (count, position, features; for SLICO the
+//!   largest colour distance) are masked sums over its rows of the strip, taken right
+//!   away while the strip is in the cache. This needs no runs of equal labels, which are
+//!   only a few cells long on noisy grids.
+//!
+//! A band returns the sums of the centres it touched; bands are added in band order, so
+//! the sums do not depend on the number of threads. The loops are explicit vector code
+//! over 8 logical lanes whatever the vector width (`pulp` picks AVX2 where the CPU has
+//! it), with the same operations in the same order, so the labels and sums have the same
+//! bits on every CPU. Feature sums are kept in single precision per lane for at most a
+//! strip (and [`GROUPS_PER_FLUSH`] groups of 8 cells), then added to double precision.
+
+use pulp::{Simd, WithSimd};
+
+/// Lanes per group: the window rows are widened to whole groups.
+pub(super) const LANES: usize = 8;
+
+/// The cells a centre searches: rows `y0..=y1`, and in each row the `len` cells from
+/// `x0`, of which lanes `lo..hi` lie in the window (the others widen the row to whole
+/// groups of [`LANES`] where the grid is wide enough).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct SearchWindow {
+    pub y0: usize,
+    pub y1: usize,
+    pub x0: usize,
+    pub len: usize,
+    pub lo: usize,
+    pub hi: usize,
+}
+
+impl SearchWindow {
+    /// The window of a centre at `(cy, cx)` in an `h x w` grid.
+    pub(super) fn of(cy: f64, cx: f64, radius: i64, h: usize, w: usize) -> Self {
+        let (cy, cx) = (cy.round() as i64, cx.round() as i64);
+        let y0 = (cy - radius).max(0) as usize;
+        let y1 = (cy + radius).min(h as i64 - 1) as usize;
+        let (x0, x1) = (
+            (cx - radius).max(0) as usize,
+            ((cx + radius).min(w as i64 - 1)) as usize,
+        );
+        let n = x1 - x0 + 1;
+        let wide = n.next_multiple_of(LANES);
+        let (wx0, len, lo) = if wide > w {
+            (x0, n, 0)
+        } else if x0 + wide <= w {
+            (x0, wide, 0)
+        } else {
+            (w - wide, wide, x0 - (w - wide))
+        };
+        Self {
+            y0,
+            y1,
+            x0: wx0,
+            len,
+            lo,
+            hi: lo + n,
+        }
+    }
+}
+
+/// The inputs of one k-means iteration, shared by every band.
+pub(super) struct Iteration<'a> {
+    /// Features, planar `(C, H, W)`, pre-scaled so that the colour term is a plain sum.
+    pub planar: &'a [f32],
+    pub h: usize,
+    pub w: usize,
+    pub c: usize,
+    /// Cells to segment (`None`: all).
+    pub mask: Option<&'a [bool]>,
+    /// Every centre's `(y, x)`.
+    pub positions: &'a [(f64, f64)],
+    /// Every centre's window.
+    pub windows: &'a [SearchWindow],
+    /// Every centre's features, `(K, C)`.
+    pub means: &'a [f32],
+    /// Every centre's colour scale (1, or SLICO's reciprocal largest colour distance).
+    pub colour_scale: &'a [f32],
+    /// `sy^2 / S^2` and `sx^2 / S^2`.
+    pub sy2: f64,
+    pub sx2: f64,
+    /// SLICO: also find each centre's largest colour distance.
+    pub slic_zero: bool,
+}
+
+/// What the update step needs of one centre's cells (in one band, or in all).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct CentreSums {
+    /// Cells with the centre's label.
+    pub count: u64,
+    /// Sums of their row and column indices (exact).
+    pub sum_y: u64,
+    pub sum_x: u64,
+    /// Sums of their features.
+    pub sum_f: Vec<f64>,
+    /// The largest colour distance of a cell to the centre's features (SLICO only;
+    /// 0 otherwise).
+    pub max_colour: f64,
+}
+
+impl CentreSums {
+    /// No cells, `c` features.
+    pub(super) fn empty(c: usize) -> Self {
+        Self {
+            count: 0,
+            sum_y: 0,
+            sum_x: 0,
+            sum_f: vec![0.0; c],
+            max_colour: 0.0,
+        }
+    }
+
+    /// Adds the sums of other cells.
+    pub(super) fn add(&mut self, o: &CentreSums) {
+        self.count += o.count;
+        self.sum_y += o.sum_y;
+        self.sum_x += o.sum_x;
+        for (a, b) in self.sum_f.iter_mut().zip(&o.sum_f) {
+            *a += b;
+        }
+        self.max_colour = self.max_colour.max(o.max_colour);
+    }
+}
+
+/// One band of rows `ys..ys + dist.len() / w`: assigns its cells, then sums them for
+/// the update, and returns the sums of every centre whose window reaches the band, in
+/// centre order.
+///
+/// The band is visited in strips of [`STRIP`] rows, small enough to stay in the second
+/// cache level: every centre whose window reaches the strip, in centre order (ties go to
+/// the centre created first), takes its rows of the strip; then the strip's labels are
+/// final and are summed centre by centre right away. The result does not depend on how
+/// bands are scheduled.
+pub(super) struct BandPass<'a, 'b> {
+    pub step: &'a Iteration<'a>,
+    pub ys: usize,
+    pub dist: &'b mut [f32],
+    pub labels: &'b mut [i32],
+}
+
+/// See [`BandPass`]: run through `pulp::Arch::dispatch`.
+pub(super) fn assign_and_sum_band(band: BandPass<'_, '_>) -> Vec<(usize, CentreSums)> {
+    pulp::Arch::new().dispatch(band)
+}
+
+/// Rows per strip of a band.
+const STRIP: usize = 4;
+
+/// Groups of 8 cells a lane sums in single precision before it is added to the
+/// double-precision sums.
+const GROUPS_PER_FLUSH: usize = 32;
+
+impl WithSimd for BandPass<'_, '_> {
+    type Output = Vec<(usize, CentreSums)>;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
+        let lanes_fit = S::F32_LANES <= LANES && LANES.is_multiple_of(S::F32_LANES);
+        match (self.step.c, self.step.slic_zero, lanes_fit) {
+            (1, false, true) => self.run::<S, 1, false>(simd),
+            (2, false, true) => self.run::<S, 2, false>(simd),
+            (3, false, true) => self.run::<S, 3, false>(simd),
+            (4, false, true) => self.run::<S, 4, false>(simd),
+            (1, true, true) => self.run::<S, 1, true>(simd),
+            (2, true, true) => self.run::<S, 2, true>(simd),
+            (3, true, true) => self.run::<S, 3, true>(simd),
+            (4, true, true) => self.run::<S, 4, true>(simd),
+            _ => self.run_any(),
+        }
+    }
+}
+
+/// A centre whose window reaches the band.
+struct Touching {
+    k: usize,
+    win: SearchWindow,
+    /// Start of its spatial terms in the band's buffer.
+    sp: usize,
+}
+
+impl Touching {
+    /// Its rows in `rows`, possibly none.
+    fn rows_in(&self, rows: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        self.win.y0.max(rows.start)..(self.win.y1 + 1).min(rows.end)
+    }
+}
+
+/// A centre's single-precision lanes (8 logical lanes: cell `8 g + i` of a window row
+/// goes to lane `i`, whatever the vector width).
+struct Lanes<S: Simd, const C: usize> {
+    features: [[S::f32s; LANES]; C],
+    most: [S::f32s; LANES],
+    columns: [S::i32s; LANES],
+    groups: usize,
+}
+
+impl<S: Simd, const C: usize> Lanes<S, C> {
+    fn new(simd: S) -> Self {
+        Self {
+            features: [[simd.splat_f32s(0.0); LANES]; C],
+            most: [simd.splat_f32s(0.0); LANES],
+            columns: [simd.splat_i32s(0); LANES],
+            groups: 0,
+        }
+    }
+
+    /// Adds the lanes to `sums`, in lane order, and clears them. Columns are counted
+    /// from `x0`, and `count` cells entered them since the last flush.
+    #[inline(always)]
+    fn flush(&mut self, simd: S, sums: &mut CentreSums, x0: usize, count: u64, slico: bool) {
+        let per_group = LANES / S::F32_LANES;
+        for k in 0..C {
+            let mut lane = [0.0f32; LANES];
+            S::as_mut_simd_f32s(&mut lane)
+                .0
+                .copy_from_slice(&self.features[k][..per_group]);
+            sums.sum_f[k] += lane.iter().fold(0.0f64, |a, &v| a + v as f64);
+        }
+        if slico {
+            let mut lane = [0.0f32; LANES];
+            S::as_mut_simd_f32s(&mut lane)
+                .0
+                .copy_from_slice(&self.most[..per_group]);
+            sums.max_colour = lane.iter().fold(sums.max_colour, |a, &v| a.max(v as f64));
+        }
+        let mut ints = [0i32; LANES];
+        S::as_mut_simd_i32s(&mut ints)
+            .0
+            .copy_from_slice(&self.columns[..per_group]);
+        sums.sum_x += ints.iter().map(|&v| v as u64).sum::<u64>() + count * x0 as u64;
+        *self = Self::new(simd);
+    }
+}
+
+impl BandPass<'_, '_> {
+    /// The centres whose windows reach the band, in centre order, with their spatial
+    /// terms along a row (`+inf` in the lanes outside the window) written to `spatial`.
+    fn touching(&self, spatial: &mut Vec<f32>) -> Vec<Touching> {
+        let step = self.step;
+        let ye = self.ys + self.dist.len() / step.w;
+        let sx2 = step.sx2 as f32;
+        let mut out = Vec::new();
+        spatial.clear();
+        for (k, win) in step.windows.iter().enumerate() {
+            if win.y1 < self.ys || win.y0 >= ye {
+                continue;
+            }
+            let start = win.x0 as f32 - step.positions[k].1 as f32;
+            let sp = spatial.len();
+            spatial.extend((0..win.len).map(|j| {
+                let dx = start + j as f32;
+                if j >= win.lo && j < win.hi {
+                    dx * dx * sx2
+                } else {
+                    f32::INFINITY
+                }
+            }));
+            out.push(Touching { k, win: *win, sp });
+        }
+        out
+    }
+
+    /// Assigns the rows `rows` (a strip) to every touching centre whose window reaches
+    /// them, centre by centre, then leaves the masked cells out.
+    #[inline(always)]
+    fn assign_strip<S: Simd, const C: usize, const SLICO: bool>(
+        &mut self,
+        simd: S,
+        rows: std::ops::Range<usize>,
+        touching: &[Touching],
+        spatial: &[f32],
+        colour: &mut [f32],
+    ) {
+        let step = self.step;
+        let w = step.w;
+        for t in touching {
+            let (k, win) = (t.k, t.win);
+            let mine = t.rows_in(rows.clone());
+            if mine.is_empty() {
+                continue;
+            }
+            let row = WindowRow {
+                planar: step.planar,
+                plane: step.h * w,
+                len: win.len,
+                spatial_x: &spatial[t.sp..t.sp + win.len],
+                mu: &step.means[k * step.c..(k + 1) * step.c],
+                scale: step.colour_scale[k],
+                label: k as i32,
+            };
+            for y in mine {
+                let dy2 = ((y as f64 - step.positions[k].0).powi(2) * step.sy2) as f32;
+                let local = (y - self.ys) * w + win.x0;
+                let (d, l) = (
+                    &mut self.dist[local..local + win.len],
+                    &mut self.labels[local..local + win.len],
+                );
+                let base = y * w + win.x0;
+                if C == 0 {
+                    row.assign_any(base, dy2, d, l, &mut colour[..win.len]);
+                } else {
+                    row.assign::<S, C, SLICO>(simd, base, dy2, d, l);
+                }
+            }
+        }
+        if let Some(m) = step.mask {
+            let cells = (rows.start - self.ys) * w..(rows.end - self.ys) * w;
+            let mask = &m[rows.start * w..rows.end * w];
+            for (l, &keep) in self.labels[cells].iter_mut().zip(mask) {
+                if !keep {
+                    *l = -1;
+                }
+            }
+        }
+    }
+
+    /// Assignment and sums for `C` features known at compile time. A centre's cells of a
+    /// strip are summed in [`Lanes`] and flushed to its double-precision sums after the
+    /// strip (and every [`GROUPS_PER_FLUSH`] groups); counts are summed per row.
+    #[inline(always)]
+    fn run<S: Simd, const C: usize, const SLICO: bool>(
+        mut self,
+        simd: S,
+    ) -> Vec<(usize, CentreSums)> {
+        let step = self.step;
+        let (w, plane) = (step.w, step.h * step.w);
+        let ye = self.ys + self.dist.len() / w;
+        let per_group = LANES / S::F32_LANES;
+        let mut spatial = Vec::new();
+        let touching = self.touching(&mut spatial);
+        let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(C)).collect();
+        let (zero_f, zero_i, one_i) =
+            (simd.splat_f32s(0.0), simd.splat_i32s(0), simd.splat_i32s(1));
+        let mut iota = [0i32; LANES];
+        for (i, v) in iota.iter_mut().enumerate() {
+            *v = i as i32;
+        }
+        let iota_v = S::as_simd_i32s(&iota).0;
+        let mut colour = Vec::new();
+        for strip in (self.ys..ye).step_by(STRIP) {
+            let rows = strip..(strip + STRIP).min(ye);
+            self.dist[(rows.start - self.ys) * w..(rows.end - self.ys) * w].fill(f32::INFINITY);
+            self.assign_strip::<S, C, SLICO>(simd, rows.clone(), &touching, &spatial, &mut colour);
+            for (t, s) in touching.iter().zip(sums.iter_mut()) {
+                let mine = t.rows_in(rows.clone());
+                if mine.is_empty() {
+                    continue;
+                }
+                let win = t.win;
+                let (n, label) = (win.len, t.k as i32);
+                let full = n - n % LANES;
+                let label_v = simd.splat_i32s(label);
+                let mut mu_v = [zero_f; C];
+                for (k, m) in mu_v.iter_mut().enumerate() {
+                    *m = simd.splat_f32s(step.means[t.k * C + k]);
+                }
+                let mut lanes = Lanes::<S, C>::new(simd);
+                let mut pending = 0u64;
+                for y in mine {
+                    let base = y * w + win.x0;
+                    let local = (y - self.ys) * w + win.x0;
+                    let lab_v = S::as_simd_i32s(&self.labels[local..local + full]).0;
+                    let mut plane_v: [&[S::f32s]; C] = [&[]; C];
+                    for (k, p) in plane_v.iter_mut().enumerate() {
+                        let o = k * plane + base;
+                        *p = S::as_simd_f32s(&step.planar[o..o + full]).0;
+                    }
+                    let mut row_taken = [zero_i; LANES];
+                    for g in 0..full / LANES {
+                        let at = simd.splat_i32s((g * LANES) as i32);
+                        for v in 0..per_group {
+                            let idx = g * per_group + v;
+                            let hit = simd.equal_i32s(lab_v[idx], label_v);
+                            row_taken[v] =
+                                simd.add_i32s(row_taken[v], simd.select_i32s(hit, one_i, zero_i));
+                            let col = simd.add_i32s(at, iota_v[v]);
+                            lanes.columns[v] =
+                                simd.add_i32s(lanes.columns[v], simd.select_i32s(hit, col, zero_i));
+                            for (sum, plane) in lanes.features.iter_mut().zip(&plane_v) {
+                                let f = simd.select_f32s(hit, plane[idx], zero_f);
+                                sum[v] = simd.add_f32s(sum[v], f);
+                            }
+                            if SLICO {
+                                let e = simd.sub_f32s(plane_v[0][idx], mu_v[0]);
+                                let mut d = simd.mul_f32s(e, e);
+                                for k in 1..C {
+                                    let e = simd.sub_f32s(plane_v[k][idx], mu_v[k]);
+                                    d = simd.add_f32s(d, simd.mul_f32s(e, e));
+                                }
+                                lanes.most[v] =
+                                    simd.max_f32s(lanes.most[v], simd.select_f32s(hit, d, zero_f));
+                            }
+                        }
+                        lanes.groups += 1;
+                        if lanes.groups == GROUPS_PER_FLUSH {
+                            // The columns so far belong to cells already counted below
+                            // (the row's count is added after the row), so the row's
+                            // partial count travels with them.
+                            let mut ints = [0i32; LANES];
+                            S::as_mut_simd_i32s(&mut ints)
+                                .0
+                                .copy_from_slice(&row_taken[..per_group]);
+                            let partial: u64 = ints.iter().map(|&v| v as u64).sum();
+                            lanes.flush(simd, s, win.x0, pending + partial, SLICO);
+                            pending = 0;
+                            s.count += partial;
+                            s.sum_y += partial * y as u64;
+                            row_taken = [zero_i; LANES];
+                        }
+                    }
+                    let mut ints = [0i32; LANES];
+                    S::as_mut_simd_i32s(&mut ints)
+                        .0
+                        .copy_from_slice(&row_taken[..per_group]);
+                    let row_count: u64 = ints.iter().map(|&v| v as u64).sum();
+                    s.count += row_count;
+                    s.sum_y += row_count * y as u64;
+                    pending += row_count;
+                    // Cells past the last whole group (grids narrower than a group).
+                    for j in full..n {
+                        if self.labels[local + j] == label {
+                            let mut d = 0.0f32;
+                            for k in 0..C {
+                                let v = step.planar[k * plane + base + j];
+                                s.sum_f[k] += v as f64;
+                                let e = v - step.means[t.k * C + k];
+                                d += e * e;
+                            }
+                            if SLICO {
+                                s.max_colour = s.max_colour.max(d as f64);
+                            }
+                            s.count += 1;
+                            s.sum_y += y as u64;
+                            s.sum_x += (win.x0 + j) as u64;
+                        }
+                    }
+                }
+                lanes.flush(simd, s, win.x0, pending, SLICO);
+            }
+        }
+        touching.iter().map(|t| t.k).zip(sums).collect()
+    }
+
+    /// Assignment and sums for any number of features (or vector widths that do not
+    /// divide 8 lanes): the assignment's general row loop, and the sums cell by cell in
+    /// double precision.
+    fn run_any(mut self) -> Vec<(usize, CentreSums)> {
+        let step = self.step;
+        let (w, c, plane) = (step.w, step.c, step.h * step.w);
+        let ye = self.ys + self.dist.len() / w;
+        let mut spatial = Vec::new();
+        let touching = self.touching(&mut spatial);
+        let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(c)).collect();
+        let mut colour = vec![0.0f32; w.next_multiple_of(LANES)];
+        for strip in (self.ys..ye).step_by(STRIP) {
+            let rows = strip..(strip + STRIP).min(ye);
+            self.dist[(rows.start - self.ys) * w..(rows.end - self.ys) * w].fill(f32::INFINITY);
+            self.assign_strip::<pulp::Scalar, 0, true>(
+                pulp::Scalar::new(),
+                rows.clone(),
+                &touching,
+                &spatial,
+                &mut colour,
+            );
+            for (t, s) in touching.iter().zip(sums.iter_mut()) {
+                let win = t.win;
+                for y in t.rows_in(rows.clone()) {
+                    let local = (y - self.ys) * w + win.x0;
+                    for j in 0..win.len {
+                        if self.labels[local + j] != t.k as i32 {
+                            continue;
+                        }
+                        let i = y * w + win.x0 + j;
+                        let mut d = 0.0f32;
+                        for k in 0..c {
+                            let v = step.planar[k * plane + i];
+                            s.sum_f[k] += v as f64;
+                            let e = v - step.means[t.k * c + k];
+                            d += e * e;
+                        }
+                        if step.slic_zero {
+                            s.max_colour = s.max_colour.max(d as f64);
+                        }
+                        s.count += 1;
+                        s.sum_y += y as u64;
+                        s.sum_x += (win.x0 + j) as u64;
+                    }
+                }
+            }
+        }
+        touching.iter().map(|t| t.k).zip(sums).collect()
+    }
+}
+
+/// One centre's constants for the rows of its window.
+struct WindowRow<'a> {
+    planar: &'a [f32],
+    plane: usize,
+    len: usize,
+    spatial_x: &'a [f32],
+    mu: &'a [f32],
+    scale: f32,
+    label: i32,
+}
+
+impl WindowRow<'_> {
+    /// One row from cell `base`: `D = (dy2 + spatial_x) + colour * scale`, kept where
+    /// smaller than `dist`. Whole vectors of `S::F32_LANES` cells, then the cells left
+    /// over one by one, with the same operations in the same order.
+    #[inline(always)]
+    fn assign<S: Simd, const C: usize, const SLICO: bool>(
+        &self,
+        simd: S,
+        base: usize,
+        dy2: f32,
+        dist: &mut [f32],
+        labels: &mut [i32],
+    ) {
+        let n = self.len;
+        let mut planes: [&[f32]; C] = [&[]; C];
+        let mut mu = [0.0f32; C];
+        for k in 0..C {
+            let o = k * self.plane + base;
+            planes[k] = &self.planar[o..o + n];
+            mu[k] = self.mu[k];
+        }
+        let lanes = S::F32_LANES;
+        let full = n - n % lanes;
+        let mut plane_v: [&[S::f32s]; C] = [&[]; C];
+        for k in 0..C {
+            plane_v[k] = S::as_simd_f32s(&planes[k][..full]).0;
+        }
+        let sp_v = S::as_simd_f32s(&self.spatial_x[..full]).0;
+        let (dist_v, dist_rest) = S::as_mut_simd_f32s(&mut dist[..n]);
+        let (lab_v, lab_rest) = S::as_mut_simd_i32s(&mut labels[..n]);
+        let mut mu_v = [simd.splat_f32s(0.0); C];
+        for k in 0..C {
+            mu_v[k] = simd.splat_f32s(mu[k]);
+        }
+        let (zero_v, unlabelled_v) = (simd.splat_f32s(0.0), simd.splat_i32s(-1));
+        let (dy2_v, scale_v, label_v) = (
+            simd.splat_f32s(dy2),
+            simd.splat_f32s(self.scale),
+            simd.splat_i32s(self.label),
+        );
+        for (v, ((dd, ll), &sp)) in dist_v
+            .iter_mut()
+            .zip(lab_v.iter_mut())
+            .zip(sp_v)
+            .enumerate()
+        {
+            let e = simd.sub_f32s(plane_v[0][v], mu_v[0]);
+            let mut colour = simd.mul_f32s(e, e);
+            for k in 1..C {
+                let e = simd.sub_f32s(plane_v[k][v], mu_v[k]);
+                colour = simd.add_f32s(colour, simd.mul_f32s(e, e));
+            }
+            // Without SLICO the scale is 1: the product would be the colour term itself.
+            let colour = if SLICO {
+                simd.mul_f32s(colour, scale_v)
+            } else {
+                colour
+            };
+            let total = simd.add_f32s(simd.add_f32s(dy2_v, sp), colour);
+            // The old values pass through a `max` that changes nothing (distances are
+            // >= 0, labels >= -1) but hides that they were just loaded from where the
+            // result goes: a blend of a value with its own location's old content
+            // becomes a masked store otherwise, which is very slow on some CPUs (AMD
+            // Zen 1).
+            let d = simd.max_f32s(*dd, zero_v);
+            let l = simd.max_i32s(*ll, unlabelled_v);
+            let better = simd.less_than_f32s(total, d);
+            *dd = simd.select_f32s(better, total, d);
+            *ll = simd.select_i32s(better, label_v, l);
+        }
+        for (t, (dd, ll)) in dist_rest.iter_mut().zip(lab_rest.iter_mut()).enumerate() {
+            let j = full + t;
+            let e = planes[0][j] - mu[0];
+            let mut colour = e * e;
+            for k in 1..C {
+                let e = planes[k][j] - mu[k];
+                colour += e * e;
+            }
+            let total = (dy2 + self.spatial_x[j]) + colour * self.scale;
+            if total < *dd {
+                *dd = total;
+                *ll = self.label;
+            }
+        }
+    }
+
+    /// [`Self::assign`] for any number of features: the colour term feature by feature
+    /// over the row into `colour`, then the distances (the same additions in the same
+    /// order).
+    #[inline(always)]
+    fn assign_any(
+        &self,
+        base: usize,
+        dy2: f32,
+        dist: &mut [f32],
+        labels: &mut [i32],
+        colour: &mut [f32],
+    ) {
+        let n = self.len;
+        for (k, m) in self.mu.iter().enumerate() {
+            let o = k * self.plane + base;
+            let plane = &self.planar[o..o + n];
+            if k == 0 {
+                for (cv, v) in colour.iter_mut().zip(plane) {
+                    let e = v - m;
+                    *cv = e * e;
+                }
+            } else {
+                for (cv, v) in colour.iter_mut().zip(plane) {
+                    let e = v - m;
+                    *cv += e * e;
+                }
+            }
+        }
+        for (((dd, ll), cv), sp) in dist
+            .iter_mut()
+            .zip(labels.iter_mut())
+            .zip(colour.iter())
+            .zip(self.spatial_x)
+        {
+            let total = (dy2 + sp) + cv * self.scale;
+            let better = total < *dd;
+            *dd = if better { total } else { *dd };
+            *ll = if better { self.label } else { *ll };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn windows_are_clipped_and_widened_to_whole_groups_inside_the_grid() {
+        // Interior: 2r + 1 = 7 cells widened to 8 from the window's start.
+        let win = SearchWindow::of(10.0, 10.0, 3, 20, 30);
+        assert_eq!(
+            (win.y0, win.y1, win.x0, win.len, win.lo, win.hi),
+            (7, 13, 7, 8, 0, 7)
+        );
+        // At the right border the widening goes to the left.
+        let win = SearchWindow::of(10.0, 29.0, 3, 20, 30);
+        assert_eq!((win.x0, win.len, win.lo, win.hi), (22, 8, 4, 8));
+        // A grid narrower than a group: exactly the window.
+        let win = SearchWindow::of(0.4, 2.0, 3, 5, 5);
+        assert_eq!(
+            (win.y0, win.y1, win.x0, win.len, win.lo, win.hi),
+            (0, 3, 0, 5, 0, 5)
+        );
+    }
+
+    struct Case {
+        h: usize,
+        w: usize,
+        c: usize,
+        planar: Vec<f32>,
+        mask: Option<Vec<bool>>,
+        positions: Vec<(f64, f64)>,
+        windows: Vec<SearchWindow>,
+        means: Vec<f32>,
+        colour_scale: Vec<f32>,
+        slic_zero: bool,
+    }
+
+    fn case(h: usize, w: usize, c: usize, slic_zero: bool, masked: bool, seed: u64) -> Case {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let planar: Vec<f32> = (0..c * h * w)
+            .map(|_| (next() % 1000) as f32 / 300.0)
+            .collect();
+        let mask = masked.then(|| (0..h * w).map(|_| next() % 5 != 0).collect());
+        let radius = 4;
+        let mut positions = Vec::new();
+        for gy in (2..h).step_by(5) {
+            for gx in (1..w).step_by(5) {
+                let jitter = |v: u32| (v % 100) as f64 / 100.0 - 0.5;
+                positions.push((gy as f64 + jitter(next()), gx as f64 + jitter(next())));
+            }
+        }
+        let windows = positions
+            .iter()
+            .map(|&(y, x)| SearchWindow::of(y, x, radius, h, w))
+            .collect();
+        let means = (0..positions.len() * c)
+            .map(|_| (next() % 1000) as f32 / 300.0)
+            .collect();
+        let colour_scale = (0..positions.len())
+            .map(|_| {
+                if slic_zero {
+                    0.5 + (next() % 100) as f32 / 50.0
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Case {
+            h,
+            w,
+            c,
+            planar,
+            mask,
+            positions,
+            windows,
+            means,
+            colour_scale,
+            slic_zero,
+        }
+    }
+
+    /// The assignment cell by cell, centre by centre, with the same operations; then
+    /// each centre's sums over its labelled cells in double precision.
+    fn reference(cs: &Case, sy2: f64, sx2: f64) -> (Vec<i32>, Vec<CentreSums>) {
+        let (h, w, c) = (cs.h, cs.w, cs.c);
+        let mut labels = vec![-1i32; h * w];
+        let mut dist = vec![f32::INFINITY; h * w];
+        for (k, win) in cs.windows.iter().enumerate() {
+            let (cy, cx) = cs.positions[k];
+            for y in win.y0..=win.y1 {
+                let dy2 = ((y as f64 - cy).powi(2) * sy2) as f32;
+                for j in win.lo..win.hi {
+                    let i = y * w + win.x0 + j;
+                    let dx = (win.x0 as f32 - cx as f32) + j as f32;
+                    let sp = dx * dx * sx2 as f32;
+                    let e = cs.planar[i] - cs.means[k * c];
+                    let mut colour = e * e;
+                    for f in 1..c {
+                        let e = cs.planar[f * h * w + i] - cs.means[k * c + f];
+                        colour += e * e;
+                    }
+                    let colour = if cs.slic_zero {
+                        colour * cs.colour_scale[k]
+                    } else {
+                        colour
+                    };
+                    let total = (dy2 + sp) + colour;
+                    if total < dist[i] {
+                        dist[i] = total;
+                        labels[i] = k as i32;
+                    }
+                }
+            }
+        }
+        if let Some(m) = &cs.mask {
+            for (l, &keep) in labels.iter_mut().zip(m) {
+                if !keep {
+                    *l = -1;
+                }
+            }
+        }
+        let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
+        for (i, &l) in labels.iter().enumerate() {
+            if l < 0 {
+                continue;
+            }
+            let s = &mut sums[l as usize];
+            s.count += 1;
+            s.sum_y += (i / w) as u64;
+            s.sum_x += (i % w) as u64;
+            let mut d = 0.0f32;
+            for f in 0..c {
+                let v = cs.planar[f * h * w + i];
+                s.sum_f[f] += v as f64;
+                let e = v - cs.means[l as usize * c + f];
+                d += e * e;
+            }
+            if cs.slic_zero {
+                s.max_colour = s.max_colour.max(d as f64);
+            }
+        }
+        (labels, sums)
+    }
+
+    #[test]
+    fn band_passes_assign_like_the_plain_loops_and_sum_each_centres_cells() {
+        for (h, w) in [(37, 61), (9, 5), (40, 24)] {
+            for c in 1..=6 {
+                for slic_zero in [false, true] {
+                    for masked in [false, true] {
+                        let cs = case(h, w, c, slic_zero, masked, (h * 131 + w * 7 + c) as u64);
+                        let (sy2, sx2) = (0.04, 0.09);
+                        let (expected_labels, expected_sums) = reference(&cs, sy2, sx2);
+                        let step = Iteration {
+                            planar: &cs.planar,
+                            h,
+                            w,
+                            c,
+                            mask: cs.mask.as_deref(),
+                            positions: &cs.positions,
+                            windows: &cs.windows,
+                            means: &cs.means,
+                            colour_scale: &cs.colour_scale,
+                            sy2,
+                            sx2,
+                            slic_zero,
+                        };
+                        // Bands of 7 rows (any partition gives the same labels).
+                        let mut dist = vec![0.0f32; h * w];
+                        let mut labels = vec![0i32; h * w];
+                        let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
+                        for (b, (d, l)) in dist
+                            .chunks_mut(7 * w)
+                            .zip(labels.chunks_mut(7 * w))
+                            .enumerate()
+                        {
+                            let band = BandPass {
+                                step: &step,
+                                ys: b * 7,
+                                dist: d,
+                                labels: l,
+                            };
+                            for (k, s) in assign_and_sum_band(band) {
+                                sums[k].add(&s);
+                            }
+                        }
+                        let what =
+                            format!("{h}x{w}, c = {c}, slic_zero {slic_zero}, masked {masked}");
+                        assert_eq!(labels, expected_labels, "{what}");
+                        for (s, e) in sums.iter().zip(&expected_sums) {
+                            assert_eq!(
+                                (s.count, s.sum_y, s.sum_x),
+                                (e.count, e.sum_y, e.sum_x),
+                                "{what}"
+                            );
+                            for (a, b) in s.sum_f.iter().zip(&e.sum_f) {
+                                assert!(
+                                    (a - b).abs() <= 1e-5 * b.abs().max(1.0),
+                                    "{what}: {a} vs {b}"
+                                );
+                            }
+                            assert!(
+                                (s.max_colour - e.max_colour).abs() <= 1e-5 * e.max_colour.max(1.0)
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
