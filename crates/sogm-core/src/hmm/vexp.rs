@@ -41,23 +41,25 @@ fn madd(a: f64, b: f64, c: f64) -> f64 {
     a * b + c
 }
 
+/// `(e^r - 1 - r) / r^2` on `|r| <= ln 2 / 2`: a near-minimax polynomial of degree 9
+/// (Chebyshev fit), 2e-17 relative error in `e^r`.
+const EXP_Q: [f64; 10] = [
+    0.5000000000000001,
+    0.16666666666666669,
+    0.04166666666662413,
+    0.008333333333330062,
+    0.0013888888917213717,
+    0.00019841269863053618,
+    2.4801521295954376e-05,
+    2.7557268459997064e-06,
+    2.7620088445409746e-07,
+    2.510038549551032e-08,
+];
+
 /// `e^x` (see the module docs for range and accuracy).
 #[inline(always)]
 fn exp(x: f64) -> f64 {
-    // (e^r - 1 - r) / r^2 on |r| <= ln 2 / 2: a near-minimax polynomial of degree 9
-    // (Chebyshev fit), 2e-17 relative error in e^r.
-    const Q: [f64; 10] = [
-        0.5000000000000001,
-        0.16666666666666669,
-        0.04166666666662413,
-        0.008333333333330062,
-        0.0013888888917213717,
-        0.00019841269863053618,
-        2.4801521295954376e-05,
-        2.7557268459997064e-06,
-        2.7620088445409746e-07,
-        2.510038549551032e-08,
-    ];
+    const Q: [f64; 10] = EXP_Q;
     let xc = x.clamp(EXP_MIN - 1.0, EXP_MAX);
     let t = madd(xc, LOG2_E, ROUND);
     let k = t - ROUND;
@@ -75,6 +77,29 @@ fn exp(x: f64) -> f64 {
     if x < EXP_MIN { 0.0 } else { e * scale }
 }
 
+/// `1 + e^x` for `x <= 0` (or NaN): [`exp`] without the range checks a non-positive
+/// argument does not need, with the same bits in `1 + e^x`. Arguments below −708 (and
+/// NaN) are raised to −708 by one `max`: `e^-708` (3e-308) vanishes in `1 + e^x` as
+/// [`exp`]'s 0 does.
+#[inline(always)]
+fn one_plus_exp_non_positive(x: f64) -> f64 {
+    const Q: [f64; 10] = EXP_Q;
+    // One `maxpd`: NaN compares false and gives EXP_MIN.
+    let xc = if x > EXP_MIN { x } else { EXP_MIN };
+    let t = madd(xc, LOG2_E, ROUND);
+    let k = t - ROUND;
+    let r = madd(-k, LN2_LO, madd(-k, LN2_HI, xc));
+    let (r2, r4) = (r * r, r * r * (r * r));
+    let r8 = r4 * r4;
+    let p = |i: usize| madd(Q[i + 1], r, Q[i]);
+    let w0 = madd(madd(p(6), r2, p(4)), r4, madd(p(2), r2, p(0)));
+    let q = madd(p(8), r8, w0);
+    let e = 1.0 + madd(r2, q, r);
+    let kbits = t.to_bits().wrapping_sub(ROUND.to_bits());
+    let scale = f64::from_bits(kbits.wrapping_add(1023) << 52);
+    1.0 + e * scale
+}
+
 /// `ln y` for `1 <= y < 2^1023` (a sum of exponentials relative to their maximum).
 #[inline(always)]
 fn ln_at_least_one(y: f64) -> f64 {
@@ -88,16 +113,30 @@ fn ln_at_least_one(y: f64) -> f64 {
 }
 
 /// `ln y` for `1 <= y <= 2`: [`ln_at_least_one`] without reading the exponent bits (it
-/// is 0, or 1 for `y = 2`), giving the same bits there.
+/// is 0, or 1 for `y = 2`) and with the exponent's term added only where the mantissa
+/// was halved (`0 * ln 2 + v` is `v`), giving the same bits there.
 #[inline(always)]
 fn ln_one_to_two(y: f64) -> f64 {
-    ln_mantissa(y, 0.0)
+    let high = y > std::f64::consts::SQRT_2;
+    let m = if high { 0.5 * y } else { y };
+    let v = ln_near_one(m);
+    if high { LN2_HI + (LN2_LO + v) } else { v }
 }
 
 /// `ln(m 2^e)` for `m` in `[1, 2]`: `m` moved to `[sqrt(1/2), sqrt 2)`, then
 /// `ln m = 2 atanh((m - 1) / (m + 1))` by its series.
 #[inline(always)]
 fn ln_mantissa(m: f64, e: f64) -> f64 {
+    // m in [sqrt(1/2), sqrt 2), so that s = (m - 1) / (m + 1) is at most 0.172 in size.
+    let high = m > std::f64::consts::SQRT_2;
+    let (m, e) = if high { (0.5 * m, e + 1.0) } else { (m, e) };
+    e * LN2_HI + (e * LN2_LO + ln_near_one(m))
+}
+
+/// `ln m` for `m` in `[sqrt(1/2), sqrt 2]`: `2 atanh(s)`, `s = (m - 1) / (m + 1)` at most
+/// 0.172 in size.
+#[inline(always)]
+fn ln_near_one(m: f64) -> f64 {
     // (atanh(s) / s - 1) / s^2 as a polynomial in z = s^2 on [0, (3 - 2 sqrt 2)^2]: a
     // near-minimax fit of degree 6 (Chebyshev), 5e-18 relative error in ln m.
     const TAIL: [f64; 7] = [
@@ -109,9 +148,6 @@ fn ln_mantissa(m: f64, e: f64) -> f64 {
         0.07665855309105386,
         0.07308292712444311,
     ];
-    // m in [sqrt(1/2), sqrt 2), so that s = (m - 1) / (m + 1) is at most 0.172 in size.
-    let high = m > std::f64::consts::SQRT_2;
-    let (m, e) = if high { (0.5 * m, e + 1.0) } else { (m, e) };
     let s = (m - 1.0) / (m + 1.0);
     let z = s * s;
     let (z2, z4) = (z * z, z * z * (z * z));
@@ -119,7 +155,7 @@ fn ln_mantissa(m: f64, e: f64) -> f64 {
     let q = |i: usize| madd(TAIL[i + 1], z, TAIL[i]);
     let tail = madd(madd(TAIL[6], z2, q(4)), z4, madd(q(2), z2, q(0)));
     let t = 2.0 * s;
-    e * LN2_HI + (e * LN2_LO + (t + t * (z * tail)))
+    t + t * (z * tail)
 }
 
 /// `v[i] = exp(v[i] - shift)` for every element.
@@ -314,14 +350,15 @@ pub(crate) fn diag_mixture_log_likelihoods(
                     }
                     // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|). Two loops
                     // of short independent iterations, which overlap.
+                    // Where both components are -inf, the difference is NaN, the sum
+                    // 1 + e^-708 and its logarithm finite: -inf + finite keeps -inf.
                     for (c0, c1) in a0.iter_mut().zip(a1.iter_mut()) {
-                        let b = c0.max(*c1);
-                        *c1 = exp(-(*c0 - *c1).abs());
+                        let b = if *c0 > *c1 { *c0 } else { *c1 };
+                        *c1 = one_plus_exp_non_positive(-(*c0 - *c1).abs());
                         *c0 = b;
                     }
-                    for (b, &e) in a0.iter_mut().zip(a1.iter()) {
-                        let r = *b + ln_one_to_two(1.0 + e);
-                        *b = if *b == f64::NEG_INFINITY { *b } else { r };
+                    for (b, &y) in a0.iter_mut().zip(a1.iter()) {
+                        *b += ln_one_to_two(y);
                     }
                 }
                 _ => {
