@@ -17,8 +17,13 @@
 //! end cell lies outside the map is dropped (counted in [`ScanUpdate::dropped_hits`]).
 //!
 //! Several layers can be written by one scan, each with its own [`InverseSensorModel`];
-//! one [`LayerModel`] per layer. The once-per-scan bookkeeping costs one `u32` per cell,
-//! allocated at the first scan and reused.
+//! one [`LayerModel`] per layer.
+//!
+//! The once-per-scan bookkeeping is a bitmap of the cells seen in the scan (one bit per
+//! cell, 500 KB for 2000 x 2000, so it stays in the caches while the rays are walked),
+//! allocated at the first scan and reused. The passes are then applied in raster order
+//! over the scan's bounding box, which reads and writes the grid's rows front to back
+//! instead of jumping along every ray, and the bits are cleared on the way.
 
 use super::{GridError, SemanticGrid, traverse::for_each_map_cell};
 use crate::logodds;
@@ -107,26 +112,13 @@ pub struct ScanUpdate {
     pub dropped_hits: usize,
 }
 
-/// How many cells ahead of its update a cell's values are requested from memory (see
-/// `integrate_scan`).
-const PREFETCH_AHEAD: usize = 32;
-
-/// Asks the CPU to start loading the cache line that holds `value`: a hint, which changes
-/// no value and cannot fault (`prefetcht0` on x86-64, nothing elsewhere).
-#[inline(always)]
-fn prefetch<T>(value: &T) {
-    #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
-    safe_arch::prefetch_t0(value);
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse")))]
-    let _ = value;
-}
-
-/// Reusable per-cell marks for the once-per-scan rule. Cloning gives a fresh, empty one.
+/// Reusable once-per-scan bookkeeping. Cloning gives a fresh, empty one.
 #[derive(Debug, Default)]
 pub struct ScanScratch {
-    marks: Vec<u8>,
-    scan: u8,
-    passes: Vec<u32>,
+    /// One bit per cell, `words` 64-bit words per row: cells seen in the current scan.
+    /// All clear between scans.
+    seen: Vec<u64>,
+    words: usize,
     hits: Vec<u32>,
 }
 
@@ -137,17 +129,14 @@ impl Clone for ScanScratch {
 }
 
 impl ScanScratch {
-    /// Starts a new scan over `n_cells` cells and returns its (pass, hit) marks.
-    fn begin(&mut self, n_cells: usize) -> (u8, u8) {
-        // One byte per cell: scan `s` marks passes `2s` and hits `2s + 1`; after 127
-        // scans the marks are cleared and the numbering starts again.
-        if self.marks.len() != n_cells || self.scan >= 127 {
-            self.marks.clear();
-            self.marks.resize(n_cells, 0);
-            self.scan = 0;
+    /// Makes room for a `width x height` map (all bits clear).
+    fn begin(&mut self, width: usize, height: usize) {
+        let words = width.div_ceil(64);
+        if self.words != words || self.seen.len() != words * height {
+            self.words = words;
+            self.seen.clear();
+            self.seen.resize(words * height, 0);
         }
-        self.scan += 1;
-        (self.scan << 1, (self.scan << 1) | 1)
     }
 }
 
@@ -217,51 +206,64 @@ impl SemanticGrid {
 
         let geometry = self.geometry;
         let n = self.layers.len();
-        let width = geometry.width;
-        let (pass_mark, hit_mark) = self.scratch.begin(geometry.n_cells());
+        let (width, height) = (geometry.width, geometry.height);
+        self.scratch.begin(width, height);
         let mut update = ScanUpdate::default();
         let start = geometry.to_grid_coords(origin[0], origin[1]);
         let ScanScratch {
-            marks,
-            passes,
+            seen,
+            words,
             hits: hit_cells,
-            ..
         } = &mut self.scratch;
-        passes.clear();
+        let words = *words;
         hit_cells.clear();
+        // The rows and columns the scan can touch: the bounding box of the origin and
+        // the end points, clipped to the map.
+        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (start.0, start.0, start.1, start.1);
+        for e in ends {
+            let g = geometry.to_grid_coords(e[0], e[1]);
+            x_lo = x_lo.min(g.0);
+            x_hi = x_hi.max(g.0);
+            y_lo = y_lo.min(g.1);
+            y_hi = y_hi.max(g.1);
+        }
+        let clip = |v: f64, size: usize| v.floor().clamp(0.0, (size - 1) as f64) as usize;
+        let (x_lo, x_hi) = (clip(x_lo, width), clip(x_hi, width));
+        let (y_lo, y_hi) = (clip(y_lo, height), clip(y_hi, height));
+        let bit = |ix: usize, iy: usize| (iy * words + ix / 64, 1u64 << (ix % 64));
 
         // 1. Mark the end cells of the hits, so that passes never touch them.
         for (e, _) in ends.iter().zip(hits).filter(|(_, h)| **h) {
             match geometry.world_to_cell(e[0], e[1]) {
                 Some((ix, iy)) => {
-                    let c = iy * width + ix;
-                    if marks[c] != hit_mark {
-                        marks[c] = hit_mark;
-                        hit_cells.push(c as u32);
+                    let (word, mask) = bit(ix, iy);
+                    if seen[word] & mask == 0 {
+                        seen[word] |= mask;
+                        hit_cells.push((iy * width + ix) as u32);
                     }
                 }
                 None => update.dropped_hits += 1,
             }
         }
-        // 2. Walk every ray and collect each cell not yet seen in this scan once.
+        // 2. Walk every ray and mark each cell not yet seen in this scan (other than the
+        //    ray's own end cell).
+        let mut passed = 0usize;
         for e in ends {
             let end = geometry.to_grid_coords(e[0], e[1]);
             let end_cell = (end.0.floor() as i64, end.1.floor() as i64);
-            for_each_map_cell(geometry.width, geometry.height, start, end, |ix, iy| {
-                let c = iy * width + ix;
-                let m = marks[c];
-                if m != pass_mark && m != hit_mark && (ix as i64, iy as i64) != end_cell {
-                    marks[c] = pass_mark;
-                    passes.push(c as u32);
+            for_each_map_cell(width, height, start, end, |ix, iy| {
+                let (word, mask) = bit(ix, iy);
+                if seen[word] & mask == 0 && (ix as i64, iy as i64) != end_cell {
+                    seen[word] |= mask;
+                    passed += 1;
                 }
             });
         }
-        update.passed_cells = passes.len();
+        update.passed_cells = passed;
         update.hit_cells = hit_cells.len();
-        // 3. Apply the updates: a tight loop over the collected cells, all modelled
-        //    layers of a cell together (they share a cache line). Each cell's lines are
-        //    requested PREFETCH_AHEAD cells before its update: the misses of many cells
-        //    overlap, and none of them holds up the updates (as a load would).
+        // 3. Apply the updates, all modelled layers of a cell together (they share a
+        //    cache line): the hits from their list (their bits cleared first), then the
+        //    passes in raster order over the bounding box, clearing the bits.
         let layer_updates: Vec<(usize, f32, f32, f32, f32)> = models
             .iter()
             .map(|m| {
@@ -271,8 +273,8 @@ impl SemanticGrid {
             .collect();
         let log_odds = &mut self.log_odds;
         let counts = &mut self.counts;
-        let apply = |log_odds: &mut [f32], counts: &mut [u32], c: u32, is_hit: bool| {
-            let base = c as usize * n;
+        let apply = |log_odds: &mut [f32], counts: &mut [u32], c: usize, is_hit: bool| {
+            let base = c * n;
             let (lo_cell, ct_cell) = (&mut log_odds[base..base + n], &mut counts[base..base + n]);
             for &(k, pass, hit, lo, hi) in &layer_updates {
                 let inc = if is_hit { hit } else { pass };
@@ -280,18 +282,22 @@ impl SemanticGrid {
                 ct_cell[k] = ct_cell[k].saturating_add(1);
             }
         };
-        for (cells, is_hit) in [(&*passes, false), (&*hit_cells, true)] {
-            let ahead = cells.get(PREFETCH_AHEAD..).unwrap_or_default();
-            for (&c, &later) in cells.iter().zip(ahead) {
-                let base = later as usize * n;
-                if let (Some(lo), Some(ct)) = (log_odds.get(base), counts.get(base)) {
-                    prefetch(lo);
-                    prefetch(ct);
+        for &c in hit_cells.iter() {
+            let c = c as usize;
+            let (word, mask) = bit(c % width, c / width);
+            seen[word] &= !mask;
+            apply(log_odds, counts, c, true);
+        }
+        for iy in y_lo..=y_hi {
+            let row = &mut seen[iy * words + x_lo / 64..=iy * words + x_hi / 64];
+            for (k, word) in row.iter_mut().enumerate() {
+                let mut bits = *word;
+                *word = 0;
+                while bits != 0 {
+                    let ix = (x_lo / 64 + k) * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    apply(log_odds, counts, iy * width + ix, false);
                 }
-                apply(log_odds, counts, c, is_hit);
-            }
-            for &c in &cells[ahead.len()..] {
-                apply(log_odds, counts, c, is_hit);
             }
         }
         Ok(update)
