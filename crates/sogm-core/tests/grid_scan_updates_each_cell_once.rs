@@ -243,3 +243,75 @@ fn many_random_scans_match_a_once_per_scan_reference() {
         assert_eq!(g.log_odds(), &expected[..], "scan {scan}");
     }
 }
+
+#[test]
+fn random_scans_leaving_the_map_match_the_reference_on_the_cells_inside() {
+    use rand::{RngExt, SeedableRng};
+    use sogm_core::grid::CellTraversal;
+    use std::collections::BTreeSet;
+
+    // Widths on both sides of a 64-cell word of the scan's bitmap.
+    for (w, h) in [(64usize, 9usize), (70, 33), (5, 130)] {
+        let mut g = grid(w, h);
+        let models = [LayerModel::new(
+            1,
+            InverseSensorModel::new(-0.4, 0.85).expect("model"),
+        )];
+        let mut expected = vec![0.0f32; w * h * 2];
+        let mut counts = vec![0u32; w * h * 2];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64((w * h) as u64);
+        let inside =
+            |c: (i64, i64)| c.0 >= 0 && c.1 >= 0 && (c.0 as usize) < w && (c.1 as usize) < h;
+        for scan in 0..200 {
+            let point = |rng: &mut rand_chacha::ChaCha8Rng| {
+                [
+                    rng.random_range(-20.0..w as f64 + 20.0),
+                    rng.random_range(-20.0..h as f64 + 20.0),
+                ]
+            };
+            let origin = point(&mut rng);
+            let beams = rng.random_range(1..60);
+            let ends: Vec<[f64; 2]> = (0..beams).map(|_| point(&mut rng)).collect();
+            let hits: Vec<bool> = (0..beams).map(|_| rng.random_bool(0.6)).collect();
+            let update = g
+                .integrate_scan(origin, &ends, &hits, &models)
+                .expect("scan");
+
+            let cell = |p: [f64; 2]| (p[0].floor() as i64, p[1].floor() as i64);
+            let hit_cells: BTreeSet<(i64, i64)> = ends
+                .iter()
+                .zip(&hits)
+                .filter(|(e, h)| **h && inside(cell(**e)))
+                .map(|(e, _)| cell(*e))
+                .collect();
+            let dropped = ends
+                .iter()
+                .zip(&hits)
+                .filter(|(e, h)| **h && !inside(cell(**e)))
+                .count();
+            let mut passed = BTreeSet::new();
+            for e in &ends {
+                let end = cell(*e);
+                for c in CellTraversal::new((origin[0], origin[1]), (e[0], e[1])) {
+                    if inside(c) && c != end && !hit_cells.contains(&c) {
+                        passed.insert(c);
+                    }
+                }
+            }
+            let what = format!("{w} x {h}, scan {scan}");
+            assert_eq!(update.hit_cells, hit_cells.len(), "{what}");
+            assert_eq!(update.dropped_hits, dropped, "{what}");
+            assert_eq!(update.passed_cells, passed.len(), "{what}");
+            for (set, is_hit) in [(&passed, false), (&hit_cells, true)] {
+                for &(ix, iy) in set {
+                    let i = (iy as usize * w + ix as usize) * 2 + 1;
+                    let inc = if is_hit { 0.85 } else { -0.4 };
+                    expected[i] = (expected[i] + inc).clamp(-2.0, 3.5);
+                    counts[i] += 1;
+                }
+            }
+            assert_eq!(g.counts(), &counts[..], "{what}");
+            assert_eq!(g.log_odds(), &expected[..], "{what}");
+        }
+    }
+}
