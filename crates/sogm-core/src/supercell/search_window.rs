@@ -198,13 +198,26 @@ impl Touching {
     }
 }
 
-/// A centre's single-precision lanes (8 logical lanes: cell `8 g + i` of a window row
-/// goes to lane `i`, whatever the vector width).
+/// A centre's lanes for one strip (8 logical lanes: cell `8 g + i` of a window row goes
+/// to lane `i`, whatever the vector width): feature sums and SLICO's maxima in single
+/// precision, flushed to the double-precision sums every [`GROUPS_PER_FLUSH`] groups and
+/// at the end of the strip; counts, columns (from the window's first cell) and rows
+/// (from the strip's first row) in integer lanes, added up at the end of the strip.
 struct Lanes<S: Simd, const C: usize> {
     features: [[S::f32s; LANES]; C],
     most: [S::f32s; LANES],
     columns: [S::i32s; LANES],
+    taken: [S::i32s; LANES],
+    rows: [S::i32s; LANES],
     groups: usize,
+}
+
+/// The lanes of `v` (`per_group` vectors) added in lane order.
+#[inline(always)]
+fn lane_sum<S: Simd>(v: &[S::i32s]) -> u64 {
+    let mut ints = [0i32; LANES];
+    S::as_mut_simd_i32s(&mut ints).0.copy_from_slice(v);
+    ints.iter().map(|&v| v as u64).sum()
 }
 
 impl<S: Simd, const C: usize> Lanes<S, C> {
@@ -213,14 +226,16 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
             features: [[simd.splat_f32s(0.0); LANES]; C],
             most: [simd.splat_f32s(0.0); LANES],
             columns: [simd.splat_i32s(0); LANES],
+            taken: [simd.splat_i32s(0); LANES],
+            rows: [simd.splat_i32s(0); LANES],
             groups: 0,
         }
     }
 
-    /// Adds the lanes to `sums`, in lane order, and clears them. Columns are counted
-    /// from `x0`, and `count` cells entered them since the last flush.
+    /// Adds the single-precision lanes and the columns to `sums`, in lane order, and
+    /// clears them.
     #[inline(always)]
-    fn flush(&mut self, simd: S, sums: &mut CentreSums, x0: usize, count: u64, slico: bool) {
+    fn flush(&mut self, simd: S, sums: &mut CentreSums, slico: bool) {
         let per_group = LANES / S::F32_LANES;
         for k in 0..C {
             let mut lane = [0.0f32; LANES];
@@ -228,6 +243,7 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
                 .0
                 .copy_from_slice(&self.features[k][..per_group]);
             sums.sum_f[k] += lane.iter().fold(0.0f64, |a, &v| a + v as f64);
+            self.features[k] = [simd.splat_f32s(0.0); LANES];
         }
         if slico {
             let mut lane = [0.0f32; LANES];
@@ -235,13 +251,22 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
                 .0
                 .copy_from_slice(&self.most[..per_group]);
             sums.max_colour = lane.iter().fold(sums.max_colour, |a, &v| a.max(v as f64));
+            self.most = [simd.splat_f32s(0.0); LANES];
         }
-        let mut ints = [0i32; LANES];
-        S::as_mut_simd_i32s(&mut ints)
-            .0
-            .copy_from_slice(&self.columns[..per_group]);
-        sums.sum_x += ints.iter().map(|&v| v as u64).sum::<u64>() + count * x0 as u64;
-        *self = Self::new(simd);
+        sums.sum_x += lane_sum::<S>(&self.columns[..per_group]);
+        self.columns = [simd.splat_i32s(0); LANES];
+        self.groups = 0;
+    }
+
+    /// [`Self::flush`], then the counts: cells of rows from `y0`, columns from `x0`.
+    #[inline(always)]
+    fn finish(&mut self, simd: S, sums: &mut CentreSums, (y0, x0): (usize, usize), slico: bool) {
+        let per_group = LANES / S::F32_LANES;
+        self.flush(simd, sums, slico);
+        let n = lane_sum::<S>(&self.taken[..per_group]);
+        sums.count += n;
+        sums.sum_x += n * x0 as u64;
+        sums.sum_y += n * y0 as u64 + lane_sum::<S>(&self.rows[..per_group]);
     }
 }
 
@@ -329,7 +354,8 @@ impl BandPass<'_, '_> {
 
     /// Assignment and sums for `C` features known at compile time. A centre's cells of a
     /// strip are summed in [`Lanes`] and flushed to its double-precision sums after the
-    /// strip (and every [`GROUPS_PER_FLUSH`] groups); counts are summed per row.
+    /// strip (and every [`GROUPS_PER_FLUSH`] groups); counts, rows and columns in integer
+    /// lanes, added up once per strip.
     #[inline(always)]
     fn run<S: Simd, const C: usize, const SLICO: bool>(
         mut self,
@@ -368,7 +394,7 @@ impl BandPass<'_, '_> {
                     *m = simd.splat_f32s(step.means[t.k * C + k]);
                 }
                 let mut lanes = Lanes::<S, C>::new(simd);
-                let mut pending = 0u64;
+                let first_row = mine.start;
                 for y in mine {
                     let base = y * w + win.x0;
                     let local = (y - self.ys) * w + win.x0;
@@ -378,14 +404,16 @@ impl BandPass<'_, '_> {
                         let o = k * plane + base;
                         *p = S::as_simd_f32s(&step.planar[o..o + full]).0;
                     }
-                    let mut row_taken = [zero_i; LANES];
+                    let row_v = simd.splat_i32s((y - first_row) as i32);
                     for g in 0..full / LANES {
                         let at = simd.splat_i32s((g * LANES) as i32);
                         for v in 0..per_group {
                             let idx = g * per_group + v;
                             let hit = simd.equal_i32s(lab_v[idx], label_v);
-                            row_taken[v] =
-                                simd.add_i32s(row_taken[v], simd.select_i32s(hit, one_i, zero_i));
+                            lanes.taken[v] =
+                                simd.add_i32s(lanes.taken[v], simd.select_i32s(hit, one_i, zero_i));
+                            lanes.rows[v] =
+                                simd.add_i32s(lanes.rows[v], simd.select_i32s(hit, row_v, zero_i));
                             let col = simd.add_i32s(at, iota_v[v]);
                             lanes.columns[v] =
                                 simd.add_i32s(lanes.columns[v], simd.select_i32s(hit, col, zero_i));
@@ -406,29 +434,9 @@ impl BandPass<'_, '_> {
                         }
                         lanes.groups += 1;
                         if lanes.groups == GROUPS_PER_FLUSH {
-                            // The columns so far belong to cells already counted below
-                            // (the row's count is added after the row), so the row's
-                            // partial count travels with them.
-                            let mut ints = [0i32; LANES];
-                            S::as_mut_simd_i32s(&mut ints)
-                                .0
-                                .copy_from_slice(&row_taken[..per_group]);
-                            let partial: u64 = ints.iter().map(|&v| v as u64).sum();
-                            lanes.flush(simd, s, win.x0, pending + partial, SLICO);
-                            pending = 0;
-                            s.count += partial;
-                            s.sum_y += partial * y as u64;
-                            row_taken = [zero_i; LANES];
+                            lanes.flush(simd, s, SLICO);
                         }
                     }
-                    let mut ints = [0i32; LANES];
-                    S::as_mut_simd_i32s(&mut ints)
-                        .0
-                        .copy_from_slice(&row_taken[..per_group]);
-                    let row_count: u64 = ints.iter().map(|&v| v as u64).sum();
-                    s.count += row_count;
-                    s.sum_y += row_count * y as u64;
-                    pending += row_count;
                     // Cells past the last whole group (grids narrower than a group).
                     for j in full..n {
                         if self.labels[local + j] == label {
@@ -448,7 +456,7 @@ impl BandPass<'_, '_> {
                         }
                     }
                 }
-                lanes.flush(simd, s, win.x0, pending, SLICO);
+                lanes.finish(simd, s, (first_row, win.x0), SLICO);
             }
         }
         touching.iter().map(|t| t.k).zip(sums).collect()
