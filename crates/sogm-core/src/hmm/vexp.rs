@@ -80,7 +80,8 @@ fn exp(x: f64) -> f64 {
 /// `1 + e^x` for `x <= 0` (or NaN): [`exp`] without the range checks a non-positive
 /// argument does not need, with the same bits in `1 + e^x`. Arguments below −708 (and
 /// NaN) are raised to −708 by one `max`: `e^-708` (3e-308) vanishes in `1 + e^x` as
-/// [`exp`]'s 0 does.
+/// [`exp`]'s 0 does. The body repeats [`exp`]'s line for line: with the shared part
+/// as a function of its own (inlined), Viterbi measured 2 % slower.
 #[inline(always)]
 fn one_plus_exp_non_positive(x: f64) -> f64 {
     const Q: [f64; 10] = EXP_Q;
