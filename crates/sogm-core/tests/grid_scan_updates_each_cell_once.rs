@@ -167,11 +167,63 @@ fn npz_round_trip_is_bit_exact() {
 /// and past the 127 scans after which the scan marks are renewed) give what a plain
 /// reference gives: per scan, the hit end cells get the hit value, every other cell some
 /// beam passes gets the pass value once, a beam's own end cell only through other beams.
+/// A set of cells `(ix, iy)`.
+type Cells = std::collections::BTreeSet<(i64, i64)>;
+
+/// The cells a scan updates, by the rules written plainly: the hit cells inside the map,
+/// the passed cells (cells of each ray's traversal inside the map that are neither its
+/// end cell nor a hit cell), and the number of hits dropped outside the map.
+fn scan_reference(
+    (w, h): (usize, usize),
+    origin: [f64; 2],
+    ends: &[[f64; 2]],
+    hits: &[bool],
+) -> (Cells, Cells, usize) {
+    use sogm_core::grid::CellTraversal;
+    let inside = |c: (i64, i64)| c.0 >= 0 && c.1 >= 0 && (c.0 as usize) < w && (c.1 as usize) < h;
+    let cell = |p: [f64; 2]| (p[0].floor() as i64, p[1].floor() as i64);
+    let hit_ends = ends
+        .iter()
+        .zip(hits)
+        .filter(|(_, h)| **h)
+        .map(|(e, _)| cell(*e));
+    let hit_cells: std::collections::BTreeSet<_> =
+        hit_ends.clone().filter(|&c| inside(c)).collect();
+    let dropped = hit_ends.filter(|&c| !inside(c)).count();
+    let mut passed = Cells::new();
+    for e in ends {
+        let end = cell(*e);
+        for c in CellTraversal::new((origin[0], origin[1]), (e[0], e[1])) {
+            if inside(c) && c != end && !hit_cells.contains(&c) {
+                passed.insert(c);
+            }
+        }
+    }
+    (hit_cells, passed, dropped)
+}
+
+/// Adds one scan's updates of `cells` to the expected log-odds and counts of a 2-layer
+/// grid `w` cells wide.
+fn add_expected(
+    (expected, counts): (&mut [f32], &mut [u32]),
+    w: usize,
+    cells: &Cells,
+    models: &[LayerModel],
+    is_hit: bool,
+) {
+    for &(ix, iy) in cells {
+        for m in models {
+            let i = (iy as usize * w + ix as usize) * 2 + m.layer;
+            let inc = if is_hit { m.model.hit } else { m.model.pass };
+            expected[i] = (expected[i] + inc).clamp(-2.0, 3.5);
+            counts[i] += 1;
+        }
+    }
+}
+
 #[test]
 fn many_random_scans_match_a_once_per_scan_reference() {
     use rand::{RngExt, SeedableRng};
-    use sogm_core::grid::CellTraversal;
-    use std::collections::BTreeSet;
 
     let (w, h) = (61usize, 47usize);
     let mut g = grid(w, h);
@@ -210,35 +262,11 @@ fn many_random_scans_match_a_once_per_scan_reference() {
             .integrate_scan(origin, &ends, &hits, &models)
             .expect("scan");
 
-        let cell = |p: [f64; 2]| (p[0].floor() as usize, p[1].floor() as usize);
-        let hit_cells: BTreeSet<(usize, usize)> = ends
-            .iter()
-            .zip(&hits)
-            .filter(|(_, h)| **h)
-            .map(|(e, _)| cell(*e))
-            .collect();
-        let mut passed = BTreeSet::new();
-        for e in &ends {
-            let end = cell(*e);
-            for (ix, iy) in CellTraversal::new((origin[0], origin[1]), (e[0], e[1])) {
-                let c = (ix as usize, iy as usize);
-                if c != end && !hit_cells.contains(&c) {
-                    passed.insert(c);
-                }
-            }
-        }
+        let (hit_cells, passed, _) = scan_reference((w, h), origin, &ends, &hits);
         assert_eq!(update.hit_cells, hit_cells.len(), "scan {scan}");
         assert_eq!(update.passed_cells, passed.len(), "scan {scan}");
-        for (set, is_hit) in [(&passed, false), (&hit_cells, true)] {
-            for &(ix, iy) in set {
-                for m in &models {
-                    let i = (iy * w + ix) * 2 + m.layer;
-                    let inc = if is_hit { m.model.hit } else { m.model.pass };
-                    expected[i] = (expected[i] + inc).clamp(-2.0, 3.5);
-                    counts[i] += 1;
-                }
-            }
-        }
+        add_expected((&mut expected, &mut counts), w, &passed, &models, false);
+        add_expected((&mut expected, &mut counts), w, &hit_cells, &models, true);
         assert_eq!(g.counts(), &counts[..], "scan {scan}");
         assert_eq!(g.log_odds(), &expected[..], "scan {scan}");
     }
@@ -247,8 +275,6 @@ fn many_random_scans_match_a_once_per_scan_reference() {
 #[test]
 fn random_scans_leaving_the_map_match_the_reference_on_the_cells_inside() {
     use rand::{RngExt, SeedableRng};
-    use sogm_core::grid::CellTraversal;
-    use std::collections::BTreeSet;
 
     // Widths on both sides of a 64-cell word of the scan's bitmap.
     for (w, h) in [(64usize, 9usize), (70, 33), (5, 130)] {
@@ -260,8 +286,6 @@ fn random_scans_leaving_the_map_match_the_reference_on_the_cells_inside() {
         let mut expected = vec![0.0f32; w * h * 2];
         let mut counts = vec![0u32; w * h * 2];
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64((w * h) as u64);
-        let inside =
-            |c: (i64, i64)| c.0 >= 0 && c.1 >= 0 && (c.0 as usize) < w && (c.1 as usize) < h;
         for scan in 0..200 {
             let point = |rng: &mut rand_chacha::ChaCha8Rng| {
                 [
@@ -277,39 +301,13 @@ fn random_scans_leaving_the_map_match_the_reference_on_the_cells_inside() {
                 .integrate_scan(origin, &ends, &hits, &models)
                 .expect("scan");
 
-            let cell = |p: [f64; 2]| (p[0].floor() as i64, p[1].floor() as i64);
-            let hit_cells: BTreeSet<(i64, i64)> = ends
-                .iter()
-                .zip(&hits)
-                .filter(|(e, h)| **h && inside(cell(**e)))
-                .map(|(e, _)| cell(*e))
-                .collect();
-            let dropped = ends
-                .iter()
-                .zip(&hits)
-                .filter(|(e, h)| **h && !inside(cell(**e)))
-                .count();
-            let mut passed = BTreeSet::new();
-            for e in &ends {
-                let end = cell(*e);
-                for c in CellTraversal::new((origin[0], origin[1]), (e[0], e[1])) {
-                    if inside(c) && c != end && !hit_cells.contains(&c) {
-                        passed.insert(c);
-                    }
-                }
-            }
+            let (hit_cells, passed, dropped) = scan_reference((w, h), origin, &ends, &hits);
             let what = format!("{w} x {h}, scan {scan}");
             assert_eq!(update.hit_cells, hit_cells.len(), "{what}");
             assert_eq!(update.dropped_hits, dropped, "{what}");
             assert_eq!(update.passed_cells, passed.len(), "{what}");
-            for (set, is_hit) in [(&passed, false), (&hit_cells, true)] {
-                for &(ix, iy) in set {
-                    let i = (iy as usize * w + ix as usize) * 2 + 1;
-                    let inc = if is_hit { 0.85 } else { -0.4 };
-                    expected[i] = (expected[i] + inc).clamp(-2.0, 3.5);
-                    counts[i] += 1;
-                }
-            }
+            add_expected((&mut expected, &mut counts), w, &passed, &models, false);
+            add_expected((&mut expected, &mut counts), w, &hit_cells, &models, true);
             assert_eq!(g.counts(), &counts[..], "{what}");
             assert_eq!(g.log_odds(), &expected[..], "{what}");
         }
