@@ -137,3 +137,21 @@ fn whole_components_give_the_breadth_first_labels_on_random_rasters() {
         "only {truncated} rasters had a piece cut at max_size"
     );
 }
+
+#[test]
+fn empty_grids_and_single_rows_or_columns_are_handled() {
+    for (h, w) in [(0, 5), (5, 0), (0, 0)] {
+        let mut labels: Vec<i32> = Vec::new();
+        assert_eq!(enforce_connectivity(&mut labels, h, w, 2, 10), 0);
+    }
+    // One row and one column: labels 0 0 1 0 -> the lone 1 joins, the 0s are one piece.
+    for (h, w) in [(1, 4), (4, 1)] {
+        let mut labels = vec![0, 0, 1, 0];
+        assert_eq!(enforce_connectivity(&mut labels, h, w, 2, 10), 1);
+        assert_eq!(labels, vec![0, 0, 0, 0]);
+        let mut labels = vec![0, 0, 1, 0];
+        let expected = breadth_first_reference(&labels, h, w, 1, 10);
+        enforce_connectivity(&mut labels, h, w, 1, 10);
+        assert_eq!(labels, expected);
+    }
+}

@@ -9,11 +9,12 @@
 //!
 //! The breadth-first search is only needed where a piece can reach `max_size`: the
 //! 4-connected components of equal labels are found first, by union-find over the runs
-//! of each row, and a component no larger than `max_size` becomes its piece in one step
-//! (a search from its first cell would take exactly its cells), written and measured
-//! run by run. Larger components are grown cell by cell as described, so the result is
-//! the same either way. Runs are visited in raster order, and the cells of a run in
-//! order, which is the raster order of the cells.
+//! of equal labels along each row (their ends found 64 columns at a time as bit masks),
+//! and a component no larger than `max_size` becomes its piece in one step (a search
+//! from its first cell would take exactly its cells), written and measured run by run.
+//! Larger components are grown cell by cell as described, so the result is the same
+//! either way. Runs are visited in raster order, and the cells of a run in order, which
+//! is the raster order of the cells.
 
 /// Enforces connectivity in place and returns the number of labels.
 ///
@@ -235,15 +236,45 @@ impl Components {
         let mut row_first_run = Vec::with_capacity(h + 1);
         for y in 0..h {
             row_first_run.push(runs.len());
-            for (l, columns) in super::runs::Runs::of(&labels[y * w..(y + 1) * w]) {
-                if l >= 0 {
+            let row = &labels[y * w..(y + 1) * w];
+            if row.is_empty() {
+                continue;
+            }
+            let mut start = 0;
+            let mut push = |start: usize, end: usize| {
+                if row[start] >= 0 {
                     runs.push(Run {
-                        start: (y * w + columns.start) as u32,
-                        end: (y * w + columns.end) as u32,
+                        start: (y * w + start) as u32,
+                        end: (y * w + end) as u32,
                     });
-                    run_label.push(l);
+                    run_label.push(row[start]);
+                }
+            };
+            // Where a run ends: the label changes between x and x + 1. 64 columns at a
+            // time into a bit mask (comparisons that vectorise), then its set bits.
+            let (ends, pairs) = (row.len() - 1, row.windows(2));
+            let mut chunks = row[..ends].chunks_exact(64).zip(row[1..].chunks_exact(64));
+            let mut x = 0;
+            for (a, b) in &mut chunks {
+                let mut bits = 0u64;
+                for (i, (p, q)) in a.iter().zip(b).enumerate() {
+                    bits |= ((p != q) as u64) << i;
+                }
+                while bits != 0 {
+                    let end = x + bits.trailing_zeros() as usize + 1;
+                    push(start, end);
+                    start = end;
+                    bits &= bits - 1;
+                }
+                x += 64;
+            }
+            for (i, pair) in pairs.enumerate().skip(x) {
+                if pair[0] != pair[1] {
+                    push(start, i + 1);
+                    start = i + 1;
                 }
             }
+            push(start, row.len());
         }
         row_first_run.push(runs.len());
         let n_runs = runs.len();

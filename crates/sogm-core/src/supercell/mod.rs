@@ -18,7 +18,6 @@ pub mod connectivity;
 mod error;
 pub mod metrics;
 pub mod refine;
-mod runs;
 mod search_window;
 pub mod slic;
 pub mod smoothing;
