@@ -22,7 +22,8 @@
 //! the sums do not depend on the number of threads. The loops are explicit vector code
 //! over 8 logical lanes whatever the vector width (`pulp` picks AVX2 where the CPU has
 //! it), with the same operations in the same order, so the labels and sums have the same
-//! bits on every CPU. Feature sums are kept in single precision per lane for at most a
+//! bits on every CPU (a vector width that does not divide 8 lanes, such as AVX-512's,
+//! which this build does not enable, would take the cell-by-cell path instead). Feature sums are kept in single precision per lane for at most a
 //! strip (and [`GROUPS_PER_FLUSH`] groups of 8 cells), then added to double precision.
 
 use pulp::{Simd, WithSimd};
