@@ -3,7 +3,8 @@
 3 classes x J = 30 Bakis states (self, next, skip-one; the last state of a chain moves to
 the first state of another chain) = 90 states, 2 mixture components, diagonal
 covariances, 3 features. Decode (Viterbi), score and posteriors (predict_proba) of one
-sequence of T = 100 000; fit 10 EM iterations on 20 sequences of 2 000. hmmlearn runs
+sequence of T = 100 000; fit 10 EM iterations on 20 sequences of 2 000; and sogm's decode
+when each chain's states share one mixture (tied emissions, which hmmlearn lacks). hmmlearn runs
 with implementation="log" in the same run (one EM iteration of it by default: it takes
 several seconds). sogm is timed in subprocesses with RAYON_NUM_THREADS=1 and 2. Prints
 the ratios; the last line is JSON.
@@ -100,6 +101,14 @@ def time_sogm(repeats: int) -> dict[str, float]:
 
     out["fit_10_iter"] = best_of(fit, repeats)
     out["em_iter"] = out["fit_10_iter"] / 10
+    # The same topology with every chain's states sharing its first state's mixture (as
+    # BakisHMM(tie="class") trains them): each distinct mixture is evaluated once.
+    tied = {k: v.copy() for k, v in params.items()}
+    for key in ("weights_", "means_", "covars_"):
+        for c in range(N_CLASSES):
+            tied[key][c * J : (c + 1) * J] = tied[key][c * J]
+    set_params(model, tied)
+    out["decode_tied"] = best_of(lambda: model.decode(long), repeats)
     return out
 
 
@@ -167,6 +176,10 @@ def main() -> None:
             f"{two[key]:>14.4f} s"
         )
     print(f"fit speed-up with 2 threads: {one['fit_10_iter'] / two['fit_10_iter']:.2f}x")
+    print(
+        f"decode with each chain's states sharing one mixture (no hmmlearn equivalent): "
+        f"{one['decode_tied']:.4f} s on one thread, {two['decode_tied']:.4f} s on two"
+    )
     print(
         json.dumps(
             {

@@ -15,7 +15,11 @@
 //! training, where the M-step estimates the shared parameters (see [`super::train`]).
 //!
 //! Diagonal components evaluate all `K = n M` log-densities at once from the expanded
-//! quadratic form, feature-major so that the loop over components vectorises. Full
+//! quadratic form, feature-major so that the loop over components vectorises. Where
+//! states share their mixtures (tied emissions, as `BakisHMM(tie="class")` trains them),
+//! and at most half the states have one of their own, the per-state log-likelihoods of a
+//! block of steps evaluate each distinct mixture once and copy its value to its states
+//! (the same bits; Viterbi on three classes of 30 tied states 3x faster). Full
 //! components use the Cholesky factor `L` of the covariance: `ln N(x) = -0.5 (F ln 2 pi +
 //! 2 sum ln L_ii + |L^-1 (x - mu)|^2)`.
 
@@ -149,6 +153,22 @@ pub struct Gmm {
     lin_cm: Vec<f64>,
     /// Full: lower Cholesky factors of the covariances, `(K, F, F)` row-major.
     chol: Vec<f64>,
+    /// Diagonal, where at most half the states have mixtures of their own (tied
+    /// emissions): the forms of the distinct mixtures only, evaluated once per step and
+    /// copied to the states that share them.
+    distinct: Option<DistinctForms>,
+}
+
+/// The component-major forms of a set of distinct mixtures, and which one each state has.
+#[derive(Debug, Clone, PartialEq)]
+struct DistinctForms {
+    /// Distinct mixtures.
+    n: usize,
+    /// The distinct mixture of every state.
+    of_state: Vec<u32>,
+    konst_cm: Vec<f64>,
+    quad_cm: Vec<f64>,
+    lin_cm: Vec<f64>,
 }
 
 /// Lower Cholesky factor of a symmetric `f x f` matrix, or `None` if it is not positive
@@ -329,6 +349,7 @@ impl Gmm {
             quad_cm: Vec::new(),
             lin_cm: Vec::new(),
             chol: Vec::new(),
+            distinct: None,
         };
         if kind.is_diagonal() {
             if let Some(i) = g.covars.iter().position(|v| *v <= 0.0) {
@@ -353,20 +374,36 @@ impl Gmm {
                     g.konst[c] -= 0.5 * iv * mu * mu;
                 }
             }
-            // State-major component c = s M + j becomes component-major j stride + s,
-            // each component's row padded with zeros to a multiple of 4 states.
-            let stride = n_states.next_multiple_of(4);
-            let cm = |c: usize| (c % n_mix) * stride + c / n_mix;
-            let rows = n_mix * stride;
-            g.konst_cm = vec![0.0; rows];
-            g.quad_cm = vec![0.0; rows * f];
-            g.lin_cm = vec![0.0; rows * f];
-            for c in 0..k {
-                g.konst_cm[cm(c)] = g.konst[c];
-                for d in 0..f {
-                    g.quad_cm[d * rows + cm(c)] = g.quad[d * k + c];
-                    g.lin_cm[d * rows + cm(c)] = g.lin[d * k + c];
-                }
+            let all: Vec<usize> = (0..n_states).collect();
+            (g.konst_cm, g.quad_cm, g.lin_cm) = g.component_major_forms(&all);
+            // States whose forms have the same bits have the same mixture.
+            let mut first: std::collections::HashMap<Vec<u64>, u32> = Default::default();
+            let mut reps = Vec::new();
+            let of_state: Vec<u32> = (0..n_states)
+                .map(|s| {
+                    let mut key = Vec::with_capacity(n_mix * (1 + 2 * f));
+                    for c in s * n_mix..(s + 1) * n_mix {
+                        key.push(g.konst[c].to_bits());
+                        for d in 0..f {
+                            key.push(g.quad[d * k + c].to_bits());
+                            key.push(g.lin[d * k + c].to_bits());
+                        }
+                    }
+                    *first.entry(key).or_insert_with(|| {
+                        reps.push(s);
+                        (reps.len() - 1) as u32
+                    })
+                })
+                .collect();
+            if 2 * reps.len() <= n_states {
+                let (konst_cm, quad_cm, lin_cm) = g.component_major_forms(&reps);
+                g.distinct = Some(DistinctForms {
+                    n: reps.len(),
+                    of_state,
+                    konst_cm,
+                    quad_cm,
+                    lin_cm,
+                });
             }
         } else {
             g.chol = Vec::new();
@@ -524,6 +561,28 @@ impl Gmm {
         }
     }
 
+    /// The diagonal forms of the mixtures of `states`, component-major: component `j` of
+    /// the `i`-th state listed at `j stride + i`, each component's row padded with zeros
+    /// to a multiple of 4 states (`(M, stride)` and `(F, M, stride)`).
+    fn component_major_forms(&self, states: &[usize]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (m, f, k) = (self.n_mix, self.n_features, self.n_states * self.n_mix);
+        let stride = states.len().next_multiple_of(4);
+        let rows = m * stride;
+        let (mut konst, mut quad, mut lin) =
+            (vec![0.0; rows], vec![0.0; rows * f], vec![0.0; rows * f]);
+        for (i, &s) in states.iter().enumerate() {
+            for j in 0..m {
+                let (c, at) = (s * m + j, j * stride + i);
+                konst[at] = self.konst[c];
+                for d in 0..f {
+                    quad[d * rows + at] = self.quad[d * k + c];
+                    lin[d * rows + at] = self.lin[d * k + c];
+                }
+            }
+        }
+        (konst, quad, lin)
+    }
+
     /// Log-likelihoods of one observation under every state's mixture, with a buffer of
     /// length `n M` for the components.
     #[inline]
@@ -540,6 +599,27 @@ impl Gmm {
     #[inline]
     pub fn block_log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
         let (m, n, f) = (self.n_mix, self.n_states, self.n_features);
+        if let Some(d) = &self.distinct {
+            // Each distinct mixture once (the same operations as for every state, so the
+            // same bits), then copied to its states. At most n / 2 distinct mixtures:
+            // their values and the kernel's scratch fit in the `n M` per step of `comps`.
+            let steps = out.len() / n;
+            let (once, scratch) = comps.split_at_mut(steps * d.n);
+            let forms = super::vexp::DiagForms {
+                m,
+                stride: d.n.next_multiple_of(4),
+                konst: &d.konst_cm,
+                quad: &d.quad_cm,
+                lin: &d.lin_cm,
+            };
+            super::vexp::diag_mixture_log_likelihoods(x, &forms, d.n, once, scratch);
+            for (o, v) in out.chunks_exact_mut(n).zip(once.chunks_exact(d.n)) {
+                for (o, &i) in o.iter_mut().zip(&d.of_state) {
+                    *o = v[i as usize];
+                }
+            }
+            return;
+        }
         if self.kind.is_diagonal() {
             let forms = super::vexp::DiagForms {
                 m,
