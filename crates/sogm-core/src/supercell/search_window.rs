@@ -9,7 +9,7 @@
 //!   go to the centre created first), visits its rows of the strip over whole vectors of
 //!   8 cells; a cell takes the centre where its distance is smaller than the best so
 //!   far. The spatial term along a row, `(dx sx)^2 / S^2`, is the same in every row of a
-//!   window and is computed once per window and band; the lanes a row is widened by (to
+//!   window and is computed once per window and iteration; the lanes a row is widened by (to
 //!   whole vectors) get `+inf` there, so that they are never taken and the loop needs no
 //!   mask.
 //! - **Sums for the update**: once a strip is assigned its labels are final. A centre's
@@ -74,6 +74,32 @@ impl SearchWindow {
     }
 }
 
+/// The spatial term along a row of every window, `(dx sx)^2 / S^2` for the lanes in the
+/// window and `+inf` for the lanes that widen it, the same in every row of the window:
+/// all windows' terms one after the other, and where each window's start.
+pub(super) fn spatial_terms(
+    windows: &[SearchWindow],
+    positions: &[(f64, f64)],
+    sx2: f64,
+) -> (Vec<f32>, Vec<usize>) {
+    let sx2 = sx2 as f32;
+    let mut terms = Vec::with_capacity(windows.iter().map(|w| w.len).sum());
+    let mut at = Vec::with_capacity(windows.len());
+    for (win, &(_, cx)) in windows.iter().zip(positions) {
+        at.push(terms.len());
+        let start = win.x0 as f32 - cx as f32;
+        terms.extend((0..win.len).map(|j| {
+            let dx = start + j as f32;
+            if j >= win.lo && j < win.hi {
+                dx * dx * sx2
+            } else {
+                f32::INFINITY
+            }
+        }));
+    }
+    (terms, at)
+}
+
 /// The inputs of one k-means iteration, shared by every band.
 pub(super) struct Iteration<'a> {
     /// Features, planar `(C, H, W)`, pre-scaled so that the colour term is a plain sum.
@@ -87,13 +113,16 @@ pub(super) struct Iteration<'a> {
     pub positions: &'a [(f64, f64)],
     /// Every centre's window.
     pub windows: &'a [SearchWindow],
+    /// Every window's spatial terms along a row ([`spatial_terms`]), window `k`'s from
+    /// `spatial_at[k]`.
+    pub spatial: &'a [f32],
+    pub spatial_at: &'a [usize],
     /// Every centre's features, `(K, C)`.
     pub means: &'a [f32],
     /// Every centre's colour scale (1, or SLICO's reciprocal largest colour distance).
     pub colour_scale: &'a [f32],
-    /// `sy^2 / S^2` and `sx^2 / S^2`.
+    /// `sy^2 / S^2`.
     pub sy2: f64,
-    pub sx2: f64,
     /// SLICO: also find each centre's largest colour distance.
     pub slic_zero: bool,
 }
@@ -188,7 +217,7 @@ impl WithSimd for BandPass<'_, '_> {
 struct Touching {
     k: usize,
     win: SearchWindow,
-    /// Start of its spatial terms in the band's buffer.
+    /// Start of its spatial terms in [`Iteration::spatial`].
     sp: usize,
 }
 
@@ -272,29 +301,20 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
 }
 
 impl BandPass<'_, '_> {
-    /// The centres whose windows reach the band, in centre order, with their spatial
-    /// terms along a row (`+inf` in the lanes outside the window) written to `spatial`.
-    fn touching(&self, spatial: &mut Vec<f32>) -> Vec<Touching> {
+    /// The centres whose windows reach the band, in centre order.
+    fn touching(&self) -> Vec<Touching> {
         let step = self.step;
         let ye = self.ys + self.dist.len() / step.w;
-        let sx2 = step.sx2 as f32;
         let mut out = Vec::new();
-        spatial.clear();
         for (k, win) in step.windows.iter().enumerate() {
             if win.y1 < self.ys || win.y0 >= ye {
                 continue;
             }
-            let start = win.x0 as f32 - step.positions[k].1 as f32;
-            let sp = spatial.len();
-            spatial.extend((0..win.len).map(|j| {
-                let dx = start + j as f32;
-                if j >= win.lo && j < win.hi {
-                    dx * dx * sx2
-                } else {
-                    f32::INFINITY
-                }
-            }));
-            out.push(Touching { k, win: *win, sp });
+            out.push(Touching {
+                k,
+                win: *win,
+                sp: step.spatial_at[k],
+            });
         }
         out
     }
@@ -366,8 +386,7 @@ impl BandPass<'_, '_> {
         let (w, plane) = (step.w, step.h * step.w);
         let ye = self.ys + self.dist.len() / w;
         let per_group = LANES / S::F32_LANES;
-        let mut spatial = Vec::new();
-        let touching = self.touching(&mut spatial);
+        let (touching, spatial) = (self.touching(), step.spatial);
         let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(C)).collect();
         let (zero_f, zero_i, one_i) =
             (simd.splat_f32s(0.0), simd.splat_i32s(0), simd.splat_i32s(1));
@@ -380,7 +399,7 @@ impl BandPass<'_, '_> {
         for strip in (self.ys..ye).step_by(STRIP) {
             let rows = strip..(strip + STRIP).min(ye);
             self.dist[(rows.start - self.ys) * w..(rows.end - self.ys) * w].fill(f32::INFINITY);
-            self.assign_strip::<S, C, SLICO>(simd, rows.clone(), &touching, &spatial, &mut colour);
+            self.assign_strip::<S, C, SLICO>(simd, rows.clone(), &touching, spatial, &mut colour);
             for (t, s) in touching.iter().zip(sums.iter_mut()) {
                 let mine = t.rows_in(rows.clone());
                 if mine.is_empty() {
@@ -470,8 +489,7 @@ impl BandPass<'_, '_> {
         let step = self.step;
         let (w, c, plane) = (step.w, step.c, step.h * step.w);
         let ye = self.ys + self.dist.len() / w;
-        let mut spatial = Vec::new();
-        let touching = self.touching(&mut spatial);
+        let (touching, spatial) = (self.touching(), step.spatial);
         let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(c)).collect();
         let mut colour = vec![0.0f32; w.next_multiple_of(LANES)];
         for strip in (self.ys..ye).step_by(STRIP) {
@@ -481,7 +499,7 @@ impl BandPass<'_, '_> {
                 pulp::Scalar::new(),
                 rows.clone(),
                 &touching,
-                &spatial,
+                spatial,
                 &mut colour,
             );
             for (t, s) in touching.iter().zip(sums.iter_mut()) {
@@ -811,6 +829,7 @@ mod tests {
                         let cs = case(h, w, c, slic_zero, masked, (h * 131 + w * 7 + c) as u64);
                         let (sy2, sx2) = (0.04, 0.09);
                         let (expected_labels, expected_sums) = reference(&cs, sy2, sx2);
+                        let (spatial, spatial_at) = spatial_terms(&cs.windows, &cs.positions, sx2);
                         let step = Iteration {
                             planar: &cs.planar,
                             h,
@@ -819,10 +838,11 @@ mod tests {
                             mask: cs.mask.as_deref(),
                             positions: &cs.positions,
                             windows: &cs.windows,
+                            spatial: &spatial,
+                            spatial_at: &spatial_at,
                             means: &cs.means,
                             colour_scale: &cs.colour_scale,
                             sy2,
-                            sx2,
                             slic_zero,
                         };
                         // Bands of 7 rows (any partition gives the same labels).

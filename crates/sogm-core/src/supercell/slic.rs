@@ -29,7 +29,9 @@
 
 use super::SupercellError;
 use super::connectivity::enforce_connectivity;
-use super::search_window::{BandPass, CentreSums, Iteration, SearchWindow, assign_and_sum_band};
+use super::search_window::{
+    BandPass, CentreSums, Iteration, SearchWindow, assign_and_sum_band, spatial_terms,
+};
 
 /// Settings of [`slic`] (scikit-image's names).
 #[derive(Debug, Clone, PartialEq)]
@@ -431,6 +433,7 @@ pub fn slic(
         } else {
             vec![1.0; k_n]
         };
+        let (spatial, spatial_at) = spatial_terms(&windows, &positions, sx2);
         let step = Iteration {
             planar: &planar,
             h,
@@ -439,10 +442,11 @@ pub fn slic(
             mask,
             positions: &positions,
             windows: &windows,
+            spatial: &spatial,
+            spatial_at: &spatial_at,
             means: &means,
             colour_scale: &colour_scale,
             sy2,
-            sx2,
             slic_zero: p.slic_zero,
         };
         // Assignment and the update's sums, band by band (in parallel with `rayon`);
