@@ -163,6 +163,22 @@ impl MaxPlusEdges {
         let (delta, logb, back) = (&delta[..n], &logb[..n], &mut back[..n]);
         for run in &self.runs {
             let (a, len) = (run.start, run.len);
+            if len == 1 {
+                // A run of one state (a chain's first or second): the same comparisons
+                // without the set-up of the rows.
+                let mut best = delta[a.wrapping_add_signed(run.offset[0])] + self.logp_by_slot[a];
+                let mut arg = 0u32;
+                for p in 1..P {
+                    let v =
+                        delta[a.wrapping_add_signed(run.offset[p])] + self.logp_by_slot[p * n + a];
+                    let better = v > best;
+                    best = if better { v } else { best };
+                    arg = if better { p as u32 } else { arg };
+                }
+                next[a] = best + logb[a];
+                back[a] = B::from_slot(arg as usize);
+                continue;
+            }
             let mut rows_d: [&[f64]; P] = [&[]; P];
             let mut rows_lp: [&[f64]; P] = [&[]; P];
             for p in 0..P {
