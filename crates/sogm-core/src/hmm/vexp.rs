@@ -59,46 +59,40 @@ const EXP_Q: [f64; 10] = [
 /// `e^x` (see the module docs for range and accuracy).
 #[inline(always)]
 fn exp(x: f64) -> f64 {
-    const Q: [f64; 10] = EXP_Q;
-    let xc = x.clamp(EXP_MIN - 1.0, EXP_MAX);
-    let t = madd(xc, LOG2_E, ROUND);
-    let k = t - ROUND;
-    let r = madd(-k, LN2_LO, madd(-k, LN2_HI, xc));
-    // q by Estrin's scheme (short dependency chains).
-    let (r2, r4) = (r * r, r * r * (r * r));
-    let r8 = r4 * r4;
-    let p = |i: usize| madd(Q[i + 1], r, Q[i]);
-    let w0 = madd(madd(p(6), r2, p(4)), r4, madd(p(2), r2, p(0)));
-    let q = madd(p(8), r8, w0);
-    let e = 1.0 + madd(r2, q, r);
-    // 2^k from the integer in t's low bits (k >= -1022 wherever the result is kept).
-    let kbits = t.to_bits().wrapping_sub(ROUND.to_bits());
-    let scale = f64::from_bits(kbits.wrapping_add(1023) << 52);
-    if x < EXP_MIN { 0.0 } else { e * scale }
+    let (r, t) = exp_reduce(x.clamp(EXP_MIN - 1.0, EXP_MAX));
+    let e = exp_near_zero(r) * power_of_two(t);
+    if x < EXP_MIN { 0.0 } else { e }
 }
 
-/// `1 + e^x` for `x <= 0` (or NaN): [`exp`] without the range checks a non-positive
-/// argument does not need, with the same bits in `1 + e^x`. Arguments below −708 (and
-/// NaN) are raised to −708 by one `max`: `e^-708` (3e-308) vanishes in `1 + e^x` as
-/// [`exp`]'s 0 does. The body repeats [`exp`]'s line for line: with the shared part
-/// as a function of its own (inlined), Viterbi measured 2 % slower.
+/// The range reduction of `e^x`: `x = k ln 2 + r` with `k` the integer nearest to
+/// `x / ln 2` and `|r| <= ln 2 / 2`, as `(r, t)`, `t` holding `k` in its low mantissa
+/// bits (for [`power_of_two`]). `x` within `[-709, 709]`.
 #[inline(always)]
-fn one_plus_exp_non_positive(x: f64) -> f64 {
-    const Q: [f64; 10] = EXP_Q;
-    // One `maxpd`: NaN compares false and gives EXP_MIN.
-    let xc = if x > EXP_MIN { x } else { EXP_MIN };
-    let t = madd(xc, LOG2_E, ROUND);
+fn exp_reduce(x: f64) -> (f64, f64) {
+    let t = madd(x, LOG2_E, ROUND);
     let k = t - ROUND;
-    let r = madd(-k, LN2_LO, madd(-k, LN2_HI, xc));
+    (madd(-k, LN2_LO, madd(-k, LN2_HI, x)), t)
+}
+
+/// `e^r = 1 + r + r^2 q(r)` for `|r| <= ln 2 / 2`, `q` by Estrin's scheme (short
+/// dependency chains).
+#[inline(always)]
+fn exp_near_zero(r: f64) -> f64 {
+    const Q: [f64; 10] = EXP_Q;
     let (r2, r4) = (r * r, r * r * (r * r));
     let r8 = r4 * r4;
     let p = |i: usize| madd(Q[i + 1], r, Q[i]);
     let w0 = madd(madd(p(6), r2, p(4)), r4, madd(p(2), r2, p(0)));
     let q = madd(p(8), r8, w0);
-    let e = 1.0 + madd(r2, q, r);
+    1.0 + madd(r2, q, r)
+}
+
+/// `2^k` from the integer `k` in the low mantissa bits of [`exp_reduce`]'s `t` (`k >=
+/// -1022` wherever the result is kept).
+#[inline(always)]
+fn power_of_two(t: f64) -> f64 {
     let kbits = t.to_bits().wrapping_sub(ROUND.to_bits());
-    let scale = f64::from_bits(kbits.wrapping_add(1023) << 52);
-    1.0 + e * scale
+    f64::from_bits(kbits.wrapping_add(1023) << 52)
 }
 
 /// `ln y` for `1 <= y < 2^1023` (a sum of exponentials relative to their maximum).
@@ -113,15 +107,38 @@ fn ln_at_least_one(y: f64) -> f64 {
     ln_mantissa(m, e)
 }
 
-/// `ln y` for `1 <= y <= 2`: [`ln_at_least_one`] without reading the exponent bits (it
-/// is 0, or 1 for `y = 2`) and with the exponent's term added only where the mantissa
-/// was halved (`0 * ln 2 + v` is `v`), giving the same bits there.
-#[inline(always)]
+/// `ln y` for `1 <= y <= 2` in three steps, as the two-component kernel runs it:
+/// [`ln_at_least_one`] without reading the exponent bits (it is 0, or 1 for `y = 2`) and
+/// with the exponent's term added only where the mantissa was halved (`0 * ln 2 + v` is
+/// `v`), giving the same bits there.
+#[cfg(test)]
 fn ln_one_to_two(y: f64) -> f64 {
-    let high = y > std::f64::consts::SQRT_2;
-    let m = if high { 0.5 * y } else { y };
-    let v = ln_near_one(m);
-    if high { LN2_HI + (LN2_LO + v) } else { v }
+    plus_ln2_if_halved(two_atanh(halved_atanh_arg(y)), y)
+}
+
+/// Whether `ln y` for `1 <= y <= 2` halves `y` to bring it under `sqrt 2`.
+#[inline(always)]
+fn is_halved(y: f64) -> bool {
+    y > std::f64::consts::SQRT_2
+}
+
+/// The first step of `ln y` for `1 <= y <= 2`: `s = (m - 1) / (m + 1)` of `m`, which is
+/// `y` or `y / 2`, whichever lies in `[sqrt(1/2), sqrt 2]`. Then `ln m = 2 atanh(s)`
+/// ([`two_atanh`]).
+#[inline(always)]
+fn halved_atanh_arg(y: f64) -> f64 {
+    atanh_arg(if is_halved(y) { 0.5 * y } else { y })
+}
+
+/// The last step of `ln y` for `1 <= y <= 2`: `ln m = v`, plus `ln 2` where `y` was
+/// halved.
+#[inline(always)]
+fn plus_ln2_if_halved(v: f64, y: f64) -> f64 {
+    if is_halved(y) {
+        LN2_HI + (LN2_LO + v)
+    } else {
+        v
+    }
 }
 
 /// `ln(m 2^e)` for `m` in `[1, 2]`: `m` moved to `[sqrt(1/2), sqrt 2)`, then
@@ -134,10 +151,22 @@ fn ln_mantissa(m: f64, e: f64) -> f64 {
     e * LN2_HI + (e * LN2_LO + ln_near_one(m))
 }
 
-/// `ln m` for `m` in `[sqrt(1/2), sqrt 2]`: `2 atanh(s)`, `s = (m - 1) / (m + 1)` at most
-/// 0.172 in size.
+/// `ln m` for `m` in `[sqrt(1/2), sqrt 2]`.
 #[inline(always)]
 fn ln_near_one(m: f64) -> f64 {
+    two_atanh(atanh_arg(m))
+}
+
+/// `s = (m - 1) / (m + 1)`, so that `ln m = 2 atanh(s)`; at most 0.172 in size for `m`
+/// in `[sqrt(1/2), sqrt 2]`.
+#[inline(always)]
+fn atanh_arg(m: f64) -> f64 {
+    (m - 1.0) / (m + 1.0)
+}
+
+/// `2 atanh(s)` for `|s| <= 0.172` by its series.
+#[inline(always)]
+fn two_atanh(s: f64) -> f64 {
     // (atanh(s) / s - 1) / s^2 as a polynomial in z = s^2 on [0, (3 - 2 sqrt 2)^2]: a
     // near-minimax fit of degree 6 (Chebyshev), 5e-18 relative error in ln m.
     const TAIL: [f64; 7] = [
@@ -149,7 +178,6 @@ fn ln_near_one(m: f64) -> f64 {
         0.07665855309105386,
         0.07308292712444311,
     ];
-    let s = (m - 1.0) / (m + 1.0);
     let z = s * s;
     let (z2, z4) = (z * z, z * z * (z * z));
     // The series without its leading 1, added last to the (nearly exact) 2 s.
@@ -307,7 +335,8 @@ fn component_forms_of<const F: usize>(
 /// `out` `n` values per step): the quadratic forms, the log-sum-exp over the components
 /// and the logarithm run over whole rows of states, and with two components over the
 /// whole block at once, which vectorise without a remainder per step. `scratch` holds at
-/// least `out.len()` values (one component's forms); more than two components run step
+/// least `2 out.len()` values (one component's forms and a stage's values); more than
+/// two components run step
 /// by step, block by block over small stack arrays. The same bits as summing the forms
 /// component by component and calling [`log_sum_exp_rows`], step by step.
 pub(crate) fn diag_mixture_log_likelihoods(
@@ -340,7 +369,9 @@ pub(crate) fn diag_mixture_log_likelihoods(
                     }
                 }
                 2 => {
-                    let (a0, a1) = (&mut *out, &mut scratch[..steps * n]);
+                    let len = steps * n;
+                    let (a1, a2) = scratch[..2 * len].split_at_mut(len);
+                    let a0 = &mut *out;
                     for (t, (o0, o1)) in a0
                         .chunks_exact_mut(n)
                         .zip(a1.chunks_exact_mut(n))
@@ -349,17 +380,34 @@ pub(crate) fn diag_mixture_log_likelihoods(
                         component_forms(step_x(t), forms, 0, 0, o0);
                         component_forms(step_x(t), forms, 1, 0, o1);
                     }
-                    // exp(c0 - best) + exp(c1 - best) = 1 + exp(-|c0 - c1|). Two loops
-                    // of short independent iterations, which overlap.
-                    // Where both components are -inf, the difference is NaN, the sum
-                    // 1 + e^-708 and its logarithm finite: -inf + finite keeps -inf.
-                    for (c0, c1) in a0.iter_mut().zip(a1.iter_mut()) {
-                        let b = if *c0 > *c1 { *c0 } else { *c1 };
-                        *c1 = one_plus_exp_non_positive(-(*c0 - *c1).abs());
-                        *c0 = b;
+                    // ln(e^c0 + e^c1) = max + ln(1 + e^-|c0 - c1|) in five loops over
+                    // the block, each a short dependency chain, the stages' values kept
+                    // in `a0`, `a1`, `a2`. One loop for the exponential and one for the
+                    // logarithm (chains of about 50 cycles each) measured 20 % slower:
+                    // too few of their iterations fit in the out-of-order window of a
+                    // CPU that splits each 256-bit operation in two (Zen 1) to overlap.
+                    // Where both components are -inf, the difference is NaN, raised to
+                    // -708 by the `max`: the sum is 1 + e^-708, its logarithm finite,
+                    // and -inf + finite keeps -inf.
+                    for ((c0, c1), t) in a0.iter_mut().zip(a1.iter_mut()).zip(a2.iter_mut()) {
+                        let d = -(*c0 - *c1).abs();
+                        // One `maxpd` each: NaN compares false and gives EXP_MIN.
+                        *c0 = if *c0 > *c1 { *c0 } else { *c1 };
+                        (*c1, *t) = exp_reduce(if d > EXP_MIN { d } else { EXP_MIN });
                     }
-                    for (b, &y) in a0.iter_mut().zip(a1.iter()) {
-                        *b += ln_one_to_two(y);
+                    for r in a1.iter_mut() {
+                        *r = exp_near_zero(*r);
+                    }
+                    // The sum y = 1 + e^-|c0 - c1| in `a1`, the logarithm's s in `a2`.
+                    for (e, t) in a1.iter_mut().zip(a2.iter_mut()) {
+                        *e = 1.0 + *e * power_of_two(*t);
+                        *t = halved_atanh_arg(*e);
+                    }
+                    for s in a2.iter_mut() {
+                        *s = two_atanh(*s);
+                    }
+                    for ((b, &y), &v) in a0.iter_mut().zip(a1.iter()).zip(a2.iter()) {
+                        *b += plus_ln2_if_halved(v, y);
                     }
                 }
                 _ => {
@@ -484,7 +532,7 @@ mod tests {
                         quad: &quad,
                         lin: &lin,
                     };
-                    let (mut out, mut scratch) = (vec![0.0; n], vec![0.0; n]);
+                    let (mut out, mut scratch) = (vec![0.0; n], vec![0.0; 2 * n]);
                     diag_mixture_log_likelihoods(&x, &forms, n, &mut out, &mut scratch);
                     // The reference: each component's form summed feature by feature,
                     // state-major, then the log-sum-exp over the components.
@@ -512,7 +560,7 @@ mod tests {
                     let steps = 5;
                     let xs: Vec<f64> = (0..steps * f).map(|i| v(i + 11, 2.5)).collect();
                     let mut block = vec![0.0; steps * n];
-                    let mut scratch = vec![0.0; steps * n];
+                    let mut scratch = vec![0.0; 2 * steps * n];
                     diag_mixture_log_likelihoods(&xs, &forms, n, &mut block, &mut scratch);
                     for t in 0..steps {
                         let mut one = vec![0.0; n];
