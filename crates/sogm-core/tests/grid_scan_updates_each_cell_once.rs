@@ -225,50 +225,53 @@ fn add_expected(
 fn many_random_scans_match_a_once_per_scan_reference() {
     use rand::{RngExt, SeedableRng};
 
-    let (w, h) = (61usize, 47usize);
-    let mut g = grid(w, h);
-    let models = [
-        LayerModel::new(0, InverseSensorModel::new(-0.25, 0.6).expect("model")),
-        LayerModel::new(1, InverseSensorModel::new(-0.4, 0.85).expect("model")),
-    ];
-    let mut expected = vec![0.0f32; w * h * 2];
-    let mut counts = vec![0u32; w * h * 2];
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    for scan in 0..300 {
-        let origin = [
-            rng.random_range(0.0..w as f64),
-            rng.random_range(0.0..h as f64),
+    // Rays inside the map mark their cells in spans of a row: a map wider than a
+    // 64-cell word of the scan's bitmap makes spans that cross words.
+    for (w, h) in [(61usize, 47usize), (300, 23)] {
+        let mut g = grid(w, h);
+        let models = [
+            LayerModel::new(0, InverseSensorModel::new(-0.25, 0.6).expect("model")),
+            LayerModel::new(1, InverseSensorModel::new(-0.4, 0.85).expect("model")),
         ];
-        let beams = rng.random_range(1..120);
-        let ends: Vec<[f64; 2]> = (0..beams)
-            .map(|_| {
-                if scan % 7 == 0 {
-                    // Now and then a beam exactly to a cell corner.
-                    [
-                        rng.random_range(0..=w) as f64,
-                        rng.random_range(0..=h) as f64,
-                    ]
-                } else {
-                    [
-                        rng.random_range(0.0..w as f64),
-                        rng.random_range(0.0..h as f64),
-                    ]
-                }
-            })
-            .map(|e: [f64; 2]| [e[0].min(w as f64 - 1e-9), e[1].min(h as f64 - 1e-9)])
-            .collect();
-        let hits: Vec<bool> = (0..beams).map(|_| rng.random_bool(0.7)).collect();
-        let update = g
-            .integrate_scan(origin, &ends, &hits, &models)
-            .expect("scan");
+        let mut expected = vec![0.0f32; w * h * 2];
+        let mut counts = vec![0u32; w * h * 2];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11 + w as u64);
+        for scan in 0..300 {
+            let origin = [
+                rng.random_range(0.0..w as f64),
+                rng.random_range(0.0..h as f64),
+            ];
+            let beams = rng.random_range(1..120);
+            let ends: Vec<[f64; 2]> = (0..beams)
+                .map(|_| {
+                    if scan % 7 == 0 {
+                        // Now and then a beam exactly to a cell corner.
+                        [
+                            rng.random_range(0..=w) as f64,
+                            rng.random_range(0..=h) as f64,
+                        ]
+                    } else {
+                        [
+                            rng.random_range(0.0..w as f64),
+                            rng.random_range(0.0..h as f64),
+                        ]
+                    }
+                })
+                .map(|e: [f64; 2]| [e[0].min(w as f64 - 1e-9), e[1].min(h as f64 - 1e-9)])
+                .collect();
+            let hits: Vec<bool> = (0..beams).map(|_| rng.random_bool(0.7)).collect();
+            let update = g
+                .integrate_scan(origin, &ends, &hits, &models)
+                .expect("scan");
 
-        let (hit_cells, passed, _) = scan_reference((w, h), origin, &ends, &hits);
-        assert_eq!(update.hit_cells, hit_cells.len(), "scan {scan}");
-        assert_eq!(update.passed_cells, passed.len(), "scan {scan}");
-        add_expected((&mut expected, &mut counts), w, &passed, &models, false);
-        add_expected((&mut expected, &mut counts), w, &hit_cells, &models, true);
-        assert_eq!(g.counts(), &counts[..], "scan {scan}");
-        assert_eq!(g.log_odds(), &expected[..], "scan {scan}");
+            let (hit_cells, passed, _) = scan_reference((w, h), origin, &ends, &hits);
+            assert_eq!(update.hit_cells, hit_cells.len(), "{w} x {h}, scan {scan}");
+            assert_eq!(update.passed_cells, passed.len(), "{w} x {h}, scan {scan}");
+            add_expected((&mut expected, &mut counts), w, &passed, &models, false);
+            add_expected((&mut expected, &mut counts), w, &hit_cells, &models, true);
+            assert_eq!(g.counts(), &counts[..], "{w} x {h}, scan {scan}");
+            assert_eq!(g.log_odds(), &expected[..], "{w} x {h}, scan {scan}");
+        }
     }
 }
 
