@@ -187,7 +187,10 @@ fn two_atanh(s: f64) -> f64 {
     t + t * (z * tail)
 }
 
-/// `v[i] = exp(v[i] - shift)` for every element.
+/// `v[i] = exp(v[i] - shift)` for every element: [`exp`] in two loops over blocks of
+/// [`BLOCK`] values, the range reduction, then the polynomial and the power of two, each
+/// a short dependency chain (one loop for the whole chain was 12 % slower in the forward
+/// pass: too few of its iterations overlap). The same bits as [`exp`].
 pub(crate) fn exp_shifted_in_place(v: &mut [f64], shift: f64) {
     struct Op<'a>(&'a mut [f64], f64);
     impl WithSimd for Op<'_> {
@@ -195,8 +198,21 @@ pub(crate) fn exp_shifted_in_place(v: &mut [f64], shift: f64) {
         #[inline(always)]
         fn with_simd<S: Simd>(self, _: S) {
             let Op(v, shift) = self;
-            for x in v.iter_mut() {
-                *x = exp(*x - shift);
+            // `t` of exp_reduce, or where exp gives 0 (below EXP_MIN, or -inf) the `t` of
+            // k = -1023, whose power of two is +0.
+            const ZERO_T: f64 = ROUND - 1023.0;
+            let mut ts = [0.0f64; BLOCK];
+            for v in v.chunks_mut(BLOCK) {
+                let ts = &mut ts[..v.len()];
+                for (x, t) in v.iter_mut().zip(ts.iter_mut()) {
+                    let y = *x - shift;
+                    let (r, ty) = exp_reduce(y.clamp(EXP_MIN - 1.0, EXP_MAX));
+                    *x = r;
+                    *t = if y < EXP_MIN { ZERO_T } else { ty };
+                }
+                for (x, &t) in v.iter_mut().zip(ts.iter()) {
+                    *x = exp_near_zero(*x) * power_of_two(t);
+                }
             }
         }
     }
