@@ -58,6 +58,9 @@ pub fn enforce_connectivity(
         v
     };
     let components = Components::of(labels, h, w);
+    // Per label: its cells, its first cell (raster order), and for the labels that were
+    // below the minimum size when made, their cells (the others never need them).
+    let mut pieces = Pieces::default();
     let mut taken = vec![false; components.size.len()];
     for (r, run) in components.runs.iter().enumerate() {
         let k = components.component_of_run[r] as usize;
@@ -69,25 +72,36 @@ pub fn enforce_connectivity(
             }
             taken[k] = true;
             let runs = components.runs_of(k);
+            let size = components.size[k];
             for &q in runs {
                 let run = components.runs[q as usize];
                 out[run.start as usize..run.end as usize].fill(next);
             }
-            if components.size[k] < min_size
-                && let Some(target) = longest_border_of_runs(
+            let cells = || {
+                runs.iter().flat_map(|&q| {
+                    let run = components.runs[q as usize];
+                    run.start as usize..run.end as usize
+                })
+            };
+            if size < min_size {
+                if let Some(target) = longest_border_of_runs(
                     runs.iter().map(|&q| components.runs[q as usize]),
                     &out,
                     next,
                     w,
                     n,
                     &mut border,
-                )
-            {
-                for &q in runs {
-                    let run = components.runs[q as usize];
-                    out[run.start as usize..run.end as usize].fill(target);
+                ) {
+                    for &q in runs {
+                        let run = components.runs[q as usize];
+                        out[run.start as usize..run.end as usize].fill(target);
+                    }
+                    pieces.join(target, size, cells());
+                    continue;
                 }
-                continue;
+                pieces.push(size, run.start as usize, Some(cells()));
+            } else {
+                pieces.push(size, run.start as usize, None::<std::iter::Empty<usize>>);
             }
             next += 1;
             continue;
@@ -126,50 +140,89 @@ pub fn enforce_connectivity(
                     piece_x.push(xj);
                 }
             }
-            if piece.len() < min_size
-                && let Some(target) = longest_border(&piece, &out, next, &neighbours)
-            {
-                for &i in &piece {
-                    out[i] = target;
+            if piece.len() < min_size {
+                if let Some(target) = longest_border(&piece, &out, next, &neighbours) {
+                    for &i in &piece {
+                        out[i] = target;
+                    }
+                    pieces.join(target, piece.len(), piece.iter().copied());
+                    continue;
                 }
-                continue;
+                pieces.push(piece.len(), start, Some(piece.iter().copied()));
+            } else {
+                pieces.push(piece.len(), start, None::<std::iter::Empty<usize>>);
             }
             next += 1;
         }
     }
     // Pieces that stayed below the minimum because nothing was final next to them yet
-    // (the first pieces in raster order) join a neighbour now.
-    let mut sizes = vec![0usize; next.max(0) as usize];
-    for &l in out.iter().filter(|&&l| l >= 0) {
-        sizes[l as usize] += 1;
-    }
-    // The cells of every small piece, gathered in one pass (not one pass per piece).
-    let is_small: Vec<bool> = sizes.iter().map(|&s| s > 0 && s < min_size).collect();
-    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
-    if is_small.iter().any(|&s| s) {
-        for (i, &l) in out.iter().enumerate() {
-            if l >= 0 && is_small[l as usize] {
-                cells[l as usize].push(i);
-            }
-        }
-    }
+    // (the first pieces in raster order) join a neighbour now, in label order.
+    let Pieces {
+        mut sizes,
+        mut first,
+        mut cells,
+    } = pieces;
     for small in 0..sizes.len() {
-        if !is_small[small] || sizes[small] == 0 || sizes[small] >= min_size {
+        let Some(own) = cells[small].take() else {
+            continue;
+        };
+        if sizes[small] == 0 || sizes[small] >= min_size {
             continue;
         }
-        if let Some(target) = longest_border(&cells[small], &out, small as i32, &neighbours) {
-            let moved = std::mem::take(&mut cells[small]);
-            for &i in &moved {
+        if let Some(target) = longest_border(&own, &out, small as i32, &neighbours) {
+            let t = target as usize;
+            for &i in &own {
                 out[i] = target;
             }
-            sizes[target as usize] += sizes[small];
+            sizes[t] += sizes[small];
             sizes[small] = 0;
+            first[t] = first[t].min(first[small]);
             // A small target may still be processed later: it now owns these cells too.
-            cells[target as usize].extend(moved);
+            if let Some(c) = &mut cells[t] {
+                c.extend(own);
+            }
         }
     }
-    labels.copy_from_slice(&out);
-    super::slic::compact_labels(labels)
+    // Labels renumbered 0..L in raster order of their first cell (only the late joins
+    // above can move a first cell, or leave a label empty).
+    let mut order: Vec<usize> = (0..sizes.len()).filter(|&l| sizes[l] > 0).collect();
+    order.sort_unstable_by_key(|&l| first[l]);
+    let mut renamed = vec![-1i32; sizes.len()];
+    for (new, &l) in order.iter().enumerate() {
+        renamed[l] = new as i32;
+    }
+    for (l, &o) in labels.iter_mut().zip(&out) {
+        *l = if o >= 0 { renamed[o as usize] } else { -1 };
+    }
+    order.len()
+}
+
+/// The pieces made so far, by label: cells, first cell, and the cells of those that were
+/// below the minimum size when made.
+#[derive(Default)]
+struct Pieces {
+    sizes: Vec<usize>,
+    first: Vec<usize>,
+    cells: Vec<Option<Vec<usize>>>,
+}
+
+impl Pieces {
+    /// A new label of `size` cells from `first`, with its cells where it is small.
+    fn push(&mut self, size: usize, first: usize, small: Option<impl Iterator<Item = usize>>) {
+        self.sizes.push(size);
+        self.first.push(first);
+        self.cells.push(small.map(|c| c.collect()));
+    }
+
+    /// A piece of `size` cells joined label `target` (made before it, so its first cell
+    /// stays).
+    fn join(&mut self, target: i32, size: usize, cells: impl Iterator<Item = usize>) {
+        let t = target as usize;
+        self.sizes[t] += size;
+        if let Some(c) = &mut self.cells[t] {
+            c.extend(cells);
+        }
+    }
 }
 
 /// The label of the piece (other than `own`, among final ones) that shares the most
