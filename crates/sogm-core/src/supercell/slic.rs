@@ -110,6 +110,40 @@ struct Centre {
     f: Vec<f64>,
 }
 
+/// The smallest and largest value and whether all are finite, in one pass over four
+/// lanes (where all are finite, the minimum and maximum of any order).
+fn range_and_finite(features: &[f64]) -> (f64, f64, bool) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let mut finite = [true; 4];
+    let mut quads = features.chunks_exact(4);
+    for q in &mut quads {
+        for lane in 0..4 {
+            lo[lane] = if q[lane] < lo[lane] {
+                q[lane]
+            } else {
+                lo[lane]
+            };
+            hi[lane] = if q[lane] > hi[lane] {
+                q[lane]
+            } else {
+                hi[lane]
+            };
+            finite[lane] &= q[lane].is_finite();
+        }
+    }
+    let rest = quads.remainder().iter();
+    let lo = lo
+        .into_iter()
+        .chain(rest.clone().copied())
+        .fold(f64::INFINITY, f64::min);
+    let hi = hi
+        .into_iter()
+        .chain(rest.clone().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let finite = finite.iter().all(|&f| f) && rest.clone().all(|v| v.is_finite());
+    (lo, hi, finite)
+}
+
 fn check(
     features: &[f64],
     h: usize,
@@ -117,7 +151,7 @@ fn check(
     c: usize,
     mask: Option<&[bool]>,
     p: &SlicParams,
-) -> Result<usize, SupercellError> {
+) -> Result<(usize, f64, f64), SupercellError> {
     if h == 0 || w == 0 || c == 0 {
         return Err(SupercellError::InvalidArgument {
             argument: "image",
@@ -132,10 +166,8 @@ fn check(
             got: features.len(),
         });
     }
-    // Whole chunks first (a loop without an early exit vectorises), then the position.
-    let all_finite = features
-        .chunks(4096)
-        .all(|chunk| chunk.iter().fold(true, |ok, v| ok & v.is_finite()));
+    // The whole image first (a loop without an early exit vectorises), then the position.
+    let (lo, hi, all_finite) = range_and_finite(features);
     if let Some(i) = (!all_finite)
         .then(|| features.iter().position(|v| !v.is_finite()))
         .flatten()
@@ -223,7 +255,7 @@ fn check(
             got: "none".into(),
         });
     }
-    Ok(n)
+    Ok((n, lo, hi))
 }
 
 /// Segments an `(H, W, C)` row-major feature grid into supercells (see the
@@ -253,41 +285,14 @@ pub fn slic(
     mask: Option<&[bool]>,
     p: &SlicParams,
 ) -> Result<Segmentation, SupercellError> {
-    let n_cells = check(features, h, w, c, mask, p)?;
+    let (n_cells, lo, hi) = check(features, h, w, c, mask, p)?;
     let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
     let weights: Vec<f64> = p.feature_weights.clone().unwrap_or_else(|| vec![1.0; c]);
     // scikit-image's meaning of `compactness`: features are first rescaled jointly to
     // [0, 1] over the unmasked cells, so that the value does not depend on their scale.
     // The features are finite, so minima and maxima taken in any order are the same.
     let (lo, hi) = match mask {
-        None => {
-            let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
-            let mut quads = features.chunks_exact(4);
-            for q in &mut quads {
-                for lane in 0..4 {
-                    lo[lane] = if q[lane] < lo[lane] {
-                        q[lane]
-                    } else {
-                        lo[lane]
-                    };
-                    hi[lane] = if q[lane] > hi[lane] {
-                        q[lane]
-                    } else {
-                        hi[lane]
-                    };
-                }
-            }
-            let rest = quads.remainder().iter();
-            let lo = lo
-                .into_iter()
-                .chain(rest.clone().copied())
-                .fold(f64::INFINITY, f64::min);
-            let hi = hi
-                .into_iter()
-                .chain(rest.copied())
-                .fold(f64::NEG_INFINITY, f64::max);
-            (lo, hi)
-        }
+        None => (lo, hi),
         Some(_) => {
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for i in (0..h * w).filter(|&i| unmasked(i)) {
