@@ -19,7 +19,8 @@
 //! states share their mixtures (tied emissions, as `BakisHMM(tie="class")` trains them),
 //! and at most half the states have one of their own, the per-state log-likelihoods of a
 //! block of steps evaluate each distinct mixture once and copy its value to its states
-//! (the same bits; Viterbi on three classes of 30 tied states 3x faster). Full
+//! (the same bits; Viterbi on three classes of 30 tied states 3x faster), and the forward
+//! pass does the same with the component densities (score 16 % faster there). Full
 //! components use the Cholesky factor `L` of the covariance: `ln N(x) = -0.5 (F ln 2 pi +
 //! 2 sum ln L_ii + |L^-1 (x - mu)|^2)`.
 
@@ -169,6 +170,27 @@ struct DistinctForms {
     konst_cm: Vec<f64>,
     quad_cm: Vec<f64>,
     lin_cm: Vec<f64>,
+    /// The same forms state-major, as `Gmm::konst`, `quad` and `lin` lay them out, for
+    /// the component densities of the forward pass.
+    konst: Vec<f64>,
+    quad: Vec<f64>,
+    lin: Vec<f64>,
+}
+
+/// The expanded quadratic forms `konst[c] + sum_d (quad[d K + c] x_d^2 + lin[d K + c] x_d)`
+/// of `K = konst.len()` components into `out[..K]`, feature by feature in order.
+#[inline(always)]
+fn diag_forms(konst: &[f64], quad: &[f64], lin: &[f64], x: &[f64], f: usize, out: &mut [f64]) {
+    let k = konst.len();
+    out[..k].copy_from_slice(konst);
+    for (d, &xd) in x.iter().enumerate().take(f) {
+        let x2 = xd * xd;
+        let quad = &quad[d * k..(d + 1) * k];
+        let lin = &lin[d * k..(d + 1) * k];
+        for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
+            *o += q * x2 + l * xd;
+        }
+    }
 }
 
 /// Lower Cholesky factor of a symmetric `f x f` matrix, or `None` if it is not positive
@@ -397,12 +419,28 @@ impl Gmm {
                 .collect();
             if 2 * reps.len() <= n_states {
                 let (konst_cm, quad_cm, lin_cm) = g.component_major_forms(&reps);
+                let kd = reps.len() * n_mix;
+                let (mut konst, mut quad, mut lin) =
+                    (vec![0.0; kd], vec![0.0; kd * f], vec![0.0; kd * f]);
+                for (i, &s) in reps.iter().enumerate() {
+                    for j in 0..n_mix {
+                        let (c, at) = (s * n_mix + j, i * n_mix + j);
+                        konst[at] = g.konst[c];
+                        for d in 0..f {
+                            quad[d * kd + at] = g.quad[d * k + c];
+                            lin[d * kd + at] = g.lin[d * k + c];
+                        }
+                    }
+                }
                 g.distinct = Some(DistinctForms {
                     n: reps.len(),
                     of_state,
                     konst_cm,
                     quad_cm,
                     lin_cm,
+                    konst,
+                    quad,
+                    lin,
                 });
             }
         } else {
@@ -540,21 +578,28 @@ impl Gmm {
         }
     }
 
+    /// Where states share their diagonal mixtures (at most half the states have one of
+    /// their own): the number of distinct mixtures and the distinct mixture of each state.
+    pub(crate) fn shared_mixtures(&self) -> Option<(usize, &[u32])> {
+        self.distinct.as_ref().map(|d| (d.n, &d.of_state[..]))
+    }
+
+    /// [`Self::all_component_log_likelihoods`] of the distinct mixtures of
+    /// [`Self::shared_mixtures`] (`out` of length `distinct M`, mixture-major): the
+    /// same operations as for each of their states, so the same bits.
+    #[inline(always)]
+    pub(crate) fn distinct_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
+        let d = self.distinct.as_ref().expect("shared mixtures");
+        diag_forms(&d.konst, &d.quad, &d.lin, x, self.n_features, out);
+    }
+
     /// `ln(w_k N(x))` of all `n M` components at once into `out` (state-major).
     #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
-        let k = self.n_states * self.n_mix;
         if self.kind.is_diagonal() {
-            out[..k].copy_from_slice(&self.konst);
-            for (d, &xd) in x.iter().enumerate().take(self.n_features) {
-                let x2 = xd * xd;
-                let quad = &self.quad[d * k..(d + 1) * k];
-                let lin = &self.lin[d * k..(d + 1) * k];
-                for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
-                    *o += q * x2 + l * xd;
-                }
-            }
+            diag_forms(&self.konst, &self.quad, &self.lin, x, self.n_features, out);
         } else {
+            let k = self.n_states * self.n_mix;
             for (c, o) in out[..k].iter_mut().enumerate() {
                 *o = self.component(x, c);
             }

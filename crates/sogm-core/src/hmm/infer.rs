@@ -85,6 +85,8 @@ impl Lattice {
 pub(crate) struct ForwardScratch {
     /// Every component's density relative to the step's offset, `(n, M)`.
     pub(crate) comps: Vec<f64>,
+    /// Where states share their mixtures: each distinct mixture's components, `(d, M)`.
+    shared: Vec<f64>,
     /// The predicted probabilities `sum_i alpha_{t-1}(i) a_ij`.
     pub(crate) pred: Vec<f64>,
     /// The bound on the mass the steps so far have dropped.
@@ -97,6 +99,11 @@ impl ForwardScratch {
     pub(crate) fn new(hmm: &Hmm) -> Self {
         Self {
             comps: vec![0.0; hmm.n_states() * hmm.emissions().n_mix()],
+            shared: vec![
+                0.0;
+                hmm.emissions().shared_mixtures().map_or(0, |(d, _)| d)
+                    * hmm.emissions().n_mix()
+            ],
             pred: vec![0.0; hmm.n_states()],
             lost: LostMass::new(hmm.n_states()),
             edges: SumProductEdges::new(hmm.transitions()),
@@ -127,41 +134,18 @@ impl ForwardStep<'_> {
     }
 }
 
-impl pulp::WithSimd for ForwardStep<'_> {
-    type Output = Result<(f64, f64), HmmError>;
-
+impl ForwardStep<'_> {
+    /// Every state's component densities relative to the best reachable one (the
+    /// offset, returned), four lanes at a time.
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        let ForwardStep {
-            hmm,
-            prev,
-            x_t,
-            scratch,
-            b_t,
-            alpha_t,
-            comp_exp,
-        } = self;
-        let ForwardScratch {
-            comps,
-            pred,
-            lost,
-            edges,
-        } = scratch;
-        match prev {
-            None => {
-                pred.copy_from_slice(&hmm.start);
-                lost.reset();
-            }
-            // The bound on the dropped mass moves with the same transitions.
-            Some(prev) if lost.active => {
-                edges.predict_both(prev, pred, &lost.lost, &mut lost.carried)
-            }
-            Some(prev) => edges.predict(prev, pred),
-        }
-        let (pred, emissions) = (&pred[..], &hmm.emissions);
-        let (n, m) = (pred.len(), emissions.n_mix());
+    fn component_densities(
+        emissions: &super::Gmm,
+        x_t: &[f64],
+        pred: &[f64],
+        comps: &mut [f64],
+    ) -> Result<f64, HmmError> {
+        let m = emissions.n_mix();
         emissions.all_component_log_likelihoods(x_t, comps);
-        let comps = &mut comps[..n * m];
         // The best component among the states the chain can be in (maxima in any order
         // are the same value).
         let mut top = f64::NEG_INFINITY;
@@ -193,6 +177,70 @@ impl pulp::WithSimd for ForwardStep<'_> {
         }
         // Every component's density relative to the best, four lanes at a time.
         super::vexp::exp_shifted_in_place(comps, top);
+        Ok(top)
+    }
+}
+
+impl pulp::WithSimd for ForwardStep<'_> {
+    type Output = Result<(f64, f64), HmmError>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let ForwardStep {
+            hmm,
+            prev,
+            x_t,
+            scratch,
+            b_t,
+            alpha_t,
+            comp_exp,
+        } = self;
+        let ForwardScratch {
+            comps,
+            shared,
+            pred,
+            lost,
+            edges,
+        } = scratch;
+        match prev {
+            None => {
+                pred.copy_from_slice(&hmm.start);
+                lost.reset();
+            }
+            // The bound on the dropped mass moves with the same transitions.
+            Some(prev) if lost.active => {
+                edges.predict_both(prev, pred, &lost.lost, &mut lost.carried)
+            }
+            Some(prev) => edges.predict(prev, pred),
+        }
+        let (pred, emissions) = (&pred[..], &hmm.emissions);
+        let (n, m) = (pred.len(), emissions.n_mix());
+        let comps = &mut comps[..n * m];
+        let top = match emissions.shared_mixtures() {
+            // Each distinct mixture once, its densities then copied to its states: the
+            // same operations as for every state, so the same bits.
+            Some((d, of_state)) => {
+                let once = &mut shared[..d * m];
+                emissions.distinct_component_log_likelihoods(x_t, once);
+                let mut top = f64::NEG_INFINITY;
+                for (&i, &p) in of_state.iter().zip(pred) {
+                    if p > 0.0 {
+                        let i = i as usize;
+                        top = once[i * m..(i + 1) * m].iter().fold(top, |t, &c| t.max(c));
+                    }
+                }
+                if top == f64::NEG_INFINITY {
+                    return Err(HmmError::ImpossibleSequence { step: 0 });
+                }
+                super::vexp::exp_shifted_in_place(once, top);
+                for (row, &i) in comps.chunks_exact_mut(m).zip(of_state) {
+                    let i = i as usize;
+                    row.copy_from_slice(&once[i * m..(i + 1) * m]);
+                }
+                top
+            }
+            None => Self::component_densities(emissions, x_t, pred, comps)?,
+        };
         if let Some(out) = comp_exp {
             // The densities of the reachable states (the others stay as they were).
             let rows = out[..n * m].chunks_exact_mut(m).zip(comps.chunks_exact(m));
