@@ -166,7 +166,7 @@ impl CentreSums {
     }
 }
 
-/// One band of rows `ys..ys + dist.len() / w`: assigns its cells, then sums them for
+/// One band of rows `ys..ys + labels.len() / w`: assigns its cells, then sums them for
 /// the update, and returns the sums of every centre whose window reaches the band, in
 /// centre order.
 ///
@@ -178,6 +178,9 @@ impl CentreSums {
 pub(super) struct BandPass<'a, 'b> {
     pub step: &'a Iteration<'a>,
     pub ys: usize,
+    /// The distances of the strip being assigned: [`STRIP`] rows of scratch, reset for
+    /// every strip (the sums read only the labels), so they stay in the first cache level
+    /// instead of streaming a grid of distances through memory every iteration.
     pub dist: &'b mut [f32],
     pub labels: &'b mut [i32],
 }
@@ -188,7 +191,7 @@ pub(super) fn assign_and_sum_band(band: BandPass<'_, '_>) -> Vec<(usize, CentreS
 }
 
 /// Rows per strip of a band.
-const STRIP: usize = 4;
+pub(super) const STRIP: usize = 4;
 
 /// Groups of 8 cells a lane sums in single precision before it is added to the
 /// double-precision sums.
@@ -304,7 +307,7 @@ impl BandPass<'_, '_> {
     /// The centres whose windows reach the band, in centre order.
     fn touching(&self) -> Vec<Touching> {
         let step = self.step;
-        let ye = self.ys + self.dist.len() / step.w;
+        let ye = self.ys + self.labels.len() / step.w;
         let mut out = Vec::new();
         for (k, win) in step.windows.iter().enumerate() {
             if win.y1 < self.ys || win.y0 >= ye {
@@ -349,9 +352,9 @@ impl BandPass<'_, '_> {
             };
             for y in mine {
                 let dy2 = ((y as f64 - step.positions[k].0).powi(2) * step.sy2) as f32;
-                let local = (y - self.ys) * w + win.x0;
+                let (local, in_strip) = ((y - self.ys) * w + win.x0, (y - rows.start) * w + win.x0);
                 let (d, l) = (
-                    &mut self.dist[local..local + win.len],
+                    &mut self.dist[in_strip..in_strip + win.len],
                     &mut self.labels[local..local + win.len],
                 );
                 let base = y * w + win.x0;
@@ -384,7 +387,7 @@ impl BandPass<'_, '_> {
     ) -> Vec<(usize, CentreSums)> {
         let step = self.step;
         let (w, plane) = (step.w, step.h * step.w);
-        let ye = self.ys + self.dist.len() / w;
+        let ye = self.ys + self.labels.len() / w;
         let per_group = LANES / S::F32_LANES;
         let (touching, spatial) = (self.touching(), step.spatial);
         let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(C)).collect();
@@ -398,7 +401,7 @@ impl BandPass<'_, '_> {
         let mut colour = Vec::new();
         for strip in (self.ys..ye).step_by(STRIP) {
             let rows = strip..(strip + STRIP).min(ye);
-            self.dist[(rows.start - self.ys) * w..(rows.end - self.ys) * w].fill(f32::INFINITY);
+            self.dist[..rows.len() * w].fill(f32::INFINITY);
             self.assign_strip::<S, C, SLICO>(simd, rows.clone(), &touching, spatial, &mut colour);
             for (t, s) in touching.iter().zip(sums.iter_mut()) {
                 let mine = t.rows_in(rows.clone());
@@ -488,13 +491,13 @@ impl BandPass<'_, '_> {
     fn run_any(mut self) -> Vec<(usize, CentreSums)> {
         let step = self.step;
         let (w, c, plane) = (step.w, step.c, step.h * step.w);
-        let ye = self.ys + self.dist.len() / w;
+        let ye = self.ys + self.labels.len() / w;
         let (touching, spatial) = (self.touching(), step.spatial);
         let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(c)).collect();
         let mut colour = vec![0.0f32; w.next_multiple_of(LANES)];
         for strip in (self.ys..ye).step_by(STRIP) {
             let rows = strip..(strip + STRIP).min(ye);
-            self.dist[(rows.start - self.ys) * w..(rows.end - self.ys) * w].fill(f32::INFINITY);
+            self.dist[..rows.len() * w].fill(f32::INFINITY);
             self.assign_strip::<pulp::Scalar, 0, true>(
                 pulp::Scalar::new(),
                 rows.clone(),
@@ -846,18 +849,14 @@ mod tests {
                             slic_zero,
                         };
                         // Bands of 7 rows (any partition gives the same labels).
-                        let mut dist = vec![0.0f32; h * w];
+                        let mut dist = vec![0.0f32; STRIP * w];
                         let mut labels = vec![0i32; h * w];
                         let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
-                        for (b, (d, l)) in dist
-                            .chunks_mut(7 * w)
-                            .zip(labels.chunks_mut(7 * w))
-                            .enumerate()
-                        {
+                        for (b, l) in labels.chunks_mut(7 * w).enumerate() {
                             let band = BandPass {
                                 step: &step,
                                 ys: b * 7,
-                                dist: d,
+                                dist: &mut dist,
                                 labels: l,
                             };
                             for (k, s) in assign_and_sum_band(band) {

@@ -417,8 +417,9 @@ pub fn slic(
     let k_n = centres.len();
     let radius = step.ceil() as i64;
     // i32 labels beside f32 distances: same lane width, so the assignment vectorises.
+    // The distances are a strip's scratch (see `BandPass`), one per band task.
     let mut cell_labels = vec![-1i32; h * w];
-    let mut dist = vec![f32::INFINITY; h * w];
+    let strip_cells = super::search_window::STRIP * w;
     let mut max_colour = vec![1.0f64; k_n];
     let mut iterations = 0;
     // At least one assignment, so that every cell gets the label of a centre.
@@ -457,7 +458,7 @@ pub fn slic(
         // Assignment and the update's sums, band by band (in parallel with `rayon`);
         // each band's sums are added in band order, so the result is the same for any
         // number of threads.
-        let pass = |(b, (dist, labels)): (usize, (&mut [f32], &mut [i32]))| {
+        let pass = |dist: &mut Vec<f32>, (b, labels): (usize, &mut [i32])| {
             assign_and_sum_band(BandPass {
                 step: &step,
                 ys: b * BAND,
@@ -468,19 +469,21 @@ pub fn slic(
         #[cfg(feature = "rayon")]
         let bands: Vec<Vec<(usize, CentreSums)>> = {
             use rayon::prelude::*;
-            dist.par_chunks_mut(BAND * w)
-                .zip(cell_labels.par_chunks_mut(BAND * w))
+            cell_labels
+                .par_chunks_mut(BAND * w)
                 .enumerate()
-                .map(pass)
+                .map_init(|| vec![f32::INFINITY; strip_cells], pass)
                 .collect()
         };
         #[cfg(not(feature = "rayon"))]
-        let bands: Vec<Vec<(usize, CentreSums)>> = dist
-            .chunks_mut(BAND * w)
-            .zip(cell_labels.chunks_mut(BAND * w))
-            .enumerate()
-            .map(pass)
-            .collect();
+        let bands: Vec<Vec<(usize, CentreSums)>> = {
+            let mut dist = vec![f32::INFINITY; strip_cells];
+            cell_labels
+                .chunks_mut(BAND * w)
+                .enumerate()
+                .map(|band| pass(&mut dist, band))
+                .collect()
+        };
         let mut sums = vec![CentreSums::empty(c); k_n];
         for band in &bands {
             for (k, s) in band {
