@@ -63,6 +63,20 @@ pub fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usi
     Ok((ro.as_slice()?.to_vec(), ro.shape().to_vec()))
 }
 
+/// Calls `f` with an array of real numbers as `f64` and its shape, borrowed from numpy
+/// where the array already is C-contiguous `float64` (no copy). The GIL stays held
+/// while `f` runs, so no Python code can change the buffer meanwhile.
+pub fn with_floats<R>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    f: impl FnOnce(&[f64], &[usize]) -> PyResult<R>,
+) -> PyResult<R> {
+    let arr = as_array(obj, name, "fiu", "float64", "real numbers")?;
+    let arr = arr.cast_into::<PyArrayDyn<f64>>()?;
+    let ro = arr.readonly();
+    f(ro.as_slice()?, ro.shape())
+}
+
 /// Reads an array of integers as `i64` with its shape.
 pub fn ints(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<i64>, Vec<usize>)> {
     let arr = as_array(obj, name, "iu", "int64", "integers")?;

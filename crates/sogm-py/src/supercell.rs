@@ -4,7 +4,7 @@ use crate::convert;
 use crate::errors::{invalid_argument, supercell_error};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use sogm_core::supercell::{SlicParams, slic as core_slic};
+use sogm_core::supercell::{SlicInput, SlicParams, slic as core_slic};
 
 /// SLIC over an ``(H, W, C)`` float image (see ``sogm.slic`` for the parameters).
 ///
@@ -34,47 +34,63 @@ pub fn slic<'py>(
     convert2lab: bool,
 ) -> PyResult<(Bound<'py, PyArray2<i64>>, usize)> {
     let max_num_iter = convert::count(max_num_iter, "max_num_iter")?;
-    let (v, shape) = convert::floats(image, "image")?;
-    if shape.len() != 3 {
-        return Err(invalid_argument(format!(
-            "image: expected an (H, W, C) array, got shape {shape:?}"
-        )));
-    }
-    let (h, w, c) = (shape[0], shape[1], shape[2]);
-    let mask = match mask {
-        None => None,
-        Some(m) => {
-            let (mv, ms) = convert::bools(m, "mask")?;
-            if ms != [h, w] {
-                return Err(invalid_argument(format!(
-                    "mask: expected shape ({h}, {w}) like the image, got {ms:?}"
-                )));
-            }
-            Some(mv)
+    let params = |shape: &[usize]| -> PyResult<(SlicParams, [usize; 3], Option<Vec<bool>>)> {
+        if shape.len() != 3 {
+            return Err(invalid_argument(format!(
+                "image: expected an (H, W, C) array, got shape {shape:?}"
+            )));
         }
+        let (h, w, c) = (shape[0], shape[1], shape[2]);
+        let mask = match mask {
+            None => None,
+            Some(m) => {
+                let (mv, ms) = convert::bools(m, "mask")?;
+                if ms != [h, w] {
+                    return Err(invalid_argument(format!(
+                        "mask: expected shape ({h}, {w}) like the image, got {ms:?}"
+                    )));
+                }
+                Some(mv)
+            }
+        };
+        if n_segments <= 0 {
+            return Err(invalid_argument(format!(
+                "n_segments: expected a positive number of segments, got {n_segments}"
+            )));
+        }
+        let params = SlicParams {
+            n_segments: n_segments as usize,
+            compactness,
+            max_num_iter,
+            spacing: [spacing.0, spacing.1],
+            feature_weights: feature_weights.clone(),
+            slic_zero,
+            enforce_connectivity,
+            min_size_factor,
+            max_size_factor,
+            tol,
+            sigma: [sigma.0, sigma.1],
+            convert2lab,
+        };
+        Ok((params, [h, w, c], mask))
     };
-    if n_segments <= 0 {
-        return Err(invalid_argument(format!(
-            "n_segments: expected a positive number of segments, got {n_segments}"
-        )));
-    }
-    let params = SlicParams {
-        n_segments: n_segments as usize,
-        compactness,
-        max_num_iter,
-        spacing: [spacing.0, spacing.1],
-        feature_weights,
-        slic_zero,
-        enforce_connectivity,
-        min_size_factor,
-        max_size_factor,
-        tol,
-        sigma: [sigma.0, sigma.1],
-        convert2lab,
+    let seg = if convert2lab || sigma.0 > 0.0 || sigma.1 > 0.0 {
+        // Colour conversion and smoothing take longer than the GIL should be held: a
+        // copy of the image, and everything without the GIL.
+        let (v, shape) = convert::floats(image, "image")?;
+        let (p, [h, w, c], mask) = params(&shape)?;
+        py.detach(|| core_slic(&v, h, w, c, mask.as_deref(), &p))
+            .map_err(supercell_error)?
+    } else {
+        // The image read in place while the GIL is held (checks and single-precision
+        // planes, linear passes), the segmentation without it.
+        let input = convert::with_floats(image, "image", |v, shape| {
+            let (p, [h, w, c], mask) = params(shape)?;
+            SlicInput::new(v, h, w, c, mask.as_deref(), &p).map_err(supercell_error)
+        })?;
+        py.detach(|| input.segment())
     };
-    let seg = py
-        .detach(|| core_slic(&v, h, w, c, mask.as_deref(), &params))
-        .map_err(supercell_error)?;
+    let (h, w) = (seg.height, seg.width);
     let labels: Vec<i64> = seg.labels.iter().map(|&l| l as i64).collect();
     Ok((
         PyArray1::from_vec(py, labels).reshape([h, w])?,

@@ -24,5 +24,5 @@ pub mod smoothing;
 pub mod stats;
 
 pub use error::SupercellError;
-pub use slic::{Segmentation, SlicParams, slic};
+pub use slic::{Segmentation, SlicInput, SlicParams, slic};
 pub use stats::{PointCloud, SupercellStats};

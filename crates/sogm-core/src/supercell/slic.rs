@@ -285,263 +285,324 @@ pub fn slic(
     mask: Option<&[bool]>,
     p: &SlicParams,
 ) -> Result<Segmentation, SupercellError> {
-    let (n_cells, lo, hi) = check(features, h, w, c, mask, p)?;
-    let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
-    let weights: Vec<f64> = p.feature_weights.clone().unwrap_or_else(|| vec![1.0; c]);
-    // scikit-image's meaning of `compactness`: features are first rescaled jointly to
-    // [0, 1] over the unmasked cells, so that the value does not depend on their scale.
-    // The features are finite, so minima and maxima taken in any order are the same.
-    let (lo, hi) = match mask {
-        None => (lo, hi),
-        Some(_) => {
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for i in (0..h * w).filter(|&i| unmasked(i)) {
-                for v in &features[i * c..(i + 1) * c] {
-                    lo = lo.min(*v);
-                    hi = hi.max(*v);
+    Ok(SlicInput::new(features, h, w, c, mask, p)?.segment())
+}
+
+/// A grid made ready for [`slic`]: the features checked, rescaled jointly to `[0, 1]`,
+/// colour-converted and smoothed where asked, and laid out as scaled single-precision
+/// planes, with the parameters. [`SlicInput::segment`] runs the rest. The split lets a
+/// caller read borrowed input (a numpy buffer under the GIL) only while it prepares.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::{slic, SlicInput, SlicParams};
+/// let (h, w) = (20, 40);
+/// let img: Vec<f64> = (0..h * w).map(|i| if i % w < 20 { 0.0 } else { 1.0 }).collect();
+/// let p = SlicParams { n_segments: 2, compactness: 0.1, ..Default::default() };
+/// let prepared = SlicInput::new(&img, h, w, 1, None, &p)?;
+/// assert_eq!(prepared.segment(), slic(&img, h, w, 1, None, &p)?);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct SlicInput {
+    h: usize,
+    w: usize,
+    c: usize,
+    n_cells: usize,
+    mask: Option<Vec<bool>>,
+    planar: Vec<f32>,
+    params: SlicParams,
+}
+
+impl SlicInput {
+    /// Checks and prepares an `(H, W, C)` row-major feature grid for [`slic`].
+    ///
+    /// # Errors
+    /// As [`slic`].
+    pub fn new(
+        features: &[f64],
+        h: usize,
+        w: usize,
+        c: usize,
+        mask: Option<&[bool]>,
+        p: &SlicParams,
+    ) -> Result<Self, SupercellError> {
+        let (n_cells, lo, hi) = check(features, h, w, c, mask, p)?;
+        let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
+        let weights: Vec<f64> = p.feature_weights.clone().unwrap_or_else(|| vec![1.0; c]);
+        // scikit-image's meaning of `compactness`: features are first rescaled jointly to
+        // [0, 1] over the unmasked cells, so that the value does not depend on their scale.
+        // The features are finite, so minima and maxima taken in any order are the same.
+        let (lo, hi) = match mask {
+            None => (lo, hi),
+            Some(_) => {
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for i in (0..h * w).filter(|&i| unmasked(i)) {
+                    for v in &features[i * c..(i + 1) * c] {
+                        lo = lo.min(*v);
+                        hi = hi.max(*v);
+                    }
                 }
-            }
-            (lo, hi)
-        }
-    };
-    let range = if hi > lo { hi - lo } else { 1.0 };
-    // scikit-image's order: rescale, then colour conversion, then smoothing; the result
-    // is segmented as it is.
-    let smooth = p.sigma.iter().any(|&s| s > 0.0);
-    let prepared = if p.convert2lab || smooth {
-        let mut v: Vec<f64> = features.iter().map(|x| (x - lo) / range).collect();
-        if p.convert2lab {
-            super::colour::rgb_image_to_lab(&mut v);
-        }
-        super::smoothing::gaussian_filter(&mut v, h, w, c, p.sigma)?;
-        Some(v)
-    } else {
-        None
-    };
-    let (features, lo, range) = match &prepared {
-        Some(v) => (v.as_slice(), 0.0, 1.0),
-        None => (features, lo, range),
-    };
-    // Planar features, pre-scaled by sqrt(w_c) / (m range) so that the colour term is a
-    // plain sum. Single precision: the assignment step streams these planes once per
-    // window visit, and half the bytes is twice the lanes; sums and centres stay in
-    // double precision.
-    let inv_m = 1.0 / p.compactness;
-    let scale: Vec<f64> = weights.iter().map(|v| v.sqrt() * inv_m / range).collect();
-    let mut planar = vec![0.0f32; c * h * w];
-    {
-        // Cells in chunks (each task reads its cells once and writes every plane).
-        const CHUNK: usize = 1 << 14;
-        let n = h * w;
-        let mut planes: Vec<&mut [f32]> = planar.chunks_exact_mut(n).collect();
-        let mut chunks: Vec<Vec<&mut [f32]>> = (0..n.div_ceil(CHUNK))
-            .map(|_| Vec::with_capacity(c))
-            .collect();
-        for plane in planes.drain(..) {
-            for (chunk, part) in chunks.iter_mut().zip(plane.chunks_mut(CHUNK)) {
-                chunk.push(part);
-            }
-        }
-        let to_planar = |(i, mut parts): (usize, Vec<&mut [f32]>)| {
-            let cells = &features[i * CHUNK * c..((i + 1) * CHUNK).min(n) * c];
-            for (k, part) in parts.iter_mut().enumerate() {
-                let (ck, sk) = (k, scale[k]);
-                for (p, cell) in part.iter_mut().zip(cells.chunks_exact(c)) {
-                    *p = ((cell[ck] - lo) * sk) as f32;
-                }
+                (lo, hi)
             }
         };
-        #[cfg(feature = "rayon")]
-        {
-            use rayon::prelude::*;
-            chunks.into_par_iter().enumerate().for_each(to_planar);
-        }
-        #[cfg(not(feature = "rayon"))]
-        chunks.into_iter().enumerate().for_each(to_planar);
-    }
-    let step = (n_cells as f64 / p.n_segments as f64).sqrt();
-    let (sy2, sx2) = (
-        p.spacing[0] * p.spacing[0] / (step * step),
-        p.spacing[1] * p.spacing[1] / (step * step),
-    );
-
-    // 1. Seeds.
-    let ny = ((h as f64 / step).round() as usize).max(1);
-    let nx = ((w as f64 / step).round() as usize).max(1);
-    let gradient = |y: usize, x: usize| -> f64 {
-        let at = |yy: usize, xx: usize, k: usize| planar[k * h * w + yy * w + xx] as f64;
-        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
-        (0..c)
-            .map(|k| (at(y, x1, k) - at(y, x0, k)).powi(2) + (at(y1, x, k) - at(y0, x, k)).powi(2))
-            .sum()
-    };
-    let mut centres: Vec<Centre> = Vec::with_capacity(ny * nx);
-    for gy in 0..ny {
-        for gx in 0..nx {
-            let cy = (((gy as f64 + 0.5) * h as f64 / ny as f64) as usize).min(h - 1);
-            let cx = (((gx as f64 + 0.5) * w as f64 / nx as f64) as usize).min(w - 1);
-            let mut best: Option<(f64, usize, usize)> = None;
-            for y in cy.saturating_sub(1)..=(cy + 1).min(h - 1) {
-                for x in cx.saturating_sub(1)..=(cx + 1).min(w - 1) {
-                    if !unmasked(y * w + x) {
-                        continue;
-                    }
-                    let g = gradient(y, x);
-                    if best.is_none_or(|b| g < b.0) {
-                        best = Some((g, y, x));
-                    }
-                }
+        let range = if hi > lo { hi - lo } else { 1.0 };
+        // scikit-image's order: rescale, then colour conversion, then smoothing; the result
+        // is segmented as it is.
+        let smooth = p.sigma.iter().any(|&s| s > 0.0);
+        let prepared = if p.convert2lab || smooth {
+            let mut v: Vec<f64> = features.iter().map(|x| (x - lo) / range).collect();
+            if p.convert2lab {
+                super::colour::rgb_image_to_lab(&mut v);
             }
-            if let Some((_, y, x)) = best {
-                let i = y * w + x;
-                centres.push(Centre {
-                    y: y as f64,
-                    x: x as f64,
-                    f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
-                });
-            }
-        }
-    }
-    if centres.is_empty() {
-        // A sparse mask missed every seed: seed at the first unmasked cell.
-        let i = (0..h * w).find(|&i| unmasked(i)).unwrap_or(0);
-        centres.push(Centre {
-            y: (i / w) as f64,
-            x: (i % w) as f64,
-            f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
-        });
-    }
-
-    // 2.-3. k-means restricted to windows.
-    let k_n = centres.len();
-    let radius = step.ceil() as i64;
-    // i32 labels beside f32 distances: same lane width, so the assignment vectorises.
-    // The distances are a strip's scratch (see `BandPass`), one per band task.
-    let mut cell_labels = vec![-1i32; h * w];
-    let strip_cells = super::search_window::STRIP * w;
-    let mut max_colour = vec![1.0f64; k_n];
-    let mut iterations = 0;
-    // At least one assignment, so that every cell gets the label of a centre.
-    for _ in 0..p.max_num_iter.max(1) {
-        iterations += 1;
-        let means: Vec<f32> = centres
-            .iter()
-            .flat_map(|ctr| ctr.f.iter().map(|&v| v as f32))
-            .collect();
-        let windows: Vec<SearchWindow> = centres
-            .iter()
-            .map(|ctr| SearchWindow::of(ctr.y, ctr.x, radius, h, w))
-            .collect();
-        let positions: Vec<(f64, f64)> = centres.iter().map(|ctr| (ctr.y, ctr.x)).collect();
-        let colour_scale: Vec<f32> = if p.slic_zero {
-            max_colour.iter().map(|m| (1.0 / m) as f32).collect()
+            super::smoothing::gaussian_filter(&mut v, h, w, c, p.sigma)?;
+            Some(v)
         } else {
-            vec![1.0; k_n]
+            None
         };
-        let (spatial, spatial_at) = spatial_terms(&windows, &positions, sx2);
-        let step = Iteration {
-            planar: &planar,
+        let (features, lo, range) = match &prepared {
+            Some(v) => (v.as_slice(), 0.0, 1.0),
+            None => (features, lo, range),
+        };
+        // Planar features, pre-scaled by sqrt(w_c) / (m range) so that the colour term is a
+        // plain sum. Single precision: the assignment step streams these planes once per
+        // window visit, and half the bytes is twice the lanes; sums and centres stay in
+        // double precision.
+        let inv_m = 1.0 / p.compactness;
+        let scale: Vec<f64> = weights.iter().map(|v| v.sqrt() * inv_m / range).collect();
+        let mut planar = vec![0.0f32; c * h * w];
+        {
+            // Cells in chunks (each task reads its cells once and writes every plane).
+            const CHUNK: usize = 1 << 14;
+            let n = h * w;
+            let mut planes: Vec<&mut [f32]> = planar.chunks_exact_mut(n).collect();
+            let mut chunks: Vec<Vec<&mut [f32]>> = (0..n.div_ceil(CHUNK))
+                .map(|_| Vec::with_capacity(c))
+                .collect();
+            for plane in planes.drain(..) {
+                for (chunk, part) in chunks.iter_mut().zip(plane.chunks_mut(CHUNK)) {
+                    chunk.push(part);
+                }
+            }
+            let to_planar = |(i, mut parts): (usize, Vec<&mut [f32]>)| {
+                let cells = &features[i * CHUNK * c..((i + 1) * CHUNK).min(n) * c];
+                for (k, part) in parts.iter_mut().enumerate() {
+                    let (ck, sk) = (k, scale[k]);
+                    for (p, cell) in part.iter_mut().zip(cells.chunks_exact(c)) {
+                        *p = ((cell[ck] - lo) * sk) as f32;
+                    }
+                }
+            };
+            #[cfg(feature = "rayon")]
+            {
+                use rayon::prelude::*;
+                chunks.into_par_iter().enumerate().for_each(to_planar);
+            }
+            #[cfg(not(feature = "rayon"))]
+            chunks.into_iter().enumerate().for_each(to_planar);
+        }
+        Ok(Self {
             h,
             w,
             c,
-            mask,
-            positions: &positions,
-            windows: &windows,
-            spatial: &spatial,
-            spatial_at: &spatial_at,
-            means: &means,
-            colour_scale: &colour_scale,
-            sy2,
-            slic_zero: p.slic_zero,
-        };
-        // Assignment and the update's sums, band by band (in parallel with `rayon`);
-        // each band's sums are added in band order, so the result is the same for any
-        // number of threads.
-        let pass = |dist: &mut Vec<f32>, (b, labels): (usize, &mut [i32])| {
-            assign_and_sum_band(BandPass {
-                step: &step,
-                ys: b * BAND,
-                dist,
-                labels,
-            })
-        };
-        #[cfg(feature = "rayon")]
-        let bands: Vec<Vec<(usize, CentreSums)>> = {
-            use rayon::prelude::*;
-            cell_labels
-                .par_chunks_mut(BAND * w)
-                .enumerate()
-                .map_init(|| vec![f32::INFINITY; strip_cells], pass)
-                .collect()
-        };
-        #[cfg(not(feature = "rayon"))]
-        let bands: Vec<Vec<(usize, CentreSums)>> = {
-            let mut dist = vec![f32::INFINITY; strip_cells];
-            cell_labels
-                .chunks_mut(BAND * w)
-                .enumerate()
-                .map(|band| pass(&mut dist, band))
-                .collect()
-        };
-        let mut sums = vec![CentreSums::empty(c); k_n];
-        for band in &bands {
-            for (k, s) in band {
-                sums[*k].add(s);
-            }
-        }
-        let mut moved = 0.0f64;
-        for ((ctr, s), most) in centres.iter_mut().zip(&sums).zip(max_colour.iter_mut()) {
-            if s.count == 0 {
-                continue;
-            }
-            let n = s.count as f64;
-            let (ny_, nx_) = (s.sum_y as f64 / n, s.sum_x as f64 / n);
-            moved = moved.max(((ny_ - ctr.y).powi(2) + (nx_ - ctr.x).powi(2)).sqrt());
-            ctr.y = ny_;
-            ctr.x = nx_;
-            for (f, sum) in ctr.f.iter_mut().zip(&s.sum_f) {
-                *f = sum / n;
-            }
-            if p.slic_zero && s.max_colour > 0.0 {
-                *most = s.max_colour;
-            }
-        }
-        if p.tol > 0.0 && moved < p.tol {
-            break;
-        }
-    }
-    let mut labels: Vec<i32> = cell_labels;
-    // Cells of no window (possible only far from every centre) take the nearest centre.
-    for (i, label) in labels.iter_mut().enumerate() {
-        if *label < 0 && unmasked(i) {
-            let (y, x) = ((i / w) as f64, (i % w) as f64);
-            let mut best = (f64::INFINITY, 0usize);
-            for (k, ctr) in centres.iter().enumerate() {
-                let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
-                if d < best.0 {
-                    best = (d, k);
-                }
-            }
-            *label = best.1 as i32;
-        }
+            n_cells,
+            mask: mask.map(<[bool]>::to_vec),
+            planar,
+            params: p.clone(),
+        })
     }
 
-    let n_labels = if p.enforce_connectivity {
-        let segment = n_cells as f64 / p.n_segments as f64;
-        let min_size = (p.min_size_factor * segment) as usize;
-        let max_size = ((p.max_size_factor * segment) as usize).max(1);
-        enforce_connectivity(&mut labels, h, w, min_size, max_size)
-    } else {
-        compact_labels(&mut labels)
-    };
-    Ok(Segmentation {
-        height: h,
-        width: w,
-        labels,
-        n_labels,
-        iterations,
-    })
+    /// Segments the prepared grid (see [`slic`]).
+    pub fn segment(&self) -> Segmentation {
+        let (h, w, c, n_cells, p) = (self.h, self.w, self.c, self.n_cells, &self.params);
+        let (mask, planar) = (self.mask.as_deref(), &self.planar);
+        let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
+        let step = (n_cells as f64 / p.n_segments as f64).sqrt();
+        let (sy2, sx2) = (
+            p.spacing[0] * p.spacing[0] / (step * step),
+            p.spacing[1] * p.spacing[1] / (step * step),
+        );
+
+        // 1. Seeds.
+        let ny = ((h as f64 / step).round() as usize).max(1);
+        let nx = ((w as f64 / step).round() as usize).max(1);
+        let gradient = |y: usize, x: usize| -> f64 {
+            let at = |yy: usize, xx: usize, k: usize| planar[k * h * w + yy * w + xx] as f64;
+            let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
+            let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+            (0..c)
+                .map(|k| {
+                    (at(y, x1, k) - at(y, x0, k)).powi(2) + (at(y1, x, k) - at(y0, x, k)).powi(2)
+                })
+                .sum()
+        };
+        let mut centres: Vec<Centre> = Vec::with_capacity(ny * nx);
+        for gy in 0..ny {
+            for gx in 0..nx {
+                let cy = (((gy as f64 + 0.5) * h as f64 / ny as f64) as usize).min(h - 1);
+                let cx = (((gx as f64 + 0.5) * w as f64 / nx as f64) as usize).min(w - 1);
+                let mut best: Option<(f64, usize, usize)> = None;
+                for y in cy.saturating_sub(1)..=(cy + 1).min(h - 1) {
+                    for x in cx.saturating_sub(1)..=(cx + 1).min(w - 1) {
+                        if !unmasked(y * w + x) {
+                            continue;
+                        }
+                        let g = gradient(y, x);
+                        if best.is_none_or(|b| g < b.0) {
+                            best = Some((g, y, x));
+                        }
+                    }
+                }
+                if let Some((_, y, x)) = best {
+                    let i = y * w + x;
+                    centres.push(Centre {
+                        y: y as f64,
+                        x: x as f64,
+                        f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
+                    });
+                }
+            }
+        }
+        if centres.is_empty() {
+            // A sparse mask missed every seed: seed at the first unmasked cell.
+            let i = (0..h * w).find(|&i| unmasked(i)).unwrap_or(0);
+            centres.push(Centre {
+                y: (i / w) as f64,
+                x: (i % w) as f64,
+                f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
+            });
+        }
+
+        // 2.-3. k-means restricted to windows.
+        let k_n = centres.len();
+        let radius = step.ceil() as i64;
+        // i32 labels beside f32 distances: same lane width, so the assignment vectorises.
+        // The distances are a strip's scratch (see `BandPass`), one per band task.
+        let mut cell_labels = vec![-1i32; h * w];
+        let strip_cells = super::search_window::STRIP * w;
+        let mut max_colour = vec![1.0f64; k_n];
+        let mut iterations = 0;
+        // At least one assignment, so that every cell gets the label of a centre.
+        for _ in 0..p.max_num_iter.max(1) {
+            iterations += 1;
+            let means: Vec<f32> = centres
+                .iter()
+                .flat_map(|ctr| ctr.f.iter().map(|&v| v as f32))
+                .collect();
+            let windows: Vec<SearchWindow> = centres
+                .iter()
+                .map(|ctr| SearchWindow::of(ctr.y, ctr.x, radius, h, w))
+                .collect();
+            let positions: Vec<(f64, f64)> = centres.iter().map(|ctr| (ctr.y, ctr.x)).collect();
+            let colour_scale: Vec<f32> = if p.slic_zero {
+                max_colour.iter().map(|m| (1.0 / m) as f32).collect()
+            } else {
+                vec![1.0; k_n]
+            };
+            let (spatial, spatial_at) = spatial_terms(&windows, &positions, sx2);
+            let step = Iteration {
+                planar,
+                h,
+                w,
+                c,
+                mask,
+                positions: &positions,
+                windows: &windows,
+                spatial: &spatial,
+                spatial_at: &spatial_at,
+                means: &means,
+                colour_scale: &colour_scale,
+                sy2,
+                slic_zero: p.slic_zero,
+            };
+            // Assignment and the update's sums, band by band (in parallel with `rayon`);
+            // each band's sums are added in band order, so the result is the same for any
+            // number of threads.
+            let pass = |dist: &mut Vec<f32>, (b, labels): (usize, &mut [i32])| {
+                assign_and_sum_band(BandPass {
+                    step: &step,
+                    ys: b * BAND,
+                    dist,
+                    labels,
+                })
+            };
+            #[cfg(feature = "rayon")]
+            let bands: Vec<Vec<(usize, CentreSums)>> = {
+                use rayon::prelude::*;
+                cell_labels
+                    .par_chunks_mut(BAND * w)
+                    .enumerate()
+                    .map_init(|| vec![f32::INFINITY; strip_cells], pass)
+                    .collect()
+            };
+            #[cfg(not(feature = "rayon"))]
+            let bands: Vec<Vec<(usize, CentreSums)>> = {
+                let mut dist = vec![f32::INFINITY; strip_cells];
+                cell_labels
+                    .chunks_mut(BAND * w)
+                    .enumerate()
+                    .map(|band| pass(&mut dist, band))
+                    .collect()
+            };
+            let mut sums = vec![CentreSums::empty(c); k_n];
+            for band in &bands {
+                for (k, s) in band {
+                    sums[*k].add(s);
+                }
+            }
+            let mut moved = 0.0f64;
+            for ((ctr, s), most) in centres.iter_mut().zip(&sums).zip(max_colour.iter_mut()) {
+                if s.count == 0 {
+                    continue;
+                }
+                let n = s.count as f64;
+                let (ny_, nx_) = (s.sum_y as f64 / n, s.sum_x as f64 / n);
+                moved = moved.max(((ny_ - ctr.y).powi(2) + (nx_ - ctr.x).powi(2)).sqrt());
+                ctr.y = ny_;
+                ctr.x = nx_;
+                for (f, sum) in ctr.f.iter_mut().zip(&s.sum_f) {
+                    *f = sum / n;
+                }
+                if p.slic_zero && s.max_colour > 0.0 {
+                    *most = s.max_colour;
+                }
+            }
+            if p.tol > 0.0 && moved < p.tol {
+                break;
+            }
+        }
+        let mut labels: Vec<i32> = cell_labels;
+        // Cells of no window (possible only far from every centre) take the nearest centre.
+        for (i, label) in labels.iter_mut().enumerate() {
+            if *label < 0 && unmasked(i) {
+                let (y, x) = ((i / w) as f64, (i % w) as f64);
+                let mut best = (f64::INFINITY, 0usize);
+                for (k, ctr) in centres.iter().enumerate() {
+                    let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
+                    if d < best.0 {
+                        best = (d, k);
+                    }
+                }
+                *label = best.1 as i32;
+            }
+        }
+
+        let n_labels = if p.enforce_connectivity {
+            let segment = n_cells as f64 / p.n_segments as f64;
+            let min_size = (p.min_size_factor * segment) as usize;
+            let max_size = ((p.max_size_factor * segment) as usize).max(1);
+            enforce_connectivity(&mut labels, h, w, min_size, max_size)
+        } else {
+            compact_labels(&mut labels)
+        };
+        Segmentation {
+            height: h,
+            width: w,
+            labels,
+            n_labels,
+            iterations,
+        }
+    }
 }
 
 /// Renumbers the non-negative labels to `0..L` in order of first appearance.
