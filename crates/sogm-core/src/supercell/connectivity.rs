@@ -73,10 +73,12 @@ pub fn enforce_connectivity(
             taken[k] = true;
             let runs = components.runs_of(k);
             let size = components.size[k];
-            for &q in runs {
-                let run = components.runs[q as usize];
-                out[run.start as usize..run.end as usize].fill(next);
-            }
+            let fill = |out: &mut [i32], label: i32| {
+                for &q in runs {
+                    let run = components.runs[q as usize];
+                    out[run.start as usize..run.end as usize].fill(label);
+                }
+            };
             let cells = || {
                 runs.iter().flat_map(|&q| {
                     let run = components.runs[q as usize];
@@ -84,6 +86,8 @@ pub fn enforce_connectivity(
                 })
             };
             if size < min_size {
+                // Its cells are still unassigned (-1), which the border count skips as
+                // it skips the piece's own label: written once, with the final label.
                 if let Some(target) = longest_border_of_runs(
                     runs.iter().map(|&q| components.runs[q as usize]),
                     &out,
@@ -92,10 +96,7 @@ pub fn enforce_connectivity(
                     n,
                     &mut border,
                 ) {
-                    for &q in runs {
-                        let run = components.runs[q as usize];
-                        out[run.start as usize..run.end as usize].fill(target);
-                    }
+                    fill(&mut out, target);
                     pieces.join(target, size, cells());
                     continue;
                 }
@@ -103,6 +104,7 @@ pub fn enforce_connectivity(
             } else {
                 pieces.push(size, run.start as usize, None::<std::iter::Empty<usize>>);
             }
+            fill(&mut out, next);
             next += 1;
             continue;
         }
@@ -407,9 +409,9 @@ impl Components {
     }
 }
 
-/// [`longest_border`] of the cells of `runs` (one piece, labelled `own` in `out`),
-/// neighbour by neighbour in the same order, run by run: the cells left of a run's
-/// first cell and right of its last, and the cells above and below it.
+/// [`longest_border`] of the cells of `runs` (one piece, labelled `own` or still
+/// unassigned in `out`), neighbour by neighbour in the same order, run by run: the cells
+/// left of a run's first cell and right of its last, and the cells above and below it.
 fn longest_border_of_runs(
     runs: impl Iterator<Item = Run>,
     out: &[i32],
