@@ -419,19 +419,8 @@ impl Gmm {
                 .collect();
             if 2 * reps.len() <= n_states {
                 let (konst_cm, quad_cm, lin_cm) = g.component_major_forms(&reps);
-                let kd = reps.len() * n_mix;
-                let (mut konst, mut quad, mut lin) =
-                    (vec![0.0; kd], vec![0.0; kd * f], vec![0.0; kd * f]);
-                for (i, &s) in reps.iter().enumerate() {
-                    for j in 0..n_mix {
-                        let (c, at) = (s * n_mix + j, i * n_mix + j);
-                        konst[at] = g.konst[c];
-                        for d in 0..f {
-                            quad[d * kd + at] = g.quad[d * k + c];
-                            lin[d * kd + at] = g.lin[d * k + c];
-                        }
-                    }
-                }
+                let (konst, quad, lin) =
+                    g.forms_of(&reps, reps.len() * n_mix, |i, j| i * n_mix + j);
                 g.distinct = Some(DistinctForms {
                     n: reps.len(),
                     of_state,
@@ -610,14 +599,24 @@ impl Gmm {
     /// the `i`-th state listed at `j stride + i`, each component's row padded with zeros
     /// to a multiple of 4 states (`(M, stride)` and `(F, M, stride)`).
     fn component_major_forms(&self, states: &[usize]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let (m, f, k) = (self.n_mix, self.n_features, self.n_states * self.n_mix);
         let stride = states.len().next_multiple_of(4);
-        let rows = m * stride;
+        self.forms_of(states, self.n_mix * stride, |i, j| j * stride + i)
+    }
+
+    /// The diagonal forms of component `j` of the `i`-th state of `states` at `at(i, j)`
+    /// of rows of `rows` values (`(rows,)` and `(F, rows)`, zeros elsewhere).
+    fn forms_of(
+        &self,
+        states: &[usize],
+        rows: usize,
+        at: impl Fn(usize, usize) -> usize,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (m, f, k) = (self.n_mix, self.n_features, self.n_states * self.n_mix);
         let (mut konst, mut quad, mut lin) =
             (vec![0.0; rows], vec![0.0; rows * f], vec![0.0; rows * f]);
         for (i, &s) in states.iter().enumerate() {
             for j in 0..m {
-                let (c, at) = (s * m + j, j * stride + i);
+                let (c, at) = (s * m + j, at(i, j));
                 konst[at] = self.konst[c];
                 for d in 0..f {
                     quad[d * rows + at] = self.quad[d * k + c];
