@@ -1,6 +1,7 @@
 """W-SLIC: sogm.slic against skimage.segmentation.slic on a smooth-but-noisy grid.
 
-sogm runs in subprocesses with RAYON_NUM_THREADS=1 and 2 (scikit-image is single-threaded).
+sogm runs in subprocesses with RAYON_NUM_THREADS=1 and 2 (scikit-image is single-threaded),
+as plain SLIC and with subsampled iterations (`subsample_stride=3`, fast-slic's default).
 
 A 1024 x 1024 x 3 probability grid (smooth fields over a piecewise-constant class
 raster, plus noise), 2 000 segments, 10 iterations, connectivity enforced; scikit-image
@@ -79,6 +80,7 @@ def main() -> None:
     parser.add_argument("--compactness", type=float, default=0.1)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--sogm-only", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--stride", type=int, default=1, help=argparse.SUPPRESS)
     args = parser.parse_args()
 
     from skimage.segmentation import slic as sk_slic
@@ -89,25 +91,29 @@ def main() -> None:
     features = np.log(probs / (1 - probs))
     kw = {"n_segments": args.segments, "compactness": args.compactness, "max_num_iter": 10}
     if args.sogm_only:
-        t, _ = best_of(lambda: sogm.slic(features, **kw), args.repeats)
+        t, _ = best_of(
+            lambda: sogm.slic(features, subsample_stride=args.stride, **kw), args.repeats
+        )
         print(t)
         return
     threads = {}
-    for n in (1, 2):
-        env = dict(os.environ, RAYON_NUM_THREADS=str(n))
-        argv = [sys.executable, __file__, "--sogm-only", "--size", str(args.size)]
-        argv += ["--segments", str(args.segments), "--compactness", str(args.compactness)]
-        argv += ["--repeats", str(args.repeats)]
-        r = subprocess.run(argv, capture_output=True, text=True, env=env, check=True)
-        threads[n] = float(r.stdout.strip().splitlines()[-1])
-    t_ours = threads[1]
+    for stride in (1, 3):
+        for n in (1, 2):
+            env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+            argv = [sys.executable, __file__, "--sogm-only", "--size", str(args.size)]
+            argv += ["--segments", str(args.segments), "--compactness", str(args.compactness)]
+            argv += ["--repeats", str(args.repeats), "--stride", str(stride)]
+            r = subprocess.run(argv, capture_output=True, text=True, env=env, check=True)
+            threads[stride, n] = float(r.stdout.strip().splitlines()[-1])
+    t_ours, t_sub = threads[1, 1], threads[3, 1]
     ours = sogm.slic(features, **kw)
+    subsampled = sogm.slic(features, subsample_stride=3, **kw)
     t_sk, theirs = best_of(
         lambda: sk_slic(features, convert2lab=False, channel_axis=-1, start_label=0, **kw), 1
     )
     from sogm import metrics
 
-    runs = [("sogm", ours, t_ours), ("skimage", theirs, t_sk)]
+    runs = [("sogm", ours, t_ours), ("sogm stride 3", subsampled, t_sub), ("skimage", theirs, t_sk)]
     fast = fast_slic_run(probs, args.segments, args.repeats)
     if fast is None:
         print(
@@ -132,9 +138,13 @@ def main() -> None:
             f"{name:16s}{r['seconds']:>9.3f}s{r['segments']:>10d}{r['asa']:>8.4f}"
             f"{r['undersegmentation_error']:>8.4f}{r['boundary_recall']:>8.4f}"
         )
-    ratio = t_sk / t_ours
+    ratio, ratio_sub = t_sk / t_ours, t_sk / t_sub
     print(f"sogm is {ratio:.1f}x faster than scikit-image on one thread each")
-    print(f"sogm with 2 threads: {threads[2]:.3f}s ({t_sk / threads[2]:.1f}x)")
+    print(f"sogm with subsample_stride=3: {ratio_sub:.1f}x on one thread")
+    print(
+        f"sogm with 2 threads: {threads[1, 2]:.3f}s ({t_sk / threads[1, 2]:.1f}x); "
+        f"stride 3 {threads[3, 2]:.3f}s ({t_sk / threads[3, 2]:.1f}x)"
+    )
     if fast is not None:
         print(
             f"{fast[0]} (uint8 input, its own compactness scale) takes {fast[2]:.3f}s: "
@@ -145,7 +155,9 @@ def main() -> None:
             {
                 "workload": "W-SLIC",
                 "ratio_1_thread": ratio,
-                "sogm_2_threads_seconds": threads[2],
+                "ratio_1_thread_stride_3": ratio_sub,
+                "sogm_2_threads_seconds": threads[1, 2],
+                "sogm_stride_3_2_threads_seconds": threads[3, 2],
                 **rows,
             }
         )

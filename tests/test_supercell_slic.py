@@ -33,9 +33,10 @@ def asa(labels: np.ndarray, truth: np.ndarray) -> float:
     return total / (labels >= 0).sum()
 
 
-def test_labels_cover_every_cell_and_each_is_one_connected_piece(rng) -> None:
+@pytest.mark.parametrize("stride", [1, 3])
+def test_labels_cover_every_cell_and_each_is_one_connected_piece(stride: int, rng) -> None:
     img, _ = sogm_like(rng)
-    labels = sogm.slic(img, n_segments=150, compactness=0.3)
+    labels = sogm.slic(img, n_segments=150, compactness=0.3, subsample_stride=stride)
     assert labels.shape == img.shape[:2] and labels.dtype == np.int64
     assert labels.min() == 0
     ids = np.unique(labels)
@@ -80,6 +81,9 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
     logits = np.log(img / (1 - img))
     for n_segments, compactness in ((100, 1.0), (300, 0.5)):
         ours = sogm.slic(logits, n_segments=n_segments, compactness=compactness)
+        subsampled = sogm.slic(
+            logits, n_segments=n_segments, compactness=compactness, subsample_stride=3
+        )
         theirs = skimage_seg.slic(
             logits,
             n_segments=n_segments,
@@ -89,8 +93,14 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
             start_label=0,
         )
         a_ours, a_theirs = asa(ours, truth), asa(theirs, truth)
-        print(f"n={n_segments} m={compactness}: ASA sogm {a_ours:.4f}, skimage {a_theirs:.4f}")
+        a_sub = asa(subsampled, truth)
+        print(
+            f"n={n_segments} m={compactness}: ASA sogm {a_ours:.4f}, "
+            f"subsampled {a_sub:.4f}, skimage {a_theirs:.4f}"
+        )
         assert a_ours >= a_theirs - 0.02
+        assert a_sub >= a_theirs - 0.02
+        assert not np.array_equal(subsampled, ours)  # the option does change the iterations
         # Similar numbers of segments.
         assert 0.5 < (ours.max() + 1) / (theirs.max() + 1) < 2
 
@@ -111,6 +121,8 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
         ({"sigma": (1.0, 2.0, 3.0)}, "sigma"),
         ({"sigma": float("nan")}, "sigma"),
         ({"convert2lab": "yes"}, "convert2lab"),
+        ({"subsample_stride": 0}, "subsample_stride: expected an integer >= 1, got 0"),
+        ({"subsample_stride": -2}, "subsample_stride: expected an integer >= 1, got -2"),
     ],
 )
 def test_bad_input_is_refused(kwargs, match, rng) -> None:
@@ -138,8 +150,11 @@ THREAD_SCRIPT = """
 import hashlib, numpy as np, sogm
 rng = np.random.default_rng(3)
 img = rng.normal(size=(300, 260, 3)).cumsum(axis=1) * 0.05
-labels = sogm.slic(img, n_segments=400, compactness=0.2, slic_zero=True)
-print(hashlib.sha256(labels.tobytes()).hexdigest(), labels.max())
+for stride in (1, 3):
+    labels = sogm.slic(
+        img, n_segments=400, compactness=0.2, slic_zero=True, subsample_stride=stride
+    )
+    print(hashlib.sha256(labels.tobytes()).hexdigest(), labels.max())
 """
 
 
@@ -160,6 +175,7 @@ def test_identical_with_one_and_two_threads() -> None:
         )
         out.append(r.stdout)
     assert out[0] == out[1]
+    assert len(set(out[0].splitlines())) == 2  # two strides, two segmentations
 
 
 def test_negative_counts_name_the_argument(rng) -> None:

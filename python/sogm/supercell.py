@@ -37,6 +37,7 @@ def slic(
     tol: float = 0.0,
     sigma: float | Sequence[float] = 0.0,
     convert2lab: bool | None = None,
+    subsample_stride: int = 1,
 ) -> npt.NDArray[np.int64]:
     """Segments a 2-D grid into supercells with SLIC.
 
@@ -78,6 +79,11 @@ def slic(
         ``True``: the three channels are sRGB and are segmented in CIELAB (see
         :func:`rgb_to_lab`), with ``compactness`` in Lab units as in scikit-image.
         ``None`` and ``False``: the features are used as they are.
+    subsample_stride : int, default 1
+        Subsampled iterations, fast-slic's idea: iteration ``i`` assigns, and updates
+        the centres from, only the rows ``y % subsample_stride == i % subsample_stride``;
+        one assignment of every row to the final centres follows. 1 is plain SLIC; 3 is
+        about twice as fast (see the README's performance section for its quality).
 
     Returns
     -------
@@ -136,6 +142,7 @@ def slic(
         None if mask is None else np.asarray(mask),
         widths,
         bool(convert2lab),
+        int(subsample_stride),
     )
     if start_label:
         labels[labels >= 0] += int(start_label)

@@ -14,7 +14,7 @@ use sogm_core::supercell::{SlicInput, SlicParams, slic as core_slic};
 ///     ``(H, W)`` int64, ``0..L`` and ``-1`` for masked cells.
 /// iterations : int
 #[pyfunction]
-#[pyo3(signature = (image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask, sigma = (0.0, 0.0), convert2lab = false))]
+#[pyo3(signature = (image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask, sigma = (0.0, 0.0), convert2lab = false, subsample_stride = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn slic<'py>(
     py: Python<'py>,
@@ -32,8 +32,17 @@ pub fn slic<'py>(
     mask: Option<&Bound<'py, PyAny>>,
     sigma: (f64, f64),
     convert2lab: bool,
+    subsample_stride: i128,
 ) -> PyResult<(Bound<'py, PyArray2<i64>>, usize)> {
     let max_num_iter = convert::count(max_num_iter, "max_num_iter")?;
+    let subsample_stride = usize::try_from(subsample_stride)
+        .ok()
+        .filter(|&s| s >= 1)
+        .ok_or_else(|| {
+            invalid_argument(format!(
+                "subsample_stride: expected an integer >= 1, got {subsample_stride}"
+            ))
+        })?;
     let params = |shape: &[usize]| -> PyResult<(SlicParams, [usize; 3], Option<Vec<bool>>)> {
         if shape.len() != 3 {
             return Err(invalid_argument(format!(
@@ -69,6 +78,7 @@ pub fn slic<'py>(
             min_size_factor,
             max_size_factor,
             tol,
+            subsample_stride,
             sigma: [sigma.0, sigma.1],
             convert2lab,
         };

@@ -125,6 +125,55 @@ pub(super) struct Iteration<'a> {
     pub sy2: f64,
     /// SLICO: also find each centre's largest colour distance.
     pub slic_zero: bool,
+    /// Rows assigned (and summed): those with `y % stride == phase` (every row with a
+    /// stride of 1; subsampled iterations take every `stride`-th row).
+    pub stride: usize,
+    pub phase: usize,
+    /// Also take the sums for the update (not for a last assignment after the update).
+    pub sums: bool,
+}
+
+/// The rows of a strip: `count` rows from `first`, `stride` apart. Row `first + j
+/// stride` is the strip's slot `j`, which is its row of the distance scratch.
+#[derive(Debug, Clone, Copy)]
+struct Rows {
+    first: usize,
+    count: usize,
+    stride: usize,
+}
+
+impl Rows {
+    /// The row of slot `j`.
+    fn row(&self, j: usize) -> usize {
+        self.first + j * self.stride
+    }
+
+    /// The slots of the rows `y0..=y1`, possibly none.
+    fn slots_within(&self, y0: usize, y1: usize) -> std::ops::Range<usize> {
+        let lo = y0.saturating_sub(self.first).div_ceil(self.stride);
+        let hi = if y1 < self.first {
+            0
+        } else {
+            ((y1 - self.first) / self.stride + 1).min(self.count)
+        };
+        lo.min(hi)..hi
+    }
+
+    /// The strips of the rows `ys..ye` with `y % stride == phase`, [`STRIP`] rows each
+    /// (the last possibly fewer).
+    fn strips(ys: usize, ye: usize, stride: usize, phase: usize) -> impl Iterator<Item = Rows> {
+        let first = ys + (phase + stride - ys % stride) % stride;
+        let n = if first < ye {
+            (ye - first).div_ceil(stride)
+        } else {
+            0
+        };
+        (0..n).step_by(STRIP).map(move |j| Rows {
+            first: first + j * stride,
+            count: STRIP.min(n - j),
+            stride,
+        })
+    }
 }
 
 /// What the update step needs of one centre's cells (in one band, or in all).
@@ -225,9 +274,9 @@ struct Touching {
 }
 
 impl Touching {
-    /// Its rows in `rows`, possibly none.
-    fn rows_in(&self, rows: std::ops::Range<usize>) -> std::ops::Range<usize> {
-        self.win.y0.max(rows.start)..(self.win.y1 + 1).min(rows.end)
+    /// The slots of its rows in the strip `rows`, possibly none.
+    fn rows_in(&self, rows: &Rows) -> std::ops::Range<usize> {
+        rows.slots_within(self.win.y0, self.win.y1)
     }
 }
 
@@ -328,7 +377,7 @@ impl BandPass<'_, '_> {
     fn assign_strip<S: Simd, const C: usize, const SLICO: bool>(
         &mut self,
         simd: S,
-        rows: std::ops::Range<usize>,
+        rows: &Rows,
         touching: &[Touching],
         spatial: &[f32],
         colour: &mut [f32],
@@ -337,7 +386,7 @@ impl BandPass<'_, '_> {
         let w = step.w;
         for t in touching {
             let (k, win) = (t.k, t.win);
-            let mine = t.rows_in(rows.clone());
+            let mine = t.rows_in(rows);
             if mine.is_empty() {
                 continue;
             }
@@ -350,9 +399,10 @@ impl BandPass<'_, '_> {
                 scale: step.colour_scale[k],
                 label: k as i32,
             };
-            for y in mine {
+            for slot in mine {
+                let y = rows.row(slot);
                 let dy2 = ((y as f64 - step.positions[k].0).powi(2) * step.sy2) as f32;
-                let (local, in_strip) = ((y - self.ys) * w + win.x0, (y - rows.start) * w + win.x0);
+                let (local, in_strip) = ((y - self.ys) * w + win.x0, slot * w + win.x0);
                 let (d, l) = (
                     &mut self.dist[in_strip..in_strip + win.len],
                     &mut self.labels[local..local + win.len],
@@ -366,11 +416,13 @@ impl BandPass<'_, '_> {
             }
         }
         if let Some(m) = step.mask {
-            let cells = (rows.start - self.ys) * w..(rows.end - self.ys) * w;
-            let mask = &m[rows.start * w..rows.end * w];
-            for (l, &keep) in self.labels[cells].iter_mut().zip(mask) {
-                if !keep {
-                    *l = -1;
+            for slot in 0..rows.count {
+                let y = rows.row(slot);
+                let cells = (y - self.ys) * w..(y - self.ys + 1) * w;
+                for (l, &keep) in self.labels[cells].iter_mut().zip(&m[y * w..(y + 1) * w]) {
+                    if !keep {
+                        *l = -1;
+                    }
                 }
             }
         }
@@ -399,12 +451,14 @@ impl BandPass<'_, '_> {
         }
         let iota_v = S::as_simd_i32s(&iota).0;
         let mut colour = Vec::new();
-        for strip in (self.ys..ye).step_by(STRIP) {
-            let rows = strip..(strip + STRIP).min(ye);
-            self.dist[..rows.len() * w].fill(f32::INFINITY);
-            self.assign_strip::<S, C, SLICO>(simd, rows.clone(), &touching, spatial, &mut colour);
+        for rows in Rows::strips(self.ys, ye, step.stride, step.phase) {
+            self.dist[..rows.count * w].fill(f32::INFINITY);
+            self.assign_strip::<S, C, SLICO>(simd, &rows, &touching, spatial, &mut colour);
+            if !step.sums {
+                continue;
+            }
             for (t, s) in touching.iter().zip(sums.iter_mut()) {
-                let mine = t.rows_in(rows.clone());
+                let mine = t.rows_in(&rows);
                 if mine.is_empty() {
                     continue;
                 }
@@ -417,8 +471,9 @@ impl BandPass<'_, '_> {
                     *m = simd.splat_f32s(step.means[t.k * C + k]);
                 }
                 let mut lanes = Lanes::<S, C>::new(simd);
-                let first_row = mine.start;
-                for y in mine {
+                let first_row = rows.row(mine.start);
+                for slot in mine {
+                    let y = rows.row(slot);
                     let base = y * w + win.x0;
                     let local = (y - self.ys) * w + win.x0;
                     let lab_v = S::as_simd_i32s(&self.labels[local..local + full]).0;
@@ -495,19 +550,21 @@ impl BandPass<'_, '_> {
         let (touching, spatial) = (self.touching(), step.spatial);
         let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(c)).collect();
         let mut colour = vec![0.0f32; w.next_multiple_of(LANES)];
-        for strip in (self.ys..ye).step_by(STRIP) {
-            let rows = strip..(strip + STRIP).min(ye);
-            self.dist[..rows.len() * w].fill(f32::INFINITY);
+        for rows in Rows::strips(self.ys, ye, step.stride, step.phase) {
+            self.dist[..rows.count * w].fill(f32::INFINITY);
             self.assign_strip::<pulp::Scalar, 0, true>(
                 pulp::Scalar::new(),
-                rows.clone(),
+                &rows,
                 &touching,
                 spatial,
                 &mut colour,
             );
+            if !step.sums {
+                continue;
+            }
             for (t, s) in touching.iter().zip(sums.iter_mut()) {
                 let win = t.win;
-                for y in t.rows_in(rows.clone()) {
+                for y in t.rows_in(&rows).map(|slot| rows.row(slot)) {
                     let local = (y - self.ys) * w + win.x0;
                     for j in 0..win.len {
                         if self.labels[local + j] != t.k as i32 {
@@ -760,15 +817,27 @@ mod tests {
         }
     }
 
-    /// The assignment cell by cell, centre by centre, with the same operations; then
-    /// each centre's sums over its labelled cells in double precision.
-    fn reference(cs: &Case, sy2: f64, sx2: f64) -> (Vec<i32>, Vec<CentreSums>) {
+    /// A label no assignment gives: rows a pass leaves alone keep it.
+    const UNTOUCHED: i32 = 12345;
+
+    /// The assignment of the rows `y % stride == phase` cell by cell, centre by centre,
+    /// with the same operations (the other rows keep [`UNTOUCHED`]); then each centre's
+    /// sums over its labelled cells of those rows in double precision.
+    fn reference(
+        cs: &Case,
+        sy2: f64,
+        sx2: f64,
+        (stride, phase): (usize, usize),
+    ) -> (Vec<i32>, Vec<CentreSums>) {
         let (h, w, c) = (cs.h, cs.w, cs.c);
-        let mut labels = vec![-1i32; h * w];
+        let taken = |i: usize| (i / w) % stride == phase;
+        let mut labels: Vec<i32> = (0..h * w)
+            .map(|i| if taken(i) { -1 } else { UNTOUCHED })
+            .collect();
         let mut dist = vec![f32::INFINITY; h * w];
         for (k, win) in cs.windows.iter().enumerate() {
             let (cy, cx) = cs.positions[k];
-            for y in win.y0..=win.y1 {
+            for y in (win.y0..=win.y1).filter(|y| y % stride == phase) {
                 let dy2 = ((y as f64 - cy).powi(2) * sy2) as f32;
                 for j in win.lo..win.hi {
                     let i = y * w + win.x0 + j;
@@ -794,15 +863,15 @@ mod tests {
             }
         }
         if let Some(m) = &cs.mask {
-            for (l, &keep) in labels.iter_mut().zip(m) {
-                if !keep {
+            for (i, (l, &keep)) in labels.iter_mut().zip(m).enumerate() {
+                if !keep && taken(i) {
                     *l = -1;
                 }
             }
         }
         let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
         for (i, &l) in labels.iter().enumerate() {
-            if l < 0 {
+            if l < 0 || !taken(i) {
                 continue;
             }
             let s = &mut sums[l as usize];
@@ -825,13 +894,19 @@ mod tests {
 
     #[test]
     fn band_passes_assign_like_the_plain_loops_and_sum_each_centres_cells() {
+        // Every row, and subsampled rows (every 2nd or 3rd, any phase).
+        let rows = [(1, 0), (3, 0), (3, 2), (2, 1)];
         for (h, w) in [(37, 61), (9, 5), (40, 24)] {
             for c in 1..=6 {
                 for slic_zero in [false, true] {
-                    for masked in [false, true] {
+                    for (masked, &(stride, phase)) in [false, true]
+                        .into_iter()
+                        .flat_map(|m| rows.iter().map(move |r| (m, r)))
+                    {
                         let cs = case(h, w, c, slic_zero, masked, (h * 131 + w * 7 + c) as u64);
                         let (sy2, sx2) = (0.04, 0.09);
-                        let (expected_labels, expected_sums) = reference(&cs, sy2, sx2);
+                        let (expected_labels, expected_sums) =
+                            reference(&cs, sy2, sx2, (stride, phase));
                         let (spatial, spatial_at) = spatial_terms(&cs.windows, &cs.positions, sx2);
                         let step = Iteration {
                             planar: &cs.planar,
@@ -847,25 +922,44 @@ mod tests {
                             colour_scale: &cs.colour_scale,
                             sy2,
                             slic_zero,
+                            stride,
+                            phase,
+                            sums: true,
                         };
                         // Bands of 7 rows (any partition gives the same labels).
-                        let mut dist = vec![0.0f32; STRIP * w];
-                        let mut labels = vec![0i32; h * w];
-                        let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
-                        for (b, l) in labels.chunks_mut(7 * w).enumerate() {
-                            let band = BandPass {
-                                step: &step,
-                                ys: b * 7,
-                                dist: &mut dist,
-                                labels: l,
-                            };
-                            for (k, s) in assign_and_sum_band(band) {
-                                sums[k].add(&s);
+                        let bands = |step: &Iteration<'_>| {
+                            let mut dist = vec![0.0f32; STRIP * w];
+                            let mut labels = vec![UNTOUCHED; h * w];
+                            let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
+                            for (b, l) in labels.chunks_mut(7 * w).enumerate() {
+                                let band = BandPass {
+                                    step,
+                                    ys: b * 7,
+                                    dist: &mut dist,
+                                    labels: l,
+                                };
+                                for (k, s) in assign_and_sum_band(band) {
+                                    sums[k].add(&s);
+                                }
                             }
-                        }
-                        let what =
-                            format!("{h}x{w}, c = {c}, slic_zero {slic_zero}, masked {masked}");
+                            (labels, sums)
+                        };
+                        let (labels, sums) = bands(&step);
+                        let what = format!(
+                            "{h}x{w}, c = {c}, slic_zero {slic_zero}, masked {masked}, \
+                             rows {phase} mod {stride}"
+                        );
                         assert_eq!(labels, expected_labels, "{what}");
+                        // Without the sums: the same labels, and no cells counted.
+                        let (unsummed, none) = bands(&Iteration {
+                            sums: false,
+                            ..step
+                        });
+                        assert_eq!(unsummed, expected_labels, "{what}");
+                        assert!(
+                            none.iter()
+                                .all(|s| s.count == 0 && s.sum_f.iter().all(|&f| f == 0.0))
+                        );
                         for (s, e) in sums.iter().zip(&expected_sums) {
                             assert_eq!(
                                 (s.count, s.sum_y, s.sum_x),

@@ -17,6 +17,10 @@
 //! 3. **Update**: each centre moves to the mean position and features of its cells (a
 //!    centre without cells stays). Stop after `max_num_iter` iterations or when no centre
 //!    moved more than `tol` cells.
+//!    With `subsample_stride = s > 1` (fast-slic's idea), iteration `i` assigns and
+//!    sums only the rows `y % s == i % s`, so the centres move to the means of a
+//!    rotating third (for `s = 3`) of their cells; after the last update one assignment
+//!    of every row to the final centres gives the labels.
 //! 4. **Connectivity** ([`super::connectivity::enforce_connectivity`]):
 //!    every label becomes one 4-connected piece, pieces under `min_size_factor * N / K`
 //!    cells join a neighbour, pieces stop growing at `max_size_factor * N / K`.
@@ -30,7 +34,7 @@
 use super::SupercellError;
 use super::connectivity::enforce_connectivity;
 use super::search_window::{
-    BandPass, CentreSums, Iteration, SearchWindow, assign_and_sum_band, spatial_terms,
+    BandPass, CentreSums, Iteration, STRIP, SearchWindow, assign_and_sum_band, spatial_terms,
 };
 
 /// Settings of [`slic`] (scikit-image's names).
@@ -56,6 +60,11 @@ pub struct SlicParams {
     pub max_size_factor: f64,
     /// Stop early when no centre moves more than this many cells (0: never).
     pub tol: f64,
+    /// Subsampled iterations (fast-slic's idea): iteration `i` assigns and sums only the
+    /// rows `y % subsample_stride == i % subsample_stride`, and one assignment of every
+    /// row to the final centres follows the last update. 1 (the default): every row,
+    /// plain SLIC.
+    pub subsample_stride: usize,
     /// Gaussian smoothing widths `[sigma_y, sigma_x]` in cells, applied to the rescaled
     /// features before segmenting ([`smoothing`](super::smoothing); 0: none).
     pub sigma: [f64; 2],
@@ -78,6 +87,7 @@ impl Default for SlicParams {
             min_size_factor: 0.5,
             max_size_factor: 3.0,
             tol: 0.0,
+            subsample_stride: 1,
             sigma: [0.0, 0.0],
             convert2lab: false,
         }
@@ -212,6 +222,13 @@ fn check(
             argument: "n_segments",
             expected: format!("1 <= n_segments <= the number of unmasked cells ({n})"),
             got: format!("{}", p.n_segments),
+        });
+    }
+    if p.subsample_stride == 0 {
+        return Err(SupercellError::InvalidArgument {
+            argument: "subsample_stride",
+            expected: "an integer >= 1".into(),
+            got: "0".into(),
         });
     }
     if !(p.compactness.is_finite() && p.compactness > 0.0) {
@@ -414,14 +431,80 @@ impl SlicInput {
 
     /// Segments the prepared grid (see [`slic`]).
     pub fn segment(&self) -> Segmentation {
-        let (h, w, c, n_cells, p) = (self.h, self.w, self.c, self.n_cells, &self.params);
+        let (h, w, n_cells, p) = (self.h, self.w, self.n_cells, &self.params);
+        let mask = self.mask.as_deref();
+        let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
+        let KMeans {
+            centres,
+            mut labels,
+            iterations,
+            ..
+        } = self.k_means();
+        // Cells of no window (possible only far from every centre) take the nearest centre.
+        for (i, label) in labels.iter_mut().enumerate() {
+            if *label < 0 && unmasked(i) {
+                let (y, x) = ((i / w) as f64, (i % w) as f64);
+                let mut best = (f64::INFINITY, 0usize);
+                for (k, ctr) in centres.iter().enumerate() {
+                    let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
+                    if d < best.0 {
+                        best = (d, k);
+                    }
+                }
+                *label = best.1 as i32;
+            }
+        }
+
+        let n_labels = if p.enforce_connectivity {
+            let segment = n_cells as f64 / p.n_segments as f64;
+            let min_size = (p.min_size_factor * segment) as usize;
+            let max_size = ((p.max_size_factor * segment) as usize).max(1);
+            enforce_connectivity(&mut labels, h, w, min_size, max_size)
+        } else {
+            compact_labels(&mut labels)
+        };
+        Segmentation {
+            height: h,
+            width: w,
+            labels,
+            n_labels,
+            iterations,
+        }
+    }
+
+    /// The grid step `S` and what every assignment pass shares.
+    fn shared(&self) -> (f64, Shared<'_>) {
+        let p = &self.params;
+        let step = (self.n_cells as f64 / p.n_segments as f64).sqrt();
+        let stride = p.subsample_stride;
+        let shared = Shared {
+            planar: &self.planar,
+            h: self.h,
+            w: self.w,
+            c: self.c,
+            mask: self.mask.as_deref(),
+            radius: step.ceil() as i64,
+            sy2: p.spacing[0] * p.spacing[0] / (step * step),
+            sx2: p.spacing[1] * p.spacing[1] / (step * step),
+            slic_zero: p.slic_zero,
+            // Bands hold whole strips of the rows an iteration takes (every row, or every
+            // `stride`-th): 32 rows, or 2 strips of subsampled rows.
+            band_rows: if stride == 1 {
+                BAND
+            } else {
+                2 * STRIP * stride
+            },
+        };
+        (step, shared)
+    }
+
+    /// Seeds and k-means (steps 1 to 3 of the [module docs](self)): the final centres
+    /// and the labels of their last assignment (`-1` where no window reached).
+    fn k_means(&self) -> KMeans {
+        let (h, w, c, p) = (self.h, self.w, self.c, &self.params);
         let (mask, planar) = (self.mask.as_deref(), &self.planar);
         let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
-        let step = (n_cells as f64 / p.n_segments as f64).sqrt();
-        let (sy2, sx2) = (
-            p.spacing[0] * p.spacing[0] / (step * step),
-            p.spacing[1] * p.spacing[1] / (step * step),
-        );
+        let (step, shared) = self.shared();
 
         // 1. Seeds.
         let ny = ((h as f64 / step).round() as usize).max(1);
@@ -475,75 +558,21 @@ impl SlicInput {
 
         // 2.-3. k-means restricted to windows.
         let k_n = centres.len();
-        let radius = step.ceil() as i64;
         // i32 labels beside f32 distances: same lane width, so the assignment vectorises.
         // The distances are a strip's scratch (see `BandPass`), one per band task.
         let mut cell_labels = vec![-1i32; h * w];
-        let strip_cells = super::search_window::STRIP * w;
         let mut max_colour = vec![1.0f64; k_n];
         let mut iterations = 0;
+        let stride = p.subsample_stride;
         // At least one assignment, so that every cell gets the label of a centre.
-        for _ in 0..p.max_num_iter.max(1) {
+        for i in 0..p.max_num_iter.max(1) {
             iterations += 1;
-            let means: Vec<f32> = centres
-                .iter()
-                .flat_map(|ctr| ctr.f.iter().map(|&v| v as f32))
-                .collect();
-            let windows: Vec<SearchWindow> = centres
-                .iter()
-                .map(|ctr| SearchWindow::of(ctr.y, ctr.x, radius, h, w))
-                .collect();
-            let positions: Vec<(f64, f64)> = centres.iter().map(|ctr| (ctr.y, ctr.x)).collect();
-            let colour_scale: Vec<f32> = if p.slic_zero {
-                max_colour.iter().map(|m| (1.0 / m) as f32).collect()
-            } else {
-                vec![1.0; k_n]
-            };
-            let (spatial, spatial_at) = spatial_terms(&windows, &positions, sx2);
-            let step = Iteration {
-                planar,
-                h,
-                w,
-                c,
-                mask,
-                positions: &positions,
-                windows: &windows,
-                spatial: &spatial,
-                spatial_at: &spatial_at,
-                means: &means,
-                colour_scale: &colour_scale,
-                sy2,
-                slic_zero: p.slic_zero,
-            };
-            // Assignment and the update's sums, band by band (in parallel with `rayon`);
-            // each band's sums are added in band order, so the result is the same for any
-            // number of threads.
-            let pass = |dist: &mut Vec<f32>, (b, labels): (usize, &mut [i32])| {
-                assign_and_sum_band(BandPass {
-                    step: &step,
-                    ys: b * BAND,
-                    dist,
-                    labels,
-                })
-            };
-            #[cfg(feature = "rayon")]
-            let bands: Vec<Vec<(usize, CentreSums)>> = {
-                use rayon::prelude::*;
-                cell_labels
-                    .par_chunks_mut(BAND * w)
-                    .enumerate()
-                    .map_init(|| vec![f32::INFINITY; strip_cells], pass)
-                    .collect()
-            };
-            #[cfg(not(feature = "rayon"))]
-            let bands: Vec<Vec<(usize, CentreSums)>> = {
-                let mut dist = vec![f32::INFINITY; strip_cells];
-                cell_labels
-                    .chunks_mut(BAND * w)
-                    .enumerate()
-                    .map(|band| pass(&mut dist, band))
-                    .collect()
-            };
+            let bands = shared.pass(
+                &centres,
+                &max_colour,
+                (stride, i % stride, true),
+                &mut cell_labels,
+            );
             let mut sums = vec![CentreSums::empty(c); k_n];
             for band in &bands {
                 for (k, s) in band {
@@ -571,36 +600,119 @@ impl SlicInput {
                 break;
             }
         }
-        let mut labels: Vec<i32> = cell_labels;
-        // Cells of no window (possible only far from every centre) take the nearest centre.
-        for (i, label) in labels.iter_mut().enumerate() {
-            if *label < 0 && unmasked(i) {
-                let (y, x) = ((i / w) as f64, (i % w) as f64);
-                let mut best = (f64::INFINITY, 0usize);
-                for (k, ctr) in centres.iter().enumerate() {
-                    let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
-                    if d < best.0 {
-                        best = (d, k);
-                    }
-                }
-                *label = best.1 as i32;
-            }
+        if stride > 1 {
+            // Subsampled iterations leave most rows with the labels of older centres:
+            // one assignment of every row to the final centres.
+            shared.pass(&centres, &max_colour, (1, 0, false), &mut cell_labels);
         }
-
-        let n_labels = if p.enforce_connectivity {
-            let segment = n_cells as f64 / p.n_segments as f64;
-            let min_size = (p.min_size_factor * segment) as usize;
-            let max_size = ((p.max_size_factor * segment) as usize).max(1);
-            enforce_connectivity(&mut labels, h, w, min_size, max_size)
-        } else {
-            compact_labels(&mut labels)
-        };
-        Segmentation {
-            height: h,
-            width: w,
-            labels,
-            n_labels,
+        KMeans {
+            centres,
+            max_colour,
+            labels: cell_labels,
             iterations,
+        }
+    }
+}
+
+/// The result of [`SlicInput::k_means`].
+struct KMeans {
+    centres: Vec<Centre>,
+    /// SLICO's largest colour distance of each centre (1 without SLICO), as the next
+    /// pass would use it (read by the tests).
+    #[cfg_attr(not(test), allow(dead_code))]
+    max_colour: Vec<f64>,
+    labels: Vec<i32>,
+    iterations: usize,
+}
+
+/// What every assignment pass of one segmentation shares.
+struct Shared<'a> {
+    planar: &'a [f32],
+    h: usize,
+    w: usize,
+    c: usize,
+    mask: Option<&'a [bool]>,
+    radius: i64,
+    sx2: f64,
+    sy2: f64,
+    slic_zero: bool,
+    band_rows: usize,
+}
+
+impl Shared<'_> {
+    /// One assignment of the rows `y % stride == phase` to `centres` (with the update's
+    /// sums where `sums`), band by band (in parallel with `rayon`): every band's sums of
+    /// the centres it touched, in band order, so that adding them in this order gives
+    /// the same result for any number of threads.
+    fn pass(
+        &self,
+        centres: &[Centre],
+        max_colour: &[f64],
+        (stride, phase, sums): (usize, usize, bool),
+        cell_labels: &mut [i32],
+    ) -> Vec<Vec<(usize, CentreSums)>> {
+        let (h, w) = (self.h, self.w);
+        let means: Vec<f32> = centres
+            .iter()
+            .flat_map(|ctr| ctr.f.iter().map(|&v| v as f32))
+            .collect();
+        let windows: Vec<SearchWindow> = centres
+            .iter()
+            .map(|ctr| SearchWindow::of(ctr.y, ctr.x, self.radius, h, w))
+            .collect();
+        let positions: Vec<(f64, f64)> = centres.iter().map(|ctr| (ctr.y, ctr.x)).collect();
+        let colour_scale: Vec<f32> = if self.slic_zero {
+            max_colour.iter().map(|m| (1.0 / m) as f32).collect()
+        } else {
+            vec![1.0; centres.len()]
+        };
+        let (spatial, spatial_at) = spatial_terms(&windows, &positions, self.sx2);
+        let step = Iteration {
+            planar: self.planar,
+            h,
+            w,
+            c: self.c,
+            mask: self.mask,
+            positions: &positions,
+            windows: &windows,
+            spatial: &spatial,
+            spatial_at: &spatial_at,
+            means: &means,
+            colour_scale: &colour_scale,
+            sy2: self.sy2,
+            slic_zero: self.slic_zero,
+            stride,
+            phase,
+            sums,
+        };
+        let band_rows = self.band_rows;
+        let pass = |dist: &mut Vec<f32>, (b, labels): (usize, &mut [i32])| {
+            assign_and_sum_band(BandPass {
+                step: &step,
+                ys: b * band_rows,
+                dist,
+                labels,
+            })
+        };
+        // The distances are a strip's scratch (see `BandPass`), one per band task.
+        let strip_cells = STRIP * w;
+        #[cfg(feature = "rayon")]
+        {
+            use rayon::prelude::*;
+            cell_labels
+                .par_chunks_mut(band_rows * w)
+                .enumerate()
+                .map_init(|| vec![f32::INFINITY; strip_cells], pass)
+                .collect()
+        }
+        #[cfg(not(feature = "rayon"))]
+        {
+            let mut dist = vec![f32::INFINITY; strip_cells];
+            cell_labels
+                .chunks_mut(band_rows * w)
+                .enumerate()
+                .map(|band| pass(&mut dist, band))
+                .collect()
         }
     }
 }
@@ -625,4 +737,106 @@ pub(crate) fn compact_labels(labels: &mut [i32]) -> usize {
         *l = *m;
     }
     next as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A noisy grid of three smooth channels.
+    fn grid(h: usize, w: usize) -> Vec<f64> {
+        let mut state = 7u64;
+        (0..h * w * 3)
+            .map(|i| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let noise = (state >> 40) as f64 / (1u64 << 24) as f64 - 0.5;
+                let (y, x, k) = ((i / 3) / w, (i / 3) % w, i % 3);
+                ((y / 9 + x / 13 + k) % 3) as f64 + 0.4 * noise
+            })
+            .collect()
+    }
+
+    #[test]
+    fn subsampled_iterations_end_with_every_row_assigned_to_the_final_centres() {
+        let (h, w) = (61, 83);
+        let img = grid(h, w);
+        for slic_zero in [false, true] {
+            for stride in [2, 3, 5] {
+                let p = SlicParams {
+                    n_segments: 40,
+                    compactness: 0.3,
+                    max_num_iter: 4,
+                    slic_zero,
+                    subsample_stride: stride,
+                    ..SlicParams::default()
+                };
+                let input = SlicInput::new(&img, h, w, 3, None, &p).expect("valid input");
+                let km = input.k_means();
+                // The reference: one assignment of every row to the final centres.
+                let mut expected = vec![-1i32; h * w];
+                let (_, shared) = input.shared();
+                shared.pass(&km.centres, &km.max_colour, (1, 0, false), &mut expected);
+                assert_eq!(
+                    km.labels, expected,
+                    "stride {stride}, slic_zero {slic_zero}"
+                );
+                assert!(km.labels.iter().all(|&l| l >= 0));
+                // Subsampling changes the centres: the labels differ from plain SLIC's.
+                let plain = SlicInput::new(
+                    &img,
+                    h,
+                    w,
+                    3,
+                    None,
+                    &SlicParams {
+                        subsample_stride: 1,
+                        ..p.clone()
+                    },
+                )
+                .expect("valid input")
+                .k_means();
+                assert_ne!(km.labels, plain.labels, "stride {stride}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_stride_of_zero_is_refused_and_one_taller_than_the_grid_labels_every_cell() {
+        let (h, w) = (30, 40);
+        let img = grid(h, w);
+        let p = SlicParams {
+            n_segments: 12,
+            compactness: 0.3,
+            ..SlicParams::default()
+        };
+        let err = slic(
+            &img,
+            h,
+            w,
+            3,
+            None,
+            &SlicParams {
+                subsample_stride: 0,
+                ..p.clone()
+            },
+        )
+        .expect_err("a stride of 0");
+        assert!(err.to_string().contains("subsample_stride"), "{err}");
+        // A stride taller than the grid: the iterations that see no row move nothing.
+        let tall = slic(
+            &img,
+            h,
+            w,
+            3,
+            None,
+            &SlicParams {
+                subsample_stride: 100,
+                ..p.clone()
+            },
+        )
+        .expect("a tall stride");
+        assert!(tall.labels.iter().all(|&l| l >= 0) && tall.n_labels > 1);
+    }
 }
