@@ -148,14 +148,16 @@ impl Rows {
         self.first + j * self.stride
     }
 
-    /// The slots of the rows `y0..=y1`, possibly none.
+    /// The slots of the rows `y0..=y1`, possibly none: the slots before each end
+    /// counted (at most [`STRIP`] comparisons each, where a division would cost more).
     fn slots_within(&self, y0: usize, y1: usize) -> std::ops::Range<usize> {
-        let lo = y0.saturating_sub(self.first).div_ceil(self.stride);
-        let hi = if y1 < self.first {
-            0
-        } else {
-            ((y1 - self.first) / self.stride + 1).min(self.count)
-        };
+        let (mut lo, mut hi) = (0, 0);
+        for j in 0..STRIP {
+            let inside = j < self.count;
+            let y = self.first + j * self.stride;
+            lo += (inside && y < y0) as usize;
+            hi += (inside && y <= y1) as usize;
+        }
         lo.min(hi)..hi
     }
 
@@ -176,43 +178,81 @@ impl Rows {
     }
 }
 
-/// What the update step needs of one centre's cells (in one band, or in all).
+/// What the update step needs of the cells of several centres (one band's, or all), in
+/// flat arrays: one allocation per array, not one per centre.
 #[derive(Debug, Clone, PartialEq)]
-pub(super) struct CentreSums {
-    /// Cells with the centre's label.
-    pub count: u64,
+pub(super) struct SumsTable {
+    c: usize,
+    /// Cells with each centre's label.
+    pub count: Vec<u64>,
     /// Sums of their row and column indices (exact).
-    pub sum_y: u64,
-    pub sum_x: u64,
-    /// Sums of their features.
+    pub sum_y: Vec<u64>,
+    pub sum_x: Vec<u64>,
+    /// Sums of their features, `(n, c)` row-major.
     pub sum_f: Vec<f64>,
-    /// The largest colour distance of a cell to the centre's features (SLICO only;
+    /// The largest colour distance of a cell to its centre's features (SLICO only;
     /// 0 otherwise).
-    pub max_colour: f64,
+    pub max_colour: Vec<f64>,
 }
 
-impl CentreSums {
-    /// No cells, `c` features.
-    pub(super) fn empty(c: usize) -> Self {
+impl SumsTable {
+    /// No cells for `n` centres of `c` features.
+    pub(super) fn zeros(n: usize, c: usize) -> Self {
         Self {
-            count: 0,
-            sum_y: 0,
-            sum_x: 0,
-            sum_f: vec![0.0; c],
-            max_colour: 0.0,
+            c,
+            count: vec![0; n],
+            sum_y: vec![0; n],
+            sum_x: vec![0; n],
+            sum_f: vec![0.0; n * c],
+            max_colour: vec![0.0; n],
         }
     }
 
-    /// Adds the sums of other cells.
-    pub(super) fn add(&mut self, o: &CentreSums) {
-        self.count += o.count;
-        self.sum_y += o.sum_y;
-        self.sum_x += o.sum_x;
-        for (a, b) in self.sum_f.iter_mut().zip(&o.sum_f) {
+    /// The feature sums of centre `i`.
+    pub(super) fn features(&self, i: usize) -> &[f64] {
+        &self.sum_f[i * self.c..(i + 1) * self.c]
+    }
+
+    /// Centre `i`'s sums, to add to.
+    fn row(&mut self, i: usize) -> SumsRow<'_> {
+        SumsRow {
+            count: &mut self.count[i],
+            sum_y: &mut self.sum_y[i],
+            sum_x: &mut self.sum_x[i],
+            sum_f: &mut self.sum_f[i * self.c..(i + 1) * self.c],
+            max_colour: &mut self.max_colour[i],
+        }
+    }
+
+    /// Adds centre `j`'s sums of `other` to centre `i`'s.
+    pub(super) fn add_row(&mut self, i: usize, other: &SumsTable, j: usize) {
+        self.count[i] += other.count[j];
+        self.sum_y[i] += other.sum_y[j];
+        self.sum_x[i] += other.sum_x[j];
+        let c = self.c;
+        for (a, b) in self.sum_f[i * c..(i + 1) * c]
+            .iter_mut()
+            .zip(other.features(j))
+        {
             *a += b;
         }
-        self.max_colour = self.max_colour.max(o.max_colour);
+        self.max_colour[i] = self.max_colour[i].max(other.max_colour[j]);
     }
+}
+
+/// One centre's sums in a [`SumsTable`].
+struct SumsRow<'a> {
+    count: &'a mut u64,
+    sum_y: &'a mut u64,
+    sum_x: &'a mut u64,
+    sum_f: &'a mut [f64],
+    max_colour: &'a mut f64,
+}
+
+/// A band's sums: those of `centres[i]` in row `i` of `sums`, in centre order.
+pub(super) struct BandSums {
+    pub centres: Vec<usize>,
+    pub sums: SumsTable,
 }
 
 /// One band of rows `ys..ys + labels.len() / w`: assigns its cells, then sums them for
@@ -235,7 +275,7 @@ pub(super) struct BandPass<'a, 'b> {
 }
 
 /// See [`BandPass`]: run through `pulp::Arch::dispatch`.
-pub(super) fn assign_and_sum_band(band: BandPass<'_, '_>) -> Vec<(usize, CentreSums)> {
+pub(super) fn assign_and_sum_band(band: BandPass<'_, '_>) -> BandSums {
     pulp::Arch::new().dispatch(band)
 }
 
@@ -247,7 +287,7 @@ pub(super) const STRIP: usize = 4;
 const GROUPS_PER_FLUSH: usize = 32;
 
 impl WithSimd for BandPass<'_, '_> {
-    type Output = Vec<(usize, CentreSums)>;
+    type Output = BandSums;
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
         let lanes_fit = S::F32_LANES <= LANES && LANES.is_multiple_of(S::F32_LANES);
@@ -317,7 +357,7 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
     /// Adds the single-precision lanes and the columns to `sums`, in lane order, and
     /// clears them.
     #[inline(always)]
-    fn flush(&mut self, simd: S, sums: &mut CentreSums, slico: bool) {
+    fn flush(&mut self, simd: S, sums: &mut SumsRow<'_>, slico: bool) {
         let per_group = LANES / S::F32_LANES;
         for k in 0..C {
             let mut lane = [0.0f32; LANES];
@@ -332,23 +372,23 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
             S::as_mut_simd_f32s(&mut lane)
                 .0
                 .copy_from_slice(&self.most[..per_group]);
-            sums.max_colour = lane.iter().fold(sums.max_colour, |a, &v| a.max(v as f64));
+            *sums.max_colour = lane.iter().fold(*sums.max_colour, |a, &v| a.max(v as f64));
             self.most = [simd.splat_f32s(0.0); LANES];
         }
-        sums.sum_x += lane_sum::<S>(&self.columns[..per_group]);
+        *sums.sum_x += lane_sum::<S>(&self.columns[..per_group]);
         self.columns = [simd.splat_i32s(0); LANES];
         self.groups = 0;
     }
 
     /// [`Self::flush`], then the counts: cells of rows from `y0`, columns from `x0`.
     #[inline(always)]
-    fn finish(&mut self, simd: S, sums: &mut CentreSums, (y0, x0): (usize, usize), slico: bool) {
+    fn finish(&mut self, simd: S, sums: &mut SumsRow<'_>, (y0, x0): (usize, usize), slico: bool) {
         let per_group = LANES / S::F32_LANES;
         self.flush(simd, sums, slico);
         let n = lane_sum::<S>(&self.taken[..per_group]);
-        sums.count += n;
-        sums.sum_x += n * x0 as u64;
-        sums.sum_y += n * y0 as u64 + lane_sum::<S>(&self.rows[..per_group]);
+        *sums.count += n;
+        *sums.sum_x += n * x0 as u64;
+        *sums.sum_y += n * y0 as u64 + lane_sum::<S>(&self.rows[..per_group]);
     }
 }
 
@@ -433,16 +473,13 @@ impl BandPass<'_, '_> {
     /// strip (and every [`GROUPS_PER_FLUSH`] groups); counts, rows and columns in integer
     /// lanes, added up once per strip.
     #[inline(always)]
-    fn run<S: Simd, const C: usize, const SLICO: bool>(
-        mut self,
-        simd: S,
-    ) -> Vec<(usize, CentreSums)> {
+    fn run<S: Simd, const C: usize, const SLICO: bool>(mut self, simd: S) -> BandSums {
         let step = self.step;
         let (w, plane) = (step.w, step.h * step.w);
         let ye = self.ys + self.labels.len() / w;
         let per_group = LANES / S::F32_LANES;
         let (touching, spatial) = (self.touching(), step.spatial);
-        let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(C)).collect();
+        let mut sums = SumsTable::zeros(if step.sums { touching.len() } else { 0 }, C);
         let (zero_f, zero_i, one_i) =
             (simd.splat_f32s(0.0), simd.splat_i32s(0), simd.splat_i32s(1));
         let mut iota = [0i32; LANES];
@@ -457,11 +494,12 @@ impl BandPass<'_, '_> {
             if !step.sums {
                 continue;
             }
-            for (t, s) in touching.iter().zip(sums.iter_mut()) {
+            for (i, t) in touching.iter().enumerate() {
                 let mine = t.rows_in(&rows);
                 if mine.is_empty() {
                     continue;
                 }
+                let s = &mut sums.row(i);
                 let win = t.win;
                 let (n, label) = (win.len, t.k as i32);
                 let full = n - n % LANES;
@@ -526,29 +564,36 @@ impl BandPass<'_, '_> {
                                 d += e * e;
                             }
                             if SLICO {
-                                s.max_colour = s.max_colour.max(d as f64);
+                                *s.max_colour = s.max_colour.max(d as f64);
                             }
-                            s.count += 1;
-                            s.sum_y += y as u64;
-                            s.sum_x += (win.x0 + j) as u64;
+                            *s.count += 1;
+                            *s.sum_y += y as u64;
+                            *s.sum_x += (win.x0 + j) as u64;
                         }
                     }
                 }
                 lanes.finish(simd, s, (first_row, win.x0), SLICO);
             }
         }
-        touching.iter().map(|t| t.k).zip(sums).collect()
+        BandSums {
+            centres: touching
+                .iter()
+                .map(|t| t.k)
+                .take(sums.count.len())
+                .collect(),
+            sums,
+        }
     }
 
     /// Assignment and sums for any number of features (or vector widths that do not
     /// divide 8 lanes): the assignment's general row loop, and the sums cell by cell in
     /// double precision.
-    fn run_any(mut self) -> Vec<(usize, CentreSums)> {
+    fn run_any(mut self) -> BandSums {
         let step = self.step;
         let (w, c, plane) = (step.w, step.c, step.h * step.w);
         let ye = self.ys + self.labels.len() / w;
         let (touching, spatial) = (self.touching(), step.spatial);
-        let mut sums: Vec<CentreSums> = touching.iter().map(|_| CentreSums::empty(c)).collect();
+        let mut sums = SumsTable::zeros(if step.sums { touching.len() } else { 0 }, c);
         let mut colour = vec![0.0f32; w.next_multiple_of(LANES)];
         for rows in Rows::strips(self.ys, ye, step.stride, step.phase) {
             self.dist[..rows.count * w].fill(f32::INFINITY);
@@ -562,7 +607,8 @@ impl BandPass<'_, '_> {
             if !step.sums {
                 continue;
             }
-            for (t, s) in touching.iter().zip(sums.iter_mut()) {
+            for (i, t) in touching.iter().enumerate() {
+                let s = &mut sums.row(i);
                 let win = t.win;
                 for y in t.rows_in(&rows).map(|slot| rows.row(slot)) {
                     let local = (y - self.ys) * w + win.x0;
@@ -579,16 +625,23 @@ impl BandPass<'_, '_> {
                             d += e * e;
                         }
                         if step.slic_zero {
-                            s.max_colour = s.max_colour.max(d as f64);
+                            *s.max_colour = s.max_colour.max(d as f64);
                         }
-                        s.count += 1;
-                        s.sum_y += y as u64;
-                        s.sum_x += (win.x0 + j) as u64;
+                        *s.count += 1;
+                        *s.sum_y += y as u64;
+                        *s.sum_x += (win.x0 + j) as u64;
                     }
                 }
             }
         }
-        touching.iter().map(|t| t.k).zip(sums).collect()
+        BandSums {
+            centres: touching
+                .iter()
+                .map(|t| t.k)
+                .take(sums.count.len())
+                .collect(),
+            sums,
+        }
     }
 }
 
@@ -828,7 +881,7 @@ mod tests {
         sy2: f64,
         sx2: f64,
         (stride, phase): (usize, usize),
-    ) -> (Vec<i32>, Vec<CentreSums>) {
+    ) -> (Vec<i32>, SumsTable) {
         let (h, w, c) = (cs.h, cs.w, cs.c);
         let taken = |i: usize| (i / w) % stride == phase;
         let mut labels: Vec<i32> = (0..h * w)
@@ -869,15 +922,15 @@ mod tests {
                 }
             }
         }
-        let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
+        let mut sums = SumsTable::zeros(cs.windows.len(), c);
         for (i, &l) in labels.iter().enumerate() {
             if l < 0 || !taken(i) {
                 continue;
             }
-            let s = &mut sums[l as usize];
-            s.count += 1;
-            s.sum_y += (i / w) as u64;
-            s.sum_x += (i % w) as u64;
+            let s = &mut sums.row(l as usize);
+            *s.count += 1;
+            *s.sum_y += (i / w) as u64;
+            *s.sum_x += (i % w) as u64;
             let mut d = 0.0f32;
             for f in 0..c {
                 let v = cs.planar[f * h * w + i];
@@ -886,7 +939,7 @@ mod tests {
                 d += e * e;
             }
             if cs.slic_zero {
-                s.max_colour = s.max_colour.max(d as f64);
+                *s.max_colour = s.max_colour.max(d as f64);
             }
         }
         (labels, sums)
@@ -930,7 +983,7 @@ mod tests {
                         let bands = |step: &Iteration<'_>| {
                             let mut dist = vec![0.0f32; STRIP * w];
                             let mut labels = vec![UNTOUCHED; h * w];
-                            let mut sums = vec![CentreSums::empty(c); cs.windows.len()];
+                            let mut sums = SumsTable::zeros(cs.windows.len(), c);
                             for (b, l) in labels.chunks_mut(7 * w).enumerate() {
                                 let band = BandPass {
                                     step,
@@ -938,8 +991,9 @@ mod tests {
                                     dist: &mut dist,
                                     labels: l,
                                 };
-                                for (k, s) in assign_and_sum_band(band) {
-                                    sums[k].add(&s);
+                                let got = assign_and_sum_band(band);
+                                for (j, &k) in got.centres.iter().enumerate() {
+                                    sums.add_row(k, &got.sums, j);
                                 }
                             }
                             (labels, sums)
@@ -956,24 +1010,23 @@ mod tests {
                             ..step
                         });
                         assert_eq!(unsummed, expected_labels, "{what}");
-                        assert!(
-                            none.iter()
-                                .all(|s| s.count == 0 && s.sum_f.iter().all(|&f| f == 0.0))
-                        );
-                        for (s, e) in sums.iter().zip(&expected_sums) {
+                        assert_eq!(none, SumsTable::zeros(cs.windows.len(), c), "{what}");
+                        let (s, e) = (&sums, &expected_sums);
+                        for k in 0..cs.windows.len() {
                             assert_eq!(
-                                (s.count, s.sum_y, s.sum_x),
-                                (e.count, e.sum_y, e.sum_x),
+                                (s.count[k], s.sum_y[k], s.sum_x[k]),
+                                (e.count[k], e.sum_y[k], e.sum_x[k]),
                                 "{what}"
                             );
-                            for (a, b) in s.sum_f.iter().zip(&e.sum_f) {
+                            for (a, b) in s.features(k).iter().zip(e.features(k)) {
                                 assert!(
                                     (a - b).abs() <= 1e-5 * b.abs().max(1.0),
                                     "{what}: {a} vs {b}"
                                 );
                             }
                             assert!(
-                                (s.max_colour - e.max_colour).abs() <= 1e-5 * e.max_colour.max(1.0)
+                                (s.max_colour[k] - e.max_colour[k]).abs()
+                                    <= 1e-5 * e.max_colour[k].max(1.0)
                             );
                         }
                     }

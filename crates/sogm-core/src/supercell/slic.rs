@@ -34,7 +34,8 @@
 use super::SupercellError;
 use super::connectivity::enforce_connectivity;
 use super::search_window::{
-    BandPass, CentreSums, Iteration, STRIP, SearchWindow, assign_and_sum_band, spatial_terms,
+    BandPass, BandSums, Iteration, STRIP, SearchWindow, SumsTable, assign_and_sum_band,
+    spatial_terms,
 };
 
 /// Settings of [`slic`] (scikit-image's names).
@@ -573,27 +574,27 @@ impl SlicInput {
                 (stride, i % stride, true),
                 &mut cell_labels,
             );
-            let mut sums = vec![CentreSums::empty(c); k_n];
+            let mut sums = SumsTable::zeros(k_n, c);
             for band in &bands {
-                for (k, s) in band {
-                    sums[*k].add(s);
+                for (j, &k) in band.centres.iter().enumerate() {
+                    sums.add_row(k, &band.sums, j);
                 }
             }
             let mut moved = 0.0f64;
-            for ((ctr, s), most) in centres.iter_mut().zip(&sums).zip(max_colour.iter_mut()) {
-                if s.count == 0 {
+            for (k, (ctr, most)) in centres.iter_mut().zip(max_colour.iter_mut()).enumerate() {
+                if sums.count[k] == 0 {
                     continue;
                 }
-                let n = s.count as f64;
-                let (ny_, nx_) = (s.sum_y as f64 / n, s.sum_x as f64 / n);
+                let n = sums.count[k] as f64;
+                let (ny_, nx_) = (sums.sum_y[k] as f64 / n, sums.sum_x[k] as f64 / n);
                 moved = moved.max(((ny_ - ctr.y).powi(2) + (nx_ - ctr.x).powi(2)).sqrt());
                 ctr.y = ny_;
                 ctr.x = nx_;
-                for (f, sum) in ctr.f.iter_mut().zip(&s.sum_f) {
+                for (f, sum) in ctr.f.iter_mut().zip(sums.features(k)) {
                     *f = sum / n;
                 }
-                if p.slic_zero && s.max_colour > 0.0 {
-                    *most = s.max_colour;
+                if p.slic_zero && sums.max_colour[k] > 0.0 {
+                    *most = sums.max_colour[k];
                 }
             }
             if p.tol > 0.0 && moved < p.tol {
@@ -650,7 +651,7 @@ impl Shared<'_> {
         max_colour: &[f64],
         (stride, phase, sums): (usize, usize, bool),
         cell_labels: &mut [i32],
-    ) -> Vec<Vec<(usize, CentreSums)>> {
+    ) -> Vec<BandSums> {
         let (h, w) = (self.h, self.w);
         let means: Vec<f32> = centres
             .iter()
