@@ -193,8 +193,13 @@ pub fn enforce_connectivity(
     for (new, &l) in order.iter().enumerate() {
         renamed[l] = new as i32;
     }
-    for (l, &o) in labels.iter_mut().zip(&out) {
-        *l = if o >= 0 { renamed[o as usize] } else { -1 };
+    if renamed.iter().enumerate().all(|(l, &r)| r == l as i32) {
+        // The usual case: no late join moved a first cell or emptied a label.
+        labels.copy_from_slice(&out);
+    } else {
+        for (l, &o) in labels.iter_mut().zip(&out) {
+            *l = if o >= 0 { renamed[o as usize] } else { -1 };
+        }
     }
     order.len()
 }
