@@ -442,17 +442,21 @@ impl SlicInput {
             ..
         } = self.k_means();
         // Cells of no window (possible only far from every centre) take the nearest centre.
-        for (i, label) in labels.iter_mut().enumerate() {
-            if *label < 0 && unmasked(i) {
-                let (y, x) = ((i / w) as f64, (i % w) as f64);
-                let mut best = (f64::INFINITY, 0usize);
-                for (k, ctr) in centres.iter().enumerate() {
-                    let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
-                    if d < best.0 {
-                        best = (d, k);
+        // Usually there are none: a minimum (which vectorises) says so before a search.
+        let unlabelled = labels.iter().copied().min().is_some_and(|l| l < 0);
+        if unlabelled {
+            for (i, label) in labels.iter_mut().enumerate() {
+                if *label < 0 && unmasked(i) {
+                    let (y, x) = ((i / w) as f64, (i % w) as f64);
+                    let mut best = (f64::INFINITY, 0usize);
+                    for (k, ctr) in centres.iter().enumerate() {
+                        let d = (y - ctr.y).powi(2) + (x - ctr.x).powi(2);
+                        if d < best.0 {
+                            best = (d, k);
+                        }
                     }
+                    *label = best.1 as i32;
                 }
-                *label = best.1 as i32;
             }
         }
 
