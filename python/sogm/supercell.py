@@ -82,8 +82,9 @@ def slic(
     subsample_stride : int, default 1
         Subsampled iterations, fast-slic's idea: iteration ``i`` assigns, and updates
         the centres from, only the rows ``y % subsample_stride == i % subsample_stride``;
-        one assignment of every row to the final centres follows. 1 is plain SLIC; 3 is
-        about twice as fast (see the README's performance section for its quality).
+        one assignment of every row to the final centres follows. 1 is plain SLIC; 3
+        (fast-slic's default) takes about 60 % of its time, at equal or better quality on
+        the README's W-SLIC benchmark.
 
     Returns
     -------
