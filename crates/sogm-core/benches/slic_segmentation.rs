@@ -1,6 +1,7 @@
 //! Criterion bench of W-SLIC's shape on a smaller grid: SLIC over a 512 x 512 x 3 grid of
 //! logits (a piecewise-constant class raster with smooth fields and noise), 500 segments,
-//! 10 iterations, connectivity enforced; and the connectivity step alone
+//! 10 iterations, connectivity enforced, plain and with subsampled iterations (stride 3);
+//! and the connectivity step alone
 //! (benches/bench_slic.py times 1024 x 1024 against scikit-image and fast-slic).
 #![allow(missing_docs)]
 
@@ -50,6 +51,13 @@ fn bench_slic(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("slic", |b| {
         b.iter(|| black_box(slic(black_box(&x), H, W, C, None, &params).expect("slic")))
+    });
+    let subsampled = SlicParams {
+        subsample_stride: 3,
+        ..params.clone()
+    };
+    group.bench_function("slic_subsample_stride_3", |b| {
+        b.iter(|| black_box(slic(black_box(&x), H, W, C, None, &subsampled).expect("slic")))
     });
     let raw = slic(
         &x,
