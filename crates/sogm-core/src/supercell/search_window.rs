@@ -255,6 +255,20 @@ pub(super) struct BandSums {
     pub sums: SumsTable,
 }
 
+impl BandSums {
+    /// The sums of the touching centres (none when the pass took no sums).
+    fn of(touching: &[Touching], sums: SumsTable) -> Self {
+        Self {
+            centres: touching
+                .iter()
+                .map(|t| t.k)
+                .take(sums.count.len())
+                .collect(),
+            sums,
+        }
+    }
+}
+
 /// One band of rows `ys..ys + labels.len() / w`: assigns its cells, then sums them for
 /// the update, and returns the sums of every centre whose window reaches the band, in
 /// centre order.
@@ -575,14 +589,7 @@ impl BandPass<'_, '_> {
                 lanes.finish(simd, s, (first_row, win.x0), SLICO);
             }
         }
-        BandSums {
-            centres: touching
-                .iter()
-                .map(|t| t.k)
-                .take(sums.count.len())
-                .collect(),
-            sums,
-        }
+        BandSums::of(&touching, sums)
     }
 
     /// Assignment and sums for any number of features (or vector widths that do not
@@ -634,14 +641,7 @@ impl BandPass<'_, '_> {
                 }
             }
         }
-        BandSums {
-            centres: touching
-                .iter()
-                .map(|t| t.k)
-                .take(sums.count.len())
-                .collect(),
-            sums,
-        }
+        BandSums::of(&touching, sums)
     }
 }
 
