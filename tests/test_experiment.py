@@ -161,6 +161,13 @@ def test_simulate_and_segment_commands(tmp_path: Path) -> None:
     assert main(["segment", str(out / "grid.npz"), "--cells-per-supercell", "30"]) == 0
     labels = np.load(out / "labels.npy")
     assert labels.shape == truth.shape and labels.max() > 5
+    argv = ["segment", str(out / "grid.npz"), "--cells-per-supercell", "30"]
+    assert main([*argv, "--subsample-stride", "3"]) == 0
+    subsampled = np.load(out / "labels.npy")
+    np.testing.assert_array_equal(
+        subsampled, sogm.Supercells.segment(grid, 30, 0.3, subsample_stride=3).labels
+    )
+    assert subsampled.max() > 5 and not np.array_equal(subsampled, labels)
 
 
 def test_simulate_with_texture_and_bad_texture(tmp_path: Path, capsys) -> None:

@@ -109,7 +109,12 @@ def segment(args: argparse.Namespace) -> int:
     from . import Supercells
 
     grid = SemanticGrid.load(args.grid)
-    labels = Supercells.segment(grid, args.cells_per_supercell, args.compactness).labels
+    labels = Supercells.segment(
+        grid,
+        args.cells_per_supercell,
+        args.compactness,
+        subsample_stride=args.subsample_stride,
+    ).labels
     out = args.grid.with_name("labels.npy")
     np.save(out, labels)
     print(f"{labels.max() + 1} supercells; wrote {out}")
@@ -240,6 +245,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_seg.add_argument("grid", type=Path, help="grid .npz file")
     p_seg.add_argument("--cells-per-supercell", type=int, default=150)
     p_seg.add_argument("--compactness", type=float, default=0.3)
+    p_seg.add_argument(
+        "--subsample-stride",
+        type=int,
+        default=1,
+        help="subsampled iterations: each assigns and moves the centres by every N-th "
+        "row, a rotating set (fast-slic's idea; 3 takes about 60 %% of the time); 1: "
+        "plain SLIC",
+    )
     p_dec = sub.add_parser(
         "decode",
         help="decode the class of every step of a path through a saved grid",

@@ -319,6 +319,7 @@ class Supercells:
         compactness: float = 0.3,
         mask_unobserved: bool = True,
         eps: float = _core.DEFAULT_EPS,
+        subsample_stride: int = 1,
     ) -> Supercells:
         """Segments a grid into supercells the way the experiment does: SLIC on the
         logits of the layer probabilities with about ``cells_per_supercell`` cells per
@@ -335,6 +336,8 @@ class Supercells:
         mask_unobserved : bool, default True
         eps : float
             Clipping of the probabilities before the logit.
+        subsample_stride : int, default 1
+            As in :func:`slic`: 3 runs fast-slic's subsampled iterations.
 
         Returns
         -------
@@ -353,6 +356,7 @@ class Supercells:
             n_segments=max(1, int(n_cells / cells_per_supercell)),
             compactness=compactness,
             mask=observed if mask_unobserved else None,
+            subsample_stride=subsample_stride,
         )
         return cls(labels, logits, grid.resolution, grid.origin, "logit")
 
