@@ -101,7 +101,7 @@ fn breadth_first_reference(
 #[test]
 fn whole_components_give_the_breadth_first_labels_on_random_rasters() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let mut truncated = 0;
+    let (mut truncated, mut whole_only) = (0, 0);
     for _ in 0..400 {
         let (h, w) = (rng.random_range(1..36), rng.random_range(1..36));
         let n_labels = rng.random_range(1..6);
@@ -130,7 +130,20 @@ fn whole_components_give_the_breadth_first_labels_on_random_rasters() {
         if want.iter().filter(|&&l| l == 0).count() == max_size {
             truncated += 1;
         }
+        // A component larger than max_size leaves a piece of exactly max_size cells, so
+        // where every label is smaller, every component was taken whole (the fast path).
+        let mut sizes = std::collections::HashMap::new();
+        for &l in got.iter().filter(|&&l| l >= 0) {
+            *sizes.entry(l).or_insert(0usize) += 1;
+        }
+        if sizes.values().all(|&s| s < max_size) {
+            whole_only += 1;
+        }
     }
+    assert!(
+        whole_only > 10,
+        "only {whole_only} rasters had every component whole"
+    );
     // Pieces cut at max_size (the search path) occurred, not only whole components.
     assert!(
         truncated > 10,

@@ -14,7 +14,9 @@
 //! from its first cell would take exactly its cells), written and measured run by run.
 //! Larger components are grown cell by cell as described, so the result is the same
 //! either way. Runs are visited in raster order, and the cells of a run in order, which
-//! is the raster order of the cells.
+//! is the raster order of the cells. Where every component fits under `max_size` (as
+//! after SLIC, whose labels lie in windows smaller than that), the components are taken
+//! in their own order instead, which is the order of their first runs.
 
 /// Enforces connectivity in place and returns the number of labels.
 ///
@@ -62,52 +64,37 @@ pub fn enforce_connectivity(
     // below the minimum size when made, their cells (the others never need them).
     let mut pieces = Pieces::default();
     let mut taken = vec![false; components.size.len()];
-    for (r, run) in components.runs.iter().enumerate() {
+    let mut whole = Whole {
+        components: &components,
+        out: &mut out,
+        pieces: &mut pieces,
+        border: &mut border,
+        next: &mut next,
+        min_size,
+        w,
+        n,
+    };
+    let all_whole = components.size.iter().all(|&s| s <= max_size);
+    if all_whole {
+        // Every component is taken whole at its first run, and components are numbered
+        // in raster order of their first runs: the same as the loop below, without a
+        // visit of every run.
+        for k in 0..components.size.len() {
+            whole.take(k);
+        }
+    }
+    for (r, run) in components.runs.iter().enumerate().filter(|_| !all_whole) {
         let k = components.component_of_run[r] as usize;
         if components.size[k] <= max_size {
             // A component this small is taken whole at its first run (a search from its
             // first cell would take exactly its cells).
-            if taken[k] {
-                continue;
+            if !taken[k] {
+                taken[k] = true;
+                whole.take(k);
             }
-            taken[k] = true;
-            let runs = components.runs_of(k);
-            let size = components.size[k];
-            let fill = |out: &mut [i32], label: i32| {
-                for &q in runs {
-                    let run = components.runs[q as usize];
-                    out[run.start as usize..run.end as usize].fill(label);
-                }
-            };
-            let cells = || {
-                runs.iter().flat_map(|&q| {
-                    let run = components.runs[q as usize];
-                    run.start as usize..run.end as usize
-                })
-            };
-            if size < min_size {
-                // Its cells are still unassigned (-1), which the border count skips as
-                // it skips the piece's own label: written once, with the final label.
-                if let Some(target) = longest_border_of_runs(
-                    runs.iter().map(|&q| components.runs[q as usize]),
-                    &out,
-                    next,
-                    w,
-                    n,
-                    &mut border,
-                ) {
-                    fill(&mut out, target);
-                    pieces.join(target, size, cells());
-                    continue;
-                }
-                pieces.push(size, run.start as usize, Some(cells()));
-            } else {
-                pieces.push(size, run.start as usize, None::<std::iter::Empty<usize>>);
-            }
-            fill(&mut out, next);
-            next += 1;
             continue;
         }
+        let (out, pieces, next) = (&mut *whole.out, &mut *whole.pieces, &mut *whole.next);
         for start in run.start as usize..run.end as usize {
             if out[start] >= 0 {
                 continue;
@@ -115,7 +102,7 @@ pub fn enforce_connectivity(
             let original = labels[start];
             piece.clear();
             piece_x.clear();
-            out[start] = next;
+            out[start] = *next;
             piece.push(start);
             piece_x.push(start % w);
             // Breadth-first: `piece` is the queue too; columns travel with the cells so
@@ -137,13 +124,13 @@ pub fn enforce_connectivity(
                     if piece.len() >= max_size {
                         break 'grow;
                     }
-                    out[j] = next;
+                    out[j] = *next;
                     piece.push(j);
                     piece_x.push(xj);
                 }
             }
             if piece.len() < min_size {
-                if let Some(target) = longest_border(&piece, &out, next, &neighbours) {
+                if let Some(target) = longest_border(&piece, out, *next, &neighbours) {
                     for &i in &piece {
                         out[i] = target;
                     }
@@ -154,7 +141,7 @@ pub fn enforce_connectivity(
             } else {
                 pieces.push(piece.len(), start, None::<std::iter::Empty<usize>>);
             }
-            next += 1;
+            *next += 1;
         }
     }
     // Pieces that stayed below the minimum because nothing was final next to them yet
@@ -202,6 +189,65 @@ pub fn enforce_connectivity(
         }
     }
     order.len()
+}
+
+/// Takes components whole (see [`enforce_connectivity`]): the components, the labels
+/// written so far and the pieces they make.
+struct Whole<'a> {
+    components: &'a Components,
+    out: &'a mut Vec<i32>,
+    pieces: &'a mut Pieces,
+    border: &'a mut Vec<(i32, usize)>,
+    next: &'a mut i32,
+    min_size: usize,
+    w: usize,
+    n: usize,
+}
+
+impl Whole<'_> {
+    /// Component `k` (no larger than the maximum size) as one piece: a label of its
+    /// own, or, below the minimum size, joined to the final neighbour it shares the most
+    /// border with where there is one.
+    fn take(&mut self, k: usize) {
+        let c = self.components;
+        let runs = c.runs_of(k);
+        let size = c.size[k];
+        let first = c.runs[runs[0] as usize].start as usize;
+        let fill = |out: &mut [i32], label: i32| {
+            for &q in runs {
+                let run = c.runs[q as usize];
+                out[run.start as usize..run.end as usize].fill(label);
+            }
+        };
+        let cells = || {
+            runs.iter().flat_map(|&q| {
+                let run = c.runs[q as usize];
+                run.start as usize..run.end as usize
+            })
+        };
+        if size < self.min_size {
+            // Its cells are still unassigned (-1), which the border count skips as it
+            // skips the piece's own label: written once, with the final label.
+            if let Some(target) = longest_border_of_runs(
+                runs.iter().map(|&q| c.runs[q as usize]),
+                self.out,
+                *self.next,
+                self.w,
+                self.n,
+                self.border,
+            ) {
+                fill(self.out, target);
+                self.pieces.join(target, size, cells());
+                return;
+            }
+            self.pieces.push(size, first, Some(cells()));
+        } else {
+            self.pieces
+                .push(size, first, None::<std::iter::Empty<usize>>);
+        }
+        fill(self.out, *self.next);
+        *self.next += 1;
+    }
 }
 
 /// The pieces made so far, by label: cells, first cell, and the cells of those that were
