@@ -14,9 +14,9 @@
 //! from its first cell would take exactly its cells), written and measured run by run.
 //! Larger components are grown cell by cell as described, so the result is the same
 //! either way. Runs are visited in raster order, and the cells of a run in order, which
-//! is the raster order of the cells. Where every component fits under `max_size` (as
-//! after SLIC, whose labels lie in windows smaller than that), the components are taken
-//! in their own order instead, which is the order of their first runs.
+//! is the raster order of the cells. Where every component fits under `max_size` (the
+//! usual case after SLIC), the components are taken in their own order instead, which
+//! is the order of their first runs.
 
 /// Enforces connectivity in place and returns the number of labels.
 ///
