@@ -9,7 +9,9 @@
 //!
 //! The breadth-first search is only needed where a piece can reach `max_size`: the
 //! 4-connected components of equal labels are found first, by union-find over the runs
-//! of equal labels along each row (their ends found 64 columns at a time as bit masks),
+//! of equal labels along each row (their ends found 64 columns at a time as bit masks;
+//! the pairs of runs to join found by one merge of two rows' runs, without a branch on
+//! their labels),
 //! and a component no larger than `max_size` becomes its piece in one step (a search
 //! from its first cell would take exactly its cells), written and measured run by run.
 //! Larger components are grown cell by cell as described, so the result is the same
@@ -393,29 +395,30 @@ impl Components {
             }
             a
         }
+        // Row by row, the pairs of runs (this row's, the row above's) that share a column
+        // and a label, found by one merge of the two rows' runs without a branch on the
+        // labels, then joined.
+        let mut pairs: Vec<(u32, u32)> = vec![(0, 0); 2 * w + 2];
         for y in 1..h {
-            let (above, here) = (
-                row_first_run[y - 1]..row_first_run[y],
-                row_first_run[y]..row_first_run[y + 1],
-            );
+            let (mut a, above_end) = (row_first_run[y - 1], row_first_run[y]);
+            let (mut r, here_end) = (row_first_run[y], row_first_run[y + 1]);
             let (row_above, row_here) = (((y - 1) * w) as u32, (y * w) as u32);
-            let mut a = above.start;
-            for r in here {
-                let (x0, x1) = (runs[r].start - row_here, runs[r].end - row_here);
-                // Runs above that end at or before this run's start cannot touch it.
-                while a < above.end && runs[a].end - row_above <= x0 {
-                    a += 1;
-                }
-                let mut b = a;
-                while b < above.end && runs[b].start - row_above < x1 {
-                    if run_label[b] == run_label[r] {
-                        let (ra, rb) = (find(&mut parent, r as u32), find(&mut parent, b as u32));
-                        // The root is always the earlier run, so roots are first runs.
-                        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-                        parent[hi as usize] = lo;
-                    }
-                    b += 1;
-                }
+            let mut found = 0;
+            while a < above_end && r < here_end {
+                let (ra, rr) = (runs[a], runs[r]);
+                let (a0, a1) = (ra.start - row_above, ra.end - row_above);
+                let (r0, r1) = (rr.start - row_here, rr.end - row_here);
+                pairs[found] = (r as u32, a as u32);
+                found += ((a0 < r1) & (r0 < a1) & (run_label[a] == run_label[r])) as usize;
+                // The run that ends first can overlap nothing further.
+                a += (a1 <= r1) as usize;
+                r += (r1 <= a1) as usize;
+            }
+            for &(r, b) in &pairs[..found] {
+                let (ra, rb) = (find(&mut parent, r), find(&mut parent, b));
+                // The root is always the earlier run, so roots are first runs.
+                let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+                parent[hi as usize] = lo;
             }
         }
         // Components numbered in raster order of their first run (= first cell).
