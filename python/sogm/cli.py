@@ -249,9 +249,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--subsample-stride",
         type=int,
         default=1,
-        help="subsampled iterations: each assigns and moves the centres by every N-th "
-        "row, a rotating set (fast-slic's idea; 3 takes about 60 %% of the time); 1: "
-        "plain SLIC",
+        help="subsampled iterations: each but the last assigns and moves the centres by "
+        "every N-th row, a rotating set, the last assigns every row (fast-slic's idea; 3 "
+        "takes about 55 %% of the time); 1: plain SLIC",
     )
     p_dec = sub.add_parser(
         "decode",

@@ -80,11 +80,12 @@ def slic(
         :func:`rgb_to_lab`), with ``compactness`` in Lab units as in scikit-image.
         ``None`` and ``False``: the features are used as they are.
     subsample_stride : int, default 1
-        Subsampled iterations, fast-slic's idea: iteration ``i`` assigns, and updates
-        the centres from, only the rows ``y % subsample_stride == i % subsample_stride``;
-        one assignment of every row to the final centres follows. 1 is plain SLIC; 3
-        (fast-slic's default) takes about 60 % of its time, at equal or better quality on
-        the README's W-SLIC benchmark.
+        Subsampled iterations, fast-slic's idea: every iteration ``i`` but the last
+        assigns, and updates the centres from, only the rows ``y % subsample_stride ==
+        i % subsample_stride``; the last assigns every row to the final centres, so that
+        as in plain SLIC the labels are those of the ``max_num_iter``-th assignment. 1
+        is plain SLIC; 3 (fast-slic's default) takes about 55 % of its time, at better
+        quality on the README's W-SLIC benchmark.
 
     Returns
     -------

@@ -17,10 +17,11 @@
 //! 3. **Update**: each centre moves to the mean position and features of its cells (a
 //!    centre without cells stays). Stop after `max_num_iter` iterations or when no centre
 //!    moved more than `tol` cells.
-//!    With `subsample_stride = s > 1` (fast-slic's idea), iteration `i` assigns and
-//!    sums only the rows `y % s == i % s`, so the centres move to the means of a
-//!    rotating third (for `s = 3`) of their cells; after the last update one assignment
-//!    of every row to the final centres gives the labels.
+//!    With `subsample_stride = s > 1` (fast-slic's idea), every iteration but the last
+//!    assigns and sums only the rows `y % s == i % s` (iteration `i`), so the centres
+//!    move to the means of a rotating third (for `s = 3`) of their cells; the last
+//!    iteration assigns every row. As in plain SLIC, the labels are those of the
+//!    `max_num_iter`-th assignment, to the centres of `max_num_iter - 1` updates.
 //! 4. **Connectivity** ([`super::connectivity::enforce_connectivity`]):
 //!    every label becomes one 4-connected piece, pieces under `min_size_factor * N / K`
 //!    cells join a neighbour, pieces stop growing at `max_size_factor * N / K`.
@@ -61,10 +62,9 @@ pub struct SlicParams {
     pub max_size_factor: f64,
     /// Stop early when no centre moves more than this many cells (0: never).
     pub tol: f64,
-    /// Subsampled iterations (fast-slic's idea): iteration `i` assigns and sums only the
-    /// rows `y % subsample_stride == i % subsample_stride`, and one assignment of every
-    /// row to the final centres follows the last update. 1 (the default): every row,
-    /// plain SLIC.
+    /// Subsampled iterations (fast-slic's idea): every iteration `i` but the last assigns
+    /// and sums only the rows `y % subsample_stride == i % subsample_stride`; the last
+    /// assigns every row to the final centres. 1 (the default): every row, plain SLIC.
     pub subsample_stride: usize,
     /// Gaussian smoothing widths `[sigma_y, sigma_x]` in cells, applied to the rescaled
     /// features before segmenting ([`smoothing`](super::smoothing); 0: none).
@@ -569,8 +569,10 @@ impl SlicInput {
         let mut max_colour = vec![1.0f64; k_n];
         let mut iterations = 0;
         let stride = p.subsample_stride;
-        // At least one assignment, so that every cell gets the label of a centre.
-        for i in 0..p.max_num_iter.max(1) {
+        // At least one assignment, so that every cell gets the label of a centre. With
+        // subsampled iterations the last one assigns every row (see below).
+        let sampled = p.max_num_iter.max(1) - usize::from(stride > 1);
+        for i in 0..sampled {
             iterations += 1;
             let bands = shared.pass(
                 &centres,
@@ -606,8 +608,11 @@ impl SlicInput {
             }
         }
         if stride > 1 {
-            // Subsampled iterations leave most rows with the labels of older centres:
-            // one assignment of every row to the final centres.
+            // Subsampled iterations leave most rows with the labels of older centres: the
+            // last iteration assigns every row to the final centres (its update would
+            // change no label, as in plain SLIC, whose labels are those of the last
+            // assignment).
+            iterations += 1;
             shared.pass(&centres, &max_colour, (1, 0, false), &mut cell_labels);
         }
         KMeans {
@@ -805,6 +810,34 @@ mod tests {
                 assert_ne!(km.labels, plain.labels, "stride {stride}");
             }
         }
+    }
+
+    #[test]
+    fn one_subsampled_iteration_is_one_plain_iteration() {
+        // The only iteration is the last, which assigns every row: plain SLIC's labels.
+        let (h, w) = (47, 59);
+        let img = grid(h, w);
+        let p = SlicParams {
+            n_segments: 30,
+            compactness: 0.3,
+            max_num_iter: 1,
+            ..SlicParams::default()
+        };
+        let plain = slic(&img, h, w, 3, None, &p).expect("plain");
+        for stride in [2, 3] {
+            let sub = SlicParams {
+                subsample_stride: stride,
+                ..p.clone()
+            };
+            assert_eq!(slic(&img, h, w, 3, None, &sub).expect("subsampled"), plain);
+        }
+        // Ten iterations: nine subsampled ones and the last; the same count.
+        let ten = SlicParams {
+            max_num_iter: 10,
+            subsample_stride: 3,
+            ..p.clone()
+        };
+        assert_eq!(slic(&img, h, w, 3, None, &ten).expect("ten").iterations, 10);
     }
 
     #[test]
