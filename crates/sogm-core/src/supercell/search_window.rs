@@ -86,16 +86,15 @@ pub(super) fn spatial_terms(
     let mut terms = Vec::with_capacity(windows.iter().map(|w| w.len).sum());
     let mut at = Vec::with_capacity(windows.len());
     for (win, &(_, cx)) in windows.iter().zip(positions) {
-        at.push(terms.len());
+        let base = terms.len();
+        at.push(base);
         let start = win.x0 as f32 - cx as f32;
-        terms.extend((0..win.len).map(|j| {
+        terms.resize(base + win.len, f32::INFINITY);
+        // The lanes in the window, without a branch per lane.
+        for (j, t) in (win.lo..win.hi).zip(&mut terms[base + win.lo..base + win.hi]) {
             let dx = start + j as f32;
-            if j >= win.lo && j < win.hi {
-                dx * dx * sx2
-            } else {
-                f32::INFINITY
-            }
-        }));
+            *t = dx * dx * sx2;
+        }
     }
     (terms, at)
 }
