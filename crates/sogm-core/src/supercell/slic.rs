@@ -768,6 +768,23 @@ mod tests {
             .collect()
     }
 
+    /// `n_segments` seeds and compactness 0.3, the other settings the defaults.
+    fn params(n_segments: usize) -> SlicParams {
+        SlicParams {
+            n_segments,
+            compactness: 0.3,
+            ..SlicParams::default()
+        }
+    }
+
+    /// `p` with subsampled iterations of `stride` rows.
+    fn strided(p: &SlicParams, stride: usize) -> SlicParams {
+        SlicParams {
+            subsample_stride: stride,
+            ..p.clone()
+        }
+    }
+
     #[test]
     fn subsampled_iterations_end_with_every_row_assigned_to_the_final_centres() {
         let (h, w) = (61, 83);
@@ -775,12 +792,9 @@ mod tests {
         for slic_zero in [false, true] {
             for stride in [2, 3, 5] {
                 let p = SlicParams {
-                    n_segments: 40,
-                    compactness: 0.3,
                     max_num_iter: 4,
                     slic_zero,
-                    subsample_stride: stride,
-                    ..SlicParams::default()
+                    ..strided(&params(40), stride)
                 };
                 let input = SlicInput::new(&img, h, w, 3, None, &p).expect("valid input");
                 let km = input.k_means();
@@ -788,26 +802,14 @@ mod tests {
                 let mut expected = vec![-1i32; h * w];
                 let (_, shared) = input.shared();
                 shared.pass(&km.centres, &km.max_colour, (1, 0, false), &mut expected);
-                assert_eq!(
-                    km.labels, expected,
-                    "stride {stride}, slic_zero {slic_zero}"
-                );
+                let what = format!("stride {stride}, slic_zero {slic_zero}");
+                assert_eq!(km.labels, expected, "{what}");
                 assert!(km.labels.iter().all(|&l| l >= 0));
                 // Subsampling changes the centres: the labels differ from plain SLIC's.
-                let plain = SlicInput::new(
-                    &img,
-                    h,
-                    w,
-                    3,
-                    None,
-                    &SlicParams {
-                        subsample_stride: 1,
-                        ..p.clone()
-                    },
-                )
-                .expect("valid input")
-                .k_means();
-                assert_ne!(km.labels, plain.labels, "stride {stride}");
+                let plain = SlicInput::new(&img, h, w, 3, None, &strided(&p, 1))
+                    .expect("valid input")
+                    .k_means();
+                assert_ne!(km.labels, plain.labels, "{what}");
             }
         }
     }
@@ -818,24 +820,18 @@ mod tests {
         let (h, w) = (47, 59);
         let img = grid(h, w);
         let p = SlicParams {
-            n_segments: 30,
-            compactness: 0.3,
             max_num_iter: 1,
-            ..SlicParams::default()
+            ..params(30)
         };
         let plain = slic(&img, h, w, 3, None, &p).expect("plain");
         for stride in [2, 3] {
-            let sub = SlicParams {
-                subsample_stride: stride,
-                ..p.clone()
-            };
-            assert_eq!(slic(&img, h, w, 3, None, &sub).expect("subsampled"), plain);
+            let sub = slic(&img, h, w, 3, None, &strided(&p, stride)).expect("subsampled");
+            assert_eq!(sub, plain, "stride {stride}");
         }
         // Ten iterations: nine subsampled ones and the last; the same count.
         let ten = SlicParams {
             max_num_iter: 10,
-            subsample_stride: 3,
-            ..p.clone()
+            ..strided(&p, 3)
         };
         assert_eq!(slic(&img, h, w, 3, None, &ten).expect("ten").iterations, 10);
     }
@@ -844,37 +840,11 @@ mod tests {
     fn a_stride_of_zero_is_refused_and_one_taller_than_the_grid_labels_every_cell() {
         let (h, w) = (30, 40);
         let img = grid(h, w);
-        let p = SlicParams {
-            n_segments: 12,
-            compactness: 0.3,
-            ..SlicParams::default()
-        };
-        let err = slic(
-            &img,
-            h,
-            w,
-            3,
-            None,
-            &SlicParams {
-                subsample_stride: 0,
-                ..p.clone()
-            },
-        )
-        .expect_err("a stride of 0");
+        let p = params(12);
+        let err = slic(&img, h, w, 3, None, &strided(&p, 0)).expect_err("a stride of 0");
         assert!(err.to_string().contains("subsample_stride"), "{err}");
         // A stride taller than the grid: the iterations that see no row move nothing.
-        let tall = slic(
-            &img,
-            h,
-            w,
-            3,
-            None,
-            &SlicParams {
-                subsample_stride: 100,
-                ..p.clone()
-            },
-        )
-        .expect("a tall stride");
+        let tall = slic(&img, h, w, 3, None, &strided(&p, 100)).expect("a tall stride");
         assert!(tall.labels.iter().all(|&l| l >= 0) && tall.n_labels > 1);
     }
 }
