@@ -3,7 +3,8 @@
 //! A centre at `(cy, cx)` searches the cells within `radius` of its rounded position
 //! (clipped to the grid): the original paper's `2S x 2S` window. An iteration runs band
 //! by band ([`assign_and_sum_band`]), and each band in strips of a few rows that stay in
-//! the second cache level:
+//! the second cache level (of every row, or of every `stride`-th row in a subsampled
+//! iteration):
 //!
 //! - **Assignment**: every centre whose window reaches the strip, in centre order (ties
 //!   go to the centre created first), visits its rows of the strip over whole vectors of
@@ -152,8 +153,7 @@ impl Rows {
     fn slots_within(&self, y0: usize, y1: usize) -> std::ops::Range<usize> {
         let (mut lo, mut hi) = (0, 0);
         for j in 0..STRIP {
-            let inside = j < self.count;
-            let y = self.first + j * self.stride;
+            let (inside, y) = (j < self.count, self.row(j));
             lo += (inside && y < y0) as usize;
             hi += (inside && y <= y1) as usize;
         }
