@@ -168,3 +168,43 @@ fn empty_grids_and_single_rows_or_columns_are_handled() {
         assert_eq!(labels, expected);
     }
 }
+
+#[test]
+fn supercell_like_rasters_without_masked_cells_give_the_breadth_first_labels() {
+    // Blocks of one label each (runs longer and shorter than the 32 cells written at
+    // once where nothing is masked), with noise: single cells and short runs of another
+    // label, the fragments SLIC leaves.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    for case in 0..60 {
+        let (h, w) = (rng.random_range(1..90), rng.random_range(1..90));
+        let (bh, bw) = (rng.random_range(2..20), rng.random_range(2..45));
+        let n_labels = rng.random_range(2..40);
+        let noise = rng.random_range(0.0..0.3);
+        let mut labels: Vec<i32> = (0..h * w)
+            .map(|i| {
+                let (y, x) = (i / w, i % w);
+                ((y / bh * 7 + x / bw * 3) % n_labels) as i32
+            })
+            .collect();
+        for i in 0..h * w {
+            if rng.random_bool(noise) {
+                let len = rng.random_range(1..4).min(h * w - i);
+                let l = rng.random_range(0..n_labels as i32);
+                labels[i..i + len].fill(l);
+            }
+        }
+        let segment = (bh * bw) as f64;
+        let min_size = (0.5 * segment) as usize;
+        for max_size in [(3.0 * segment) as usize, h * w + 1] {
+            let max_size = max_size.max(min_size + 1);
+            let want = breadth_first_reference(&labels, h, w, min_size, max_size);
+            let mut got = labels.clone();
+            let n = enforce_connectivity(&mut got, h, w, min_size, max_size);
+            assert_eq!(
+                got, want,
+                "case {case}: {h} x {w}, min {min_size}, max {max_size}"
+            );
+            assert_eq!(n, got.iter().map(|&l| l + 1).max().unwrap_or(0) as usize);
+        }
+    }
+}

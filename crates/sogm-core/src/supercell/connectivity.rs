@@ -4,21 +4,25 @@
 //! search over 4-neighbours of the same original label, stopping at `max_size` cells.
 //! A piece smaller than `min_size` joins the neighbouring piece it shares the most
 //! border with (among pieces already final), otherwise it becomes a label of its own.
-//! Masked cells (label `-1`) are left alone. Labels are renumbered `0..L` in raster
+//! Masked cells (negative labels) become `-1`. Labels are renumbered `0..L` in raster
 //! order of their first cell.
 //!
 //! The breadth-first search is only needed where a piece can reach `max_size`: the
 //! 4-connected components of equal labels are found first, by union-find over the runs
 //! of equal labels along each row (their ends found 64 columns at a time as bit masks;
 //! the pairs of runs to join found by one merge of two rows' runs, without a branch on
-//! their labels),
-//! and a component no larger than `max_size` becomes its piece in one step (a search
-//! from its first cell would take exactly its cells), written and measured run by run.
-//! Larger components are grown cell by cell as described, so the result is the same
-//! either way. Runs are visited in raster order, and the cells of a run in order, which
-//! is the raster order of the cells. Where every component fits under `max_size` (the
-//! usual case after SLIC), the components are taken in their own order instead, which
-//! is the order of their first runs.
+//! their labels). A component no larger than `max_size` becomes its piece in one step
+//! (a search from its first cell would take exactly its cells), so the result is the
+//! same either way; larger components are grown cell by cell as described.
+//!
+//! Where every component fits under `max_size` (the usual case after SLIC), everything
+//! is decided per component, in component order (that of first cells): the grid holds
+//! each cell's component index, a piece is named by the index of the component that
+//! made it (which orders pieces as the numbering does), and a small component `k` sees
+//! exactly the pieces final before it as the labels below `k`; the grid is written row
+//! by row and each small component decided as soon as its neighbours are written. A
+//! single-cell component (most small ones, SLIC's noise) takes the most common of its
+//! four neighbours without a branch on their labels. One last pass renumbers the cells.
 
 /// Enforces connectivity in place and returns the number of labels.
 ///
@@ -38,11 +42,31 @@ pub fn enforce_connectivity(
     min_size: usize,
     max_size: usize,
 ) -> usize {
-    let n = h * w;
+    let components = Components::of(labels, h, w);
+    if components.size.iter().all(|&s| s <= max_size) {
+        whole_components(labels, &components, min_size)
+    } else {
+        // From here on, `labels` holds the component of every unmasked cell.
+        components.write_rows(labels, 0..h);
+        pieces_by_search(labels, &components, min_size, max_size)
+    }
+}
+
+/// The general path of [`enforce_connectivity`]: some component is larger than
+/// `max_size`, so pieces are grown cell by cell in raster order; `labels` holds the
+/// component of every cell (equal components are equal labels and connected).
+fn pieces_by_search(
+    labels: &mut [i32],
+    components: &Components,
+    min_size: usize,
+    max_size: usize,
+) -> usize {
+    let Raster { w, n, .. } = components.raster;
+    let h = n.checked_div(w).unwrap_or(0);
     let mut out = vec![-1i32; n];
     let mut piece: Vec<usize> = Vec::new();
     let mut piece_x: Vec<usize> = Vec::new();
-    let mut border: Vec<(i32, usize)> = Vec::new();
+    let mut border: Vec<i32> = Vec::new();
     let mut next = 0i32;
     let neighbours = |i: usize| {
         let (y, x) = (i / w, i % w);
@@ -61,31 +85,19 @@ pub fn enforce_connectivity(
         }
         v
     };
-    let components = Components::of(labels, h, w);
     // Per label: its cells, its first cell (raster order), and for the labels that were
     // below the minimum size when made, their cells (the others never need them).
     let mut pieces = Pieces::default();
     let mut taken = vec![false; components.size.len()];
     let mut whole = Whole {
-        components: &components,
+        components,
         out: &mut out,
         pieces: &mut pieces,
         border: &mut border,
         next: &mut next,
         min_size,
-        w,
-        n,
     };
-    let all_whole = components.size.iter().all(|&s| s <= max_size);
-    if all_whole {
-        // Every component is taken whole at its first run, and components are numbered
-        // in raster order of their first runs: the same as the loop below, without a
-        // visit of every run.
-        for k in 0..components.size.len() {
-            whole.take(k);
-        }
-    }
-    for (r, run) in components.runs.iter().enumerate().filter(|_| !all_whole) {
+    for (r, run) in components.runs.iter().enumerate() {
         let k = components.component_of_run[r] as usize;
         if components.size[k] <= max_size {
             // A component this small is taken whole at its first run (a search from its
@@ -176,34 +188,21 @@ pub fn enforce_connectivity(
     }
     // Labels renumbered 0..L in raster order of their first cell (only the late joins
     // above can move a first cell, or leave a label empty).
-    let mut order: Vec<usize> = (0..sizes.len()).filter(|&l| sizes[l] > 0).collect();
-    order.sort_unstable_by_key(|&l| first[l]);
-    let mut renamed = vec![-1i32; sizes.len()];
-    for (new, &l) in order.iter().enumerate() {
-        renamed[l] = new as i32;
-    }
-    if renamed.iter().enumerate().all(|(l, &r)| r == l as i32) {
-        // The usual case: no late join moved a first cell or emptied a label.
-        labels.copy_from_slice(&out);
-    } else {
-        for (l, &o) in labels.iter_mut().zip(&out) {
-            *l = if o >= 0 { renamed[o as usize] } else { -1 };
-        }
-    }
-    order.len()
+    labels.copy_from_slice(&out);
+    let (renamed, n_labels) = renaming_by_first_cell(&sizes, &first);
+    rename(labels, &renamed);
+    n_labels
 }
 
-/// Takes components whole (see [`enforce_connectivity`]): the components, the labels
-/// written so far and the pieces they make.
+/// Takes components whole in [`pieces_by_search`]: the components, the labels written
+/// so far and the pieces they make.
 struct Whole<'a> {
     components: &'a Components,
     out: &'a mut Vec<i32>,
     pieces: &'a mut Pieces,
-    border: &'a mut Vec<(i32, usize)>,
+    border: &'a mut Vec<i32>,
     next: &'a mut i32,
     min_size: usize,
-    w: usize,
-    n: usize,
 }
 
 impl Whole<'_> {
@@ -212,30 +211,26 @@ impl Whole<'_> {
     /// border with where there is one.
     fn take(&mut self, k: usize) {
         let c = self.components;
-        let runs = c.runs_of(k);
         let size = c.size[k];
-        let first = c.runs[runs[0] as usize].start as usize;
+        let first = c.runs[c.first_run[k] as usize].start as usize;
         let fill = |out: &mut [i32], label: i32| {
-            for &q in runs {
-                let run = c.runs[q as usize];
+            for run in c.runs_of(k) {
                 out[run.start as usize..run.end as usize].fill(label);
             }
         };
         let cells = || {
-            runs.iter().flat_map(|&q| {
-                let run = c.runs[q as usize];
-                run.start as usize..run.end as usize
-            })
+            c.runs_of(k)
+                .flat_map(|run| run.start as usize..run.end as usize)
         };
         if size < self.min_size {
             // Its cells are still unassigned (-1), which the border count skips as it
             // skips the piece's own label: written once, with the final label.
+            let own = *self.next;
             if let Some(target) = longest_border_of_runs(
-                runs.iter().map(|&q| c.runs[q as usize]),
+                c.runs_of(k),
                 self.out,
-                *self.next,
-                self.w,
-                self.n,
+                |l| (l >= 0) & (l != own),
+                c.raster,
                 self.border,
             ) {
                 fill(self.out, target);
@@ -288,25 +283,232 @@ fn longest_border(
     own: i32,
     neighbours: &impl Fn(usize) -> [usize; 4],
 ) -> Option<i32> {
-    let mut border: Vec<(i32, usize)> = Vec::new();
+    let mut border: Vec<i32> = Vec::new();
     for &i in cells {
         for j in neighbours(i) {
-            if j == usize::MAX {
-                continue;
-            }
-            let l = out[j];
-            if l >= 0 && l != own {
-                match border.iter_mut().find(|b| b.0 == l) {
-                    Some(b) => b.1 += 1,
-                    None => border.push((l, 1)),
-                }
+            if j != usize::MAX && out[j] >= 0 && out[j] != own {
+                border.push(out[j]);
             }
         }
     }
-    border
+    most_common(&mut border)
+}
+
+/// [`enforce_connectivity`] where every component fits under the maximum size (the
+/// usual case after SLIC): each component is one piece, decided in component order.
+///
+/// The grid is written row by row with every cell's component, and a piece is named by
+/// the component that made it. A component at or above `min_size` is a piece of its own,
+/// already written. A small component `k` is decided once the row below its last is
+/// written, after the small ones before it: it sees the cells of earlier components as
+/// the names of their pieces, all below `k`, and those of later ones as their own
+/// indices, above `k`. So it joins the earlier piece it shares the most border with
+/// exactly as the general path decides (ties to the lower name, which is the lower label
+/// there), or stays a piece of its own; the rows it reads were just written (still in
+/// cache). The pieces left small (nothing earlier next to them) join a neighbour
+/// afterwards, and a last pass renumbers the cells by first cell.
+fn whole_components(labels: &mut [i32], c: &Components, min_size: usize) -> usize {
+    let n_components = c.size.len();
+    // Per piece (by the component that made it): cells, first cell, and the components
+    // of the pieces that were below the minimum size when made.
+    let mut sizes = c.size.clone();
+    let mut first: Vec<usize> = c
+        .first_run
         .iter()
-        .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
-        .map(|&(l, _)| l)
+        .map(|&r| c.runs[r as usize].start as usize)
+        .collect();
+    // The pieces below the minimum size when made (few: those with nothing final next
+    // to them) in the order made, with their components; `group` of such a piece is its
+    // place there.
+    let mut groups: Vec<(usize, Option<Vec<u32>>)> = Vec::new();
+    let mut group = vec![u32::MAX; n_components];
+    let mut border: Vec<i32> = Vec::new();
+    let Raster { w, n, .. } = c.raster;
+    // The start of the row of component k's first cell (first cells come in raster
+    // order).
+    let mut row_start = 0;
+    let h = c.row_first_run.len() - 1;
+    let mut pending = (0..n_components)
+        .filter(|&k| c.size[k] < min_size)
+        .peekable();
+    for y in 0..h {
+        c.write_rows(labels, y..y + 1);
+        // The small components whose neighbours are all written now (down to the row
+        // below their last), in order.
+        while let Some(&k) = pending.peek() {
+            // Its last run is in a row above `y`, or `y` is the last row.
+            let last = c.runs[c.last_run[k] as usize].start as usize;
+            if last >= y * w && y + 1 < h {
+                break;
+            }
+            pending.next();
+            let at = first[k];
+            while row_start + w <= at {
+                row_start += w;
+            }
+            let single = c.size[k] == 1;
+            let target = if single {
+                // Most small components are single cells (noise): their four neighbours,
+                // without a branch on their labels.
+                let x = at - row_start;
+                let neighbours = [
+                    if x > 0 { labels[at - 1] } else { -1 },
+                    if x + 1 < w { labels[at + 1] } else { -1 },
+                    if at >= w { labels[at - w] } else { -1 },
+                    if at + w < n { labels[at + w] } else { -1 },
+                ];
+                most_common_below(neighbours, k as i32)
+            } else {
+                // Negative labels are above `k` as unsigned numbers.
+                let earlier = |l: i32| (l as u32) < k as u32;
+                longest_border_of_runs(c.runs_of(k), labels, earlier, c.raster, &mut border)
+            };
+            let Some(target) = target else {
+                group[k] = groups.len() as u32;
+                groups.push((k, Some(vec![k as u32])));
+                continue;
+            };
+            if single {
+                labels[at] = target;
+            } else {
+                for run in c.runs_of(k) {
+                    labels[run.start as usize..run.end as usize].fill(target);
+                }
+            }
+            let t = target as usize;
+            sizes[t] += sizes[k];
+            sizes[k] = 0;
+            if let Some((_, Some(m))) = groups.get_mut(group[t] as usize) {
+                m.push(k as u32);
+            }
+        }
+    }
+    // Pieces that stayed below the minimum because nothing was final next to them yet
+    // (the first pieces in raster order) join a neighbour now, in label order.
+    for g in 0..groups.len() {
+        let (piece, Some(own)) = std::mem::take(&mut groups[g]) else {
+            continue;
+        };
+        if sizes[piece] == 0 || sizes[piece] >= min_size {
+            continue;
+        }
+        let runs = || own.iter().flat_map(|&k| c.runs_of(k as usize));
+        let other = |l: i32| (l >= 0) & (l != piece as i32);
+        if let Some(target) = longest_border_of_runs(runs(), labels, other, c.raster, &mut border) {
+            for run in runs() {
+                labels[run.start as usize..run.end as usize].fill(target);
+            }
+            let t = target as usize;
+            sizes[t] += sizes[piece];
+            sizes[piece] = 0;
+            first[t] = first[t].min(first[piece]);
+            if let Some((_, Some(m))) = groups.get_mut(group[t] as usize) {
+                m.extend(own);
+            }
+        }
+    }
+    let (renamed, n_labels) = renaming_by_first_cell(&sizes, &first);
+    rename(labels, &renamed);
+    n_labels
+}
+
+/// The label in `0..below` that occurs most often among `labels`, ties to the lower one;
+/// [`longest_border`] of a single cell from its four neighbours' labels.
+fn most_common_below(labels: [i32; 4], below: i32) -> Option<i32> {
+    let mut best = 0u64;
+    for &l in &labels {
+        let times = labels.iter().filter(|&&m| m == l).count() as u64;
+        // Negative labels are above `below` as unsigned numbers.
+        let counted = ((l as u32) < below as u32) as u64;
+        best = best.max(counted * (times << 32 | u64::from(!(l as u32))));
+    }
+    (best > 0).then_some(!(best as u32) as i32)
+}
+
+/// The label that occurs most often in `labels` (all non-negative), ties to the lower
+/// one; reorders `labels`.
+fn most_common(labels: &mut [i32]) -> Option<i32> {
+    if labels.len() <= 16 {
+        // Few: every label counted against all, without a branch on the labels.
+        let mut best = 0u64;
+        for &l in labels.iter() {
+            let times = labels.iter().filter(|&&m| m == l).count() as u64;
+            best = best.max(times << 32 | u64::from(!(l as u32)));
+        }
+        return (best > 0).then_some(!(best as u32) as i32);
+    }
+    labels.sort_unstable();
+    // The first of the longest runs of equal labels in sorted order.
+    let (mut best, mut best_times) = (labels[0], 0);
+    for run in labels.chunk_by(|a, b| a == b) {
+        if run.len() > best_times {
+            (best, best_times) = (run[0], run.len());
+        }
+    }
+    Some(best)
+}
+
+/// The new number of every label, `0..L` in raster order of first cells, leaving out the
+/// empty ones (`-1`), and `L`.
+fn renaming_by_first_cell(sizes: &[usize], first: &[usize]) -> (Vec<i32>, usize) {
+    let mut order: Vec<usize> = (0..sizes.len()).filter(|&l| sizes[l] > 0).collect();
+    order.sort_unstable_by_key(|&l| first[l]);
+    let mut renamed = vec![-1i32; sizes.len()];
+    for (new, &l) in order.iter().enumerate() {
+        renamed[l] = new as i32;
+    }
+    (renamed, order.len())
+}
+
+/// Every label `l >= 0` becomes `renamed[l]`, every negative one `-1`.
+fn rename(labels: &mut [i32], renamed: &[i32]) {
+    if renamed.iter().enumerate().all(|(l, &r)| r == l as i32) {
+        for l in labels.iter_mut() {
+            *l = (*l).max(-1);
+        }
+        return;
+    }
+    // Shifted by one so that `-1` (every negative label) looks up `-1`: no branch.
+    let table: Vec<i32> = std::iter::once(-1).chain(renamed.iter().copied()).collect();
+    for l in labels.iter_mut() {
+        *l = table[((*l).max(-1) + 1) as usize];
+    }
+}
+
+/// Row length and cell count of a raster, and columns without a division.
+#[derive(Debug, Clone, Copy)]
+struct Raster {
+    w: usize,
+    n: usize,
+    inv_w: f64,
+}
+
+impl Raster {
+    fn new(h: usize, w: usize) -> Self {
+        Self {
+            w,
+            n: h * w,
+            inv_w: if w == 0 { 0.0 } else { 1.0 / w as f64 },
+        }
+    }
+
+    /// The row of cell `i`: the rounded quotient is off by at most one for grids of
+    /// fewer than 2^32 cells, and corrected.
+    fn row(&self, i: usize) -> usize {
+        let y = (i as f64 * self.inv_w) as usize;
+        if y * self.w > i {
+            y - 1
+        } else if (y + 1) * self.w <= i {
+            y + 1
+        } else {
+            y
+        }
+    }
+
+    /// The column of cell `i`.
+    fn column(&self, i: usize) -> usize {
+        i - self.row(i) * self.w
+    }
 }
 
 /// A run of equal labels along a row: cells `start..end` (raster indices).
@@ -318,23 +520,30 @@ struct Run {
 
 /// The 4-connected components of equal labels (masked cells belong to none), as runs.
 struct Components {
+    raster: Raster,
     /// Every run of unmasked cells, in raster order.
     runs: Vec<Run>,
+    /// `runs[row_first_run[y]..row_first_run[y + 1]]` are the runs of row `y`.
+    row_first_run: Vec<usize>,
     /// Component of every run; components are numbered in raster order of their first
     /// cell.
     component_of_run: Vec<u32>,
     /// Cells per component.
     size: Vec<usize>,
-    /// `run_ids[offsets[k]..offsets[k + 1]]` are the runs of component `k`, in raster
-    /// order.
-    offsets: Vec<u32>,
-    run_ids: Vec<u32>,
+    /// The first and last run of every component; the next run of the same component
+    /// after every run, in raster order (`u32::MAX` after the last).
+    first_run: Vec<u32>,
+    last_run: Vec<u32>,
+    next_run: Vec<u32>,
+    /// Cells in components (the unmasked ones).
+    unmasked: usize,
 }
 
 impl Components {
     /// Union-find over the runs of equal labels in each row: a run joins every run of
-    /// the row above with the same label that shares a column with it.
-    fn of(labels: &[i32], h: usize, w: usize) -> Self {
+    /// the row above with the same label that shares a column with it. Writes the
+    /// component of every unmasked cell into `labels`.
+    fn of(labels: &mut [i32], h: usize, w: usize) -> Self {
         assert!(
             labels.len() < u32::MAX as usize,
             "grids of fewer than 2^32 cells"
@@ -414,92 +623,137 @@ impl Components {
                 a += (a1 <= r1) as usize;
                 r += (r1 <= a1) as usize;
             }
+            // A run of this row is a root until its first join, and only its own joins
+            // (which come one after the other) move its root: no search for it.
+            let (mut last, mut root_of_last) = (u32::MAX, u32::MAX);
             for &(r, b) in &pairs[..found] {
-                let (ra, rb) = (find(&mut parent, r), find(&mut parent, b));
+                let ra = if r == last { root_of_last } else { r };
+                let rb = find(&mut parent, b);
                 // The root is always the earlier run, so roots are first runs.
                 let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
                 parent[hi as usize] = lo;
+                (last, root_of_last) = (r, lo);
             }
         }
-        // Components numbered in raster order of their first run (= first cell).
+        // Components numbered in raster order of their first run (= first cell); each
+        // component's runs chained in raster order. Without a branch on whether a run
+        // starts a component: the arrays have a slot past the last component (and run)
+        // that takes the writes of runs that do not.
         let mut component_of_run = vec![0u32; n_runs];
-        let mut size: Vec<usize> = Vec::new();
+        let mut next_run = vec![u32::MAX; n_runs + 1];
+        let mut size = vec![0usize; n_runs + 1];
+        let mut first_run = vec![0u32; n_runs + 1];
+        let mut last_run = vec![0u32; n_runs + 1];
+        let mut n_components = 0;
         for r in 0..n_runs {
-            let root = find(&mut parent, r as u32) as usize;
-            let k = if root == r {
-                size.push(0);
-                (size.len() - 1) as u32
+            // Parents come before their children, so a run's parent already has its
+            // component, which is the run's.
+            let up = parent[r] as usize;
+            let starts = up == r;
+            let k = if starts {
+                n_components
             } else {
-                component_of_run[root]
+                component_of_run[up] as usize
             };
-            component_of_run[r] = k;
-            size[k as usize] += (runs[r].end - runs[r].start) as usize;
+            first_run[n_components] = r as u32;
+            let previous = if starts { n_runs } else { last_run[k] as usize };
+            next_run[previous] = r as u32;
+            last_run[k] = r as u32;
+            n_components += starts as usize;
+            component_of_run[r] = k as u32;
+            size[k] += (runs[r].end - runs[r].start) as usize;
         }
-        let mut offsets = vec![0u32; size.len() + 1];
-        for &k in &component_of_run {
-            offsets[k as usize + 1] += 1;
-        }
-        for k in 0..size.len() {
-            offsets[k + 1] += offsets[k];
-        }
-        let mut fill = offsets.clone();
-        let mut run_ids = vec![0u32; n_runs];
-        for (r, &k) in component_of_run.iter().enumerate() {
-            run_ids[fill[k as usize] as usize] = r as u32;
-            fill[k as usize] += 1;
-        }
+        next_run.truncate(n_runs);
+        size.truncate(n_components);
+        first_run.truncate(n_components);
+        last_run.truncate(n_components);
+        let unmasked: usize = size.iter().sum();
         Self {
+            raster: Raster::new(h, w),
             runs,
+            row_first_run,
             component_of_run,
             size,
-            offsets,
-            run_ids,
+            first_run,
+            last_run,
+            next_run,
+            unmasked,
+        }
+    }
+
+    /// Writes the component of every unmasked cell of rows `rows` into `labels`. Where
+    /// no cell is masked, a run may write `SPAN` cells at once: the cells past its end
+    /// are written again by the runs after it (in the next row, by the next call).
+    fn write_rows(&self, labels: &mut [i32], rows: std::ops::Range<usize>) {
+        const SPAN: usize = 32;
+        let spans = self.unmasked == labels.len();
+        let runs = self.row_first_run[rows.start]..self.row_first_run[rows.end];
+        for (run, &k) in self.runs[runs.clone()]
+            .iter()
+            .zip(&self.component_of_run[runs])
+        {
+            let (start, end, k) = (run.start as usize, run.end as usize, k as i32);
+            if spans && start + SPAN <= labels.len() {
+                labels[start..start + SPAN].copy_from_slice(&[k; SPAN]);
+                if end > start + SPAN {
+                    labels[start + SPAN..end].fill(k);
+                }
+            } else {
+                labels[start..end].fill(k);
+            }
         }
     }
 
     /// The runs of component `k`, in raster order.
-    fn runs_of(&self, k: usize) -> &[u32] {
-        &self.run_ids[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    fn runs_of(&self, k: usize) -> impl Iterator<Item = Run> + '_ {
+        let mut r = self.first_run[k];
+        std::iter::from_fn(move || {
+            (r != u32::MAX).then(|| {
+                let run = self.runs[r as usize];
+                r = self.next_run[r as usize];
+                run
+            })
+        })
     }
 }
 
-/// [`longest_border`] of the cells of `runs` (one piece, labelled `own` or still
-/// unassigned in `out`), neighbour by neighbour in the same order, run by run: the cells
-/// left of a run's first cell and right of its last, and the cells above and below it.
+/// [`longest_border`] of the cells of `runs` (one piece) among the neighbour labels
+/// `counts` accepts (never the piece's own), run by run: the cells left of a run's first
+/// cell and right of its last, and the cells above and below it. `border` is scratch
+/// space.
 fn longest_border_of_runs(
     runs: impl Iterator<Item = Run>,
     out: &[i32],
-    own: i32,
-    w: usize,
-    n: usize,
-    border: &mut Vec<(i32, usize)>,
+    counts: impl Fn(i32) -> bool,
+    raster: Raster,
+    border: &mut Vec<i32>,
 ) -> Option<i32> {
-    border.clear();
-    let mut count = |l: i32| {
-        if l >= 0 && l != own {
-            match border.iter_mut().find(|b| b.0 == l) {
-                Some(b) => b.1 += 1,
-                None => border.push((l, 1)),
-            }
-        }
-    };
+    let Raster { w, n, .. } = raster;
+    // The accepted labels are kept at the front, without a branch on them.
+    let mut kept = 0;
     for run in runs {
         let (start, end) = (run.start as usize, run.end as usize);
-        if start % w > 0 {
-            count(out[start - 1]);
+        let len = end - start;
+        if border.len() < kept + 2 * len + 2 {
+            border.resize(kept + 2 * len + 2, -1);
         }
-        if end % w > 0 {
-            count(out[end]);
+        let mut keep = |l: i32| {
+            border[kept] = l;
+            kept += counts(l) as usize;
+        };
+        let x = raster.column(start);
+        if x > 0 {
+            keep(out[start - 1]);
+        }
+        if x + len < w {
+            keep(out[end]);
         }
         if start >= w {
-            out[start - w..end - w].iter().for_each(|&l| count(l));
+            out[start - w..end - w].iter().for_each(|&l| keep(l));
         }
         if end + w <= n {
-            out[start + w..end + w].iter().for_each(|&l| count(l));
+            out[start + w..end + w].iter().for_each(|&l| keep(l));
         }
     }
-    border
-        .iter()
-        .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
-        .map(|&(l, _)| l)
+    most_common(&mut border[..kept])
 }
