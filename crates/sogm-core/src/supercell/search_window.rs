@@ -102,9 +102,9 @@ pub(super) fn spatial_terms(
 
 /// The inputs of one k-means iteration, shared by every band.
 pub(super) struct Iteration<'a> {
-    /// Features, planar `(C, H, W)`, pre-scaled so that the colour term is a plain sum.
+    /// Features by row, `(H, C, W)`: row `y` of feature `k` from `(y C + k) W`,
+    /// pre-scaled so that the colour term is a plain sum.
     pub planar: &'a [f32],
-    pub h: usize,
     pub w: usize,
     pub c: usize,
     /// Cells to segment (`None`: all).
@@ -445,7 +445,7 @@ impl BandPass<'_, '_> {
             }
             let row = WindowRow {
                 planar: step.planar,
-                plane: step.h * w,
+                plane: w,
                 len: win.len,
                 spatial_x: &spatial[t.sp..t.sp + win.len],
                 mu: &step.means[k * step.c..(k + 1) * step.c],
@@ -460,7 +460,7 @@ impl BandPass<'_, '_> {
                     &mut self.dist[in_strip..in_strip + win.len],
                     &mut self.labels[local..local + win.len],
                 );
-                let base = y * w + win.x0;
+                let base = y * step.c * w + win.x0;
                 if C == 0 {
                     row.assign_any(base, dy2, d, l, &mut colour[..win.len]);
                 } else {
@@ -488,7 +488,7 @@ impl BandPass<'_, '_> {
     #[inline(always)]
     fn run<S: Simd, const C: usize, const SLICO: bool>(mut self, simd: S) -> BandSums {
         let step = self.step;
-        let (w, plane) = (step.w, step.h * step.w);
+        let (w, plane) = (step.w, step.w);
         let ye = self.ys + self.labels.len() / w;
         let per_group = LANES / S::F32_LANES;
         let (touching, spatial) = (self.touching(), step.spatial);
@@ -525,7 +525,7 @@ impl BandPass<'_, '_> {
                 let first_row = rows.row(mine.start);
                 for slot in mine {
                     let y = rows.row(slot);
-                    let base = y * w + win.x0;
+                    let base = y * C * w + win.x0;
                     let local = (y - self.ys) * w + win.x0;
                     let lab_v = S::as_simd_i32s(&self.labels[local..local + full]).0;
                     let mut plane_v: [&[S::f32s]; C] = [&[]; C];
@@ -596,7 +596,7 @@ impl BandPass<'_, '_> {
     /// double precision.
     fn run_any(mut self) -> BandSums {
         let step = self.step;
-        let (w, c, plane) = (step.w, step.c, step.h * step.w);
+        let (w, c, plane) = (step.w, step.c, step.w);
         let ye = self.ys + self.labels.len() / w;
         let (touching, spatial) = (self.touching(), step.spatial);
         let mut sums = SumsTable::zeros(if step.sums { touching.len() } else { 0 }, c);
@@ -622,7 +622,7 @@ impl BandPass<'_, '_> {
                         if self.labels[local + j] != t.k as i32 {
                             continue;
                         }
-                        let i = y * w + win.x0 + j;
+                        let i = y * c * w + win.x0 + j;
                         let mut d = 0.0f32;
                         for k in 0..c {
                             let v = step.planar[k * plane + i];
@@ -895,10 +895,11 @@ mod tests {
                     let i = y * w + win.x0 + j;
                     let dx = (win.x0 as f32 - cx as f32) + j as f32;
                     let sp = dx * dx * sx2 as f32;
-                    let e = cs.planar[i] - cs.means[k * c];
+                    let at = |f: usize| cs.planar[(y * c + f) * w + win.x0 + j];
+                    let e = at(0) - cs.means[k * c];
                     let mut colour = e * e;
                     for f in 1..c {
-                        let e = cs.planar[f * h * w + i] - cs.means[k * c + f];
+                        let e = at(f) - cs.means[k * c + f];
                         colour += e * e;
                     }
                     let colour = if cs.slic_zero {
@@ -932,7 +933,7 @@ mod tests {
             *s.sum_x += (i % w) as u64;
             let mut d = 0.0f32;
             for f in 0..c {
-                let v = cs.planar[f * h * w + i];
+                let v = cs.planar[((i / w) * c + f) * w + i % w];
                 s.sum_f[f] += v as f64;
                 let e = v - cs.means[l as usize * c + f];
                 d += e * e;
@@ -962,7 +963,6 @@ mod tests {
                         let (spatial, spatial_at) = spatial_terms(&cs.windows, &cs.positions, sx2);
                         let step = Iteration {
                             planar: &cs.planar,
-                            h,
                             w,
                             c,
                             mask: cs.mask.as_deref(),

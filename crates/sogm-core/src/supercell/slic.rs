@@ -27,7 +27,8 @@
 //!    cells join a neighbour, pieces stop growing at `max_size_factor * N / K`.
 //!
 //! Masked cells (`mask[i] == false`) take part in nothing and get the label `-1`.
-//! Features are stored planar internally so that the inner loop over a window row
+//! Features are stored by row and feature internally (`(H, C, W)`: each feature of a
+//! row contiguous) so that the inner loop over a window row
 //! vectorises. Assignment and the update's sums run together over fixed bands of rows
 //! (in parallel with the `rayon` feature), so the result is deterministic and the same
 //! for any thread count.
@@ -388,37 +389,55 @@ impl SlicInput {
         // double precision.
         let inv_m = 1.0 / p.compactness;
         let scale: Vec<f64> = weights.iter().map(|v| v.sqrt() * inv_m / range).collect();
-        let mut planar = vec![0.0f32; c * h * w];
-        {
-            // Cells in chunks (each task reads its cells once and writes every plane).
-            const CHUNK: usize = 1 << 14;
-            let n = h * w;
-            let mut planes: Vec<&mut [f32]> = planar.chunks_exact_mut(n).collect();
-            let mut chunks: Vec<Vec<&mut [f32]>> = (0..n.div_ceil(CHUNK))
-                .map(|_| Vec::with_capacity(c))
-                .collect();
-            for plane in planes.drain(..) {
-                for (chunk, part) in chunks.iter_mut().zip(plane.chunks_mut(CHUNK)) {
-                    chunk.push(part);
-                }
-            }
-            let to_planar = |(i, mut parts): (usize, Vec<&mut [f32]>)| {
-                let cells = &features[i * CHUNK * c..((i + 1) * CHUNK).min(n) * c];
-                for (k, part) in parts.iter_mut().enumerate() {
-                    let (ck, sk) = (k, scale[k]);
-                    for (p, cell) in part.iter_mut().zip(cells.chunks_exact(c)) {
-                        *p = ((cell[ck] - lo) * sk) as f32;
-                    }
-                }
-            };
-            #[cfg(feature = "rayon")]
-            {
-                use rayon::prelude::*;
-                chunks.into_par_iter().enumerate().for_each(to_planar);
-            }
-            #[cfg(not(feature = "rayon"))]
-            chunks.into_iter().enumerate().for_each(to_planar);
+        // Row by row: feature k of row y from (y c + k) w. Written in order without
+        // zeroing first (one thread), or in blocks of rows (several), the same values.
+        fn feature_of_row(
+            row: &[f64],
+            c: usize,
+            k: usize,
+            lo: f64,
+            scale: f64,
+        ) -> impl Iterator<Item = f32> + '_ {
+            row.chunks_exact(c)
+                .map(move |cell| ((cell[k] - lo) * scale) as f32)
         }
+        let row_len = c * w;
+        let in_order = || {
+            let mut planar = Vec::with_capacity(c * h * w);
+            for row in features.chunks_exact(row_len) {
+                for (k, &sk) in scale.iter().enumerate() {
+                    planar.extend(feature_of_row(row, c, k, lo, sk));
+                }
+            }
+            planar
+        };
+        #[cfg(not(feature = "rayon"))]
+        let planar = in_order();
+        #[cfg(feature = "rayon")]
+        let planar = if rayon::current_num_threads() == 1 {
+            in_order()
+        } else {
+            use rayon::prelude::*;
+            const ROWS: usize = 16;
+            let mut planar = vec![0.0f32; c * h * w];
+            planar
+                .par_chunks_mut(ROWS * row_len)
+                .zip(features.par_chunks(ROWS * row_len))
+                .for_each(|(out, rows)| {
+                    let pairs = out
+                        .chunks_exact_mut(row_len)
+                        .zip(rows.chunks_exact(row_len));
+                    for (out, row) in pairs {
+                        for (k, out) in out.chunks_exact_mut(w).enumerate() {
+                            let values = feature_of_row(row, c, k, lo, scale[k]);
+                            for (o, v) in out.iter_mut().zip(values) {
+                                *o = v;
+                            }
+                        }
+                    }
+                });
+            planar
+        };
         Ok(Self {
             h,
             w,
@@ -515,7 +534,7 @@ impl SlicInput {
         let ny = ((h as f64 / step).round() as usize).max(1);
         let nx = ((w as f64 / step).round() as usize).max(1);
         let gradient = |y: usize, x: usize| -> f64 {
-            let at = |yy: usize, xx: usize, k: usize| planar[k * h * w + yy * w + xx] as f64;
+            let at = |yy: usize, xx: usize, k: usize| planar[(yy * c + k) * w + xx] as f64;
             let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
             let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
             (0..c)
@@ -546,7 +565,9 @@ impl SlicInput {
                     centres.push(Centre {
                         y: y as f64,
                         x: x as f64,
-                        f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
+                        f: (0..c)
+                            .map(|k| planar[((i / w) * c + k) * w + i % w] as f64)
+                            .collect(),
                     });
                 }
             }
@@ -557,7 +578,9 @@ impl SlicInput {
             centres.push(Centre {
                 y: (i / w) as f64,
                 x: (i % w) as f64,
-                f: (0..c).map(|k| planar[k * h * w + i] as f64).collect(),
+                f: (0..c)
+                    .map(|k| planar[((i / w) * c + k) * w + i % w] as f64)
+                    .collect(),
             });
         }
 
@@ -679,7 +702,6 @@ impl Shared<'_> {
         let (spatial, spatial_at) = spatial_terms(&windows, &positions, self.sx2);
         let step = Iteration {
             planar: self.planar,
-            h,
             w,
             c: self.c,
             mask: self.mask,
