@@ -285,6 +285,8 @@ pub(super) struct BandPass<'a, 'b> {
     /// instead of streaming a grid of distances through memory every iteration.
     pub dist: &'b mut [f32],
     pub labels: &'b mut [i32],
+    /// The centres whose windows reach the band, in centre order ([`touching_by_band`]).
+    pub touching: &'b [Touching],
 }
 
 /// See [`BandPass`]: run through `pulp::Arch::dispatch`.
@@ -319,7 +321,8 @@ impl WithSimd for BandPass<'_, '_> {
 }
 
 /// A centre whose window reaches the band.
-struct Touching {
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Touching {
     k: usize,
     win: SearchWindow,
     /// Start of its spatial terms in [`Iteration::spatial`].
@@ -331,6 +334,27 @@ impl Touching {
     fn rows_in(&self, rows: &Rows) -> std::ops::Range<usize> {
         rows.slots_within(self.win.y0, self.win.y1)
     }
+}
+
+/// The centres whose windows reach each band of `band_rows` rows (of `h`), in centre
+/// order: one visit of every window's bands instead of one test of every window per band.
+pub(super) fn touching_by_band(
+    step: &Iteration<'_>,
+    band_rows: usize,
+    h: usize,
+) -> Vec<Vec<Touching>> {
+    let mut bands: Vec<Vec<Touching>> = vec![Vec::new(); h.div_ceil(band_rows)];
+    for (k, win) in step.windows.iter().enumerate() {
+        let touching = Touching {
+            k,
+            win: *win,
+            sp: step.spatial_at[k],
+        };
+        for band in &mut bands[win.y0 / band_rows..=win.y1 / band_rows] {
+            band.push(touching);
+        }
+    }
+    bands
 }
 
 /// A centre's lanes for one strip (8 logical lanes: cell `8 g + i` of a window row goes
@@ -406,24 +430,6 @@ impl<S: Simd, const C: usize> Lanes<S, C> {
 }
 
 impl BandPass<'_, '_> {
-    /// The centres whose windows reach the band, in centre order.
-    fn touching(&self) -> Vec<Touching> {
-        let step = self.step;
-        let ye = self.ys + self.labels.len() / step.w;
-        let mut out = Vec::new();
-        for (k, win) in step.windows.iter().enumerate() {
-            if win.y1 < self.ys || win.y0 >= ye {
-                continue;
-            }
-            out.push(Touching {
-                k,
-                win: *win,
-                sp: step.spatial_at[k],
-            });
-        }
-        out
-    }
-
     /// Assigns the rows `rows` (a strip) to every touching centre whose window reaches
     /// them, centre by centre, then leaves the masked cells out.
     #[inline(always)]
@@ -491,7 +497,7 @@ impl BandPass<'_, '_> {
         let (w, plane) = (step.w, step.w);
         let ye = self.ys + self.labels.len() / w;
         let per_group = LANES / S::F32_LANES;
-        let (touching, spatial) = (self.touching(), step.spatial);
+        let (touching, spatial) = (self.touching, step.spatial);
         let mut sums = SumsTable::zeros(if step.sums { touching.len() } else { 0 }, C);
         let (zero_f, zero_i, one_i) =
             (simd.splat_f32s(0.0), simd.splat_i32s(0), simd.splat_i32s(1));
@@ -503,7 +509,7 @@ impl BandPass<'_, '_> {
         let mut colour = Vec::new();
         for rows in Rows::strips(self.ys, ye, step.stride, step.phase) {
             self.dist[..rows.count * w].fill(f32::INFINITY);
-            self.assign_strip::<S, C, SLICO>(simd, &rows, &touching, spatial, &mut colour);
+            self.assign_strip::<S, C, SLICO>(simd, &rows, touching, spatial, &mut colour);
             if !step.sums {
                 continue;
             }
@@ -588,7 +594,7 @@ impl BandPass<'_, '_> {
                 lanes.finish(simd, s, (first_row, win.x0), SLICO);
             }
         }
-        BandSums::of(&touching, sums)
+        BandSums::of(touching, sums)
     }
 
     /// Assignment and sums for any number of features (or vector widths that do not
@@ -598,7 +604,7 @@ impl BandPass<'_, '_> {
         let step = self.step;
         let (w, c, plane) = (step.w, step.c, step.w);
         let ye = self.ys + self.labels.len() / w;
-        let (touching, spatial) = (self.touching(), step.spatial);
+        let (touching, spatial) = (self.touching, step.spatial);
         let mut sums = SumsTable::zeros(if step.sums { touching.len() } else { 0 }, c);
         let mut colour = vec![0.0f32; w.next_multiple_of(LANES)];
         for rows in Rows::strips(self.ys, ye, step.stride, step.phase) {
@@ -606,7 +612,7 @@ impl BandPass<'_, '_> {
             self.assign_strip::<pulp::Scalar, 0, true>(
                 pulp::Scalar::new(),
                 &rows,
-                &touching,
+                touching,
                 spatial,
                 &mut colour,
             );
@@ -640,7 +646,7 @@ impl BandPass<'_, '_> {
                 }
             }
         }
-        BandSums::of(&touching, sums)
+        BandSums::of(touching, sums)
     }
 }
 
@@ -983,12 +989,14 @@ mod tests {
                             let mut dist = vec![0.0f32; STRIP * w];
                             let mut labels = vec![UNTOUCHED; h * w];
                             let mut sums = SumsTable::zeros(cs.windows.len(), c);
+                            let touching = touching_by_band(step, 7, h);
                             for (b, l) in labels.chunks_mut(7 * w).enumerate() {
                                 let band = BandPass {
                                     step,
                                     ys: b * 7,
                                     dist: &mut dist,
                                     labels: l,
+                                    touching: &touching[b],
                                 };
                                 let got = assign_and_sum_band(band);
                                 for (j, &k) in got.centres.iter().enumerate() {

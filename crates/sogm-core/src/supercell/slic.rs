@@ -37,7 +37,7 @@ use super::SupercellError;
 use super::connectivity::enforce_connectivity;
 use super::search_window::{
     BandPass, BandSums, Iteration, STRIP, SearchWindow, SumsTable, assign_and_sum_band,
-    spatial_terms,
+    spatial_terms, touching_by_band,
 };
 
 /// Settings of [`slic`] (scikit-image's names).
@@ -718,34 +718,37 @@ impl Shared<'_> {
             sums,
         };
         let band_rows = self.band_rows;
+        let touching = touching_by_band(&step, band_rows, h);
         let pass = |dist: &mut Vec<f32>, (b, labels): (usize, &mut [i32])| {
             assign_and_sum_band(BandPass {
                 step: &step,
                 ys: b * band_rows,
                 dist,
                 labels,
+                touching: &touching[b],
             })
         };
-        // The distances are a strip's scratch (see `BandPass`), one per band task.
+        // The distances are a strip's scratch (see `BandPass`), one per band task. On one
+        // thread the bands run on the calling thread, in order (the same sums).
         let strip_cells = STRIP * w;
-        #[cfg(feature = "rayon")]
-        {
-            use rayon::prelude::*;
-            cell_labels
-                .par_chunks_mut(band_rows * w)
-                .enumerate()
-                .map_init(|| vec![f32::INFINITY; strip_cells], pass)
-                .collect()
-        }
-        #[cfg(not(feature = "rayon"))]
-        {
+        let in_order = |cell_labels: &mut [i32]| {
             let mut dist = vec![f32::INFINITY; strip_cells];
             cell_labels
                 .chunks_mut(band_rows * w)
                 .enumerate()
                 .map(|band| pass(&mut dist, band))
                 .collect()
+        };
+        #[cfg(feature = "rayon")]
+        if rayon::current_num_threads() > 1 {
+            use rayon::prelude::*;
+            return cell_labels
+                .par_chunks_mut(band_rows * w)
+                .enumerate()
+                .map_init(|| vec![f32::INFINITY; strip_cells], pass)
+                .collect();
         }
+        in_order(cell_labels)
     }
 }
 
