@@ -86,14 +86,18 @@ pub(super) fn spatial_terms(
     let sx2 = sx2 as f32;
     let mut terms = Vec::with_capacity(windows.iter().map(|w| w.len).sum());
     let mut at = Vec::with_capacity(windows.len());
+    // Lane numbers as floats, so that the loop below is one of plain vector arithmetic.
+    let widest = windows.iter().map(|w| w.hi).max().unwrap_or(0);
+    let lane: Vec<f32> = (0..widest).map(|j| j as f32).collect();
     for (win, &(_, cx)) in windows.iter().zip(positions) {
         let base = terms.len();
         at.push(base);
         let start = win.x0 as f32 - cx as f32;
         terms.resize(base + win.len, f32::INFINITY);
         // The lanes in the window, without a branch per lane.
-        for (j, t) in (win.lo..win.hi).zip(&mut terms[base + win.lo..base + win.hi]) {
-            let dx = start + j as f32;
+        let lanes = &lane[win.lo..win.hi];
+        for (&j, t) in lanes.iter().zip(&mut terms[base + win.lo..base + win.hi]) {
+            let dx = start + j;
             *t = dx * dx * sx2;
         }
     }
@@ -343,7 +347,13 @@ pub(super) fn touching_by_band(
     band_rows: usize,
     h: usize,
 ) -> Vec<Vec<Touching>> {
-    let mut bands: Vec<Vec<Touching>> = vec![Vec::new(); h.div_ceil(band_rows)];
+    let mut counts = vec![0usize; h.div_ceil(band_rows)];
+    for win in step.windows {
+        for n in &mut counts[win.y0 / band_rows..=win.y1 / band_rows] {
+            *n += 1;
+        }
+    }
+    let mut bands: Vec<Vec<Touching>> = counts.into_iter().map(Vec::with_capacity).collect();
     for (k, win) in step.windows.iter().enumerate() {
         let touching = Touching {
             k,
