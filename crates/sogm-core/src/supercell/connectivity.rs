@@ -47,7 +47,8 @@ pub fn enforce_connectivity(
         whole_components(labels, &components, min_size)
     } else {
         // From here on, `labels` holds the component of every unmasked cell.
-        components.write_rows(labels, 0..h);
+        let names: Vec<i32> = (0..components.size.len() as i32).collect();
+        components.write_rows(labels, 0..h, &names);
         pieces_by_search(labels, &components, min_size, max_size)
     }
 }
@@ -297,17 +298,120 @@ fn longest_border(
 /// [`enforce_connectivity`] where every component fits under the maximum size (the
 /// usual case after SLIC): each component is one piece, decided in component order.
 ///
-/// The grid is written row by row with every cell's component, and a piece is named by
-/// the component that made it. A component at or above `min_size` is a piece of its own,
-/// already written. A small component `k` is decided once the row below its last is
-/// written, after the small ones before it: it sees the cells of earlier components as
-/// the names of their pieces, all below `k`, and those of later ones as their own
-/// indices, above `k`. So it joins the earlier piece it shares the most border with
-/// exactly as the general path decides (ties to the lower name, which is the lower label
-/// there), or stays a piece of its own; the rows it reads were just written (still in
-/// cache). The pieces left small (nothing earlier next to them) join a neighbour
-/// afterwards, and a last pass renumbers the cells by first cell.
+/// Where nothing is masked and the first component is not small, every small component
+/// has an earlier neighbour (the cell left of its first cell, or above it), so the
+/// pieces are exactly the components at or above `min_size`, and their labels are known
+/// before the sweep: [`labelled_pieces`]. Otherwise pieces are named by the component
+/// that made it and renumbered afterwards: [`named_pieces`].
 fn whole_components(labels: &mut [i32], c: &Components, min_size: usize) -> usize {
+    let first_is_large = c.size.first().is_some_and(|&s| s >= min_size);
+    if c.unmasked == labels.len()
+        && first_is_large
+        && let Some(n_labels) = labelled_pieces(labels, c, min_size)
+    {
+        return n_labels;
+    }
+    named_pieces(labels, c, min_size)
+}
+
+/// Writes the grid row by row, `names[k]` in every cell of component `k`, and decides
+/// every component below `min_size` in component order as soon as the row below its last
+/// is written: it joins the piece it shares the most border with among the cells whose
+/// name is below `earlier[k]` (those of earlier pieces), ties to the lower name, and its
+/// cells take that name. `decided(k, target)` follows every decision (`None`: nothing
+/// earlier next to it, the cells keep their names); it returns whether to go on.
+///
+/// The rows a decision reads were just written (still in cache). Single-cell components
+/// (most small ones, SLIC's noise) take the most common of their four neighbours without
+/// a branch on their labels. Returns whether every decision was followed.
+fn sweep(
+    labels: &mut [i32],
+    c: &Components,
+    min_size: usize,
+    names: &[i32],
+    earlier: impl Fn(usize) -> i32,
+    mut decided: impl FnMut(usize, Option<i32>) -> bool,
+) -> bool {
+    let mut border: Vec<i32> = Vec::new();
+    let Raster { w, n, .. } = c.raster;
+    // The start of the row of component k's first cell (first cells come in raster
+    // order).
+    let mut row_start = 0;
+    let h = c.row_first_run.len() - 1;
+    let mut pending = (0..c.size.len())
+        .filter(|&k| c.size[k] < min_size)
+        .peekable();
+    for y in 0..h {
+        c.write_rows(labels, y..y + 1, names);
+        // The small components whose neighbours are all written now (down to the row
+        // below their last), in order.
+        while let Some(&k) = pending.peek() {
+            // Its last run is in a row above `y`, or `y` is the last row.
+            let last = c.runs[c.last_run[k] as usize].start as usize;
+            if last >= y * w && y + 1 < h {
+                break;
+            }
+            pending.next();
+            let at = c.runs[c.first_run[k] as usize].start as usize;
+            while row_start + w <= at {
+                row_start += w;
+            }
+            let below = earlier(k);
+            let single = c.size[k] == 1;
+            let target = if single {
+                let x = at - row_start;
+                let neighbours = [
+                    if x > 0 { labels[at - 1] } else { -1 },
+                    if x + 1 < w { labels[at + 1] } else { -1 },
+                    if at >= w { labels[at - w] } else { -1 },
+                    if at + w < n { labels[at + w] } else { -1 },
+                ];
+                most_common_below(neighbours, below)
+            } else {
+                // Negative labels are above `below` as unsigned numbers.
+                let counts = |l: i32| (l as u32) < below as u32;
+                longest_border_of_runs(c.runs_of(k), labels, counts, c.raster, &mut border)
+            };
+            if let Some(target) = target {
+                if single {
+                    labels[at] = target;
+                } else {
+                    for run in c.runs_of(k) {
+                        labels[run.start as usize..run.end as usize].fill(target);
+                    }
+                }
+            }
+            if !decided(k, target) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// [`whole_components`] where the pieces are the large components: each is labelled by
+/// how many large ones come before it, from the start, and a small one's cells
+/// (written `i32::MAX` until decided) take the label of the piece it joins, so that no
+/// renumbering is left. `None` where some small component found nothing earlier next to
+/// it after all (the caller then takes [`named_pieces`]).
+fn labelled_pieces(labels: &mut [i32], c: &Components, min_size: usize) -> Option<usize> {
+    let (mut names, mut earlier) = (Vec::with_capacity(c.size.len()), Vec::new());
+    let mut large = 0;
+    for &size in &c.size {
+        earlier.push(large);
+        names.push(if size >= min_size { large } else { i32::MAX });
+        large += (size >= min_size) as i32;
+    }
+    let joined = |_: usize, target: Option<i32>| target.is_some();
+    sweep(labels, c, min_size, &names, |k| earlier[k], joined).then_some(large as usize)
+}
+
+/// [`whole_components`] in general: a piece is named by the component that made it
+/// (which orders pieces as the numbering does: by first cell), so that a small component
+/// `k` sees exactly the pieces final before it as the names below `k`. The pieces left
+/// small (nothing earlier next to them) join a neighbour afterwards, and a last pass
+/// renumbers the cells by first cell.
+fn named_pieces(labels: &mut [i32], c: &Components, min_size: usize) -> usize {
     let n_components = c.size.len();
     // Per piece (by the component that made it): cells, first cell, and the components
     // of the pieces that were below the minimum size when made.
@@ -322,69 +426,25 @@ fn whole_components(labels: &mut [i32], c: &Components, min_size: usize) -> usiz
     // place there.
     let mut groups: Vec<(usize, Option<Vec<u32>>)> = Vec::new();
     let mut group = vec![u32::MAX; n_components];
-    let mut border: Vec<i32> = Vec::new();
-    let Raster { w, n, .. } = c.raster;
-    // The start of the row of component k's first cell (first cells come in raster
-    // order).
-    let mut row_start = 0;
-    let h = c.row_first_run.len() - 1;
-    let mut pending = (0..n_components)
-        .filter(|&k| c.size[k] < min_size)
-        .peekable();
-    for y in 0..h {
-        c.write_rows(labels, y..y + 1);
-        // The small components whose neighbours are all written now (down to the row
-        // below their last), in order.
-        while let Some(&k) = pending.peek() {
-            // Its last run is in a row above `y`, or `y` is the last row.
-            let last = c.runs[c.last_run[k] as usize].start as usize;
-            if last >= y * w && y + 1 < h {
-                break;
-            }
-            pending.next();
-            let at = first[k];
-            while row_start + w <= at {
-                row_start += w;
-            }
-            let single = c.size[k] == 1;
-            let target = if single {
-                // Most small components are single cells (noise): their four neighbours,
-                // without a branch on their labels.
-                let x = at - row_start;
-                let neighbours = [
-                    if x > 0 { labels[at - 1] } else { -1 },
-                    if x + 1 < w { labels[at + 1] } else { -1 },
-                    if at >= w { labels[at - w] } else { -1 },
-                    if at + w < n { labels[at + w] } else { -1 },
-                ];
-                most_common_below(neighbours, k as i32)
-            } else {
-                // Negative labels are above `k` as unsigned numbers.
-                let earlier = |l: i32| (l as u32) < k as u32;
-                longest_border_of_runs(c.runs_of(k), labels, earlier, c.raster, &mut border)
-            };
-            let Some(target) = target else {
-                group[k] = groups.len() as u32;
-                groups.push((k, Some(vec![k as u32])));
-                continue;
-            };
-            if single {
-                labels[at] = target;
-            } else {
-                for run in c.runs_of(k) {
-                    labels[run.start as usize..run.end as usize].fill(target);
-                }
-            }
-            let t = target as usize;
-            sizes[t] += sizes[k];
-            sizes[k] = 0;
-            if let Some((_, Some(m))) = groups.get_mut(group[t] as usize) {
-                m.push(k as u32);
-            }
+    let names: Vec<i32> = (0..n_components as i32).collect();
+    let decided = |k: usize, target: Option<i32>| {
+        let Some(target) = target else {
+            group[k] = groups.len() as u32;
+            groups.push((k, Some(vec![k as u32])));
+            return true;
+        };
+        let t = target as usize;
+        sizes[t] += sizes[k];
+        sizes[k] = 0;
+        if let Some((_, Some(m))) = groups.get_mut(group[t] as usize) {
+            m.push(k as u32);
         }
-    }
+        true
+    };
+    sweep(labels, c, min_size, &names, |k| k as i32, decided);
     // Pieces that stayed below the minimum because nothing was final next to them yet
     // (the first pieces in raster order) join a neighbour now, in label order.
+    let mut border: Vec<i32> = Vec::new();
     for g in 0..groups.len() {
         let (piece, Some(own)) = std::mem::take(&mut groups[g]) else {
             continue;
@@ -681,10 +741,10 @@ impl Components {
         }
     }
 
-    /// Writes the component of every unmasked cell of rows `rows` into `labels`. Where
+    /// Writes `names[k]` into every unmasked cell of component `k` in rows `rows`. Where
     /// no cell is masked, a run may write `SPAN` cells at once: the cells past its end
     /// are written again by the runs after it (in the next row, by the next call).
-    fn write_rows(&self, labels: &mut [i32], rows: std::ops::Range<usize>) {
+    fn write_rows(&self, labels: &mut [i32], rows: std::ops::Range<usize>, names: &[i32]) {
         const SPAN: usize = 32;
         let spans = self.unmasked == labels.len();
         let runs = self.row_first_run[rows.start]..self.row_first_run[rows.end];
@@ -692,7 +752,7 @@ impl Components {
             .iter()
             .zip(&self.component_of_run[runs])
         {
-            let (start, end, k) = (run.start as usize, run.end as usize, k as i32);
+            let (start, end, k) = (run.start as usize, run.end as usize, names[k as usize]);
             if spans && start + SPAN <= labels.len() {
                 labels[start..start + SPAN].copy_from_slice(&[k; SPAN]);
                 if end > start + SPAN {
