@@ -601,9 +601,8 @@ struct Components {
 
 impl Components {
     /// Union-find over the runs of equal labels in each row: a run joins every run of
-    /// the row above with the same label that shares a column with it. Writes the
-    /// component of every unmasked cell into `labels`.
-    fn of(labels: &mut [i32], h: usize, w: usize) -> Self {
+    /// the row above with the same label that shares a column with it.
+    fn of(labels: &[i32], h: usize, w: usize) -> Self {
         assert!(
             labels.len() < u32::MAX as usize,
             "grids of fewer than 2^32 cells"
