@@ -28,10 +28,17 @@
 //!
 //! Masked cells (`mask[i] == false`) take part in nothing and get the label `-1`.
 //! Features are stored by row and feature internally (`(H, C, W)`: each feature of a
-//! row contiguous) so that the inner loop over a window row
-//! vectorises. Assignment and the update's sums run together over fixed bands of rows
-//! (in parallel with the `rayon` feature), so the result is deterministic and the same
-//! for any thread count.
+//! row contiguous, in single precision) so that the inner loop over a window row
+//! vectorises. They are stored in their own units relative to the first value, times
+//! `sqrt(w_c)`, in the one pass that also checks them and finds their range `r`: the
+//! rescaling to `[0, 1]` only divides every colour term by `r^2`, so every distance is
+//! kept `(m r)^2` times scikit-image's instead (the spatial term multiplied by
+//! `(m r)^2`; SLICO's colour terms divided by `(m r)^2`-scaled largest distances), which
+//! leaves every comparison the same. Features whose range is far from 1 (outside
+//! `1e-6..=1e6`) are rescaled first, so that squares stay well inside single precision.
+//! Assignment and the update's sums run together over fixed bands of rows (in parallel
+//! with the `rayon` feature), so the result is deterministic and the same for any
+//! thread count.
 
 use super::SupercellError;
 use super::connectivity::enforce_connectivity;
@@ -163,7 +170,7 @@ fn check(
     c: usize,
     mask: Option<&[bool]>,
     p: &SlicParams,
-) -> Result<(usize, f64, f64), SupercellError> {
+) -> Result<usize, SupercellError> {
     if h == 0 || w == 0 || c == 0 {
         return Err(SupercellError::InvalidArgument {
             argument: "image",
@@ -176,17 +183,6 @@ fn check(
             argument: "image",
             expected: h * w * c,
             got: features.len(),
-        });
-    }
-    // The whole image first (a loop without an early exit vectorises), then the position.
-    let (lo, hi, all_finite) = range_and_finite(features);
-    if let Some(i) = (!all_finite)
-        .then(|| features.iter().position(|v| !v.is_finite()))
-        .flatten()
-    {
-        return Err(SupercellError::NonFinite {
-            argument: "image",
-            index: i,
         });
     }
     let widest = (super::smoothing::MAX_RADIUS as f64 - 0.5) / super::smoothing::TRUNCATE;
@@ -274,7 +270,19 @@ fn check(
             got: "none".into(),
         });
     }
-    Ok((n, lo, hi))
+    Ok(n)
+}
+
+/// The error for features of which some are not finite (`finite` false), at the first
+/// such value.
+fn non_finite(features: &[f64], finite: bool) -> Result<(), SupercellError> {
+    match (!finite).then(|| features.iter().position(|v| !v.is_finite())) {
+        Some(Some(index)) => Err(SupercellError::NonFinite {
+            argument: "image",
+            index,
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Segments an `(H, W, C)` row-major feature grid into supercells (see the
@@ -330,6 +338,11 @@ pub struct SlicInput {
     n_cells: usize,
     mask: Option<Vec<bool>>,
     planar: Vec<f32>,
+    /// scikit-image's distances times this: features are kept in their own units
+    /// (times the square roots of the weights) instead of divided by `m range`, so the
+    /// spatial term is multiplied by `(m range)^2` instead, and SLICO's colour term by
+    /// it until a centre has its own largest colour distance.
+    distance_scale: f64,
     params: SlicParams,
 }
 
@@ -346,13 +359,14 @@ impl SlicInput {
         mask: Option<&[bool]>,
         p: &SlicParams,
     ) -> Result<Self, SupercellError> {
-        let (n_cells, lo, hi) = check(features, h, w, c, mask, p)?;
+        let n_cells = check(features, h, w, c, mask, p)?;
         let unmasked = |i: usize| mask.is_none_or(|m| m[i]);
         let weights: Vec<f64> = p.feature_weights.clone().unwrap_or_else(|| vec![1.0; c]);
+        let root_weights: Vec<f64> = weights.iter().map(|v| v.sqrt()).collect();
         // scikit-image's meaning of `compactness`: features are first rescaled jointly to
         // [0, 1] over the unmasked cells, so that the value does not depend on their scale.
         // The features are finite, so minima and maxima taken in any order are the same.
-        let (lo, hi) = match mask {
+        let unmasked_range = |lo: f64, hi: f64| match mask {
             None => (lo, hi),
             Some(_) => {
                 let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -365,78 +379,37 @@ impl SlicInput {
                 (lo, hi)
             }
         };
-        let range = if hi > lo { hi - lo } else { 1.0 };
+        let range_of = |(lo, hi): (f64, f64)| if hi > lo { hi - lo } else { 1.0 };
         // scikit-image's order: rescale, then colour conversion, then smoothing; the result
         // is segmented as it is.
         let smooth = p.sigma.iter().any(|&s| s > 0.0);
-        let prepared = if p.convert2lab || smooth {
+        let (planar, range) = if p.convert2lab || smooth {
+            let (lo, hi, finite) = range_and_finite(features);
+            non_finite(features, finite)?;
+            let (lo, hi) = unmasked_range(lo, hi);
+            let range = range_of((lo, hi));
             let mut v: Vec<f64> = features.iter().map(|x| (x - lo) / range).collect();
             if p.convert2lab {
                 super::colour::rgb_image_to_lab(&mut v);
             }
             super::smoothing::gaussian_filter(&mut v, h, w, c, p.sigma)?;
-            Some(v)
+            (Planes::of(&v, w, 0.0, &root_weights).values, 1.0)
         } else {
-            None
-        };
-        let (features, lo, range) = match &prepared {
-            Some(v) => (v.as_slice(), 0.0, 1.0),
-            None => (features, lo, range),
-        };
-        // Planar features, pre-scaled by sqrt(w_c) / (m range) so that the colour term is a
-        // plain sum. Single precision: the assignment step streams these planes once per
-        // window visit, and half the bytes is twice the lanes; sums and centres stay in
-        // double precision.
-        let inv_m = 1.0 / p.compactness;
-        let scale: Vec<f64> = weights.iter().map(|v| v.sqrt() * inv_m / range).collect();
-        // Row by row: feature k of row y from (y c + k) w. Written in order without
-        // zeroing first (one thread), or in blocks of rows (several), the same values.
-        fn feature_of_row(
-            row: &[f64],
-            c: usize,
-            k: usize,
-            lo: f64,
-            scale: f64,
-        ) -> impl Iterator<Item = f32> + '_ {
-            row.chunks_exact(c)
-                .map(move |cell| ((cell[k] - lo) * scale) as f32)
-        }
-        let row_len = c * w;
-        let in_order = || {
-            let mut planar = Vec::with_capacity(c * h * w);
-            for row in features.chunks_exact(row_len) {
-                for (k, &sk) in scale.iter().enumerate() {
-                    planar.extend(feature_of_row(row, c, k, lo, sk));
-                }
+            // One pass: the planes relative to the first value, and the checks and range
+            // on the way. Only the scale of the features matters to the distances (a
+            // shift cancels in every difference), and the range's part of it is taken by
+            // the spatial term instead (see `distance_scale`).
+            let planes = Planes::of(features, w, features[0], &root_weights);
+            non_finite(features, planes.finite)?;
+            let range = range_of(unmasked_range(planes.lo, planes.hi));
+            if (1e-6..=1e6).contains(&range) {
+                (planes.values, range)
+            } else {
+                // Far from unit scale: rescaled first, so that squared differences stay
+                // well inside single precision.
+                let scaled: Vec<f64> = root_weights.iter().map(|r| r / range).collect();
+                (Planes::of(features, w, planes.lo, &scaled).values, 1.0)
             }
-            planar
-        };
-        #[cfg(not(feature = "rayon"))]
-        let planar = in_order();
-        #[cfg(feature = "rayon")]
-        let planar = if rayon::current_num_threads() == 1 {
-            in_order()
-        } else {
-            use rayon::prelude::*;
-            const ROWS: usize = 16;
-            let mut planar = vec![0.0f32; c * h * w];
-            planar
-                .par_chunks_mut(ROWS * row_len)
-                .zip(features.par_chunks(ROWS * row_len))
-                .for_each(|(out, rows)| {
-                    let pairs = out
-                        .chunks_exact_mut(row_len)
-                        .zip(rows.chunks_exact(row_len));
-                    for (out, row) in pairs {
-                        for (k, out) in out.chunks_exact_mut(w).enumerate() {
-                            let values = feature_of_row(row, c, k, lo, scale[k]);
-                            for (o, v) in out.iter_mut().zip(values) {
-                                *o = v;
-                            }
-                        }
-                    }
-                });
-            planar
         };
         Ok(Self {
             h,
@@ -445,6 +418,7 @@ impl SlicInput {
             n_cells,
             mask: mask.map(<[bool]>::to_vec),
             planar,
+            distance_scale: (p.compactness * range).powi(2),
             params: p.clone(),
         })
     }
@@ -508,9 +482,10 @@ impl SlicInput {
             c: self.c,
             mask: self.mask.as_deref(),
             radius: step.ceil() as i64,
-            sy2: p.spacing[0] * p.spacing[0] / (step * step),
-            sx2: p.spacing[1] * p.spacing[1] / (step * step),
+            sy2: p.spacing[0] * p.spacing[0] / (step * step) * self.distance_scale,
+            sx2: p.spacing[1] * p.spacing[1] / (step * step) * self.distance_scale,
             slic_zero: p.slic_zero,
+            distance_scale: self.distance_scale,
             // Bands hold whole strips of the rows an iteration takes (every row, or every
             // `stride`-th): 32 rows, or 2 strips of subsampled rows.
             band_rows: if stride == 1 {
@@ -589,7 +564,8 @@ impl SlicInput {
         // i32 labels beside f32 distances: same lane width, so the assignment vectorises.
         // The distances are a strip's scratch (see `BandPass`), one per band task.
         let mut cell_labels = vec![-1i32; h * w];
-        let mut max_colour = vec![1.0f64; k_n];
+        // SLICO's largest colour distance of each centre, scikit-image's 1 to begin with.
+        let mut max_colour = vec![self.distance_scale; k_n];
         let mut iterations = 0;
         let stride = p.subsample_stride;
         // At least one assignment, so that every cell gets the label of a centre. With
@@ -647,6 +623,87 @@ impl SlicInput {
     }
 }
 
+/// Features by row and feature, `(H, C, W)`, `(value - offset) scale[k]` in single
+/// precision, with the smallest and largest value read and whether all were finite.
+struct Planes {
+    values: Vec<f32>,
+    lo: f64,
+    hi: f64,
+    finite: bool,
+}
+
+impl Planes {
+    /// The planes of `features` (rows of `w` cells of `scale.len()` features): each row
+    /// read once, from memory, for its range and then for its planes (from the cache).
+    /// Written in order without zeroing first (one thread), or in blocks of rows in
+    /// parallel (several), the same values.
+    fn of(features: &[f64], w: usize, offset: f64, scale: &[f64]) -> Self {
+        let c = scale.len();
+        let row_len = c * w;
+        // Feature k of a row.
+        fn feature(
+            row: &[f64],
+            c: usize,
+            offset: f64,
+            scale: f64,
+            k: usize,
+        ) -> impl Iterator<Item = f32> + '_ {
+            row.chunks_exact(c)
+                .map(move |cell| ((cell[k] - offset) * scale) as f32)
+        }
+        let join =
+            |a: (f64, f64, bool), b: (f64, f64, bool)| (a.0.min(b.0), a.1.max(b.1), a.2 && b.2);
+        let none = (f64::INFINITY, f64::NEG_INFINITY, true);
+        let in_order = || {
+            let mut values = Vec::with_capacity(features.len());
+            let mut range = none;
+            for row in features.chunks_exact(row_len) {
+                range = join(range, range_and_finite(row));
+                for (k, &sk) in scale.iter().enumerate() {
+                    values.extend(feature(row, c, offset, sk, k));
+                }
+            }
+            (values, range)
+        };
+        #[cfg(not(feature = "rayon"))]
+        let (values, (lo, hi, finite)) = in_order();
+        #[cfg(feature = "rayon")]
+        let (values, (lo, hi, finite)) = if rayon::current_num_threads() == 1 {
+            in_order()
+        } else {
+            use rayon::prelude::*;
+            const ROWS: usize = 16;
+            let mut values = vec![0.0f32; features.len()];
+            let range = values
+                .par_chunks_mut(ROWS * row_len)
+                .zip(features.par_chunks(ROWS * row_len))
+                .map(|(out, rows)| {
+                    let mut range = none;
+                    let pairs = out
+                        .chunks_exact_mut(row_len)
+                        .zip(rows.chunks_exact(row_len));
+                    for (out, row) in pairs {
+                        range = join(range, range_and_finite(row));
+                        for (k, out) in out.chunks_exact_mut(w).enumerate() {
+                            for (o, v) in out.iter_mut().zip(feature(row, c, offset, scale[k], k)) {
+                                *o = v;
+                            }
+                        }
+                    }
+                    range
+                })
+                .reduce(|| none, join);
+            (values, range)
+        };
+        Self {
+            values,
+            lo,
+            hi,
+            finite,
+        }
+    }
+}
+
 /// The result of [`SlicInput::k_means`].
 struct KMeans {
     centres: Vec<Centre>,
@@ -669,6 +726,8 @@ struct Shared<'a> {
     sx2: f64,
     sy2: f64,
     slic_zero: bool,
+    /// See [`SlicInput`]'s field.
+    distance_scale: f64,
     band_rows: usize,
 }
 
@@ -695,7 +754,10 @@ impl Shared<'_> {
             .collect();
         let positions: Vec<(f64, f64)> = centres.iter().map(|ctr| (ctr.y, ctr.x)).collect();
         let colour_scale: Vec<f32> = if self.slic_zero {
-            max_colour.iter().map(|m| (1.0 / m) as f32).collect()
+            max_colour
+                .iter()
+                .map(|m| (self.distance_scale / m) as f32)
+                .collect()
         } else {
             vec![1.0; centres.len()]
         };
@@ -835,6 +897,48 @@ mod tests {
                     .expect("valid input")
                     .k_means();
                 assert_ne!(km.labels, plain.labels, "{what}");
+            }
+        }
+    }
+
+    #[test]
+    fn labels_do_not_depend_on_the_scale_or_offset_of_the_features() {
+        // The features are rescaled to [0, 1] as scikit-image does (here by scaling the
+        // spatial term instead): a power-of-two factor changes no bit; other factors and
+        // offsets, and ranges far from 1 (rescaled first), at most a few cells.
+        let (h, w) = (57, 71);
+        let img = grid(h, w);
+        for slic_zero in [false, true] {
+            let p = SlicParams {
+                slic_zero,
+                ..params(40)
+            };
+            let base = slic(&img, h, w, 3, None, &p).expect("valid");
+            let transformed =
+                |f: f64, o: f64| -> Vec<f64> { img.iter().map(|v| v * f + o).collect() };
+            for f in [2f64.powi(-16), 0.25, 2f64.powi(16)] {
+                let got = slic(&transformed(f, 0.0), h, w, 3, None, &p).expect("valid");
+                assert_eq!(got, base, "factor {f}, slic_zero {slic_zero}");
+            }
+            for (f, o) in [
+                (1e-9, 0.0),
+                (1e9, 0.0),
+                (3.7, 0.0),
+                (1.0, 1e3),
+                (1e12, -5e12),
+            ] {
+                let got = slic(&transformed(f, o), h, w, 3, None, &p).expect("valid");
+                let same = got
+                    .labels
+                    .iter()
+                    .zip(&base.labels)
+                    .filter(|(a, b)| a == b)
+                    .count();
+                assert!(
+                    same as f64 >= 0.99 * (h * w) as f64,
+                    "factor {f}, offset {o}, slic_zero {slic_zero}: {same} of {} cells",
+                    h * w
+                );
             }
         }
     }
