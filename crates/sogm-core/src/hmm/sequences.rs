@@ -13,14 +13,15 @@ where
     T: Send,
     F: Fn(&[f64]) -> Result<T, HmmError> + Sync,
 {
+    // On one thread, on the calling thread: a pool's worker would take the work for no
+    // gain (and was measured slower on this project's 2-core machine).
     #[cfg(feature = "rayon")]
-    let per: Vec<Result<T, HmmError>> = {
+    if rayon::current_num_threads() > 1 {
         use rayon::prelude::*;
-        sequences.par_iter().map(|x| f(x)).collect()
-    };
-    #[cfg(not(feature = "rayon"))]
-    let per: Vec<Result<T, HmmError>> = sequences.iter().map(|x| f(x)).collect();
-    per.into_iter().collect()
+        let per: Vec<Result<T, HmmError>> = sequences.par_iter().map(|x| f(x)).collect();
+        return per.into_iter().collect();
+    }
+    sequences.iter().map(|x| f(x)).collect()
 }
 
 impl Hmm {
