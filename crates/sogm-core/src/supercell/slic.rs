@@ -29,8 +29,9 @@
 //! Masked cells (`mask[i] == false`) take part in nothing and get the label `-1`.
 //! Features are stored by row and feature internally (`(H, C, W)`: each feature of a
 //! row contiguous, in single precision) so that the inner loop over a window row
-//! vectorises. They are stored in their own units relative to the first value, times
-//! `sqrt(w_c)`, in the one pass that also checks them and finds their range `r`: the
+//! vectorises. Without a mask (and without `convert2lab` or `sigma`) they are stored in
+//! their own units relative to the first value, times `sqrt(w_c)`, in the one pass that
+//! also checks them and finds their range `r`: the
 //! rescaling to `[0, 1]` only divides every colour term by `r^2`, so every distance is
 //! kept `(m r)^2` times scikit-image's instead (the spatial term multiplied by
 //! `(m r)^2`; SLICO's colour terms divided by `(m r)^2`-scaled largest distances), which
@@ -383,32 +384,41 @@ impl SlicInput {
         // scikit-image's order: rescale, then colour conversion, then smoothing; the result
         // is segmented as it is.
         let smooth = p.sigma.iter().any(|&s| s > 0.0);
-        let (planar, range) = if p.convert2lab || smooth {
+        // Rescaled to [0, 1] over the unmasked cells (as scikit-image does), in two passes.
+        let rescaled = |features: &[f64], lo: f64, range: f64| {
+            let scale: Vec<f64> = root_weights.iter().map(|r| r / range).collect();
+            Planes::of(features, w, lo, &scale).values
+        };
+        let (planar, range) = if p.convert2lab || smooth || mask.is_some() {
             let (lo, hi, finite) = range_and_finite(features);
             non_finite(features, finite)?;
             let (lo, hi) = unmasked_range(lo, hi);
             let range = range_of((lo, hi));
-            let mut v: Vec<f64> = features.iter().map(|x| (x - lo) / range).collect();
-            if p.convert2lab {
-                super::colour::rgb_image_to_lab(&mut v);
+            if !(p.convert2lab || smooth) {
+                (rescaled(features, lo, range), 1.0)
+            } else {
+                let mut v: Vec<f64> = features.iter().map(|x| (x - lo) / range).collect();
+                if p.convert2lab {
+                    super::colour::rgb_image_to_lab(&mut v);
+                }
+                super::smoothing::gaussian_filter(&mut v, h, w, c, p.sigma)?;
+                (Planes::of(&v, w, 0.0, &root_weights).values, 1.0)
             }
-            super::smoothing::gaussian_filter(&mut v, h, w, c, p.sigma)?;
-            (Planes::of(&v, w, 0.0, &root_weights).values, 1.0)
         } else {
-            // One pass: the planes relative to the first value, and the checks and range
-            // on the way. Only the scale of the features matters to the distances (a
-            // shift cancels in every difference), and the range's part of it is taken by
-            // the spatial term instead (see `distance_scale`).
+            // Nothing masked, nothing to prepare: one pass, the planes relative to the
+            // first value, and the checks and range on the way. Only the scale of the
+            // features matters to the distances (a shift cancels in every difference),
+            // and the range's part of it is taken by the spatial term instead (see
+            // `distance_scale`). Every value lies within the range of the first one.
             let planes = Planes::of(features, w, features[0], &root_weights);
             non_finite(features, planes.finite)?;
-            let range = range_of(unmasked_range(planes.lo, planes.hi));
+            let range = range_of((planes.lo, planes.hi));
             if (1e-6..=1e6).contains(&range) {
                 (planes.values, range)
             } else {
-                // Far from unit scale: rescaled first, so that squared differences stay
-                // well inside single precision.
-                let scaled: Vec<f64> = root_weights.iter().map(|r| r / range).collect();
-                (Planes::of(features, w, planes.lo, &scaled).values, 1.0)
+                // Far from unit scale: rescaled after all, so that squared differences
+                // stay well inside single precision.
+                (rescaled(features, planes.lo, range), 1.0)
             }
         };
         Ok(Self {
@@ -940,6 +950,17 @@ mod tests {
                     h * w
                 );
             }
+            // Masked cells take no part, whatever they hold (the first cell among them).
+            let mask: Vec<bool> = (0..h * w).map(|i| i % w > 8 || i / w > 5).collect();
+            let masked = slic(&img, h, w, 3, Some(&mask), &p).expect("valid");
+            let mut wild = img.clone();
+            for (i, v) in wild.iter_mut().enumerate() {
+                if !mask[i / 3] {
+                    *v = 1e30 * (i % 7) as f64 - 2e30;
+                }
+            }
+            let got = slic(&wild, h, w, 3, Some(&mask), &p).expect("valid");
+            assert_eq!(got, masked, "slic_zero {slic_zero}");
         }
     }
 
