@@ -608,7 +608,6 @@ impl Components {
             "grids of fewer than 2^32 cells"
         );
         let mut runs: Vec<Run> = Vec::new();
-        let mut run_label: Vec<i32> = Vec::new();
         let mut row_first_run = Vec::with_capacity(h + 1);
         for y in 0..h {
             row_first_run.push(runs.len());
@@ -623,7 +622,6 @@ impl Components {
                         start: (y * w + start) as u32,
                         end: (y * w + end) as u32,
                     });
-                    run_label.push(row[start]);
                 }
             };
             // Where a run ends: the label changes between x and x + 1. 64 columns at a
@@ -677,7 +675,8 @@ impl Components {
                 let (a0, a1) = (ra.start - row_above, ra.end - row_above);
                 let (r0, r1) = (rr.start - row_here, rr.end - row_here);
                 pairs[found] = (r as u32, a as u32);
-                found += ((a0 < r1) & (r0 < a1) & (run_label[a] == run_label[r])) as usize;
+                let same = labels[ra.start as usize] == labels[rr.start as usize];
+                found += ((a0 < r1) & (r0 < a1) & same) as usize;
                 // The run that ends first can overlap nothing further.
                 a += (a1 <= r1) as usize;
                 r += (r1 <= a1) as usize;
