@@ -134,6 +134,25 @@ def test_baselines() -> None:
     np.testing.assert_array_equal(baselines.kmeans(obs, [[0.2, 0.8], [0.8, 0.2]]), [0, 0, 1, 1])
 
 
+def test_the_nearest_mean_baseline_takes_the_nearest_class_mean_in_logit_space() -> None:
+    rng = np.random.default_rng(3)
+    obs = rng.uniform(0.01, 0.99, size=(500, 3))
+    means = np.array([[0.5, 0.5, 0.5], [0.39, 0.4, 0.38], [0.62, 0.4, 0.78]])
+    logit = lambda p: np.log(p / (1 - p))  # noqa: E731
+    brute = ((logit(obs)[:, None, :] - logit(means)[None]) ** 2).sum(-1).argmin(axis=1)
+    nearest = baselines.nearest_mean(obs, means)
+    np.testing.assert_array_equal(nearest, brute)
+    # Unlike k-means, the class means never move: the labels differ where they would.
+    assert not np.array_equal(nearest, baselines.kmeans(obs, means))
+    # Without the logit, nearness is measured on the probabilities themselves.
+    plain = baselines.nearest_mean(obs, means, transform="identity")
+    np.testing.assert_array_equal(
+        plain, ((obs[:, None, :] - means[None]) ** 2).sum(-1).argmin(axis=1)
+    )
+    with pytest.raises(sogm.InvalidArgumentError, match="observations/class_means"):
+        baselines.nearest_mean(obs, means[:, :2])
+
+
 def test_absurd_class_counts_and_sample_sizes_are_refused() -> None:
     with pytest.raises(sogm.InvalidArgumentError, match="n_classes"):
         metrics.classification_scores([0, 1], [0, 1], 10**12)

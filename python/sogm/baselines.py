@@ -3,7 +3,10 @@
 - :func:`majority`: every step gets the most frequent training class;
 - :func:`stratified`: every step is drawn from the training class distribution (seeded);
 - :func:`kmeans`: k-means with ``k = C`` started at the hand-chosen class means (on the
-  logits of the observations), so that cluster ``c`` is class ``c``.
+  logits of the observations), so that cluster ``c`` is class ``c``;
+- :func:`nearest_mean`: every step on its own gets the class whose hand-chosen mean is
+  nearest: the Bakis HMM's initial emissions without its sequence model, which measures
+  what the sequence model adds.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy.typing as npt
 from . import _core
 from .errors import InvalidArgumentError
 
-__all__ = ["kmeans", "majority", "stratified"]
+__all__ = ["kmeans", "majority", "nearest_mean", "stratified"]
 
 
 def majority(train_classes: npt.ArrayLike, n_classes: int, n: int) -> npt.NDArray[np.int64]:
@@ -49,3 +52,26 @@ def kmeans(
     z = _core.transform(x, transform, eps)
     zm = _core.transform(m, transform, eps)
     return _core.kmeans(z, zm, int(max_iter), 1e-9)[1]
+
+
+def nearest_mean(
+    observations: npt.ArrayLike,
+    class_means: npt.ArrayLike,
+    transform: Literal["identity", "logit"] = "logit",
+    eps: float = _core.DEFAULT_EPS,
+) -> npt.NDArray[np.int64]:
+    """Class of each observation ``(T, F)`` taken step by step: the nearest of
+    ``class_means`` ``(C, F)`` (observation space) in the transformed space, the lowest
+    class on ties.
+
+    It is :func:`kmeans` with no iteration. Up to the small symmetry-breaking jitter of
+    the state means, it is also what a :class:`~sogm.hmm.BakisHMM` with one component per
+    state, one variance everywhere and the emissions kept at the class means would decode
+    if its transitions carried no information. So the HMM's gain over it is what the
+    sequence model (and with it the Bakis length) adds.
+
+    Returns
+    -------
+    ndarray of int64, shape (T,)
+    """
+    return kmeans(observations, class_means, transform, eps, max_iter=0)
