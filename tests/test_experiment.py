@@ -37,9 +37,20 @@ def test_a_small_run_writes_every_output(tiny_config: dict, tmp_path: Path) -> N
     for name in ("results.csv", "results.json", "summary.md", "sources.png", "bakis.png"):
         assert (out / name).exists()
     rows = list(csv.DictReader(open(out / "results.csv")))
-    # Per repetition: 2 lengths on clustered, 1 each on cell and point cloud, 3 baselines.
-    assert len(rows) == 2 * (2 + 1 + 1 + 3)
-    assert {r["method"] for r in rows} == {"hmm", "majority", "stratified", "kmeans"}
+    # Per repetition: 2 lengths and the nearest mean on each of 3 sources, 3 baselines.
+    assert len(rows) == 2 * (3 * (2 + 1) + 3)
+    assert {r["method"] for r in rows} == {
+        "hmm",
+        "nearest_mean",
+        "majority",
+        "stratified",
+        "kmeans",
+    }
+    for source in ("clustered", "cell", "point_cloud"):
+        lengths = {
+            r["bakis_length"] for r in rows if r["source"] == source and r["method"] == "hmm"
+        }
+        assert lengths == {"3", "5"}
     f1 = np.array([float(r["macro_f1"]) for r in rows])
     assert ((f1 >= 0) & (f1 <= 1)).all()
     doc = json.loads((out / "results.json").read_text())
@@ -48,11 +59,17 @@ def test_a_small_run_writes_every_output(tiny_config: dict, tmp_path: Path) -> N
         "clustered",
         "cell",
         "point_cloud",
+        "nearest_mean (clustered)",
+        "nearest_mean (cell)",
+        "nearest_mean (point_cloud)",
         "majority",
         "stratified",
         "kmeans",
     }
+    assert set(doc["summary"]["bakis_lengths"]) == {"clustered", "cell", "point_cloud"}
+    assert set(doc["summary"]["bakis_lengths"]["cell"]) == {"3", "5"}
     summary = (out / "summary.md").read_text()
+    assert "| J | clustered | cell | point_cloud | paper |" in summary
     assert "| clustered |" in summary and "0.65" in summary  # beside the paper's figure
     assert result["rows"] == doc["rows"]
 

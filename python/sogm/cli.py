@@ -200,7 +200,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Simulates table-top scenes, maps them, segments the maps into "
         "supercells, trains Bakis HMMs unsupervised on paths across the training scenes, "
         "decodes the test paths from the three observation sources and scores them with "
-        "the macro F1, beside the majority, stratified random and k-means baselines. "
+        "the macro F1 for every Bakis length, beside the majority, stratified random, "
+        "k-means and nearest-class-mean baselines. "
         "Writes results.csv, results.json, summary.md and box plots into --out.",
     )
     p_rep.add_argument("--quick", action="store_true", help="the quick protocol (< 1 min)")

@@ -14,7 +14,8 @@ Protocol (one repetition; repetitions differ in every seed):
    variance 0.1) on the training paths and decode the test paths; score with the macro
    F1 over the classes ground, table, object.
 5. Baselines on the same test paths: majority class and stratified random (from the
-   training classes), k-means started at the class means.
+   training classes), k-means started at the class means, and for every source the
+   nearest class mean step by step (the HMM's emissions without its sequence model).
 
 :func:`run` writes ``results.csv`` and ``results.json`` (one row per repetition,
 condition and method), ``summary.md`` (median and interquartile range of the macro F1 per
@@ -503,71 +504,116 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
         )
 
     default = int(hmm_cfg["default_length"])
+    class_means = np.array([means[k] for k in CLASSES])
     for source in sources:
         x_train = np.concatenate(train_obs[source])
         x_test = np.concatenate(test_obs[source])
         lengths_train = [len(o) for o in train_obs[source]]
         lengths_test = [len(o) for o in test_obs[source]]
-        todo = hmm_cfg["bakis_lengths"] if source == "clustered" else [default]
-        for j in todo:
-            model = bakis_model(config, int(j), repetition)
+        for j in sorted({*map(int, hmm_cfg["bakis_lengths"]), default}):
+            model = bakis_model(config, j, repetition)
             model.fit(x_train, lengths_train)
-            row("hmm", source, int(j), model.predict_classes(x_test, lengths_test))
+            row("hmm", source, j, model.predict_classes(x_test, lengths_test))
+        row("nearest_mean", source, None, baselines.nearest_mean(x_test, class_means))
     x_test = np.concatenate(test_obs[sources[0]])
-    class_means = np.array([means[k] for k in CLASSES])
     row("majority", sources[0], None, baselines.majority(y_train, 3, len(y_test)))
     row("stratified", sources[0], None, baselines.stratified(y_train, 3, len(y_test), base))
     row("kmeans", sources[0], None, baselines.kmeans(x_test, class_means))
     return rows
 
 
+def _condition(row: dict[str, Any], default: int) -> str | None:
+    """The summary condition a result row belongs to: the source for the HMM at the
+    default Bakis length, ``nearest_mean (source)`` for the per-source baseline, the
+    method for the other baselines; ``None`` for the HMM at other lengths."""
+    if row["method"] == "hmm":
+        return str(row["source"]) if row["bakis_length"] == default else None
+    if row["method"] == "nearest_mean":
+        return f"nearest_mean ({row['source']})"
+    return str(row["method"])
+
+
+def _by_length(rows: list[dict[str, Any]], source: str) -> dict[int, list[float]]:
+    """The HMM's scores on ``source`` per Bakis length, in increasing length."""
+    out: dict[int, list[float]] = {}
+    for r in rows:
+        if r["method"] == "hmm" and r["source"] == source:
+            out.setdefault(int(r["bakis_length"]), []).append(r["macro_f1"])
+    return dict(sorted(out.items()))
+
+
+def _paper(figure: Any) -> str:
+    """A paper figure for a table cell (empty where the paper has none)."""
+    return f"{figure:.2f}" if isinstance(figure, float) else ""
+
+
 def _summary(rows: list[dict[str, Any]], config: dict[str, Any]) -> tuple[str, dict[str, Any]]:
-    def stats(values: list[float]) -> tuple[float, float, float]:
+    def stats(values: list[float]) -> dict[str, float]:
         a = np.asarray(values)
-        return float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75))
+        return {
+            "median": float(np.median(a)),
+            "q1": float(np.percentile(a, 25)),
+            "q3": float(np.percentile(a, 75)),
+        }
+
+    def cell(values: list[float]) -> str:
+        st = stats(values)
+        return f"{st['median']:.2f} [{st['q1']:.2f}, {st['q3']:.2f}]"
 
     default = int(config["hmm"]["default_length"])
-    conditions: dict[str, list[float]] = {}
+    sources = list(config["sources"])
+    order = [*sources, *(f"nearest_mean ({s})" for s in sources)]
+    order += ["kmeans", "stratified", "majority"]
+    conditions: dict[str, list[float]] = {name: [] for name in order}
     for r in rows:
-        if r["method"] == "hmm" and r["bakis_length"] == default:
-            conditions.setdefault(r["source"], []).append(r["macro_f1"])
-        elif r["method"] != "hmm":
-            conditions.setdefault(r["method"], []).append(r["macro_f1"])
-    lengths: dict[int, list[float]] = {}
-    for r in rows:
-        if r["method"] == "hmm" and r["source"] == config["sources"][0]:
-            lengths.setdefault(int(r["bakis_length"]), []).append(r["macro_f1"])
+        name = _condition(r, default)
+        if name is not None:
+            conditions.setdefault(name, []).append(r["macro_f1"])
+    conditions = {name: v for name, v in conditions.items() if v}
+    lengths = {s: _by_length(rows, s) for s in sources}
     lines = [
         "# Path decoding: macro F1 (median [interquartile range])",
         "",
         f"{config['repetitions']} repetitions; {config['scenes']['train']} training and "
         f"{config['scenes']['test']} test scenes each; Bakis length {default} where not "
-        "varied.",
+        "varied. `nearest_mean`: every step alone gets the class of the nearest "
+        "hand-chosen mean (the HMM's emissions without its sequence model).",
         "",
         "| condition | sogm | paper |",
         "|---|---|---|",
     ]
-    summary: dict[str, Any] = {"conditions": {}, "bakis_lengths": {}}
+    summary: dict[str, Any] = {
+        "conditions": {name: stats(v) for name, v in conditions.items()},
+        "bakis_lengths": {s: {j: stats(v) for j, v in lengths[s].items()} for s in sources},
+    }
     for name, values in conditions.items():
-        med, q1, q3 = stats(values)
-        summary["conditions"][name] = {"median": med, "q1": q1, "q3": q3}
-        paper = PAPER.get(name, "")
-        lines.append(f"| {name} | {med:.2f} [{q1:.2f}, {q3:.2f}] | {paper} |")
+        lines.append(f"| {name} | {cell(values)} | {_paper(PAPER.get(name))} |")
+    bakis_paper: dict[int, float] = PAPER["bakis"]  # type: ignore[assignment]
     lines += [
         "",
-        f"Bakis lengths ({config['sources'][0]} input):",
+        "Bakis lengths (the paper's figures are for its best input):",
         "",
-        "| J | sogm | paper |",
-        "|---|---|---|",
+        "| J | " + " | ".join(sources) + " | paper |",
+        "|---|" + "---|" * (len(sources) + 1),
     ]
-    bakis_paper: dict[int, float] = PAPER["bakis"]  # type: ignore[assignment]
-    for j in sorted(lengths):
-        med, q1, q3 = stats(lengths[j])
-        summary["bakis_lengths"][j] = {"median": med, "q1": q1, "q3": q3}
-        lines.append(f"| {j} | {med:.2f} [{q1:.2f}, {q3:.2f}] | {bakis_paper.get(j, '')} |")
+    for j in sorted({j for s in sources for j in lengths[s]}):
+        scores = [cell(lengths[s][j]) if j in lengths[s] else "" for s in sources]
+        lines.append(f"| {j} | " + " | ".join(scores) + f" | {_paper(bakis_paper.get(j))} |")
     lines += ["", "Why the configuration is what it is:", ""]
     lines += [f"- `{k}`: {v}" for k, v in _COMMENTS.items()]
     return "\n".join(lines) + "\n", summary
+
+
+def _median_of(rows: list[dict[str, Any]], method: str, source: str | None = None) -> float:
+    return float(
+        np.median(
+            [
+                r["macro_f1"]
+                for r in rows
+                if r["method"] == method and (source is None or r["source"] == source)
+            ]
+        )
+    )
 
 
 def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> list[Path]:
@@ -581,18 +627,9 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
     except ImportError:  # pragma: no cover - the plot extra is optional
         return []
     default = int(config["hmm"]["default_length"])
-    by_source = {
-        s: [
-            r["macro_f1"]
-            for r in rows
-            if r["method"] == "hmm" and r["source"] == s and r["bakis_length"] == default
-        ]
-        for s in config["sources"]
-    }
-    refs = {
-        m: float(np.median([r["macro_f1"] for r in rows if r["method"] == m]))
-        for m in ("kmeans", "stratified", "majority")
-    }
+    sources = list(config["sources"])
+    by_source = {s: _by_length(rows, s)[default] for s in sources}
+    refs = {m: _median_of(rows, m) for m in ("kmeans", "stratified", "majority")}
     written = []
     fig, ax = plt.subplots(figsize=(6, 4))
     boxplots(by_source, reference_lines=refs, ax=ax)
@@ -600,20 +637,15 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
     fig.tight_layout()
     fig.savefig(out / "sources.png", dpi=90)
     written.append(out / "sources.png")
-    by_length = {
-        str(j): [
-            r["macro_f1"]
-            for r in rows
-            if r["method"] == "hmm"
-            and r["source"] == config["sources"][0]
-            and r["bakis_length"] == j
-        ]
-        for j in config["hmm"]["bakis_lengths"]
-    }
-    fig, ax = plt.subplots(figsize=(7, 4))
-    boxplots(by_length, reference_lines=refs, ax=ax)
-    ax.set_xlabel("Bakis length J")
-    ax.set_title(f"Bakis lengths ({config['sources'][0]} input)")
+    fig, axes = plt.subplots(
+        1, len(sources), figsize=(5 * len(sources), 4), sharey=True, squeeze=False
+    )
+    for ax, source in zip(axes[0], sources):
+        by_length = {str(j): v for j, v in _by_length(rows, source).items()}
+        lines = {"nearest mean": _median_of(rows, "nearest_mean", source), **refs}
+        boxplots(by_length, reference_lines=lines, ax=ax)
+        ax.set_xlabel("Bakis length J")
+        ax.set_title(f"Bakis lengths ({source} input)")
     fig.tight_layout()
     fig.savefig(out / "bakis.png", dpi=90)
     written.append(out / "bakis.png")
