@@ -11,6 +11,8 @@ from pathlib import Path
 import matplotlib  # noqa: F401  (a test dependency: the examples draw figures)
 import numpy as np
 
+import sogm
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -46,7 +48,7 @@ def test_bakis_length_errors_splits_wrong_steps_by_kind() -> None:
     assert errors.error_kinds(true, decoded) == (2, 0.5, 1.0, 0.8)
 
 
-def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> None:
+def _tiny_config(tmp_path: Path) -> Path:
     config = tmp_path / "tiny.json"
     config.write_text(
         json.dumps(
@@ -59,6 +61,11 @@ def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> No
             }
         )
     )
+    return config
+
+
+def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> None:
+    config = _tiny_config(tmp_path)
     script = ROOT / "examples" / "bakis_length_errors.py"
     args = ["--config", str(config), "--repetitions", "1", "--lengths", "3", "5"]
     env = {**os.environ, "SOGM_CACHE": str(tmp_path / "cache")}
@@ -77,3 +84,41 @@ def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> No
         f1, boundary, short, under5 = (float(row[i]) for i in (3, 5, 6, 7))
         assert 0 < f1 <= 1 and 0 <= boundary <= 1 and 0 <= short <= 1 and 0 <= under5 <= 1
     assert "object" in r.stdout.split("per class")[1]
+
+
+def test_forced_exit_removes_the_self_transition_of_every_last_state() -> None:
+    ablations = _load_example("bakis_length_ablations")
+    model = sogm.BakisHMM(n_states=4, class_means=[[0.5] * 3, [0.4] * 3, [0.7] * 3], n_iter=0)
+    x = np.random.default_rng(0).uniform(0.2, 0.8, size=(60, 3))
+    model.fit(x, [60])
+    before = model.transmat_.copy()
+    ablations.force_exit(model)
+    t = model.transmat_
+    last = [3, 7, 11]
+    assert (before[last, last] > 0).all() and (t[last, last] == 0).all()
+    np.testing.assert_allclose(t.sum(axis=1), 1.0)
+    others = [i for i in range(12) if i not in last]
+    np.testing.assert_array_equal(t[others], before[others])
+    model.n_iter, model.init_params = 3, ""
+    model.fit(x, [60])
+    assert (model.transmat_[last, last] == 0).all()  # EM keeps the zero
+
+
+def test_bakis_length_ablations_run_on_a_small_configuration(tmp_path: Path) -> None:
+    config = _tiny_config(tmp_path)
+    script = ROOT / "examples" / "bakis_length_ablations.py"
+    args = ["--config", str(config), "--repetitions", "1", "--lengths", "3", "5"]
+    env = {**os.environ, "SOGM_CACHE": str(tmp_path / "cache")}
+    r = subprocess.run(
+        [sys.executable, str(script), *args], capture_output=True, text=True, env=env
+    )
+    assert r.returncode == 0, r.stderr
+    table = {}
+    for line in r.stdout.splitlines()[2:]:
+        name, values = line[:20].strip(), line[20:].split()
+        table[name] = [float(v) for v in values if v[0].isdigit()]
+    variants = _load_example("bakis_length_ablations").VARIANTS
+    assert list(table) == [*variants, "nearest mean"]
+    for name, values in table.items():
+        assert len(values) == (1 if name == "nearest mean" else 2)
+        assert all(0 < v <= 1 for v in values)
