@@ -48,7 +48,9 @@ def test_bakis_length_errors_splits_wrong_steps_by_kind() -> None:
     assert errors.error_kinds(true, decoded) == (2, 0.5, 1.0, 0.8)
 
 
-def _tiny_config(tmp_path: Path) -> Path:
+def _run_on_a_tiny_configuration(name: str, tmp_path: Path) -> str:
+    """Standard output of ``examples/<name>.py`` on one repetition of a tiny protocol
+    with Bakis lengths 3 and 5 (its maps cached under ``tmp_path``)."""
     config = tmp_path / "tiny.json"
     config.write_text(
         json.dumps(
@@ -61,19 +63,19 @@ def _tiny_config(tmp_path: Path) -> Path:
             }
         )
     )
-    return config
-
-
-def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> None:
-    config = _tiny_config(tmp_path)
-    script = ROOT / "examples" / "bakis_length_errors.py"
+    script = ROOT / "examples" / f"{name}.py"
     args = ["--config", str(config), "--repetitions", "1", "--lengths", "3", "5"]
     env = {**os.environ, "SOGM_CACHE": str(tmp_path / "cache")}
     r = subprocess.run(
         [sys.executable, str(script), *args], capture_output=True, text=True, env=env
     )
     assert r.returncode == 0, r.stderr
-    rows = [line.split() for line in r.stdout.splitlines() if line.startswith("  0  ")]
+    return r.stdout
+
+
+def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> None:
+    stdout = _run_on_a_tiny_configuration("bakis_length_errors", tmp_path)
+    rows = [line.split() for line in stdout.splitlines() if line.startswith("  0  ")]
     assert [(row[1], row[2]) for row in rows] == [
         ("clustered", "3"),
         ("clustered", "5"),
@@ -83,7 +85,7 @@ def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> No
     for row in rows:
         f1, boundary, short, under5 = (float(row[i]) for i in (3, 5, 6, 7))
         assert 0 < f1 <= 1 and 0 <= boundary <= 1 and 0 <= short <= 1 and 0 <= under5 <= 1
-    assert "object" in r.stdout.split("per class")[1]
+    assert "object" in stdout.split("per class")[1]
 
 
 def test_forced_exit_removes_the_self_transition_of_every_last_state() -> None:
@@ -105,16 +107,9 @@ def test_forced_exit_removes_the_self_transition_of_every_last_state() -> None:
 
 
 def test_bakis_length_ablations_run_on_a_small_configuration(tmp_path: Path) -> None:
-    config = _tiny_config(tmp_path)
-    script = ROOT / "examples" / "bakis_length_ablations.py"
-    args = ["--config", str(config), "--repetitions", "1", "--lengths", "3", "5"]
-    env = {**os.environ, "SOGM_CACHE": str(tmp_path / "cache")}
-    r = subprocess.run(
-        [sys.executable, str(script), *args], capture_output=True, text=True, env=env
-    )
-    assert r.returncode == 0, r.stderr
+    stdout = _run_on_a_tiny_configuration("bakis_length_ablations", tmp_path)
     table = {}
-    for line in r.stdout.splitlines()[2:]:
+    for line in stdout.splitlines()[2:]:
         name, values = line[:20].strip(), line[20:].split()
         table[name] = [float(v) for v in values if v[0].isdigit()]
     variants = _load_example("bakis_length_ablations").VARIANTS
