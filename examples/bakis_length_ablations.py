@@ -19,12 +19,15 @@ paths of the first repetitions:
   nearest hand-chosen mean (:func:`sogm.baselines.nearest_mean`; one figure for all J).
 
 With ``--supercells N`` the maps are segmented into supercells of about N cells instead of
-the protocol's 150 (smaller supercells leave more step-to-step noise on clustered input).
+the protocol's 150, and with ``--split-variance V`` every supercell whose logit variance
+exceeds V in some layer is split (``supercells.split_variance``). Both leave more
+step-to-step noise on clustered input.
 
 By default it runs on the tuning seed (7), never on the seed the README's figures use.
 
 Run: python examples/bakis_length_ablations.py [--repetitions 2] [--lengths 3 8 10 30]
-     [--source clustered] [--supercells 150] [--anchor 10000] [--seed 7] [--config FILE]
+     [--source clustered] [--supercells 150] [--split-variance V] [--anchor 10000]
+     [--seed 7] [--config FILE]
 """
 
 from __future__ import annotations
@@ -87,6 +90,7 @@ def main() -> None:
     parser.add_argument("--lengths", type=int, nargs="+", default=[3, 8, 10, 30])
     parser.add_argument("--source", default="clustered", choices=experiment.SOURCES)
     parser.add_argument("--supercells", type=int, help="cells per supercell (default: config)")
+    parser.add_argument("--split-variance", type=float, help="split supercells above it")
     parser.add_argument("--anchor", type=float, default=1e4, help="means prior weight")
     parser.add_argument("--seed", type=int, default=7, help="scene seed (7: tuning)")
     parser.add_argument("--config", help="a configuration file (default: the full protocol)")
@@ -96,6 +100,8 @@ def main() -> None:
     config["sources"] = [args.source]
     if args.supercells is not None:
         config["supercells"]["cells_per_supercell"] = args.supercells
+    if args.split_variance is not None:
+        config["supercells"]["split_variance"] = args.split_variance
     class_means = np.array([config["hmm"]["class_means"][k] for k in experiment.CLASSES])
     scores: dict[str, dict[int, list[float]]] = {v: {j: [] for j in args.lengths} for v in VARIANTS}
     nearest: list[float] = []
@@ -111,10 +117,11 @@ def main() -> None:
                 model = variant_model(config, variant, j, rep, x_train, lengths_train, args.anchor)
                 pred = model.predict_classes(x_test, lengths_test)
                 scores[variant][j].append(metrics.macro_f1(y, pred, 3))
-    size = config["supercells"]["cells_per_supercell"]
+    sc = config["supercells"]
     print(
         f"{args.source} input, seed {args.seed}, {args.repetitions} repetitions, "
-        f"{size} cells per supercell: mean macro F1"
+        f"{sc['cells_per_supercell']} cells per supercell, split variance "
+        f"{sc['split_variance']}: mean macro F1"
     )
     print(f"{'':20s}" + "".join(f"  J={j:<5d}" for j in args.lengths))
     for variant in VARIANTS:

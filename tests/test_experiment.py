@@ -113,6 +113,24 @@ def test_a_dask_cluster_gives_the_rows_of_a_local_run(tiny_config: dict, tmp_pat
         assert rows == local
 
 
+def test_a_split_variance_splits_the_supercells_behind_the_clustered_source(
+    tiny_config: dict,
+) -> None:
+    config = {**tiny_config, "sources": ["clustered", "cell"]}
+    plain = experiment.repetition_paths(config, 0)
+    config["supercells"] = {**config["supercells"], "split_variance": 0.05}
+    split = experiment.repetition_paths(config, 0)
+    # The same paths and cells; the clustered observations come from smaller supercells
+    # that follow the cells more closely, so they take more distinct values.
+    assert [len(o) for o in plain[1]["cell"]] == [len(o) for o in split[1]["cell"]]
+    for a, b in zip(plain[1]["cell"], split[1]["cell"]):
+        np.testing.assert_array_equal(a, b)
+    distinct = [
+        len(np.unique(np.concatenate(obs[1]["clustered"]), axis=0)) for obs in (plain, split)
+    ]
+    assert distinct[1] > distinct[0]
+
+
 def test_a_bad_scheduler_is_refused(tiny_config: dict, tmp_path: Path) -> None:
     with pytest.raises(sogm.InvalidArgumentError, match="scheduler"):
         experiment.run(tiny_config, tmp_path / "x", scheduler=8786, progress=False)
@@ -146,6 +164,8 @@ def test_bad_configurations_are_refused(tmp_path: Path) -> None:
         ({"mapping": {"camera_calibration_error": [0.01]}}, "camera_calibration_error"),
         ({"mapping": {"max_duration": float("nan")}}, "max_duration"),
         ({"supercells": {"compactness": 0}}, "compactness"),
+        ({"supercells": {"split_variance": 0}}, "split_variance"),
+        ({"supercells": {"split_variance": "high"}}, "split_variance"),
         ({"hmm": {"tie": "chain"}}, "tie"),
         ({"hmm": {"params": "stx"}}, "params"),
         ({"hmm": {"n_mix": True}}, "n_mix"),

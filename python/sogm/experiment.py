@@ -91,7 +91,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
         "false_positive_rate": 0.03,
         "texture": {"fraction": 0.12, "patch_size": 0.04, "anomaly_rate": 0.8, "range_bias": 0.03},
     },
-    "supercells": {"cells_per_supercell": 150, "compactness": 0.3},
+    "supercells": {"cells_per_supercell": 150, "compactness": 0.3, "split_variance": None},
     "paths": {"per_scene": 40},
     "hmm": {
         "bakis_lengths": [3, 5, 7, 8, 9, 10, 15, 20, 30],
@@ -131,7 +131,13 @@ _COMMENTS = {
     "clustered input (measured on the tuning seed: 0.87 vs 0.87)",
     "supercells": "about 150 cells (1.5 dm^2) per supercell, so that a 4 cm patch (16 cells) "
     "is under the minimum supercell size and joins its neighbour; compactness 0.3 on the "
-    "jointly [0, 1]-rescaled logits so that supercells follow object contours",
+    "jointly [0, 1]-rescaled logits so that supercells follow object contours; "
+    "split_variance null: no variance-driven split of the SLIC supercells afterwards "
+    "(a number splits every supercell whose logit variance exceeds it in some layer). "
+    "Splitting at 2.0 leaves step-to-step noise on clustered input, where long chains "
+    "then help a little (0.756 at J = 3, 0.757-0.758 at J = 8-10, 0.772 at J = 30), but "
+    "clustered input drops from 0.825 to 0.757 at J = 10, near cell-wise input's 0.733 "
+    "(tuning seed, mean of 10 repetitions, examples/bakis_length_ablations.py)",
     "hmm.class_means": "hand-chosen per layer (anomaly, corner, obstacle) by looking at "
     "training maps of the tuning seed, never a test scene: the floor lies below the "
     "tilted laser's reach and reads 0.5 (unobserved), table cells read about 0.4, objects "
@@ -264,6 +270,10 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "mapping.texture.range_bias": _number_in(0.0, 1.0),
     "supercells.cells_per_supercell": _int_in(2, 10**6),
     "supercells.compactness": _number_in(0.0, 1e6, open_low=True),
+    "supercells.split_variance": (
+        lambda v: v is None or (_is_number(v) and v > 0),
+        "null (no split) or a number > 0",
+    ),
     "paths.per_scene": _int_in(1, 100_000),
     "hmm.bakis_lengths": (
         lambda v: isinstance(v, list) and len(v) > 0 and all(_int_in(1, 1000)[0](j) for j in v),
@@ -360,6 +370,8 @@ def _scene_paths(
     grid, truth = _mapped(scene, config["mapping"], scene_seed)
     sc = config["supercells"]
     cells = Supercells.segment(grid, sc["cells_per_supercell"], sc["compactness"])
+    if sc["split_variance"] is not None:
+        cells = cells.refine(split_variance=float(sc["split_variance"]))
     obs: dict[str, list[np.ndarray]] = {s: [] for s in sources}
     classes: list[np.ndarray] = []
     for path in random_paths(scene, int(config["paths"]["per_scene"]), path_seed):
