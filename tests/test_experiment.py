@@ -53,7 +53,23 @@ def test_a_small_run_writes_every_output(tiny_config: dict, tmp_path: Path) -> N
         assert lengths == {"3", "5"}
     f1 = np.array([float(r["macro_f1"]) for r in rows])
     assert ((f1 >= 0) & (f1 <= 1)).all()
+    assert "confusion" not in rows[0] and "recall_object" in rows[0]
     doc = json.loads((out / "results.json").read_text())
+    for r in doc["rows"]:
+        # The per-class figures are those of the row's confusion matrix.
+        m = np.asarray(r["confusion"], dtype=float)
+        assert m.shape == (3, 3)
+        steps = [x for x in doc["rows"] if x["repetition"] == r["repetition"]]
+        assert m.sum() == np.sum(steps[0]["confusion"])  # the same test steps
+        for k, c in enumerate(("ground", "table", "object")):
+            tp, true_k, decoded_k = m[k, k], m[k].sum(), m[:, k].sum()
+            assert r[f"recall_{c}"] == pytest.approx(tp / true_k if true_k else 0.0)
+            assert r[f"precision_{c}"] == pytest.approx(tp / decoded_k if decoded_k else 0.0)
+            denominator = true_k + decoded_k
+            assert r[f"f1_{c}"] == pytest.approx(2 * tp / denominator if denominator else 0.0)
+        assert r["macro_f1"] == pytest.approx(
+            np.mean([r[f"f1_{c}"] for c in ("ground", "table", "object")])
+        )
     assert doc["config"]["hmm"]["bakis_lengths"] == [3, 5]
     assert set(doc["summary"]["conditions"]) == {
         "clustered",
@@ -70,6 +86,11 @@ def test_a_small_run_writes_every_output(tiny_config: dict, tmp_path: Path) -> N
     assert set(doc["summary"]["bakis_lengths"]["cell"]) == {"3", "5"}
     summary = (out / "summary.md").read_text()
     assert "| J | clustered | cell | point_cloud | paper |" in summary
+    assert "| condition | ground | table | object |" in summary
+    assert "| clustered | ground | table | object |" in summary  # its confusion matrix
+    total = np.sum(doc["summary"]["confusion"]["clustered"])
+    assert total == sum(np.sum(r["confusion"]) for r in doc["rows"] if r["method"] == "majority")
+    assert set(doc["summary"]["per_class_f1"]["kmeans"]) == {"ground", "table", "object"}
     assert "| clustered |" in summary and "0.65" in summary  # beside the paper's figure
     assert result["rows"] == doc["rows"]
 

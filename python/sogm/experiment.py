@@ -18,8 +18,10 @@ Protocol (one repetition; repetitions differ in every seed):
    nearest class mean step by step (the HMM's emissions without its sequence model).
 
 :func:`run` writes ``results.csv`` and ``results.json`` (one row per repetition,
-condition and method), ``summary.md`` (median and interquartile range of the macro F1 per
-condition beside the paper's figures) and box plots (``sources.png``, ``bakis.png``).
+condition and method: the macro F1, and per class the F1, precision and recall;
+``results.json`` also the confusion matrix), ``summary.md`` (median and interquartile
+range of the macro F1 per condition beside the paper's figures, per-class F1, the HMM's
+confusion per source) and box plots (``sources.png``, ``bakis.png``).
 """
 
 from __future__ import annotations
@@ -505,13 +507,20 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
     rows: list[dict[str, Any]] = []
 
     def row(method: str, source: str, length: int | None, pred: np.ndarray) -> None:
+        scores = metrics.classification_scores(y_test, pred, len(CLASSES))
         rows.append(
             {
                 "repetition": repetition,
                 "method": method,
                 "source": source,
                 "bakis_length": length,
-                "macro_f1": metrics.macro_f1(y_test, pred, len(CLASSES)),
+                "macro_f1": float(scores["macro_f1"]),
+                **{
+                    f"{measure}_{name}": float(scores[measure][k])
+                    for measure in ("f1", "precision", "recall")
+                    for k, name in enumerate(CLASSES)
+                },
+                "confusion": np.asarray(scores["confusion"]).tolist(),
             }
         )
 
@@ -576,12 +585,20 @@ def _summary(rows: list[dict[str, Any]], config: dict[str, Any]) -> tuple[str, d
     sources = list(config["sources"])
     order = [*sources, *(f"nearest_mean ({s})" for s in sources)]
     order += ["kmeans", "stratified", "majority"]
-    conditions: dict[str, list[float]] = {name: [] for name in order}
+    members: dict[str, list[dict[str, Any]]] = {name: [] for name in order}
     for r in rows:
         name = _condition(r, default)
         if name is not None:
-            conditions.setdefault(name, []).append(r["macro_f1"])
-    conditions = {name: v for name, v in conditions.items() if v}
+            members.setdefault(name, []).append(r)
+    members = {name: m for name, m in members.items() if m}
+    conditions = {name: [r["macro_f1"] for r in m] for name, m in members.items()}
+    per_class = {
+        name: {c: float(np.median([r[f"f1_{c}"] for r in m])) for c in CLASSES}
+        for name, m in members.items()
+    }
+    confusion = {
+        name: np.sum([r["confusion"] for r in m], axis=0).tolist() for name, m in members.items()
+    }
     lengths = {s: _by_length(rows, s) for s in sources}
     lines = [
         "# Path decoding: macro F1 (median [interquartile range])",
@@ -597,9 +614,32 @@ def _summary(rows: list[dict[str, Any]], config: dict[str, Any]) -> tuple[str, d
     summary: dict[str, Any] = {
         "conditions": {name: stats(v) for name, v in conditions.items()},
         "bakis_lengths": {s: {j: stats(v) for j, v in lengths[s].items()} for s in sources},
+        "per_class_f1": per_class,
+        "confusion": confusion,
     }
     for name, values in conditions.items():
         lines.append(f"| {name} | {cell(values)} | {_paper(PAPER.get(name))} |")
+    lines += [
+        "",
+        "Per-class F1 (median over the repetitions):",
+        "",
+        "| condition | " + " | ".join(CLASSES) + " |",
+        "|---|" + "---|" * len(CLASSES),
+    ]
+    for name, f1 in per_class.items():
+        lines.append(f"| {name} | " + " | ".join(f"{f1[c]:.2f}" for c in CLASSES) + " |")
+    lines += [
+        "",
+        f"Confusion of the HMM (Bakis length {default}), steps summed over the repetitions "
+        "(rows: true class, columns: decoded class):",
+    ]
+    for source in sources:
+        if source not in confusion:
+            continue
+        lines += ["", f"| {source} | " + " | ".join(CLASSES) + " |"]
+        lines.append("|---|" + "---|" * len(CLASSES))
+        for c, counts in zip(CLASSES, confusion[source]):
+            lines.append(f"| {c} | " + " | ".join(str(int(n)) for n in counts) + " |")
     bakis_paper: dict[int, float] = PAPER["bakis"]  # type: ignore[assignment]
     lines += [
         "",
@@ -783,7 +823,9 @@ def run(
     text, summary = _summary(rows, config)
     files = [out_dir / "results.csv", out_dir / "results.json", out_dir / "summary.md"]
     with open(files[0], "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        # The confusion matrices are in results.json only: a CSV cell holds one number.
+        fields = [k for k in rows[0] if k != "confusion"]
+        writer = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
     files[1].write_text(json.dumps({"config": config, "rows": rows, "summary": summary}, indent=1))
