@@ -137,6 +137,13 @@ pub fn score(
 
 /// The most frequent class of `train` (the lowest on ties; 0 when `train` has no label
 /// below `n_classes`).
+///
+/// # Example
+/// ```
+/// use sogm_core::classify::majority_class;
+/// assert_eq!(majority_class(&[0, 2, 2, 1, 2], 3), 2);
+/// assert_eq!(majority_class(&[0, 1], 2), 0); // a tie: the lower class
+/// ```
 pub fn majority_class(train: &[usize], n_classes: usize) -> usize {
     let counts = present_class_counts(train, n_classes);
     let mut best = 0;
@@ -168,6 +175,15 @@ fn present_class_counts(train: &[usize], n_classes: usize) -> Vec<usize> {
 ///
 /// # Errors
 /// [`ClassifyError::TooLarge`] when `n` classes cannot be allocated.
+///
+/// # Example
+/// ```
+/// use sogm_core::classify::stratified_random;
+/// let drawn = stratified_random(&[0, 0, 0, 2], 3, 1000, 7)?;
+/// assert!(drawn.iter().all(|&c| c == 0 || c == 2)); // class 1 never occurs in training
+/// assert_eq!(drawn, stratified_random(&[0, 0, 0, 2], 3, 1000, 7)?); // seeded
+/// # Ok::<(), sogm_core::classify::ClassifyError>(())
+/// ```
 pub fn stratified_random(
     train: &[usize],
     n_classes: usize,
@@ -203,6 +219,24 @@ pub fn stratified_random(
 
 /// The k-means baseline: clusters of `observations` (`(T, F)` in the model's feature
 /// space) started at the class means (`(C, F)`), so that cluster `c` is class `c`.
+///
+/// With `max_iter = 0` the centres never move: every observation gets the class of the
+/// nearest class mean, the nearest-mean baseline (an HMM's emissions without its
+/// sequence model).
+///
+/// # Errors
+/// The [`KMeansError`]s of [`kmeans`]: mismatched sizes or non-finite values.
+///
+/// # Example
+/// ```
+/// use sogm_core::classify::kmeans_classes;
+/// // Two features; class means at (0, 0) and (4, 4).
+/// let x = [0.5, 0.0, 1.0, 1.5, 3.0, 2.0, 4.5, 4.0];
+/// let means = [0.0, 0.0, 4.0, 4.0];
+/// assert_eq!(kmeans_classes(&x, 2, &means, 0)?, vec![0, 0, 1, 1]); // nearest mean
+/// assert_eq!(kmeans_classes(&x, 2, &means, 100)?, vec![0, 0, 1, 1]);
+/// # Ok::<(), sogm_core::kmeans::KMeansError>(())
+/// ```
 pub fn kmeans_classes(
     observations: &[f64],
     n_features: usize,
