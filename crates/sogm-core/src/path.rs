@@ -99,6 +99,16 @@ pub fn traverse_path(g: &GridGeometry, points: &[[f64; 2]]) -> Result<PathSteps,
 ///
 /// # Errors
 /// A raster of the wrong size.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::GridGeometry;
+/// use sogm_core::path::classes_at;
+/// let g = GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?;
+/// let truth = [0, 0, 1, 2, 2, 1]; // row 0, then row 1
+/// assert_eq!(classes_at(&g, &truth, &[(2, 0), (0, 1)])?, vec![1, 2]);
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 pub fn classes_at(
     g: &GridGeometry,
     raster: &[i64],

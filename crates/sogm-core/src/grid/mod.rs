@@ -466,6 +466,18 @@ impl SemanticGrid {
     ///
     /// # Errors
     /// A cell or layer outside the grid, or a non-finite value; the grid is unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let geometry = GridGeometry::new(4, 3, 0.1, [0.0, 0.0])?;
+    /// let mut g = SemanticGrid::with_layer_names(geometry, &["obstacle"])?;
+    /// g.add_log_odds(1, 2, 0, 0.85)?; // a hit
+    /// g.add_log_odds(1, 2, 0, 9.0)?; // clamped at OctoMap's 3.5
+    /// assert_eq!((g.log_odds_at(1, 2, 0)?, g.count_at(1, 2, 0)?), (3.5, 2));
+    /// assert!(g.add_log_odds(4, 0, 0, 0.85).is_err()); // outside: nothing changes
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn add_log_odds(
         &mut self,
         ix: usize,
@@ -535,6 +547,20 @@ impl SemanticGrid {
     /// Replaces one layer with a prior: `log_odds[c]` for every cell `c` (row-major
     /// `(H, W)`) where `known[c]` is true, clamped to the layer's bounds; such cells count
     /// as observed once. Unknown cells are reset to log-odds 0 and count 0.
+    ///
+    /// # Errors
+    /// A layer outside the grid, `log_odds` or `known` not of one value per cell, or a
+    /// NaN log-odds; the grid is unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(2, 1, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.set_layer_prior(0, &[2.0, 7.0], &[true, false])?; // a known and an unknown cell
+    /// assert_eq!((g.log_odds_at(0, 0, 0)?, g.count_at(0, 0, 0)?), (2.0, 1));
+    /// assert!(!g.is_observed(1, 0));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn set_layer_prior(
         &mut self,
         layer: usize,
@@ -578,6 +604,20 @@ impl SemanticGrid {
     ///
     /// # Errors
     /// [`GridError::NonFinite`] or [`GridError::PointOutsideMap`] naming the first bad point.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// // 1 m x 1 m at 10 cm, centred on the origin; two layers.
+    /// let geometry = GridGeometry::new(10, 10, 0.1, [-0.5, -0.5])?;
+    /// let mut g = SemanticGrid::with_layer_names(geometry, &["anomaly", "obstacle"])?;
+    /// g.add_log_odds(5, 5, 1, 0.85)?; // the cell from (0, 0) to (0.1, 0.1)
+    /// let p = g.probabilities_at(&[[0.05, 0.05], [-0.3, 0.2]])?;
+    /// assert_eq!(p[..2], [0.5, g.probability(5, 5, 1)?]);
+    /// assert_eq!(p[2..], [0.5, 0.5]);
+    /// assert!(g.probabilities_at(&[[2.0, 0.0]]).is_err()); // outside the map
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn probabilities_at(&self, points: &[[f64; 2]]) -> Result<Vec<f64>, GridError> {
         let n = self.layers.len();
         let mut out = Vec::with_capacity(points.len() * n);
@@ -661,6 +701,19 @@ impl SemanticGrid {
     /// # Errors
     /// [`GridError::GeometryMismatch`] unless both grids have the same geometry and the
     /// same layer names in the same order; the grid is unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let geometry = GridGeometry::new(3, 3, 0.1, [0.0, 0.0])?;
+    /// let mut a = SemanticGrid::with_layer_names(geometry, &["obstacle"])?;
+    /// let mut b = a.clone();
+    /// a.add_log_odds(0, 0, 0, 0.85)?; // two robots saw the same cell
+    /// b.add_log_odds(0, 0, 0, 0.85)?;
+    /// a.fuse(&b)?;
+    /// assert_eq!((a.log_odds_at(0, 0, 0)?, a.count_at(0, 0, 0)?), (1.7, 2));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn fuse(&mut self, other: &SemanticGrid) -> Result<(), GridError> {
         if self.geometry != other.geometry {
             return Err(GridError::GeometryMismatch {
@@ -694,6 +747,18 @@ impl SemanticGrid {
     ///
     /// # Errors
     /// An empty window or one that reaches outside the map.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(8, 6, 0.5, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds(5, 4, 0, 1.0)?;
+    /// let w = g.crop(4, 3, 2, 2)?; // cells 4..6 x 3..5
+    /// assert_eq!(w.geometry().origin, [2.0, 1.5]);
+    /// assert_eq!(w.log_odds_at(1, 1, 0)?, 1.0);
+    /// assert!(g.crop(7, 0, 2, 1).is_err()); // reaches past the right edge
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn crop(
         &self,
         ix0: usize,

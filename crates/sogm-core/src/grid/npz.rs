@@ -398,14 +398,35 @@ impl SemanticGrid {
         SemanticGrid::from_parts(geometry, layers, f32s(&log_odds.data), u32s(&counts.data))
     }
 
-    /// Writes the grid to an `.npz` file at `path`.
+    /// Writes the grid to an `.npz` file at `path` (what `sogm.SemanticGrid.load` and
+    /// `numpy.load` read).
+    ///
+    /// # Errors
+    /// I/O errors naming the file.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(5, 4, 0.01, [0.2, -0.1])?, &["anomaly", "obstacle"])?;
+    /// g.add_log_odds(3, 2, 1, 0.85)?;
+    /// let path = std::env::temp_dir().join(format!("sogm-doc-grid-{}.npz", std::process::id()));
+    /// g.save_npz(&path)?;
+    /// assert_eq!(SemanticGrid::load_npz(&path)?, g); // log-odds read back to the same bits
+    /// # std::fs::remove_file(&path).ok();
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn save_npz(&self, path: impl AsRef<Path>) -> Result<(), GridError> {
         let path = path.as_ref();
         let file = std::fs::File::create(path).map_err(|e| GridError::io(path, e))?;
         self.write_npz(std::io::BufWriter::new(file))
     }
 
-    /// Reads a grid from an `.npz` file at `path`.
+    /// Reads a grid from an `.npz` file at `path` (see [`save_npz`](Self::save_npz) for an
+    /// example), checking every invariant of the grid.
+    ///
+    /// # Errors
+    /// I/O errors naming the file, a malformed archive or array, and the errors of
+    /// [`SemanticGrid::from_parts`].
     pub fn load_npz(path: impl AsRef<Path>) -> Result<SemanticGrid, GridError> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;

@@ -390,6 +390,23 @@ pub fn occupancy_from_pixels(
 ///
 /// # Errors
 /// I/O errors naming the file, malformed YAML or PGM, a rotated map (yaw ≠ 0).
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::{load_map_server, MapMode};
+/// use sogm_core::grid::{GridGeometry, SemanticGrid};
+/// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.05, [-1.0, 0.5])?, &["obstacle"])?;
+/// g.add_log_odds(0, 0, 0, 3.5)?; // occupied
+/// g.add_log_odds(2, 1, 0, -2.0)?; // free
+/// let yaml = std::env::temp_dir().join(format!("sogm-doc-load-{}.yaml", std::process::id()));
+/// g.save_map_server(0, &yaml, MapMode::Trinary, 0.65, 0.196)?;
+/// let map = load_map_server(&yaml)?;
+/// assert_eq!(map.geometry, *g.geometry());
+/// assert_eq!(map.occupancy, vec![100, -1, -1, -1, -1, 0]); // row 0 (the bottom) first
+/// # std::fs::remove_file(&yaml).ok();
+/// # std::fs::remove_file(yaml.with_extension("pgm")).ok();
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 pub fn load_map_server(yaml_path: impl AsRef<Path>) -> Result<MapServerMap, GridError> {
     let yaml_path = yaml_path.as_ref();
     let text = std::fs::read_to_string(yaml_path).map_err(|e| GridError::io(yaml_path, e))?;
@@ -503,7 +520,27 @@ impl SemanticGrid {
     }
 
     /// Writes one layer as a `map_server` pair: the YAML at `yaml_path` and the PGM beside
-    /// it (same stem, `.pgm`).
+    /// it (same stem, `.pgm`), with `map_saver`'s thresholds `occupied_thresh` and
+    /// `free_thresh` (the usual 0.65 and 0.196).
+    ///
+    /// # Errors
+    /// A layer outside the grid, thresholds outside `0 <= free < occupied <= 1`, I/O
+    /// errors naming the file.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::ros::MapMode;
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(4, 4, 0.05, [0.0, 0.0])?, &["obstacle"])?;
+    /// g.add_log_odds(1, 1, 0, 3.5)?;
+    /// let yaml = std::env::temp_dir().join(format!("sogm-doc-save-{}.yaml", std::process::id()));
+    /// g.save_map_server(0, &yaml, MapMode::Trinary, 0.65, 0.196)?;
+    /// let text = std::fs::read_to_string(&yaml).unwrap();
+    /// assert!(text.contains("resolution: 0.05") && yaml.with_extension("pgm").exists());
+    /// # std::fs::remove_file(&yaml).ok();
+    /// # std::fs::remove_file(yaml.with_extension("pgm")).ok();
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn save_map_server(
         &self,
         layer: usize,

@@ -273,6 +273,20 @@ impl SemanticGrid {
     /// # Errors
     /// Non-finite coordinates, `ends` and `hits` of different lengths, no model, a layer
     /// given twice or out of range; the grid is unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+    /// let geometry = GridGeometry::new(10, 3, 1.0, [0.0, 0.0])?;
+    /// let mut grid = SemanticGrid::with_layer_names(geometry, &["obstacle"])?;
+    /// let m = [LayerModel::new(0, InverseSensorModel::new(-0.4, 0.85)?)];
+    /// // Two beams along row 1, hitting in cells 6 and 4.
+    /// let u = grid.integrate_scan([0.5, 1.5], &[[6.5, 1.5], [4.5, 1.5]], &[true, true], &m)?;
+    /// assert_eq!((u.passed_cells, u.hit_cells), (5, 2)); // cells 0-3 and 5; 4 and 6
+    /// assert_eq!((grid.log_odds_at(2, 1, 0)?, grid.count_at(2, 1, 0)?), (-0.4, 1)); // once
+    /// assert_eq!(grid.log_odds_at(4, 1, 0)?, 0.85); // the hit wins over the other's pass
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn integrate_scan(
         &mut self,
         origin: [f64; 2],

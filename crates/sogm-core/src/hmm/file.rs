@@ -174,6 +174,24 @@ impl ClassModel {
     }
 
     /// Writes the model file at `path`.
+    ///
+    /// # Errors
+    /// [`HmmError::Io`] naming the file.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.1; 2])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "object".into()], 1, 1, 0.1, e,
+    ///     InputTransform::Logit { eps: 1e-6 })?;
+    /// let path = std::env::temp_dir().join(format!("sogm-doc-model-{}.json", std::process::id()));
+    /// m.save(&path, Some(serde_json::json!({"trained_on": "nothing"})))?;
+    /// let (read, metadata) = ClassModel::load(&path)?;
+    /// assert_eq!(read, m); // every number read back to the same bits
+    /// assert_eq!(metadata.unwrap()["trained_on"], "nothing");
+    /// # std::fs::remove_file(&path).ok();
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn save(
         &self,
         path: impl AsRef<Path>,
@@ -186,7 +204,10 @@ impl ClassModel {
         })
     }
 
-    /// Reads a model file.
+    /// Reads a model file (see [`save`](Self::save) for an example).
+    ///
+    /// # Errors
+    /// [`HmmError::Io`] naming the file, and the errors of [`from_json`](Self::from_json).
     pub fn load(
         path: impl AsRef<Path>,
     ) -> Result<(ClassModel, Option<serde_json::Value>), HmmError> {

@@ -217,10 +217,21 @@ pub(crate) fn cholesky(a: &[f64], f: usize) -> Option<Vec<f64>> {
 }
 
 impl Gmm {
-    /// Mixtures with diagonal covariances (`vars`: `(n, M, F)`).
+    /// Mixtures with diagonal covariances (`vars`: `(n, M, F)`; `weights`: `(n, M)`,
+    /// `means`: `(n, M, F)`, all row-major).
     ///
     /// # Errors
     /// See [`Gmm::new`].
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// // One state, two components in one feature: an even mixture of N(-1, 0.5) and N(1, 0.5).
+    /// let g = Gmm::diag(1, 2, 1, vec![0.5, 0.5], vec![-1.0, 1.0], vec![0.5, 0.5])?;
+    /// assert_eq!((g.n_states(), g.n_mix(), g.n_features()), (1, 2, 1));
+    /// assert!(Gmm::diag(1, 2, 1, vec![0.5, 0.6], vec![-1.0, 1.0], vec![0.5, 0.5]).is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn diag(
         n_states: usize,
         n_mix: usize,
@@ -244,6 +255,15 @@ impl Gmm {
     ///
     /// # Errors
     /// See [`Gmm::new`].
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let correlated = vec![1.0, 0.8, 0.8, 1.0]; // one state, one component, two features
+    /// assert!(Gmm::full(1, 1, 2, vec![1.0], vec![0.0, 0.0], correlated).is_ok());
+    /// let not_definite = vec![1.0, 2.0, 2.0, 1.0];
+    /// assert!(Gmm::full(1, 1, 2, vec![1.0], vec![0.0, 0.0], not_definite).is_err());
+    /// ```
     pub fn full(
         n_states: usize,
         n_mix: usize,

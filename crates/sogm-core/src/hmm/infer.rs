@@ -394,6 +394,22 @@ impl Hmm {
     }
 
     /// Emission log-likelihoods `(T, n)` row-major of a sequence `(T, F)` row-major.
+    ///
+    /// # Errors
+    /// An empty sequence, one whose length is not a multiple of the features, or a
+    /// non-finite value.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// // Two states, left to right, emitting around -1 and +1 (one feature).
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.1, 0.1])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
+    /// let b = hmm.emission_log_likelihoods(&[-1.0, 1.0])?;
+    /// assert!(b[0] > b[1] && b[3] > b[2]); // each step is likelier in its own state
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn emission_log_likelihoods(&self, x: &[f64]) -> Result<Vec<f64>, HmmError> {
         let t_len = self.check(x)?;
         let (n, f) = (self.n_states(), self.emissions.n_features());
@@ -409,6 +425,21 @@ impl Hmm {
     }
 
     /// `ln P(O | model)` by the scaled forward recursion.
+    ///
+    /// # Errors
+    /// An empty sequence, one whose length is not a multiple of the features, a
+    /// non-finite value, or a sequence that no state path can produce.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// // One state emitting a standard normal: ln P(O) is the sum of its log-densities.
+    /// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+    /// let hmm = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+    /// let expected = -(2.0 * std::f64::consts::PI).ln() - 0.5; // x = 0 and x = 1
+    /// assert!((hmm.score(&[0.0, 1.0])? - expected).abs() < 1e-9);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn score(&self, x: &[f64]) -> Result<f64, HmmError> {
         // The forward recursion without keeping the lattice: two alpha rows suffice.
         let t_len = self.check(x)?;
@@ -440,6 +471,24 @@ impl Hmm {
     }
 
     /// Forward–backward: the log-likelihood and the state posteriors.
+    ///
+    /// # Errors
+    /// An empty sequence, one whose length is not a multiple of the features, a
+    /// non-finite value, or a sequence that no state path can produce.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// // Two states, left to right, emitting around -1 and +1 (one feature).
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.1, 0.1])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
+    /// let x = [-1.0, -0.9, 1.1, 0.8];
+    /// let p = hmm.posteriors(&x)?;
+    /// assert!((p.log_likelihood - hmm.score(&x)?).abs() < 1e-9);
+    /// assert!(p.gamma[0] > 0.99 && p.gamma[7] > 0.99); // (T, n): state 0 first, 1 last
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn posteriors(&self, x: &[f64]) -> Result<Posteriors, HmmError> {
         let lattice = self.forward(x)?;
         let n = self.n_states();
@@ -549,6 +598,24 @@ impl Hmm {
 
     /// The most probable state path and its log-probability `ln P(O, path)`, in log space
     /// over the sparse predecessor lists (ties go to the lowest predecessor index).
+    ///
+    /// # Errors
+    /// An empty sequence, one whose length is not a multiple of the features, a
+    /// non-finite value, or a sequence that no state path can produce.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// // Two states, left to right, emitting around -1 and +1 (one feature).
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.1, 0.1])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, e)?;
+    /// let x = [-1.0, -0.9, 1.1, 0.8];
+    /// let (log_p, path) = hmm.viterbi(&x)?;
+    /// assert_eq!(path, vec![0, 0, 1, 1]);
+    /// assert!(log_p <= hmm.score(&x)?); // one path's share of the total probability
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn viterbi(&self, x: &[f64]) -> Result<(f64, Vec<usize>), HmmError> {
         self.check(x)?;
         let n = self.n_states();

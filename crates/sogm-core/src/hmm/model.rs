@@ -89,6 +89,23 @@ impl ClassModel {
     /// The paper's model with default parameters: `classes.len()` Bakis chains of
     /// `n_per_class` states ([`Transitions::bakis`]) and the given emissions; start
     /// uniform over the chains' first states.
+    ///
+    /// # Errors
+    /// No classes, no states per class, an exit probability outside `[0, 1)` (0 with one
+    /// class), or emissions with another number of states than `classes.len() *
+    /// n_per_class`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// // Two classes of two states each; the first class emits logits near -2, the second near 2.
+    /// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 2, 1, 0.2, e,
+    ///     InputTransform::Logit { eps: 1e-6 })?;
+    /// assert_eq!(m.state_class(), &[0, 0, 1, 1]);
+    /// assert_eq!(m.hmm().transitions().prob(1, 2), 0.2); // the first chain's exit
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn bakis(
         classes: Vec<String>,
         n_per_class: usize,
@@ -141,6 +158,17 @@ impl ClassModel {
     }
 
     /// Sums state probabilities `(T, n)` into class probabilities `(T, C)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// // Two classes of two states each; the first class emits logits near -2, the second near 2.
+    /// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 2, 1, 0.2, e,
+    ///     InputTransform::Logit { eps: 1e-6 })?;
+    /// assert_eq!(m.to_classes(&[0.25, 0.25, 0.5, 0.0]), vec![0.5, 0.5]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn to_classes(&self, state_probs: &[f64]) -> Vec<f64> {
         let (n, c) = (self.hmm.n_states(), self.classes.len());
         let mut out = vec![0.0; state_probs.len() / n * c];
@@ -154,6 +182,22 @@ impl ClassModel {
 
     /// Log-likelihood and class posteriors `(T, C)` of one sequence of observations
     /// (before the transform, `(T, F)` row-major).
+    ///
+    /// # Errors
+    /// Observations the transform refuses (outside `[0, 1]` for the logit), and the
+    /// errors of [`Hmm::posteriors`].
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// // Two classes of two states each; the first class emits logits near -2, the second near 2.
+    /// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.1; 4])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 2, 1, 0.2, e,
+    ///     InputTransform::Logit { eps: 1e-6 })?;
+    /// let (log_likelihood, p) = m.class_posteriors(&[0.1, 0.1, 0.9, 0.9])?; // (T, C) = (4, 2)
+    /// assert!(log_likelihood.is_finite() && p[0] > 0.9 && p[7] > 0.9);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn class_posteriors(&self, x: &[f64]) -> Result<(f64, Vec<f64>), HmmError> {
         let z = self.transform.apply(x)?;
         let p = self.hmm.posteriors(&z)?;

@@ -43,6 +43,15 @@ impl Transitions {
     /// # Errors
     /// A state index `>= n`, a duplicate edge, a negative or non-finite probability, or a
     /// row that does not sum to one.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.7), (0, 1, 0.3), (1, 1, 1.0)])?;
+    /// assert_eq!((t.n_states(), t.n_edges(), t.prob(0, 1), t.prob(1, 0)), (2, 3, 0.3, 0.0));
+    /// assert!(Transitions::from_edges(2, &[(0, 0, 0.5), (1, 1, 1.0)]).is_err()); // row 0
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn from_edges(n: usize, edges: &[(usize, usize, f64)]) -> Result<Self, HmmError> {
         if n == 0 {
             return Err(HmmError::InvalidArgument {

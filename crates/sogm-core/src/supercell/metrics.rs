@@ -76,6 +76,18 @@ pub fn achievable_segmentation_accuracy(
 }
 
 /// Undersegmentation error (Neubert & Protzel).
+///
+/// # Errors
+/// `labels` or `truth` not of `h * w` labels, a negative ground-truth label.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::metrics::undersegmentation_error as ue;
+/// // Segment 0 straddles the truth's boundary by one cell of two: it leaks 1 cell each way.
+/// assert_eq!(ue(&[0, 0, 1, 1], &[0, 1, 1, 1], 1, 4)?, 0.5);
+/// assert_eq!(ue(&[0, 1, 1, 1], &[0, 1, 1, 1], 1, 4)?, 0.0);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 pub fn undersegmentation_error(
     seg: &[i32],
     truth: &[i32],
@@ -109,6 +121,19 @@ fn boundary_cells(l: &[i32], h: usize, w: usize) -> Vec<bool> {
 }
 
 /// Boundary recall with a tolerance of `tol` cells.
+///
+/// # Errors
+/// `labels` or `truth` not of `h * w` labels, a negative ground-truth label.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::metrics::boundary_recall;
+/// // The truth's boundary cells are 0 and 1, the segmentation's 1 and 2.
+/// let (seg, truth) = ([0, 0, 1, 1], [0, 1, 1, 1]);
+/// assert_eq!(boundary_recall(&seg, &truth, 1, 4, 0)?, 0.5);
+/// assert_eq!(boundary_recall(&seg, &truth, 1, 4, 1)?, 1.0);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 pub fn boundary_recall(
     seg: &[i32],
     truth: &[i32],
@@ -161,7 +186,19 @@ pub fn boundary_recall(
     })
 }
 
-/// Explained variation of `features` (`(H, W, F)`) by the segmentation.
+/// Explained variation of `features` (`(H, W, F)`, `F = c`) by the segmentation.
+///
+/// # Errors
+/// `labels` or `features` of the wrong length, labels below -1, non-finite features.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::metrics::explained_variation as ev;
+/// let seg = [0, 0, 1, 1];
+/// assert_eq!(ev(&seg, 1, 4, &[0.0, 0.0, 2.0, 2.0], 1)?, 1.0); // the segments are the variation
+/// assert_eq!(ev(&seg, 1, 4, &[0.0, 2.0, 0.0, 2.0], 1)?, 0.0); // they explain none of it
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 pub fn explained_variation(
     seg: &[i32],
     h: usize,
@@ -201,6 +238,19 @@ pub fn explained_variation(
 }
 
 /// Compactness (Schick et al.).
+///
+/// # Errors
+/// `labels` not of `h * w` labels, or labels below -1.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::metrics::compactness;
+/// // One 2 x 2 square: area 4, perimeter 8, so 4 pi 4 / 64 = pi / 4.
+/// let co = compactness(&[0, 0, 0, 0], 2, 2)?;
+/// assert!((co - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+/// assert!(compactness(&[0, 1, 0, 1], 2, 2)? < co); // two 1 x 2 strips
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 pub fn compactness(seg: &[i32], h: usize, w: usize) -> Result<f64, SupercellError> {
     let l_n = check_labels(seg, h, w, &vec![0.0; h * w], 1)?;
     let mut area = vec![0usize; l_n];

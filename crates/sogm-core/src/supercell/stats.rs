@@ -198,6 +198,15 @@ impl SupercellStats {
 
     /// The clustered grid `(H, W, F)`: every cell carries its supercell's mean; cells
     /// labelled `-1` get `fill`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::SupercellStats;
+    /// let labels = [0, 0, 1, -1];
+    /// let s = SupercellStats::compute(&labels, 1, 4, &[1.0, 3.0, 10.0, 7.0], 1)?;
+    /// assert_eq!(s.clustered(&labels, -1.0), vec![2.0, 2.0, 10.0, -1.0]);
+    /// # Ok::<(), sogm_core::supercell::SupercellError>(())
+    /// ```
     pub fn clustered(&self, labels: &[i32], fill: f64) -> Vec<f64> {
         let c = self.n_features;
         let mut out = Vec::with_capacity(labels.len() * c);
@@ -212,6 +221,18 @@ impl SupercellStats {
     }
 
     /// The topometric point cloud: one point per (non-empty) supercell at its centroid.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::SupercellStats;
+    /// // Two supercells of a 1 x 4 strip; centroids in cell units (cell centres at +0.5).
+    /// let s = SupercellStats::compute(&[0, 0, 1, 1], 1, 4, &[0.0; 4], 1)?;
+    /// let cloud = s.point_cloud();
+    /// assert_eq!(cloud.points(), &[[1.0, 0.5], [3.0, 0.5]]);
+    /// let i = cloud.nearest([2.2, 0.0]).unwrap();
+    /// assert_eq!(cloud.labels()[i], 1); // nearer to the second centroid, whatever the shapes
+    /// # Ok::<(), sogm_core::supercell::SupercellError>(())
+    /// ```
     pub fn point_cloud(&self) -> PointCloud {
         let labels: Vec<usize> = (0..self.n_labels).filter(|&l| self.size[l] > 0).collect();
         let points: Vec<[f64; 2]> = labels.iter().map(|&l| self.centroid[l]).collect();
@@ -232,7 +253,16 @@ pub struct PointCloud {
 }
 
 impl PointCloud {
-    /// Builds the cloud and its bucket grid (about one point per bucket).
+    /// Builds the cloud and its bucket grid (about one point per bucket); `labels[i]` is
+    /// the label of `points[i]`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::PointCloud;
+    /// let cloud = PointCloud::new(vec![[0.0, 0.0], [5.0, 5.0], [9.0, 1.0]], vec![7, 8, 9]);
+    /// assert_eq!(cloud.nearest([8.0, 0.0]), Some(2));
+    /// assert_eq!(PointCloud::new(vec![], vec![]).nearest([0.0, 0.0]), None);
+    /// ```
     pub fn new(points: Vec<[f64; 2]>, labels: Vec<usize>) -> Self {
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for p in &points {
