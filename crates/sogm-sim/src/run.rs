@@ -239,6 +239,21 @@ pub fn simulate_mapping(
 ///
 /// # Errors
 /// [`SimError::InvalidArgument`] (argument `n`) when `n` paths cannot be allocated.
+///
+/// # Example
+/// ```
+/// use sogm_sim::run::random_paths;
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// let scene = Scene::random(3, &SceneParams::default())?;
+/// let paths = random_paths(&scene, 20, 7)?;
+/// assert_eq!(paths, random_paths(&scene, 20, 7)?); // seeded
+/// for [a, b] in &paths {
+///     let length = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+///     assert!(length > 0.0 && length <= 0.9); // 0.3 to 0.9 m, less where the floor ends
+///     assert!(scene.on_table(a[0], a[1], 0.0)); // starts on the table
+/// }
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn random_paths(scene: &Scene, n: usize, seed: u64) -> Result<Vec<[[f64; 2]; 2]>, SimError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let t = &scene.table;

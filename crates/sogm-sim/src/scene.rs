@@ -357,12 +357,26 @@ impl Scene {
         Ok(scene)
     }
 
-    /// The scene as JSON text.
+    /// The scene as JSON text ([`from_json`](Self::from_json) reads it back).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, SceneParams};
+    /// let scene = Scene::random(3, &SceneParams::default())?;
+    /// assert_eq!(Scene::from_json(&scene.to_json())?, scene);
+    /// assert!(Scene::from_json("{\"floor\": [1, 1]}").is_err()); // incomplete
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
 
     /// Reads and validates a scene from JSON text.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScene`] for malformed JSON, unknown fields, or a scene that
+    /// does not hold together (objects off the table or overlapping, sizes that are not
+    /// positive).
     pub fn from_json(text: &str) -> Result<Scene, SimError> {
         let scene: Scene = serde_json::from_str(text)
             .map_err(|e| SimError::InvalidScene(format!("scene file: {e}")))?;
@@ -371,6 +385,19 @@ impl Scene {
     }
 
     /// The ground-truth class of a world point, top-down: object over table over ground.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, SceneParams, CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE};
+    /// let scene = Scene::random(3, &SceneParams::default())?;
+    /// let [cx, cy] = scene.table.center;
+    /// let beside = cx + scene.table.size[0]; // past the table's edge
+    /// assert_eq!(scene.class_at(beside, cy), CLASS_GROUND);
+    /// let mug = scene.objects[0].center();
+    /// assert_eq!(scene.class_at(mug[0], mug[1]), CLASS_OBJECT);
+    /// assert!(scene.class_at(cx, cy) == CLASS_TABLE || scene.class_at(cx, cy) == CLASS_OBJECT);
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
     pub fn class_at(&self, x: f64, y: f64) -> u8 {
         if self.objects.iter().any(|o| o.covers(x, y)) {
             CLASS_OBJECT

@@ -115,7 +115,25 @@ impl World {
         Self { physics }
     }
 
-    /// Casts a ray from `origin` along the unit vector `dir` up to `max_range` metres.
+    /// Casts a ray from `origin` along the unit vector `dir` up to `max_range` metres:
+    /// the first collider hit, or `None`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, SceneParams, CLASS_TABLE};
+    /// use sogm_sim::world::World;
+    /// let scene = Scene::random(3, &SceneParams::default())?;
+    /// let world = World::new(&scene);
+    /// // Straight down onto the table top from 10 cm above it, beside every object.
+    /// let [cx, cy] = scene.table.center;
+    /// let corner = [cx + 0.45 * scene.table.size[0], cy + 0.45 * scene.table.size[1]];
+    /// let z = scene.table.height + 0.1;
+    /// let hit = world.cast([corner[0], corner[1], z], [0.0, 0.0, -1.0], 1.0).unwrap();
+    /// assert_eq!(hit.class, CLASS_TABLE);
+    /// assert!((hit.distance - 0.1).abs() < 1e-4);
+    /// assert!(world.cast([corner[0], corner[1], z], [0.0, 0.0, 1.0], 1.0).is_none()); // up
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
     pub fn cast(&self, origin: [f64; 3], dir: [f64; 3], max_range: f64) -> Option<Hit> {
         let ray = Ray::new(
             v(origin[0], origin[1], origin[2]),
