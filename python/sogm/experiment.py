@@ -683,8 +683,18 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
     by_source = {s: _by_length(rows, s)[default] for s in sources}
     refs = {m: _median_of(rows, m) for m in ("kmeans", "stratified", "majority")}
     written = []
+
+    def paper_marks(ax: Any, figures: list[Any]) -> None:
+        """The paper's medians as red diamonds over the boxes (where it has one)."""
+        at = [(i + 1, f) for i, f in enumerate(figures) if isinstance(f, float)]
+        if at:
+            x, y = zip(*at)
+            ax.plot(x, y, "D", color="tab:red", markersize=5, label="paper", zorder=3)
+            ax.legend(loc="lower right", fontsize="small")
+
     fig, ax = plt.subplots(figsize=(6, 4))
     boxplots(by_source, reference_lines=refs, ax=ax)
+    paper_marks(ax, [PAPER.get(s) for s in sources])
     ax.set_title(f"data sources (Bakis length {default})")
     fig.tight_layout()
     fig.savefig(out / "sources.png", dpi=90)
@@ -696,6 +706,9 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
         by_length = {str(j): v for j, v in _by_length(rows, source).items()}
         lines = {"nearest mean": _median_of(rows, "nearest_mean", source), **refs}
         boxplots(by_length, reference_lines=lines, ax=ax)
+        if source == "clustered":  # the paper's figures by J are for its best input
+            bakis_paper: dict[int, float] = PAPER["bakis"]  # type: ignore[assignment]
+            paper_marks(ax, [bakis_paper.get(int(j)) for j in by_length])
         ax.set_xlabel("Bakis length J")
         ax.set_title(f"Bakis lengths ({source} input)")
     fig.tight_layout()
