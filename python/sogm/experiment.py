@@ -568,6 +568,31 @@ def _paper(figure: Any) -> str:
     return f"{figure:.2f}" if isinstance(figure, float) else ""
 
 
+def _per_class_lines(
+    per_class: dict[str, dict[str, float]],
+    confusion: dict[str, list[list[int]]],
+    sources: list[str],
+    default: int,
+) -> list[str]:
+    """The summary's per-class F1 table and the HMM's confusion matrix per source."""
+    header = " | ".join(CLASSES) + " |"
+    rule = "|---|" + "---|" * len(CLASSES)
+    lines = ["", "Per-class F1 (median over the repetitions):", "", "| condition | " + header]
+    lines.append(rule)
+    for name, f1 in per_class.items():
+        lines.append(f"| {name} | " + " | ".join(f"{f1[c]:.2f}" for c in CLASSES) + " |")
+    lines += [
+        "",
+        f"Confusion of the HMM (Bakis length {default}), steps summed over the repetitions "
+        "(rows: true class, columns: decoded class):",
+    ]
+    for source in (s for s in sources if s in confusion):
+        lines += ["", f"| {source} | " + header, rule]
+        for c, counts in zip(CLASSES, confusion[source]):
+            lines.append(f"| {c} | " + " | ".join(str(int(n)) for n in counts) + " |")
+    return lines
+
+
 def _summary(rows: list[dict[str, Any]], config: dict[str, Any]) -> tuple[str, dict[str, Any]]:
     def stats(values: list[float]) -> dict[str, float]:
         a = np.asarray(values)
@@ -619,27 +644,7 @@ def _summary(rows: list[dict[str, Any]], config: dict[str, Any]) -> tuple[str, d
     }
     for name, values in conditions.items():
         lines.append(f"| {name} | {cell(values)} | {_paper(PAPER.get(name))} |")
-    lines += [
-        "",
-        "Per-class F1 (median over the repetitions):",
-        "",
-        "| condition | " + " | ".join(CLASSES) + " |",
-        "|---|" + "---|" * len(CLASSES),
-    ]
-    for name, f1 in per_class.items():
-        lines.append(f"| {name} | " + " | ".join(f"{f1[c]:.2f}" for c in CLASSES) + " |")
-    lines += [
-        "",
-        f"Confusion of the HMM (Bakis length {default}), steps summed over the repetitions "
-        "(rows: true class, columns: decoded class):",
-    ]
-    for source in sources:
-        if source not in confusion:
-            continue
-        lines += ["", f"| {source} | " + " | ".join(CLASSES) + " |"]
-        lines.append("|---|" + "---|" * len(CLASSES))
-        for c, counts in zip(CLASSES, confusion[source]):
-            lines.append(f"| {c} | " + " | ".join(str(int(n)) for n in counts) + " |")
+    lines += _per_class_lines(per_class, confusion, sources, default)
     bakis_paper: dict[int, float] = PAPER["bakis"]  # type: ignore[assignment]
     lines += [
         "",
