@@ -141,6 +141,17 @@ impl CellTraversal {
     /// step), or `None` at the end. Does not yield the first cell: use
     /// [`current`](Self::current) for it. This is the inner loop of scan integration,
     /// which keeps a flat cell index up to date from the steps.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::CellTraversal;
+    /// let mut t = CellTraversal::new((0.5, 0.5), (2.5, 1.5));
+    /// assert_eq!(t.current(), (0, 0));
+    /// assert_eq!(t.step(), Some((true, false))); // to (1, 0)
+    /// assert_eq!(t.step(), Some((false, true))); // to (1, 1)
+    /// assert_eq!(t.step(), Some((true, false))); // to (2, 1), the end point's cell
+    /// assert_eq!((t.current(), t.step()), ((2, 1), None));
+    /// ```
     #[inline]
     pub fn step(&mut self) -> Option<(bool, bool)> {
         self.started = true;

@@ -219,7 +219,11 @@ pub struct FitReport {
 }
 
 impl Hmm {
-    /// Expected sufficient statistics of one sequence `(T, F)` row-major.
+    /// Expected sufficient statistics of one sequence `(T, F)` row-major (see
+    /// [`maximize`](Self::maximize) for an example).
+    ///
+    /// # Errors
+    /// The errors of [`posteriors`](Self::posteriors).
     pub fn sequence_stats(&self, x: &[f64]) -> Result<SufficientStats, HmmError> {
         self.sequence_stats_of(x, true)
     }
@@ -329,7 +333,11 @@ impl Hmm {
     }
 
     /// The E-step over many sequences: statistics summed in sequence order (in parallel
-    /// with the `rayon` feature; the result is the same for any number of threads).
+    /// with the `rayon` feature; the result is the same for any number of threads). See
+    /// [`maximize`](Self::maximize) for an example.
+    ///
+    /// # Errors
+    /// No sequences, and the errors of [`posteriors`](Self::posteriors) for any of them.
     pub fn expectation(&self, sequences: &[&[f64]]) -> Result<SufficientStats, HmmError> {
         self.expectation_of(sequences, true)
     }
@@ -357,6 +365,29 @@ impl Hmm {
     /// # Errors
     /// Invalid options (negative floor, a tie map of the wrong length); the model is then
     /// unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, TrainOptions, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-0.5, 0.5], vec![1.0, 1.0])?;
+    /// let hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
+    /// let a: Vec<f64> = (0..40).map(|i| if i < 20 { -2.0 } else { 2.0 }).collect();
+    /// let b = vec![2.0; 10];
+    /// // The E-step over both sequences sums the statistics of each (so it can be split
+    /// // across machines or over time).
+    /// let both = hmm.expectation(&[&a, &b])?;
+    /// let (sa, sb) = (hmm.sequence_stats(&a)?, hmm.sequence_stats(&b)?);
+    /// assert!((both.log_likelihood - (sa.log_likelihood + sb.log_likelihood)).abs() < 1e-9);
+    /// assert!((both.post[1] - (sa.post[1] + sb.post[1])).abs() < 1e-9);
+    /// // One M-step from them is one iteration of `fit`.
+    /// let mut by_hand = hmm.clone();
+    /// by_hand.maximize(&both, &TrainOptions::default())?;
+    /// let mut fitted = hmm.clone();
+    /// fitted.fit(&[&a, &b], &TrainOptions { n_iter: 1, ..TrainOptions::default() })?;
+    /// assert_eq!(by_hand, fitted);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn maximize(
         &mut self,
         stats: &SufficientStats,
