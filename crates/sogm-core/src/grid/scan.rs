@@ -344,7 +344,7 @@ impl SemanticGrid {
         let clip = |v: f64, size: usize| v.floor().clamp(0.0, (size - 1) as f64) as usize;
         let (x_lo, x_hi) = (clip(x_lo, width), clip(x_hi, width));
         let (y_lo, y_hi) = (clip(y_lo, height), clip(y_hi, height));
-        let bit = |ix: usize, iy: usize| (iy * words + ix / 64, 1u64 << (ix % 64));
+        let bit = move |ix: usize, iy: usize| (iy * words + ix / 64, 1u64 << (ix % 64));
 
         // 1. Mark the end cells of the hits, so that passes never touch them.
         for (e, _) in ends.iter().zip(hits).filter(|(_, h)| **h) {
