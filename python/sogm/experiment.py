@@ -685,7 +685,8 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
         return []
     default = int(config["hmm"]["default_length"])
     sources = list(config["sources"])
-    by_source = {s: _by_length(rows, s)[default] for s in sources}
+    lengths = {s: _by_length(rows, s) for s in sources}
+    by_source = {s: lengths[s][default] for s in sources}
     refs = {m: _median_of(rows, m) for m in ("kmeans", "stratified", "majority")}
     written = []
 
@@ -708,7 +709,7 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
         1, len(sources), figsize=(5 * len(sources), 4), sharey=True, squeeze=False
     )
     for ax, source in zip(axes[0], sources):
-        by_length = {str(j): v for j, v in _by_length(rows, source).items()}
+        by_length = {str(j): v for j, v in lengths[source].items()}
         lines = {"nearest mean": _median_of(rows, "nearest_mean", source), **refs}
         boxplots(by_length, reference_lines=lines, ax=ax)
         if source == "clustered":  # the paper's figures by J are for its best input
