@@ -53,6 +53,16 @@ pub const DEFAULT_CLAMP_MIN: f32 = -2.0;
 pub const DEFAULT_CLAMP_MAX: f32 = 3.5;
 
 /// Where the grid lies in the world and how fine it is.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::GridGeometry;
+/// // 4 m x 2 m at 10 cm, the map's lower-left corner at (-2, -1) as in a map_server YAML
+/// let g = GridGeometry::new(40, 20, 0.1, [-2.0, -1.0])?;
+/// assert_eq!((g.width, g.height, g.n_cells()), (40, 20, 800));
+/// assert_eq!(g.to_string(), "40 x 20 cells of 0.1 m at origin (-2, -1)");
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridGeometry {
     /// Number of cells along x (columns).
@@ -118,12 +128,27 @@ impl GridGeometry {
     }
 
     /// Number of cells, `width * height`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::GridGeometry;
+    /// assert_eq!(GridGeometry::new(300, 200, 0.05, [0.0, 0.0])?.n_cells(), 60_000);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn n_cells(&self) -> usize {
         self.width * self.height
     }
 
     /// Continuous grid coordinates of a world point: `((x - ox) / res, (y - oy) / res)`.
     /// The integer part is the cell index.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::GridGeometry;
+    /// let g = GridGeometry::new(10, 10, 0.5, [-1.0, 2.0])?;
+    /// assert_eq!(g.to_grid_coords(0.25, 3.0), (2.5, 2.0)); // in cell (2, 2)
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     #[inline]
     pub fn to_grid_coords(&self, x: f64, y: f64) -> (f64, f64) {
         (
@@ -134,6 +159,15 @@ impl GridGeometry {
 
     /// The (possibly outside) cell of a world point, `floor` of its grid coordinates,
     /// saturated to the `i64` range.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::GridGeometry;
+    /// let g = GridGeometry::new(10, 10, 0.5, [0.0, 0.0])?;
+    /// assert_eq!(g.world_to_cell_unbounded(-0.2, 7.3), (-1, 14)); // outside the map
+    /// assert_eq!(g.world_to_cell(-0.2, 7.3), None);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     #[inline]
     pub fn world_to_cell_unbounded(&self, x: f64, y: f64) -> (i64, i64) {
         let (gx, gy) = self.to_grid_coords(x, y);
@@ -143,6 +177,16 @@ impl GridGeometry {
     /// The cell `(ix, iy)` containing a world point, or `None` outside the map or for a
     /// non-finite point. Cells are half-open: a point on a cell border belongs to the cell
     /// with the larger index.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::GridGeometry;
+    /// let g = GridGeometry::new(10, 10, 0.5, [0.0, 0.0])?;
+    /// assert_eq!(g.world_to_cell(1.0, 0.49), Some((2, 0))); // x = 1.0 is on a border: cell 2
+    /// assert_eq!(g.world_to_cell(5.0, 0.0), None); // the right edge is outside
+    /// assert_eq!(g.world_to_cell(f64::NAN, 0.0), None);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     #[inline]
     pub fn world_to_cell(&self, x: f64, y: f64) -> Option<(usize, usize)> {
         if !(x.is_finite() && y.is_finite()) {
@@ -154,12 +198,30 @@ impl GridGeometry {
     }
 
     /// Whether `(ix, iy)` is a cell of this map.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::GridGeometry;
+    /// let g = GridGeometry::new(3, 2, 1.0, [0.0, 0.0])?;
+    /// assert!(g.contains_cell(2, 1));
+    /// assert!(!g.contains_cell(3, 1) && !g.contains_cell(0, -1));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     #[inline]
     pub fn contains_cell(&self, ix: i64, iy: i64) -> bool {
         ix >= 0 && iy >= 0 && (ix as u64) < self.width as u64 && (iy as u64) < self.height as u64
     }
 
     /// World coordinates of the centre of cell `(ix, iy)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::GridGeometry;
+    /// let g = GridGeometry::new(10, 10, 0.5, [-1.0, 0.0])?;
+    /// assert_eq!(g.cell_center(0, 3), [-0.75, 1.75]);
+    /// assert_eq!(g.world_to_cell(-0.75, 1.75), Some((0, 3)));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     #[inline]
     pub fn cell_center(&self, ix: i64, iy: i64) -> [f64; 2] {
         [
@@ -192,6 +254,17 @@ pub(crate) fn check_size(width: u64, height: u64, layers: u64) -> Result<(), Gri
 }
 
 /// One named layer of a semantic grid with its clamping bounds.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, Layer, SemanticGrid};
+/// let layers = vec![Layer::new("obstacle"), Layer::with_clamp("anomaly", -1.0, 1.0)];
+/// let mut g = SemanticGrid::new(GridGeometry::new(2, 2, 0.1, [0.0, 0.0])?, layers)?;
+/// g.add_log_odds(0, 0, 1, 5.0)?;
+/// assert_eq!(g.log_odds_at(0, 0, 1)?, 1.0); // the anomaly layer's own bound
+/// assert_eq!(g.layers()[0].clamp_max, 3.5); // OctoMap's default
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layer {
     /// The classifier's name, unique within a grid (for example `"obstacle"`).
@@ -204,6 +277,13 @@ pub struct Layer {
 
 impl Layer {
     /// A layer with OctoMap's default clamping bounds `[-2.0, 3.5]`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{DEFAULT_CLAMP_MAX, DEFAULT_CLAMP_MIN, Layer};
+    /// let l = Layer::new("corner");
+    /// assert_eq!((l.name.as_str(), l.clamp_min, l.clamp_max), ("corner", DEFAULT_CLAMP_MIN, DEFAULT_CLAMP_MAX));
+    /// ```
     pub fn new(name: impl Into<String>) -> Self {
         Self {
             name: name.into(),
@@ -213,6 +293,16 @@ impl Layer {
     }
 
     /// A layer with the given clamping bounds (checked when the grid is built).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, Layer, SemanticGrid};
+    /// let geometry = GridGeometry::new(2, 2, 0.1, [0.0, 0.0])?;
+    /// assert!(SemanticGrid::new(geometry, vec![Layer::with_clamp("a", -1.0, 2.0)]).is_ok());
+    /// // bounds must straddle 0 (the unobserved log-odds): refused when the grid is built
+    /// assert!(SemanticGrid::new(geometry, vec![Layer::with_clamp("a", 0.5, 2.0)]).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn with_clamp(name: impl Into<String>, clamp_min: f32, clamp_max: f32) -> Self {
         Self {
             name: name.into(),
@@ -274,6 +364,17 @@ impl SemanticGrid {
     /// [`GridError::InvalidArgument`] for no layers, an empty or duplicate layer name or
     /// clamping bounds that are not finite with `min < 0 < max`; [`GridError::TooLarge`]
     /// above [`MAX_VALUES`] values.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, Layer, SemanticGrid};
+    /// let geometry = GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?;
+    /// let g = SemanticGrid::new(geometry, vec![Layer::new("anomaly"), Layer::new("obstacle")])?;
+    /// assert_eq!(g.shape(), [2, 3, 2]);
+    /// assert!(g.probabilities().iter().all(|&p| p == 0.5)); // nothing observed yet
+    /// assert!(SemanticGrid::new(geometry, vec![Layer::new("a"), Layer::new("a")]).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn new(geometry: GridGeometry, layers: Vec<Layer>) -> Result<Self, GridError> {
         validate_layers(&layers)?;
         check_size(
@@ -292,12 +393,32 @@ impl SemanticGrid {
     }
 
     /// A grid whose layers have the given names and OctoMap's default clamping bounds.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["anomaly", "corner", "obstacle"])?;
+    /// assert_eq!(g.layer_names(), ["anomaly", "corner", "obstacle"]);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn with_layer_names(geometry: GridGeometry, names: &[&str]) -> Result<Self, GridError> {
         Self::new(geometry, names.iter().map(|n| Layer::new(*n)).collect())
     }
 
     /// Builds a grid from its parts (as read from a file), checking every invariant:
     /// shapes, finite log-odds within each layer's bounds.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, Layer, SemanticGrid};
+    /// let geometry = GridGeometry::new(2, 1, 0.1, [0.0, 0.0])?;
+    /// let g = SemanticGrid::from_parts(geometry, vec![Layer::new("a")], vec![1.5, -0.5], vec![3, 1])?;
+    /// assert_eq!((g.log_odds_at(1, 0, 0)?, g.count_at(0, 0, 0)?), (-0.5, 3));
+    /// // a value outside the layer's clamping bounds, or a wrong length, is refused
+    /// assert!(SemanticGrid::from_parts(geometry, vec![Layer::new("a")], vec![9.0, 0.0], vec![1, 1]).is_err());
+    /// assert!(SemanticGrid::from_parts(geometry, vec![Layer::new("a")], vec![0.0], vec![1]).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn from_parts(
         geometry: GridGeometry,
         layers: Vec<Layer>,
@@ -344,21 +465,54 @@ impl SemanticGrid {
     }
 
     /// The grid's geometry.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let geometry = GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?;
+    /// assert_eq!(SemanticGrid::with_layer_names(geometry, &["a"])?.geometry(), &geometry);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn geometry(&self) -> &GridGeometry {
         &self.geometry
     }
 
     /// The layers, in storage order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// assert_eq!(g.layers()[1].name, "b");
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn layers(&self) -> &[Layer] {
         &self.layers
     }
 
     /// Number of layers `N`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// assert_eq!(g.n_layers(), 2);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn n_layers(&self) -> usize {
         self.layers.len()
     }
 
     /// The array shape `(H, W, N)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// assert_eq!(g.shape(), [2, 3, 2]); // (H, W, N) as a numpy array
+    /// assert_eq!(g.log_odds().len(), 2 * 3 * 2);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn shape(&self) -> [usize; 3] {
         [self.geometry.height, self.geometry.width, self.layers.len()]
     }
@@ -367,6 +521,16 @@ impl SemanticGrid {
     ///
     /// # Errors
     /// [`GridError::UnknownLayer`] naming the layers the grid has.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["corner", "obstacle"])?;
+    /// assert_eq!(g.layer_index("obstacle")?, 1);
+    /// let err = g.layer_index("anomaly").unwrap_err();
+    /// assert!(err.to_string().contains("corner, obstacle"));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn layer_index(&self, name: &str) -> Result<usize, GridError> {
         self.layers
             .iter()
@@ -378,11 +542,27 @@ impl SemanticGrid {
     }
 
     /// The layer names in storage order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["corner", "obstacle"])?;
+    /// assert_eq!(g.layer_names(), ["corner", "obstacle"]);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn layer_names(&self) -> Vec<String> {
         self.layers.iter().map(|l| l.name.clone()).collect()
     }
 
     /// Checks a layer index.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// assert!(g.check_layer(1).is_ok() && g.check_layer(2).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn check_layer(&self, layer: usize) -> Result<(), GridError> {
         if layer >= self.layers.len() {
             return Err(GridError::LayerIndexOutOfRange {
@@ -394,17 +574,48 @@ impl SemanticGrid {
     }
 
     /// All log-odds, `(H, W, N)` row-major.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// g.add_log_odds(2, 1, 1, 0.85)?;
+    /// // cell (ix, iy), layer k sits at (iy * W + ix) * N + k
+    /// assert_eq!(g.log_odds()[(1 * 3 + 2) * 2 + 1], 0.85);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn log_odds(&self) -> &[f32] {
         &self.log_odds
     }
 
     /// All observation counts, `(H, W, N)` row-major: how many updates each cell of each
     /// layer received (saturating at `u32::MAX`).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds(1, 0, 0, -0.4)?;
+    /// g.add_log_odds(1, 0, 0, -0.4)?;
+    /// assert_eq!(g.counts(), [0, 2, 0, 0, 0, 0]);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn counts(&self) -> &[u32] {
         &self.counts
     }
 
     /// All probabilities `1 / (1 + exp(-L))`, `(H, W, N)` row-major.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(2, 1, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds(0, 0, 0, 2.0)?;
+    /// let p = g.probabilities();
+    /// assert!((p[0] - 1.0 / (1.0 + (-2.0f64).exp())).abs() < 1e-12);
+    /// assert_eq!(p[1], 0.5);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn probabilities(&self) -> Vec<f64> {
         self.log_odds
             .iter()
@@ -420,6 +631,15 @@ impl SemanticGrid {
     }
 
     /// Checks that `(ix, iy)` is a cell of the map.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// assert!(g.check_cell(2, 1).is_ok());
+    /// assert!(g.check_cell(3, 0).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn check_cell(&self, ix: usize, iy: usize) -> Result<(), GridError> {
         if ix >= self.geometry.width || iy >= self.geometry.height {
             return Err(GridError::CellOutOfRange {
@@ -438,21 +658,59 @@ impl SemanticGrid {
     }
 
     /// Log-odds of one cell of one layer.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds(2, 1, 0, -0.4)?;
+    /// assert_eq!(g.log_odds_at(2, 1, 0)?, -0.4);
+    /// assert!(g.log_odds_at(2, 1, 1).is_err()); // no second layer
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn log_odds_at(&self, ix: usize, iy: usize, layer: usize) -> Result<f32, GridError> {
         Ok(self.log_odds[self.flat_index(ix, iy, layer)?])
     }
 
     /// Probability of one cell of one layer.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds(0, 1, 0, (0.7f32 / 0.3).ln())?;
+    /// assert!((g.probability(0, 1, 0)? - 0.7).abs() < 1e-6);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn probability(&self, ix: usize, iy: usize, layer: usize) -> Result<f64, GridError> {
         Ok(logodds::probability(self.log_odds_at(ix, iy, layer)? as f64))
     }
 
     /// Observation count of one cell of one layer.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds(0, 1, 0, 0.0)?; // an update that adds nothing still counts
+    /// assert_eq!((g.count_at(0, 1, 0)?, g.log_odds_at(0, 1, 0)?), (1, 0.0));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn count_at(&self, ix: usize, iy: usize, layer: usize) -> Result<u32, GridError> {
         Ok(self.counts[self.flat_index(ix, iy, layer)?])
     }
 
     /// Whether any layer of cell `(ix, iy)` was ever updated (false outside the map).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a", "b"])?;
+    /// g.add_log_odds(1, 1, 1, -0.4)?;
+    /// assert!(g.is_observed(1, 1) && !g.is_observed(0, 0));
+    /// assert!(!g.is_observed(9, 9)); // outside the map
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn is_observed(&self, ix: usize, iy: usize) -> bool {
         if self.check_cell(ix, iy).is_err() {
             return false;
@@ -503,6 +761,18 @@ impl SemanticGrid {
     /// # Errors
     /// Arrays of different lengths, a cell or layer outside the grid, a non-finite value;
     /// the grid is unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// g.add_log_odds_many(&[0, 2, 0], &[0, 1, 0], 0, &[0.85, -0.4, 0.85])?;
+    /// assert_eq!((g.log_odds_at(0, 0, 0)?, g.count_at(0, 0, 0)?), (1.7, 2));
+    /// // one bad cell and nothing is applied
+    /// assert!(g.add_log_odds_many(&[1, 5], &[0, 0], 0, &[0.85, 0.85]).is_err());
+    /// assert_eq!(g.count_at(1, 0, 0)?, 0);
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn add_log_odds_many(
         &mut self,
         ix: &[usize],
