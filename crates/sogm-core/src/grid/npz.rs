@@ -339,6 +339,18 @@ impl SemanticGrid {
 
     /// Reads a grid written by [`write_npz`](Self::write_npz) (or by `numpy.savez` with the
     /// same members), checking everything (see the [module docs](self)).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let g = SemanticGrid::with_layer_names(GridGeometry::new(2, 2, 0.1, [0.0, 0.0])?, &["a"])?;
+    /// let mut bytes = std::io::Cursor::new(Vec::new());
+    /// g.write_npz(&mut bytes)?;
+    /// assert_eq!(SemanticGrid::read_npz(std::io::Cursor::new(bytes.get_ref().clone()))?, g);
+    /// // anything else is refused with a clear error, not a panic
+    /// assert!(SemanticGrid::read_npz(std::io::Cursor::new(b"not a zip".to_vec())).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn read_npz<R: Read + Seek>(reader: R) -> Result<SemanticGrid, GridError> {
         let mut archive = zip::ZipArchive::new(reader)
             .map_err(|e| GridError::format(FMT, format!("not a zip archive: {e}")))?;
@@ -427,6 +439,14 @@ impl SemanticGrid {
     /// # Errors
     /// I/O errors naming the file, a malformed archive or array, and the errors of
     /// [`SemanticGrid::from_parts`].
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::SemanticGrid;
+    /// let missing = std::env::temp_dir().join("sogm-doc-no-such-grid.npz");
+    /// let err = SemanticGrid::load_npz(&missing).unwrap_err();
+    /// assert!(err.to_string().contains("sogm-doc-no-such-grid.npz")); // the error names the file
+    /// ```
     pub fn load_npz(path: impl AsRef<Path>) -> Result<SemanticGrid, GridError> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;

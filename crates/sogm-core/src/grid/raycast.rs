@@ -20,6 +20,20 @@ use crate::logodds;
 const MAX_OFFSET: f64 = 1e15;
 
 /// What a cast ray found.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, SemanticGrid};
+/// use sogm_core::grid::raycast::{RayCast, RayCastParams};
+/// let mut grid = SemanticGrid::with_layer_names(GridGeometry::new(5, 1, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+/// grid.add_log_odds(0, 0, 0, -1.0)?; // free; cells 1.. never observed
+/// let mut p = RayCastParams { layer: 0, threshold: 0.5, max_range: 10.0, ignore_unknown: false };
+/// let stop = grid.cast_rays(&[[0.5, 0.5]], &[[1.0, 0.0]], &p)?[0];
+/// assert_eq!(stop, RayCast::Unknown { cell: (1, 0), distance: 0.5 });
+/// p.ignore_unknown = true; // walk on to the map's border, 4.5 m away
+/// assert_eq!(grid.cast_rays(&[[0.5, 0.5]], &[[1.0, 0.0]], &p)?[0], RayCast::Free { distance: 4.5 });
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RayCast {
     /// An occupied cell `(ix, iy)`, entered `distance` metres from the origin.
@@ -46,6 +60,22 @@ pub enum RayCast {
 }
 
 /// How rays are cast (see the [module docs](self)).
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, SemanticGrid};
+/// use sogm_core::grid::raycast::{RayCast, RayCastParams};
+/// let mut grid = SemanticGrid::with_layer_names(GridGeometry::new(1, 8, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+/// for iy in 0..8 {
+///     grid.add_log_odds(0, iy, 0, if iy == 5 { 0.5 } else { -1.0 })?; // p(5) ≈ 0.62
+/// }
+/// let strict = RayCastParams { layer: 0, threshold: 0.7, max_range: 3.0, ignore_unknown: false };
+/// let lenient = RayCastParams { threshold: 0.6, max_range: 8.0, ..strict };
+/// let up = [[0.0, 1.0]];
+/// assert_eq!(grid.cast_rays(&[[0.5, 0.5]], &up, &strict)?[0], RayCast::Free { distance: 3.0 });
+/// assert!(matches!(grid.cast_rays(&[[0.5, 0.5]], &up, &lenient)?[0], RayCast::Hit { cell: (0, 5), .. }));
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RayCastParams {
     /// Layer whose occupancy stops the ray.

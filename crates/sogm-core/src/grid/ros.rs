@@ -31,6 +31,14 @@ use crate::logodds;
 use std::path::{Path, PathBuf};
 
 /// How `map_server` turns pixel values into occupancy.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::MapMode;
+/// assert_eq!(MapMode::parse("scale")?, MapMode::Scale);
+/// assert_eq!(MapMode::Trinary.as_str(), "trinary");
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MapMode {
     /// Occupied, free or unknown.
@@ -43,6 +51,15 @@ pub enum MapMode {
 
 impl MapMode {
     /// The YAML spelling.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::ros::MapMode;
+    /// for mode in [MapMode::Trinary, MapMode::Scale, MapMode::Raw] {
+    ///     assert_eq!(MapMode::parse(mode.as_str())?, mode);
+    /// }
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn as_str(&self) -> &'static str {
         match self {
             MapMode::Trinary => "trinary",
@@ -52,6 +69,15 @@ impl MapMode {
     }
 
     /// Parses the YAML spelling.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::ros::MapMode;
+    /// assert_eq!(MapMode::parse("raw")?, MapMode::Raw);
+    /// let err = MapMode::parse("Raw").unwrap_err(); // spelled as in the YAML only
+    /// assert!(err.to_string().contains("trinary, scale, raw"));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn parse(text: &str) -> Result<Self, GridError> {
         match text {
             "trinary" => Ok(MapMode::Trinary),
@@ -67,6 +93,22 @@ impl MapMode {
 }
 
 /// The fields of a `map_server` YAML file.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::{MapMode, MapServerYaml};
+/// let y = MapServerYaml {
+///     image: "map.pgm".into(),
+///     resolution: 0.05,
+///     origin: [-10.0, -10.0, 0.0],
+///     negate: false,
+///     occupied_thresh: 0.65,
+///     free_thresh: 0.196,
+///     mode: MapMode::Trinary,
+/// };
+/// assert_eq!(MapServerYaml::parse(&y.to_yaml())?, y);
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapServerYaml {
     /// Path of the image, relative to the YAML file unless absolute.
@@ -88,6 +130,25 @@ pub struct MapServerYaml {
 impl MapServerYaml {
     /// The YAML text, one `key: value` per line (floats printed so they read back
     /// exactly).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::ros::{MapMode, MapServerYaml};
+    /// let y = MapServerYaml {
+    ///     image: "map.pgm".into(),
+    ///     resolution: 0.1,
+    ///     origin: [0.3, -1.0, 0.0],
+    ///     negate: true,
+    ///     occupied_thresh: 0.65,
+    ///     free_thresh: 0.196,
+    ///     mode: MapMode::Scale,
+    /// };
+    /// let text = y.to_yaml();
+    /// assert!(text.starts_with("image: map.pgm\nmode: scale\nresolution: 0.1\n"));
+    /// assert!(text.contains("origin: [0.3, -1.0, 0.0]\nnegate: 1\n"));
+    /// assert_eq!(MapServerYaml::parse(&text)?, y); // reads back exactly
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn to_yaml(&self) -> String {
         format!(
             "image: {}\nmode: {}\nresolution: {:?}\norigin: [{:?}, {:?}, {:?}]\nnegate: {}\noccupied_thresh: {:?}\nfree_thresh: {:?}\n",
@@ -229,6 +290,15 @@ fn unquote(v: &str) -> &str {
 }
 
 /// Encodes an 8-bit binary PGM (`P5`, maxval 255).
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::{decode_pgm, encode_pgm};
+/// let pgm = encode_pgm(3, 1, &[0, 205, 254]);
+/// assert!(pgm.starts_with(b"P5\n# written by sogm\n3 1\n255\n"));
+/// assert_eq!(decode_pgm(&pgm)?, (3, 1, vec![0, 205, 254]));
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 pub fn encode_pgm(width: usize, height: usize, pixels: &[u8]) -> Vec<u8> {
     let mut out = format!("P5\n# written by sogm\n{width} {height}\n255\n").into_bytes();
     out.extend_from_slice(pixels);
@@ -241,6 +311,16 @@ pub fn encode_pgm(width: usize, height: usize, pixels: &[u8]) -> Vec<u8> {
 /// # Errors
 /// [`GridError::Format`] for anything that is not a complete PGM; [`GridError::TooLarge`]
 /// for a header asking for more than [`MAX_VALUES`](super::MAX_VALUES) pixels.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::decode_pgm;
+/// // an ASCII PGM with maxval 15, a comment, two rows
+/// let (w, h, pixels) = decode_pgm(b"P2\n# made by hand\n2 2\n15\n0 15\n15 0\n")?;
+/// assert_eq!((w, h, pixels), (2, 2, vec![0, 255, 255, 0])); // rescaled to 0..=255
+/// assert!(decode_pgm(b"P5\n2 2\n255\n\x00").is_err()); // truncated
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 pub fn decode_pgm(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), GridError> {
     const F: &str = "PGM";
     let mut pos = 0usize;
@@ -331,6 +411,21 @@ pub fn decode_pgm(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), GridError> {
 /// A map read from a `map_server` pair: its geometry, the occupancy values in
 /// `nav_msgs/OccupancyGrid` order (row-major from the origin cell, `-1` unknown), and the
 /// YAML fields.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::{load_map_server, MapMode};
+/// use sogm_core::grid::{GridGeometry, SemanticGrid};
+/// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(2, 2, 0.05, [0.0, 0.0])?, &["obstacle"])?;
+/// g.add_log_odds(1, 0, 0, -2.0)?; // free
+/// let yaml = std::env::temp_dir().join(format!("sogm-doc-map-{}.yaml", std::process::id()));
+/// g.save_map_server(0, &yaml, MapMode::Trinary, 0.65, 0.196)?;
+/// let map = load_map_server(&yaml)?;
+/// assert_eq!((map.occupancy[1], map.yaml.mode, map.geometry.width), (0, MapMode::Trinary, 2));
+/// # std::fs::remove_file(&yaml).ok();
+/// # std::fs::remove_file(yaml.with_extension("pgm")).ok();
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapServerMap {
     /// Geometry from the image size, resolution and origin.
@@ -343,6 +438,18 @@ pub struct MapServerMap {
 
 /// Occupancy (`nav_msgs/OccupancyGrid` convention) of `pixels` (top row first, as in
 /// the image) under `map_server`'s rule for `yaml` (see the [module docs](self)).
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::ros::{occupancy_from_pixels, MapMode, MapServerYaml};
+/// let yaml = MapServerYaml::parse("image: m.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")?;
+/// // the image's top row is the map's last row: black (occupied), grey (unknown) above white (free)
+/// let occupancy = occupancy_from_pixels(2, 2, &[0, 205, 254, 254], &yaml);
+/// assert_eq!(occupancy, vec![0, 0, 100, -1]);
+/// let scale = MapServerYaml { mode: MapMode::Scale, ..yaml };
+/// assert!((1..=99).contains(&occupancy_from_pixels(1, 1, &[128], &scale)[0]));
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 pub fn occupancy_from_pixels(
     width: usize,
     height: usize,
@@ -471,6 +578,19 @@ impl SemanticGrid {
     }
 
     /// The PGM pixels (top row first) `map_saver` would write for one layer.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::ros::MapMode;
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(2, 2, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+    /// g.add_log_odds(0, 0, 0, 3.5)?; // occupied, bottom left
+    /// g.add_log_odds(1, 1, 0, -2.0)?; // free, top right
+    /// let pixels = g.map_server_pixels(0, MapMode::Trinary, 0.65, 0.196)?;
+    /// assert_eq!(pixels, vec![205, 254, 0, 205]); // top row first, 205 unknown
+    /// assert!(g.map_server_pixels(0, MapMode::Raw, 0.65, 0.196).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn map_server_pixels(
         &self,
         layer: usize,
@@ -581,6 +701,17 @@ impl SemanticGrid {
     ///
     /// # Errors
     /// A wrong length or a value outside `-1..=100`; the grid is unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(3, 1, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+    /// g.set_occupancy_prior(0, &[-1, 0, 100], 0.01)?;
+    /// assert_eq!((g.count_at(0, 0, 0)?, g.count_at(1, 0, 0)?), (0, 1)); // unknown stays unobserved
+    /// assert_eq!(g.log_odds_at(1, 0, 0)?, -2.0); // logit(0.01) clamped to the layer's bound
+    /// assert!(g.set_occupancy_prior(0, &[-1, 0, 101], 0.01).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn set_occupancy_prior(
         &mut self,
         layer: usize,
@@ -624,6 +755,24 @@ impl SemanticGrid {
     ///
     /// # Errors
     /// [`GridError::GeometryMismatch`] unless the map has this grid's geometry.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::ros::{load_map_server, MapMode};
+    /// use sogm_core::grid::{GridGeometry, SemanticGrid};
+    /// let geometry = GridGeometry::new(3, 2, 0.05, [0.0, 0.0])?;
+    /// let mut map = SemanticGrid::with_layer_names(geometry, &["obstacle"])?;
+    /// map.add_log_odds(2, 1, 0, 3.5)?;
+    /// let yaml = std::env::temp_dir().join(format!("sogm-doc-prior-{}.yaml", std::process::id()));
+    /// map.save_map_server(0, &yaml, MapMode::Trinary, 0.65, 0.196)?;
+    /// // a new semantic grid starts from the saved occupancy map in its obstacle layer
+    /// let mut g = SemanticGrid::with_layer_names(geometry, &["anomaly", "obstacle"])?;
+    /// g.set_map_server_prior(1, &load_map_server(&yaml)?, 0.03)?;
+    /// assert!(g.probability(2, 1, 1)? > 0.9 && !g.is_observed(0, 0));
+    /// # std::fs::remove_file(&yaml).ok();
+    /// # std::fs::remove_file(yaml.with_extension("pgm")).ok();
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn set_map_server_prior(
         &mut self,
         layer: usize,
