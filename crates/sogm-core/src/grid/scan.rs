@@ -33,6 +33,17 @@ use crate::logodds;
 
 /// Log-odds an observation adds to a cell: `pass` where a ray went through, `hit` at the
 /// end of a ray that hit something.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+/// // OctoMap's defaults: p(occupied | pass) = 0.4, p(occupied | hit) = 0.7
+/// let ism = InverseSensorModel::from_probabilities(0.4, 0.7)?;
+/// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(4, 1, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+/// g.integrate_ray([0.5, 0.5], [3.5, 0.5], true, &[LayerModel::new(0, ism)])?;
+/// assert!((g.probability(1, 0, 0)? - 0.4).abs() < 1e-6 && (g.probability(3, 0, 0)? - 0.7).abs() < 1e-6);
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InverseSensorModel {
     /// Log-odds added to every cell a ray passes (usually < 0: evidence of "not there").
@@ -46,6 +57,15 @@ impl InverseSensorModel {
     ///
     /// # Errors
     /// [`GridError::NonFinite`] for NaN or infinite log-odds.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::InverseSensorModel;
+    /// let m = InverseSensorModel::new(-0.4, 0.85)?;
+    /// assert_eq!((m.pass, m.hit), (-0.4, 0.85));
+    /// assert!(InverseSensorModel::new(f32::NAN, 0.85).is_err());
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn new(pass: f32, hit: f32) -> Result<Self, GridError> {
         if !pass.is_finite() {
             return Err(GridError::NonFinite {
@@ -89,6 +109,20 @@ impl InverseSensorModel {
 }
 
 /// Which layer a scan writes and with which model.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+/// // one laser scan writes two layers, each with its own inverse sensor model
+/// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(4, 1, 1.0, [0.0, 0.0])?, &["corner", "obstacle"])?;
+/// let models = [
+///     LayerModel::new(0, InverseSensorModel::new(-0.1, 0.4)?),
+///     LayerModel::new(1, InverseSensorModel::new(-0.4, 0.85)?),
+/// ];
+/// g.integrate_ray([0.5, 0.5], [2.5, 0.5], true, &models)?;
+/// assert_eq!((g.log_odds_at(2, 0, 0)?, g.log_odds_at(2, 0, 1)?), (0.4, 0.85));
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LayerModel {
     /// Index of the layer.
@@ -99,12 +133,31 @@ pub struct LayerModel {
 
 impl LayerModel {
     /// Pairs a layer index with a model.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::{InverseSensorModel, LayerModel};
+    /// let m = LayerModel::new(2, InverseSensorModel::new(-0.4, 0.85)?);
+    /// assert_eq!((m.layer, m.model.hit), (2, 0.85));
+    /// # Ok::<(), sogm_core::grid::GridError>(())
+    /// ```
     pub fn new(layer: usize, model: InverseSensorModel) -> Self {
         Self { layer, model }
     }
 }
 
 /// What one scan changed.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+/// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(5, 1, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+/// let m = [LayerModel::new(0, InverseSensorModel::new(-0.4, 0.85)?)];
+/// // a hit beyond the map's right edge: the passes inside count, the hit is dropped
+/// let u = g.integrate_scan([0.5, 0.5], &[[9.5, 0.5], [2.5, 0.5]], &[true, false], &m)?;
+/// assert_eq!((u.passed_cells, u.hit_cells, u.dropped_hits), (5, 0, 1));
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ScanUpdate {
     /// Distinct cells that received a pass update.
@@ -116,6 +169,20 @@ pub struct ScanUpdate {
 }
 
 /// Reusable once-per-scan bookkeeping. Cloning gives a fresh, empty one.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
+/// // every grid owns one; a clone of the grid starts with an empty one of its own
+/// let mut a = SemanticGrid::with_layer_names(GridGeometry::new(5, 1, 1.0, [0.0, 0.0])?, &["obstacle"])?;
+/// let m = [LayerModel::new(0, InverseSensorModel::new(-0.4, 0.85)?)];
+/// a.integrate_ray([0.5, 0.5], [3.5, 0.5], true, &m)?;
+/// let mut b = a.clone();
+/// a.integrate_ray([0.5, 0.5], [3.5, 0.5], true, &m)?;
+/// b.integrate_ray([0.5, 0.5], [3.5, 0.5], true, &m)?;
+/// assert_eq!(a, b);
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Default)]
 pub struct ScanScratch {
     /// One bit per cell, `words` 64-bit words per row: cells seen in the current scan.

@@ -78,6 +78,14 @@ fn direction(d: f64) -> i64 {
 
 impl CellTraversal {
     /// Traversal of the segment from `start` to `end` (grid coordinates, finite).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::CellTraversal;
+    /// // a zero-length segment visits its one cell; a backwards one walks down
+    /// assert_eq!(CellTraversal::new((2.2, 3.7), (2.9, 3.1)).collect::<Vec<_>>(), [(2, 3)]);
+    /// assert_eq!(CellTraversal::new((2.5, 0.5), (-0.5, 0.5)).collect::<Vec<_>>(), [(2, 0), (1, 0), (0, 0), (-1, 0)]);
+    /// ```
     pub fn new(start: (f64, f64), end: (f64, f64)) -> Self {
         Self::starting_at(start, end, 0.0)
     }
@@ -85,6 +93,16 @@ impl CellTraversal {
     /// Traversal of the part `t >= t_start` of the segment from `start` to `end`; the
     /// first cell is the one containing `p(t_start)`. Used to skip the part of a long ray
     /// that lies outside a map.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::CellTraversal;
+    /// // the second half of the segment from (0.5, 0.5) to (8.5, 0.5)
+    /// let cells: Vec<_> = CellTraversal::starting_at((0.5, 0.5), (8.5, 0.5), 0.5).collect();
+    /// assert_eq!(cells.first(), Some(&(4, 0)));
+    /// assert_eq!(cells.last(), Some(&(8, 0)));
+    /// assert_eq!(cells.len(), 5);
+    /// ```
     pub fn starting_at(start: (f64, f64), end: (f64, f64), t_start: f64) -> Self {
         let (x0, y0) = start;
         let (x1, y1) = end;
@@ -118,6 +136,16 @@ impl CellTraversal {
     }
 
     /// The cell the traversal is at (the last one yielded, or the first before any).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::CellTraversal;
+    /// let mut walk = CellTraversal::new((0.5, 0.5), (2.5, 0.5));
+    /// assert_eq!(walk.current(), (0, 0)); // the first cell, before any is yielded
+    /// walk.next();
+    /// walk.next();
+    /// assert_eq!(walk.current(), (1, 0));
+    /// ```
     pub fn current(&self) -> (i64, i64) {
         (self.ix, self.iy)
     }
@@ -202,6 +230,13 @@ impl CellTraversal {
     }
 
     /// Step direction along x and y (`-1`, `0` or `1`).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::grid::CellTraversal;
+    /// assert_eq!(CellTraversal::new((0.5, 0.5), (-3.0, 0.5)).directions(), (-1, 0));
+    /// assert_eq!(CellTraversal::new((0.5, 0.5), (2.0, 4.0)).directions(), (1, 1));
+    /// ```
     pub fn directions(&self) -> (i64, i64) {
         (self.sx, self.sy)
     }
