@@ -62,6 +62,16 @@ impl CovarianceType {
     ];
 
     /// hmmlearn's spelling (`"spherical"`, `"diag"`, `"full"`, `"tied"`).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::CovarianceType;
+    /// for kind in CovarianceType::ALL {
+    ///     assert_eq!(CovarianceType::parse(kind.as_str())?, kind);
+    /// }
+    /// assert_eq!(CovarianceType::Diag.as_str(), "diag");
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn as_str(&self) -> &'static str {
         match self {
             CovarianceType::Spherical => "spherical",
@@ -72,6 +82,15 @@ impl CovarianceType {
     }
 
     /// Parses hmmlearn's spelling.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::CovarianceType;
+    /// assert_eq!(CovarianceType::parse("full")?, CovarianceType::Full);
+    /// let err = CovarianceType::parse("diagonal").unwrap_err();
+    /// assert!(err.to_string().contains("covariance_type"));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn parse(text: &str) -> Result<Self, HmmError> {
         Self::ALL
             .into_iter()
@@ -85,12 +104,26 @@ impl CovarianceType {
 
     /// Whether components are evaluated as diagonal Gaussians (spherical, diag) rather
     /// than through a Cholesky factor (full, tied).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::CovarianceType;
+    /// assert!(CovarianceType::Diag.is_diagonal() && CovarianceType::Spherical.is_diagonal());
+    /// assert!(!CovarianceType::Full.is_diagonal() && !CovarianceType::Tied.is_diagonal());
+    /// ```
     pub fn is_diagonal(&self) -> bool {
         matches!(self, CovarianceType::Spherical | CovarianceType::Diag)
     }
 
     /// Values of one component's covariance in its evaluated form: `F` (spherical,
     /// diag) or `F * F` (full, tied).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::CovarianceType;
+    /// assert_eq!(CovarianceType::Spherical.len(3), 3); // evaluated as a diagonal
+    /// assert_eq!(CovarianceType::Tied.len(3), 9); // evaluated as a full matrix
+    /// ```
     pub fn len(&self, f: usize) -> usize {
         if self.is_diagonal() {
             f
@@ -101,6 +134,16 @@ impl CovarianceType {
 
     /// Length of the `covars` array of `n` states with `m` components over `f`
     /// features (see the table in the [module docs](self)); `None` on overflow.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::CovarianceType;
+    /// // 90 states, 2 components, 3 features (the W-HMM workload)
+    /// assert_eq!(CovarianceType::Spherical.covars_len(90, 2, 3), Some(180));
+    /// assert_eq!(CovarianceType::Diag.covars_len(90, 2, 3), Some(540));
+    /// assert_eq!(CovarianceType::Full.covars_len(90, 2, 3), Some(1620));
+    /// assert_eq!(CovarianceType::Diag.covars_len(usize::MAX, 2, 3), None);
+    /// ```
     pub fn covars_len(&self, n: usize, m: usize, f: usize) -> Option<usize> {
         match self {
             CovarianceType::Spherical => n.checked_mul(m),
@@ -289,6 +332,18 @@ impl Gmm {
     /// Sizes that do not match, weights that are not distributions, non-finite means,
     /// variances that are not positive, full covariances that are not symmetric positive
     /// definite.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{CovarianceType, Gmm};
+    /// // two states, one spherical component each over two features
+    /// let g = Gmm::new(CovarianceType::Spherical, 2, 1, 2, vec![1.0, 1.0], vec![0.0, 0.0, 3.0, 3.0], vec![1.0, 4.0])?;
+    /// assert_eq!(g.component_covars(), [1.0, 1.0, 4.0, 4.0]); // repeated over the features
+    /// // a covariance that is not positive definite is refused
+    /// let bad = Gmm::new(CovarianceType::Full, 1, 1, 2, vec![1.0], vec![0.0, 0.0], vec![1.0, 2.0, 2.0, 1.0]);
+    /// assert!(bad.is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn new(
         kind: CovarianceType,
         n_states: usize,
@@ -485,16 +540,41 @@ impl Gmm {
     }
 
     /// The covariance structure.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{CovarianceType, Gmm};
+    /// let g = Gmm::diag(1, 1, 2, vec![1.0], vec![0.0, 0.0], vec![1.0, 1.0])?;
+    /// assert_eq!(g.covariance_type(), CovarianceType::Diag);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn covariance_type(&self) -> CovarianceType {
         self.kind
     }
 
     /// Number of states.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let g = Gmm::diag(3, 1, 2, vec![1.0; 3], vec![0.0; 6], vec![1.0; 6])?;
+    /// assert_eq!(g.n_states(), 3);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn n_states(&self) -> usize {
         self.n_states
     }
 
     /// Components per mixture.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// // 3 states of 2 components over 1 feature
+    /// let g = Gmm::diag(3, 2, 1, vec![0.5; 6], vec![0.0; 6], vec![1.0; 6])?;
+    /// assert_eq!((g.n_states(), g.n_mix(), g.n_features()), (3, 2, 1));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn n_mix(&self) -> usize {
         self.n_mix
     }
@@ -505,17 +585,44 @@ impl Gmm {
     }
 
     /// Mixture weights `(n, M)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let g = Gmm::diag(1, 2, 1, vec![0.25, 0.75], vec![-1.0, 1.0], vec![1.0, 2.0])?;
+    /// assert_eq!((g.weights(), g.means(), g.covars()), (&[0.25, 0.75][..], &[-1.0, 1.0][..], &[1.0, 2.0][..]));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn weights(&self) -> &[f64] {
         &self.weights
     }
 
     /// Means `(n, M, F)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// // (n, M, F) = (1, 1, 3): one mean of three features
+    /// let g = Gmm::diag(1, 1, 3, vec![1.0], vec![0.1, 0.2, 0.3], vec![1.0; 3])?;
+    /// assert_eq!(g.means(), [0.1, 0.2, 0.3]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn means(&self) -> &[f64] {
         &self.means
     }
 
     /// Covariances in the shape of [`Gmm::covariance_type`]: `(n, M)`, `(n, M, F)`,
     /// `(n, M, F, F)` or `(n, F, F)` (see the [module docs](self)).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{CovarianceType, Gmm};
+    /// // tied: one (F, F) matrix per state, shared by its two components
+    /// let g = Gmm::new(CovarianceType::Tied, 1, 2, 2, vec![0.5, 0.5], vec![0.0; 4], vec![2.0, 0.5, 0.5, 1.0])?;
+    /// assert_eq!(g.covars().len(), 4);
+    /// assert_eq!(g.component_covars().len(), 8); // repeated for each component
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn covars(&self) -> &[f64] {
         &self.covars
     }
@@ -523,12 +630,30 @@ impl Gmm {
     /// Every component's own covariance, `(n M, F)` variances (spherical, diag) or
     /// `(n M, F, F)` matrices (full, tied): spherical variances repeated over the
     /// features, tied matrices over the components.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{CovarianceType, Gmm};
+    /// let g = Gmm::new(CovarianceType::Tied, 1, 2, 1, vec![0.5, 0.5], vec![-1.0, 1.0], vec![3.0])?;
+    /// assert_eq!(g.component_covars(), [3.0, 3.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn component_covars(&self) -> &[f64] {
         &self.expanded
     }
 
     /// Lower Cholesky factor `(F, F)` of component `c`'s covariance (for a diagonal
     /// component, the square roots of its variances on the diagonal).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let full = Gmm::full(1, 1, 2, vec![1.0], vec![0.0; 2], vec![4.0, 2.0, 2.0, 5.0])?;
+    /// assert_eq!(full.cholesky_factor(0), [2.0, 0.0, 1.0, 2.0]); // L L^T = [[4, 2], [2, 5]]
+    /// let diag = Gmm::diag(1, 1, 2, vec![1.0], vec![0.0; 2], vec![4.0, 9.0])?;
+    /// assert_eq!(diag.cholesky_factor(0), [2.0, 0.0, 0.0, 3.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn cholesky_factor(&self, c: usize) -> Vec<f64> {
         let f = self.n_features;
         if self.kind.is_diagonal() {
@@ -581,6 +706,18 @@ impl Gmm {
     }
 
     /// `ln(w_k N(x))` of each component of state `s`, into `out` (length `M`).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let g = Gmm::diag(1, 2, 1, vec![0.5, 0.5], vec![0.0, 2.0], vec![1.0, 1.0])?;
+    /// let mut out = [0.0; 2];
+    /// g.component_log_likelihoods(&[0.0], 0, &mut out);
+    /// let ln_n0 = -0.5 * (2.0 * std::f64::consts::PI).ln(); // ln N(0 | 0, 1)
+    /// assert!((out[0] - (0.5f64.ln() + ln_n0)).abs() < 1e-12);
+    /// assert!((out[1] - (0.5f64.ln() + ln_n0 - 2.0)).abs() < 1e-12);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn component_log_likelihoods(&self, x: &[f64], s: usize, out: &mut [f64]) {
         for (k, o) in out.iter_mut().enumerate().take(self.n_mix) {
             *o = self.component(x, s * self.n_mix + k);
@@ -603,6 +740,18 @@ impl Gmm {
     }
 
     /// `ln(w_k N(x))` of all `n M` components at once into `out` (state-major).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// // two states of two components: all four values, state-major
+    /// let g = Gmm::diag(2, 2, 1, vec![0.5; 4], vec![0.0, 1.0, 2.0, 3.0], vec![1.0; 4])?;
+    /// let (mut all, mut one) = ([0.0; 4], [0.0; 2]);
+    /// g.all_component_log_likelihoods(&[1.5], &mut all);
+    /// g.component_log_likelihoods(&[1.5], 1, &mut one);
+    /// assert!((all[2] - one[0]).abs() < 1e-12 && (all[3] - one[1]).abs() < 1e-12);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         if self.kind.is_diagonal() {
@@ -649,6 +798,18 @@ impl Gmm {
 
     /// Log-likelihoods of one observation under every state's mixture, with a buffer of
     /// length `n M` for the components.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let g = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![0.0, 1.0], vec![1.0, 1.0])?;
+    /// let (mut out, mut comps) = ([0.0; 2], [0.0; 2]); // comps: n M values, reused step to step
+    /// for x in [0.0, 1.0] {
+    ///     g.log_likelihoods_with(&[x], &mut out, &mut comps);
+    ///     assert!((out[0] - out[1] - (1.0 - 2.0 * x) / 2.0).abs() < 1e-12);
+    /// }
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     #[inline]
     pub fn log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
         let (n, f) = (self.n_states, self.n_features);
@@ -660,6 +821,21 @@ impl Gmm {
     /// least `B n M` values for the components. The same bits as
     /// [`Self::log_likelihoods_with`] step by step; diagonal mixtures of two components
     /// run the block's exponentials and logarithms in one loop.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let g = Gmm::diag(2, 2, 1, vec![0.5; 4], vec![0.0, 1.0, 2.0, 3.0], vec![1.0; 4])?;
+    /// let x = [0.0, 0.7, 2.5]; // three steps of one feature
+    /// let (mut block, mut comps) = (vec![0.0; 3 * 2], vec![0.0; 3 * 2 * 2]);
+    /// g.block_log_likelihoods_with(&x, &mut block, &mut comps);
+    /// let mut one = [0.0; 2];
+    /// for (t, xt) in x.iter().enumerate() {
+    ///     g.log_likelihoods(&[*xt], &mut one);
+    ///     assert_eq!(&block[t * 2..t * 2 + 2], &one); // the same bits
+    /// }
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     #[inline]
     pub fn block_log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
         let (m, n, f) = (self.n_mix, self.n_states, self.n_features);
@@ -707,6 +883,18 @@ impl Gmm {
 
     /// Log-likelihood of one observation `x` (length `F`) under every state's mixture,
     /// written to `out` (length `n`), by log-sum-exp over the components.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// // an even mixture of N(-1, 1) and N(1, 1), at x = 1
+    /// let g = Gmm::diag(1, 2, 1, vec![0.5, 0.5], vec![-1.0, 1.0], vec![1.0, 1.0])?;
+    /// let mut ll = [0.0];
+    /// g.log_likelihoods(&[1.0], &mut ll);
+    /// let n = |z: f64| (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    /// assert!((ll[0] - (0.5 * n(2.0) + 0.5 * n(0.0)).ln()).abs() < 1e-12);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let mut comps = vec![0.0; self.n_states * self.n_mix];
         self.log_likelihoods_with(x, out, &mut comps);
