@@ -11,6 +11,10 @@ paths of the first repetitions:
   sets how long a class lasts;
 - ``forced exit``: the last state of every chain has no self-transition, so a chain
   cannot idle in its last state and its stay is set by the J states before it;
+- ``exact stretches``: the paper's joint probability read literally, every stretch of one
+  class lasting exactly J steps: each state passes to the next one only, and the last
+  state of a chain to the first state of any chain (its own included), so J is the
+  duration itself instead of a minimum;
 - ``anchored emissions``: EM trains the emissions too (``params="stmcw"``, J states of
   their own per class, the capacity the paper's J adds) under a Gaussian prior on the
   means at the hand-chosen class means (weight ``--anchor``, in pseudo-steps), which
@@ -38,7 +42,13 @@ import numpy as np
 
 from sogm import BakisHMM, baselines, experiment, metrics
 
-VARIANTS = ("protocol", "fixed transitions", "forced exit", "anchored emissions")
+VARIANTS = (
+    "protocol",
+    "fixed transitions",
+    "forced exit",
+    "exact stretches",
+    "anchored emissions",
+)
 
 
 def force_exit(model: BakisHMM) -> None:
@@ -51,6 +61,23 @@ def force_exit(model: BakisHMM) -> None:
         t[last, last] = 0.0
         t[last] /= t[last].sum()
     model.transmat_ = t
+
+
+def exact_stretches(model: BakisHMM) -> None:
+    """Make every stretch last exactly ``n_states`` steps (in place): each state passes to
+    the next one with probability 1, the last state of a chain to the first state of every
+    chain alike, and a path starts in a chain's first state; EM keeps the zeros."""
+    j = int(model.n_states)
+    n_classes = len(model.classes)
+    t = np.zeros((n_classes * j, n_classes * j))
+    for c in range(n_classes):
+        for s in range(j - 1):
+            t[c * j + s, c * j + s + 1] = 1.0
+        t[c * j + j - 1, ::j] = 1.0 / n_classes
+    start = np.zeros(n_classes * j)
+    start[::j] = 1.0 / n_classes
+    model.transmat_ = t
+    model.startprob_ = start
 
 
 def variant_model(
@@ -73,11 +100,14 @@ def variant_model(
         model.params = "stmcw"
         model.means_prior = np.repeat(logits, j, axis=0)[:, None, :].repeat(n_mix, axis=1)
         model.means_weight = np.full((len(means) * j, n_mix), anchor)
-    elif variant == "forced exit":
+    elif variant in ("forced exit", "exact stretches"):
         n_iter = model.n_iter
         model.n_iter = 0
         model.fit(x, lengths)  # the protocol's initial parameters, no EM step
-        force_exit(model)
+        if variant == "forced exit":
+            force_exit(model)
+        else:
+            exact_stretches(model)
         model.n_iter = n_iter
         model.init_params = ""  # continue from them
     model.fit(x, lengths)

@@ -88,6 +88,27 @@ def test_bakis_length_errors_runs_on_a_small_configuration(tmp_path: Path) -> No
     assert "object" in stdout.split("per class")[1]
 
 
+def test_exact_stretches_make_every_class_run_a_multiple_of_the_chain_length() -> None:
+    ablations = _load_example("bakis_length_ablations")
+    j = 4
+    model = sogm.BakisHMM(n_states=j, class_means=[[0.5] * 3, [0.4] * 3, [0.7] * 3], n_iter=0)
+    rng = np.random.default_rng(1)
+    x = np.concatenate([np.full((n, 3), m) for n, m in ((23, 0.4), (9, 0.7), (30, 0.5))])
+    x = np.clip(x + rng.normal(0, 0.05, x.shape), 0.01, 0.99)
+    model.fit(x, [len(x)])
+    ablations.exact_stretches(model)
+    t = model.transmat_
+    np.testing.assert_allclose(t.sum(axis=1), 1.0)
+    assert (np.count_nonzero(t[[s for s in range(3 * j) if s % j != j - 1]], axis=1) == 1).all()
+    model.n_iter, model.init_params = 3, ""
+    model.fit(x, [len(x)])
+    pred = model.predict_classes(x)
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[-1, pred, -1]) != 0))
+    assert len(runs) >= 2  # the three true stretches are not decoded as one class
+    assert (runs[:-1] % j == 0).all()  # only the path's end may cut a stretch short
+    assert (model.transmat_[t == 0] == 0).all()
+
+
 def test_forced_exit_removes_the_self_transition_of_every_last_state() -> None:
     ablations = _load_example("bakis_length_ablations")
     model = sogm.BakisHMM(n_states=4, class_means=[[0.5] * 3, [0.4] * 3, [0.7] * 3], n_iter=0)
