@@ -25,6 +25,20 @@ const EMISSION_BLOCK: usize = 64;
 const PARALLEL_CHUNK: usize = 1024;
 
 /// An HMM: start probabilities, sparse transitions, diagonal-GMM emissions.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+/// // two classes of two Bakis states each, one feature
+/// let t = Transitions::bakis(2, 2, 1, 0.1)?;
+/// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-1.0, -1.0, 1.0, 1.0], vec![0.2; 4])?;
+/// let hmm = Hmm::new(vec![0.5, 0.0, 0.5, 0.0], t, e)?;
+/// let x = [-1.1, -0.8, -1.0, 0.9, 1.2, 1.0];
+/// let (_, states) = hmm.viterbi(&x)?;
+/// assert_eq!(states, [0, 1, 1, 2, 3, 3]);
+/// assert!(hmm.score(&x)? > hmm.score(&[1.0, -1.0, 1.0, -1.0, 1.0, -1.0])?);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hmm {
     start: Vec<f64>,
@@ -289,6 +303,19 @@ impl pulp::WithSimd for ForwardStep<'_> {
 }
 
 /// The result of forward–backward on one sequence.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+/// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 0, 0.1), (1, 1, 0.9)])?;
+/// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-1.0, 1.0], vec![0.5, 0.5])?;
+/// let hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
+/// let post = hmm.posteriors(&[-1.0, 1.0, 1.2])?;
+/// assert_eq!(post.gamma.len(), 3 * 2); // (T, n)
+/// assert!(post.gamma[0] > 0.5 && post.gamma[5] > 0.5);
+/// assert!((post.log_likelihood - hmm.score(&[-1.0, 1.0, 1.2])?).abs() < 1e-12);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Posteriors {
     /// `ln P(O | model)`.
@@ -352,21 +379,56 @@ impl Hmm {
     }
 
     /// Number of states.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let hmm = Hmm::new(vec![1.0, 0.0], Transitions::bakis(1, 2, 1, 0.0)?, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?)?;
+    /// assert_eq!(hmm.n_states(), 2);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn n_states(&self) -> usize {
         self.start.len()
     }
 
     /// Start probabilities.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let hmm = Hmm::new(vec![1.0, 0.0], Transitions::bakis(1, 2, 1, 0.0)?, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?)?;
+    /// assert_eq!(hmm.start(), [1.0, 0.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn start(&self) -> &[f64] {
         &self.start
     }
 
     /// The transition structure.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::bakis(1, 2, 1, 0.0)?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t.clone(), Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?)?;
+    /// assert_eq!(hmm.transitions(), &t);
+    /// assert_eq!(hmm.transitions().prob(0, 1), 0.5);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn transitions(&self) -> &Transitions {
         &self.transitions
     }
 
     /// The emission mixtures.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![1.0; 2])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], Transitions::bakis(1, 2, 1, 0.0)?, e)?;
+    /// assert_eq!(hmm.emissions().means(), [-1.0, 1.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn emissions(&self) -> &Gmm {
         &self.emissions
     }

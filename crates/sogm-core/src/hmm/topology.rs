@@ -199,16 +199,39 @@ impl Transitions {
     }
 
     /// Number of states.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// assert_eq!(Transitions::bakis(3, 10, 2, 0.1)?.n_states(), 30);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn n_states(&self) -> usize {
         self.n
     }
 
     /// Number of stored edges.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// // one chain of 4 states, self, next and skip-one: 3 + 3 + 2 + 1 edges, not 16
+    /// assert_eq!(Transitions::bakis(1, 4, 2, 0.0)?.n_edges(), 9);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn n_edges(&self) -> usize {
         self.prob.len()
     }
 
     /// Probability of the edge `i -> j` (0 if it is a structural zero).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// assert_eq!((t.prob(0, 1), t.prob(1, 0)), (0.1, 0.0)); // (1, 0) is a structural zero
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn prob(&self, i: usize, j: usize) -> f64 {
         self.successors(i)
             .find(|&(t, _)| t == j)
@@ -216,11 +239,29 @@ impl Transitions {
     }
 
     /// `(to, probability)` of the edges leaving `i`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(3, &[(0, 0, 0.5), (0, 2, 0.5), (1, 1, 1.0), (2, 2, 1.0)])?;
+    /// assert_eq!(t.successors(0).collect::<Vec<_>>(), [(0, 0.5), (2, 0.5)]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn successors(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
         (self.succ_offsets[i]..self.succ_offsets[i + 1]).map(move |e| (self.to[e], self.prob[e]))
     }
 
     /// `(from, probability)` of the edges entering `j`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(3, &[(0, 0, 0.5), (0, 2, 0.5), (1, 2, 1.0), (2, 2, 1.0)])?;
+    /// let mut into_2: Vec<_> = t.predecessors(2).collect();
+    /// into_2.sort_by_key(|&(from, _)| from);
+    /// assert_eq!(into_2, [(0, 0.5), (1, 1.0), (2, 1.0)]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn predecessors(&self, j: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
         let r = self.pred_offsets[j]..self.pred_offsets[j + 1];
         self.pred_from[r.clone()]
@@ -274,11 +315,27 @@ impl Transitions {
     }
 
     /// Edge probabilities, in edge order (sorted by source, then target).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(1, 1, 1.0), (0, 1, 0.25), (0, 0, 0.75)])?;
+    /// assert_eq!(t.probs(), [0.75, 0.25, 1.0]); // sorted by source, then target
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn probs(&self) -> &[f64] {
         &self.prob
     }
 
     /// Source and target of every edge, in edge order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(1, 1, 1.0), (0, 1, 0.25), (0, 0, 0.75)])?;
+    /// assert_eq!(t.edges().collect::<Vec<_>>(), [(0, 0), (0, 1), (1, 1)]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn edges(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         self.from.iter().copied().zip(self.to.iter().copied())
     }
@@ -297,6 +354,15 @@ impl Transitions {
     }
 
     /// Index range (into [`probs`](Self::probs)) of the edges leaving `i`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.75), (0, 1, 0.25), (1, 1, 1.0)])?;
+    /// assert_eq!(t.row(0), 0..2);
+    /// assert_eq!(&t.probs()[t.row(1)], &[1.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.succ_offsets[i]..self.succ_offsets[i + 1]
     }
@@ -305,6 +371,18 @@ impl Transitions {
     ///
     /// # Errors
     /// A wrong length, negative or non-finite values, rows that do not sum to one.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let mut t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 1, 1.0)])?;
+    /// t.set_probs(vec![0.9, 0.1, 1.0])?;
+    /// assert_eq!(t.prob(0, 0), 0.9);
+    /// // rows must stay distributions; a refused update leaves the structure as it was
+    /// assert!(t.set_probs(vec![0.9, 0.2, 1.0]).is_err());
+    /// assert_eq!(t.prob(0, 1), 0.1);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn set_probs(&mut self, prob: Vec<f64>) -> Result<(), HmmError> {
         if prob.len() != self.prob.len() {
             return Err(HmmError::LengthMismatch {
@@ -323,6 +401,14 @@ impl Transitions {
     }
 
     /// The dense `n x n` matrix (row-major), for inspection and tests.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Transitions;
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.75), (0, 1, 0.25), (1, 1, 1.0)])?;
+    /// assert_eq!(t.to_dense(), [0.75, 0.25, 0.0, 1.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn to_dense(&self) -> Vec<f64> {
         let mut m = vec![0.0; self.n * self.n];
         for e in 0..self.prob.len() {
