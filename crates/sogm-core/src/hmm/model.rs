@@ -9,6 +9,18 @@
 use super::{Hmm, HmmError, InputTransform, Transitions};
 
 /// How a class path is decoded.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{ClassModel, Decoding, Gmm, InputTransform};
+/// let e = Gmm::diag(4, 1, 1, vec![1.0; 4], vec![-2.0, -2.0, 2.0, 2.0], vec![0.5; 4])?;
+/// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 2, 1, 0.05, e, InputTransform::logit())?;
+/// let x = [0.1, 0.1, 0.55, 0.1, 0.1]; // one ambiguous step inside a ground stretch
+/// // Viterbi keeps the whole path consistent; MAP decides each step from its marginal
+/// assert_eq!(m.decode_classes(&x, Decoding::Viterbi)?, [0, 0, 0, 0, 0]);
+/// assert_eq!(m.decode_classes(&x, Decoding::Map)?.len(), 5);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Decoding {
     /// The class of each state of the most probable state path.
@@ -18,6 +30,18 @@ pub enum Decoding {
 }
 
 /// An HMM over classes: states, their classes, and the transform of the observations.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{ClassModel, Decoding, Gmm, Hmm, InputTransform, Transitions};
+/// // by hand: three states, the first two are "free", the last "object"
+/// let t = Transitions::from_edges(3, &[(0, 0, 0.8), (0, 1, 0.2), (1, 1, 0.8), (1, 2, 0.2), (2, 2, 1.0)])?;
+/// let e = Gmm::diag(3, 1, 1, vec![1.0; 3], vec![-2.0, -1.0, 2.0], vec![0.3; 3])?;
+/// let hmm = Hmm::new(vec![1.0, 0.0, 0.0], t, e)?;
+/// let m = ClassModel::new(hmm, vec!["free".into(), "object".into()], vec![0, 0, 1], InputTransform::logit())?;
+/// assert_eq!(m.decode_classes(&[0.12, 0.3, 0.88, 0.9], Decoding::Viterbi)?, [0, 0, 1, 1]);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClassModel {
     hmm: Hmm,
@@ -32,6 +56,19 @@ impl ClassModel {
     /// # Errors
     /// No or duplicate class names, a state map of the wrong length or naming a class
     /// that does not exist, a class without states, an invalid transform.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, Hmm, InputTransform, Transitions};
+    /// let hmm = || -> Result<Hmm, sogm_core::hmm::HmmError> {
+    ///     Hmm::new(vec![1.0, 0.0], Transitions::bakis(1, 2, 1, 0.0)?, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?)
+    /// };
+    /// assert!(ClassModel::new(hmm()?, vec!["a".into(), "b".into()], vec![0, 1], InputTransform::Identity).is_ok());
+    /// // every class needs a state, and names must be unique
+    /// assert!(ClassModel::new(hmm()?, vec!["a".into(), "b".into()], vec![0, 0], InputTransform::Identity).is_err());
+    /// assert!(ClassModel::new(hmm()?, vec!["a".into(), "a".into()], vec![0, 1], InputTransform::Identity).is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn new(
         hmm: Hmm,
         classes: Vec<String>,
@@ -126,26 +163,73 @@ impl ClassModel {
     }
 
     /// The HMM.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(6, 1, 1, vec![1.0; 6], vec![0.0; 6], vec![1.0; 6])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "table".into(), "object".into()], 2, 1, 0.1, e, InputTransform::logit())?;
+    /// assert_eq!(m.hmm().n_states(), 6);
+    /// assert_eq!(m.hmm().start(), [1.0 / 3.0, 0.0, 1.0 / 3.0, 0.0, 1.0 / 3.0, 0.0]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn hmm(&self) -> &Hmm {
         &self.hmm
     }
 
     /// Class names.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// assert_eq!(m.classes(), ["ground", "table"]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn classes(&self) -> &[String] {
         &self.classes
     }
 
     /// The class of every state.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(6, 1, 1, vec![1.0; 6], vec![0.0; 6], vec![1.0; 6])?;
+    /// let m = ClassModel::bakis(vec!["a".into(), "b".into()], 3, 1, 0.1, e, InputTransform::logit())?;
+    /// assert_eq!(m.state_class(), [0, 0, 0, 1, 1, 1]); // state c * J + s belongs to class c
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn state_class(&self) -> &[usize] {
         &self.state_class
     }
 
     /// The input transform.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?;
+    /// let m = ClassModel::bakis(vec!["a".into(), "b".into()], 1, 1, 0.1, e, InputTransform::Logit { eps: 1e-3 })?;
+    /// assert_eq!(m.transform(), InputTransform::Logit { eps: 1e-3 });
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn transform(&self) -> InputTransform {
         self.transform
     }
 
     /// Index of a class by name.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![0.0; 2], vec![1.0; 2])?;
+    /// let m = ClassModel::bakis(vec!["ground".into(), "table".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// assert_eq!(m.class_index("table")?, 1);
+    /// assert!(m.class_index("object").unwrap_err().to_string().contains("ground"));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn class_index(&self, name: &str) -> Result<usize, HmmError> {
         self.classes
             .iter()
@@ -233,6 +317,19 @@ impl ClassModel {
     }
 
     /// Replaces the HMM (after training), keeping classes and transform.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, Hmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![1.0; 2])?;
+    /// let m = ClassModel::bakis(vec!["a".into(), "b".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// // new emissions, e.g. after training, with the same classes and transform
+    /// let e2 = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let hmm = Hmm::new(m.hmm().start().to_vec(), m.hmm().transitions().clone(), e2)?;
+    /// let trained = m.with_hmm(hmm)?;
+    /// assert_eq!((trained.classes(), trained.hmm().emissions().means()), (m.classes(), &[-2.0, 2.0][..]));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn with_hmm(&self, hmm: Hmm) -> Result<Self, HmmError> {
         Self::new(
             hmm,

@@ -9,6 +9,15 @@ use super::HmmError;
 use crate::logodds;
 
 /// How observations are mapped into the emissions' feature space.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::InputTransform;
+/// assert_eq!(InputTransform::default(), InputTransform::Identity);
+/// assert_eq!(InputTransform::Identity.apply(&[2.5])?.into_owned(), [2.5]);
+/// assert_eq!(InputTransform::logit().apply(&[0.5])?.into_owned(), [0.0]);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum InputTransform {
     /// Features are used as they are.
@@ -23,6 +32,14 @@ pub enum InputTransform {
 
 impl InputTransform {
     /// The logit transform with the default `eps`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::InputTransform;
+    /// let z = InputTransform::logit().apply(&[0.0, 1.0])?; // clipped to [1e-6, 1 - 1e-6]
+    /// assert!((z[0] + 13.8155).abs() < 1e-3 && (z[1] - 13.8155).abs() < 1e-3);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn logit() -> Self {
         InputTransform::Logit {
             eps: logodds::DEFAULT_EPS,
@@ -30,6 +47,13 @@ impl InputTransform {
     }
 
     /// Checks the transform's own parameters.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::InputTransform;
+    /// assert!(InputTransform::logit().validate().is_ok());
+    /// assert!(InputTransform::Logit { eps: 0.5 }.validate().is_err());
+    /// ```
     pub fn validate(&self) -> Result<(), HmmError> {
         if let InputTransform::Logit { eps } = *self
             && !(eps > 0.0 && eps < 0.5)
@@ -82,6 +106,16 @@ impl InputTransform {
 
     /// Maps features back to observations (the logistic function for `Logit`), for
     /// example to turn sampled logits into probabilities.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::InputTransform;
+    /// let t = InputTransform::logit();
+    /// let mut z = t.apply(&[0.2, 0.7])?.into_owned();
+    /// t.invert(&mut z);
+    /// assert!((z[0] - 0.2).abs() < 1e-12 && (z[1] - 0.7).abs() < 1e-12);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn invert(&self, z: &mut [f64]) {
         if let InputTransform::Logit { .. } = self {
             z.iter_mut().for_each(|v| *v = logodds::probability(*v));
