@@ -42,6 +42,21 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// A decision of the fixed-lag smoother.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+/// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+/// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+/// let mut online = OnlineDecoder::new(m, 2);
+/// let stream = [-2.0, 0.1, -1.8, -2.1];
+/// let decisions: Vec<_> = stream.iter().filter_map(|x| online.push(&[*x]).transpose()).collect::<Result<_, _>>()?;
+/// // decisions about steps 0 and 1, each seeing two steps further
+/// assert_eq!(decisions.iter().map(|d| d.step).collect::<Vec<_>>(), [0, 1]);
+/// assert_eq!(decisions[1].class, 0); // the ambiguous 0.1 is read as free once -1.8 and -2.1 arrived
+/// assert!((decisions[1].posterior.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct LaggedDecision {
     /// The step the decision is about.
@@ -117,6 +132,17 @@ impl FilterStep {
 
 impl OnlineDecoder {
     /// A decoder at the start of a stream, smoothing with `lag` steps (0: filtering only).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let online = OnlineDecoder::new(m, 0); // filtering only
+    /// assert_eq!((online.steps(), online.lag()), (0, 0));
+    /// assert_eq!(online.filtered(), [0.5, 0.5]); // uniform before the first push
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn new(model: ClassModel, lag: usize) -> Self {
         let hmm = model.hmm();
         let (_, _, prob) = hmm.transitions().predecessor_layout();
@@ -134,26 +160,86 @@ impl OnlineDecoder {
     }
 
     /// The model.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let online = OnlineDecoder::new(m.clone(), 3);
+    /// assert_eq!(online.model(), &m);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn model(&self) -> &ClassModel {
         &self.model
     }
 
     /// Observations pushed so far.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m, 0);
+    /// online.push(&[1.0])?;
+    /// online.push(&[2.0])?;
+    /// assert_eq!(online.steps(), 2);
+    /// assert!(online.push(&[f64::NAN]).is_err());
+    /// assert_eq!(online.steps(), 2); // a refused observation changes nothing
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn steps(&self) -> usize {
         self.steps
     }
 
     /// The smoothing lag.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// assert_eq!(OnlineDecoder::new(m, 5).lag(), 5);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn lag(&self) -> usize {
         self.lag
     }
 
     /// `ln P(o_1..o_t)` of the observations pushed so far.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m.clone(), 0);
+    /// let x = [-2.0, -1.5, 2.2];
+    /// for v in x {
+    ///     online.push(&[v])?;
+    /// }
+    /// // the stream's log-likelihood is the offline score of the same observations
+    /// assert!((online.log_likelihood() - m.hmm().score(&x)?).abs() < 1e-9);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn log_likelihood(&self) -> f64 {
         self.log_likelihood
     }
 
     /// Forgets the stream and starts again.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m, 1);
+    /// online.push(&[2.0])?;
+    /// online.reset();
+    /// assert_eq!((online.steps(), online.log_likelihood()), (0, 0.0));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn reset(&mut self) {
         self.window.clear();
         self.steps = 0;
@@ -166,6 +252,20 @@ impl OnlineDecoder {
     /// # Errors
     /// A wrong length, NaN, values outside `[0, 1]` with the logit transform, or an
     /// observation impossible under the model; the decoder is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// // probabilities in, as a SOGM path delivers them (logit transform)
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// let mut online = OnlineDecoder::new(m, 1);
+    /// assert!(online.push(&[0.1])?.is_none());
+    /// assert_eq!(online.push(&[0.12])?.map(|d| (d.step, d.class)), Some((0, 0)));
+    /// assert!(online.push(&[1.3]).is_err()); // not a probability
+    /// assert!(online.push(&[0.1, 0.2]).is_err()); // one feature expected
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn push(&mut self, x: &[f64]) -> Result<Option<LaggedDecision>, HmmError> {
         let hmm = self.model.hmm();
         let f = hmm.emissions().n_features();
@@ -224,6 +324,22 @@ impl OnlineDecoder {
 
     /// The filtered class posterior `P(w_t | o_1..o_t)` of the last step (uniform before
     /// the first push).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m.clone(), 0);
+    /// let x = [-2.0, 1.9, 2.1];
+    /// for v in x {
+    ///     online.push(&[v])?;
+    /// }
+    /// // at the last step the filtered posterior is the offline posterior
+    /// let (_, offline) = m.class_posteriors(&x)?;
+    /// assert!(online.filtered().iter().zip(&offline[4..]).all(|(a, b)| (a - b).abs() < 1e-9));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn filtered(&self) -> Vec<f64> {
         let c = self.model.classes().len();
         match self.window.back() {
@@ -236,6 +352,17 @@ impl OnlineDecoder {
     }
 
     /// The most probable class of the last step under the filtered posterior.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform, OnlineDecoder};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::Identity)?;
+    /// let mut online = OnlineDecoder::new(m, 0);
+    /// online.push(&[2.1])?;
+    /// assert_eq!(online.filtered_class(), 1);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn filtered_class(&self) -> usize {
         argmax(&self.filtered())
     }

@@ -48,6 +48,18 @@ impl Hmm {
     ///
     /// # Errors
     /// The first error of a sequence, in sequence order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.5; 2])?)?;
+    /// let (a, b) = (vec![-1.0, 1.0, 1.0], vec![-0.5]);
+    /// let post = hmm.posteriors_sequences(&[&a, &b])?;
+    /// assert_eq!((post[0].gamma.len(), post[1].gamma.len()), (6, 2)); // (T, n) each
+    /// assert_eq!(post[1], hmm.posteriors(&b)?);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn posteriors_sequences(&self, sequences: &[&[f64]]) -> Result<Vec<Posteriors>, HmmError> {
         each_sequence(sequences, |x| self.posteriors(x))
     }
@@ -56,6 +68,19 @@ impl Hmm {
     ///
     /// # Errors
     /// The first error of a sequence, in sequence order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 1, 1.0)])?;
+    /// let hmm = Hmm::new(vec![1.0, 0.0], t, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.5; 2])?)?;
+    /// let (a, b) = (vec![-1.0, 1.0, 1.0], vec![-1.0, -1.2]);
+    /// let paths = hmm.viterbi_sequences(&[&a, &b])?;
+    /// assert_eq!((paths[0].1.as_slice(), paths[1].1.as_slice()), (&[0, 1, 1][..], &[0, 0][..]));
+    /// // the first error in sequence order, whatever the thread count
+    /// assert!(hmm.viterbi_sequences(&[&a, &[], &[f64::NAN]]).is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn viterbi_sequences(
         &self,
         sequences: &[&[f64]],
@@ -69,6 +94,17 @@ impl ClassModel {
     ///
     /// # Errors
     /// The first error of a sequence, in sequence order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// let out = m.class_posteriors_sequences(&[&[0.1, 0.9], &[0.9]])?;
+    /// assert_eq!((out[0].1.len(), out[1].1.len()), (4, 2)); // (T, C) each
+    /// assert_eq!(out[1], m.class_posteriors(&[0.9])?);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn class_posteriors_sequences(
         &self,
         sequences: &[&[f64]],
@@ -80,6 +116,16 @@ impl ClassModel {
     ///
     /// # Errors
     /// The first error of a sequence, in sequence order.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Decoding, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// let paths = m.decode_classes_sequences(&[&[0.1, 0.1, 0.9], &[0.95, 0.9]], Decoding::Viterbi)?;
+    /// assert_eq!(paths, [vec![0, 0, 1], vec![1, 1]]);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn decode_classes_sequences(
         &self,
         sequences: &[&[f64]],
