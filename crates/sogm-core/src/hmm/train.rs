@@ -33,6 +33,21 @@ use super::{CovarianceType, Gmm, Hmm, HmmError};
 
 /// Which parameter groups EM updates (or initialises), in hmmlearn's letters: `s` start
 /// probabilities, `t` transitions, `m` means, `c` covariances, `w` mixture weights.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, Hmm, ParamSet, TrainOptions, Transitions};
+/// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+/// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-0.5, 0.5], vec![1.0, 1.0])?;
+/// let mut hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
+/// let x: Vec<f64> = (0..100).map(|i| if (i / 10) % 2 == 0 { -2.0 } else { 2.0 }).collect();
+/// // the protocol's "st": train start and transitions, keep the hand-chosen emissions
+/// let opts = TrainOptions { params: ParamSet::parse("st")?, ..TrainOptions::default() };
+/// hmm.fit(&[&x], &opts)?;
+/// assert_eq!(hmm.emissions().means(), [-0.5, 0.5]);
+/// assert!(hmm.transitions().prob(0, 0) > 0.8);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ParamSet {
     /// `s`
@@ -49,6 +64,13 @@ pub struct ParamSet {
 
 impl ParamSet {
     /// Every group (`"stmcw"`).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::ParamSet;
+    /// assert_eq!(ParamSet::all(), ParamSet::parse("stmcw")?);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn all() -> Self {
         Self {
             start: true,
@@ -102,6 +124,28 @@ impl ParamSet {
 ///
 /// then the `min_covar` floor. `w_m = 0`, `c_0 = Psi = 0`, `w_c = 1` give the maximum
 /// likelihood update.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{EmissionPriors, Gmm, Hmm, TrainOptions, Transitions};
+/// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+/// let hmm = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+/// let x = vec![4.0; 10]; // ten steps at 4
+/// // a prior mean 0 worth ten pseudo-steps pulls the estimate halfway
+/// let priors = EmissionPriors {
+///     means_prior: vec![0.0],
+///     means_weight: vec![10.0],
+///     covars_prior: vec![0.0],
+///     covars_weight: vec![1.0],
+/// };
+/// let mut map = hmm.clone();
+/// map.fit(&[&x], &TrainOptions { n_iter: 1, priors: Some(priors), ..TrainOptions::default() })?;
+/// let mut ml = hmm.clone();
+/// ml.fit(&[&x], &TrainOptions { n_iter: 1, ..TrainOptions::default() })?;
+/// assert!((map.emissions().means()[0] - 2.0).abs() < 1e-9);
+/// assert!((ml.emissions().means()[0] - 4.0).abs() < 1e-9);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmissionPriors {
     /// Prior means `mu_0`, `(n, M, F)`.
@@ -115,6 +159,20 @@ pub struct EmissionPriors {
 }
 
 /// Settings of [`Hmm::fit`].
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, Hmm, TrainOptions, Transitions};
+/// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+/// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-0.5, 0.5], vec![1.0; 2])?;
+/// let mut hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
+/// let x: Vec<f64> = (0..60).map(|i| if i < 30 { -1.0 } else { 1.0 }).collect();
+/// let opts = TrainOptions { n_iter: 50, tol: 1e-6, min_covar: 0.05, ..TrainOptions::default() };
+/// let report = hmm.fit(&[&x], &opts)?;
+/// assert!(report.converged && report.history.len() < 50);
+/// assert!(hmm.emissions().covars().iter().all(|&v| v >= 0.05)); // the floor holds
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOptions {
     /// Most EM iterations.
@@ -159,6 +217,20 @@ impl Default for TrainOptions {
 }
 
 /// Expected sufficient statistics of sequences under a model.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+/// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+/// let hmm = Hmm::new(vec![0.5, 0.5], t, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.5; 2])?)?;
+/// let x = [-1.0, -1.1, 0.9, 1.0];
+/// let s = hmm.sequence_stats(&x)?;
+/// // the expected visits sum to the sequence length, the expected transitions to T - 1
+/// assert!((s.post.iter().sum::<f64>() - 4.0).abs() < 1e-9);
+/// assert!((s.trans.iter().sum::<f64>() - 3.0).abs() < 1e-9);
+/// assert!((s.log_likelihood - hmm.score(&x)?).abs() < 1e-9);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct SufficientStats {
     /// Summed log-likelihood of the sequences.
@@ -210,6 +282,21 @@ impl SufficientStats {
 }
 
 /// What [`Hmm::fit`] did.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, Hmm, TrainOptions, Transitions};
+/// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+/// let mut hmm = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+/// let x = [0.5, 1.5, 1.0, 1.0];
+/// let report = hmm.fit(&[&x], &TrainOptions { n_iter: 5, ..TrainOptions::default() })?;
+/// // one Gaussian: the first M-step reaches the optimum, so the third E-step finds no
+/// // improvement over the second and EM stops there, well before n_iter
+/// assert!(report.converged && report.history.len() == 3);
+/// assert!(report.history[1] > report.history[0]);
+/// assert!((report.history[2] - report.history[1]).abs() < 1e-9);
+/// # Ok::<(), sogm_core::hmm::HmmError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitReport {
     /// Log-likelihood of the training data before each M-step.
@@ -224,6 +311,17 @@ impl Hmm {
     ///
     /// # Errors
     /// The errors of [`posteriors`](Self::posteriors).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+    /// let hmm = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+    /// let s = hmm.sequence_stats(&[1.0, 2.0, 3.0])?;
+    /// // one state: every step is certain, so the statistics are plain sums
+    /// assert_eq!((s.post.as_slice(), s.sum_x.as_slice(), s.sum_xx.as_slice()), (&[3.0][..], &[6.0][..], &[14.0][..]));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn sequence_stats(&self, x: &[f64]) -> Result<SufficientStats, HmmError> {
         self.sequence_stats_of(x, true)
     }
@@ -338,6 +436,17 @@ impl Hmm {
     ///
     /// # Errors
     /// No sequences, and the errors of [`posteriors`](Self::posteriors) for any of them.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+    /// let hmm = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+    /// let total = hmm.expectation(&[&[1.0, 2.0], &[3.0]])?;
+    /// assert_eq!((total.post[0], total.sum_x[0], total.start[0]), (3.0, 6.0, 2.0)); // two starts
+    /// assert!(hmm.expectation(&[]).is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn expectation(&self, sequences: &[&[f64]]) -> Result<SufficientStats, HmmError> {
         self.expectation_of(sequences, true)
     }
