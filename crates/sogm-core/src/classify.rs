@@ -14,6 +14,14 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Errors of scoring and of the majority and stratified baselines.
+///
+/// # Example
+/// ```
+/// use sogm_core::classify::{score, ClassifyError};
+/// assert!(matches!(score(&[0, 1], &[0], 2), Err(ClassifyError::LengthMismatch { truth: 2, predicted: 1 })));
+/// let err = score(&[0, 3], &[0, 1], 3).unwrap_err();
+/// assert_eq!(err.to_string(), "class 3 outside 0..3");
+/// ```
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ClassifyError {
@@ -59,6 +67,17 @@ fn zeros<T: Clone + Default>(
 }
 
 /// Per-class and macro scores of a decoding.
+///
+/// # Example
+/// ```
+/// use sogm_core::classify::score;
+/// // three classes; class 2 is never predicted
+/// let s = score(&[0, 0, 1, 1, 2], &[0, 0, 1, 0, 1], 3)?;
+/// assert_eq!(s.confusion, [2, 0, 0, 1, 1, 0, 0, 1, 0]); // rows: true class
+/// assert_eq!((s.precision[0], s.recall[1], s.f1[2]), (2.0 / 3.0, 0.5, 0.0));
+/// assert!((s.macro_f1 - s.f1.iter().sum::<f64>() / 3.0).abs() < 1e-12);
+/// # Ok::<(), sogm_core::classify::ClassifyError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scores {
     /// `(C, C)` row-major: rows true class, columns decoded class.

@@ -6,6 +6,14 @@
 //! an emptied cluster keeps its previous centre.
 
 /// Errors of [`kmeans`].
+///
+/// # Example
+/// ```
+/// use sogm_core::kmeans::{kmeans, KMeansError};
+/// let err = kmeans(&[0.0, f64::NAN], 1, &[0.0], 10, 1e-9).unwrap_err();
+/// assert!(matches!(err, KMeansError::NonFinite { argument: "data", index: 1 }));
+/// assert!(matches!(kmeans(&[0.0, 1.0, 2.0], 2, &[0.0, 0.0], 10, 1e-9), Err(KMeansError::InvalidArgument { argument: "data", .. })));
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum KMeansError {
@@ -28,6 +36,16 @@ pub enum KMeansError {
 }
 
 /// The outcome of [`kmeans`].
+///
+/// # Example
+/// ```
+/// use sogm_core::kmeans::kmeans;
+/// let r = kmeans(&[0.0, 1.0, 10.0, 11.0], 1, &[0.0, 5.0], 100, 1e-9)?;
+/// assert_eq!((r.centres.as_slice(), r.labels.as_slice()), (&[0.5, 10.5][..], &[0, 0, 1, 1][..]));
+/// assert_eq!(r.inertia, 4.0 * 0.25);
+/// assert!(r.iterations >= 1);
+/// # Ok::<(), sogm_core::kmeans::KMeansError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct KMeans {
     /// Final centres `(k, F)` row-major.
@@ -41,6 +59,14 @@ pub struct KMeans {
 }
 
 /// Index of the centre nearest to `x` (lowest index on ties) and the squared distance.
+///
+/// # Example
+/// ```
+/// use sogm_core::kmeans::nearest;
+/// // two centres in two features; the query is nearer the second
+/// assert_eq!(nearest(&[2.0, 2.0], &[0.0, 0.0, 3.0, 3.0], 2), (1, 2.0));
+/// assert_eq!(nearest(&[1.5], &[1.0, 2.0], 1).0, 0); // ties go to the lowest index
+/// ```
 pub fn nearest(x: &[f64], centres: &[f64], f: usize) -> (usize, f64) {
     let mut best = (0, f64::INFINITY);
     for (c, centre) in centres.chunks_exact(f).enumerate() {

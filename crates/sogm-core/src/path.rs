@@ -14,6 +14,18 @@
 use crate::grid::{CellTraversal, GridError, GridGeometry};
 
 /// The steps of a path: cells in order and their distance along the path.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::GridGeometry;
+/// use sogm_core::path::traverse_path;
+/// let g = GridGeometry::new(20, 20, 0.05, [0.0, 0.0])?; // 1 m square at 5 cm
+/// let steps = traverse_path(&g, &[[0.025, 0.025], [0.525, 0.025]])?;
+/// assert_eq!(steps.cells.len(), steps.distance.len());
+/// assert_eq!((steps.cells[0], *steps.cells.last().unwrap()), ((0, 0), (10, 0)));
+/// assert!(steps.distance.windows(2).all(|d| d[1] > d[0])); // each cell once, in order
+/// # Ok::<(), sogm_core::grid::GridError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathSteps {
     /// `(ix, iy)` of each step.

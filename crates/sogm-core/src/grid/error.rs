@@ -4,6 +4,17 @@
 ///
 /// Every variant says what was wrong and what was expected; an operation that returns one
 /// has left the grid exactly as it was.
+///
+/// # Example
+/// ```
+/// use sogm_core::grid::{GridError, GridGeometry, SemanticGrid};
+/// let mut g = SemanticGrid::with_layer_names(GridGeometry::new(4, 3, 0.1, [0.0, 0.0])?, &["obstacle"])?;
+/// let err = g.add_log_odds(4, 0, 0, 0.85).unwrap_err();
+/// assert!(matches!(err, GridError::CellOutOfRange { ix: 4, width: 4, .. }));
+/// assert_eq!(err.to_string(), "cell (4, 0) is outside the 4 x 3 map");
+/// assert_eq!(g.count_at(3, 0, 0)?, 0); // and the grid is as it was
+/// # Ok::<(), GridError>(())
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum GridError {

@@ -1,6 +1,17 @@
 //! The errors of the [`hmm`](super) module.
 
 /// Everything that can go wrong when building or using an HMM.
+///
+/// # Example
+/// ```
+/// use sogm_core::hmm::{Gmm, HmmError};
+/// // every error names the argument, what was expected and what came
+/// let err = Gmm::diag(1, 2, 1, vec![0.5, 0.6], vec![0.0, 1.0], vec![1.0, 1.0]).unwrap_err();
+/// assert!(matches!(err, HmmError::NotStochastic { argument: "weights", .. }));
+/// let err = Gmm::diag(1, 1, 1, vec![1.0], vec![0.0, 1.0], vec![1.0]).unwrap_err();
+/// assert!(matches!(err, HmmError::LengthMismatch { expected: 1, got: 2, .. }));
+/// assert!(err.to_string().contains("expected 1"));
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum HmmError {

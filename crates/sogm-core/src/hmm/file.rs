@@ -76,6 +76,18 @@ fn bad(reason: impl Into<String>) -> HmmError {
 
 impl ClassModel {
     /// The model as JSON text, with optional free-form `metadata` (provenance).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{ClassModel, Gmm, InputTransform};
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-2.0, 2.0], vec![0.5; 2])?;
+    /// let m = ClassModel::bakis(vec!["free".into(), "object".into()], 1, 1, 0.1, e, InputTransform::logit())?;
+    /// let text = m.to_json(Some(serde_json::json!({"note": "by hand"})));
+    /// assert!(text.contains("\"format\": \"sogm.class_hmm\"") || text.contains("\"format\":\"sogm.class_hmm\""));
+    /// let (read, metadata) = ClassModel::from_json(&text)?;
+    /// assert_eq!((read, metadata.unwrap()["note"].as_str()), (m, Some("by hand")));
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn to_json(&self, metadata: Option<serde_json::Value>) -> String {
         let hmm = self.hmm();
         let e = hmm.emissions();
@@ -208,6 +220,14 @@ impl ClassModel {
     ///
     /// # Errors
     /// [`HmmError::Io`] naming the file, and the errors of [`from_json`](Self::from_json).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::ClassModel;
+    /// let missing = std::env::temp_dir().join("sogm-doc-no-such-model.json");
+    /// let err = ClassModel::load(&missing).unwrap_err();
+    /// assert!(err.to_string().contains("sogm-doc-no-such-model.json")); // names the file
+    /// ```
     pub fn load(
         path: impl AsRef<Path>,
     ) -> Result<(ClassModel, Option<serde_json::Value>), HmmError> {

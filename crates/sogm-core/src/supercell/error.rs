@@ -1,6 +1,15 @@
 //! The errors of the [`supercell`](super) module.
 
 /// Everything that can go wrong when segmenting a grid or computing supercell statistics.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::{slic, SlicParams, SupercellError};
+/// let p = SlicParams { n_segments: 4, ..Default::default() };
+/// let err = slic(&[0.0; 6], 2, 3, 1, None, &SlicParams { compactness: 0.0, ..p.clone() }).unwrap_err();
+/// assert!(matches!(err, SupercellError::InvalidArgument { argument: "compactness", .. }));
+/// assert!(matches!(slic(&[0.0; 5], 2, 3, 1, None, &p), Err(SupercellError::LengthMismatch { .. })));
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SupercellError {

@@ -21,6 +21,19 @@ use super::SupercellError;
 use super::stats::{SupercellStats, check_labels};
 
 /// Settings of [`refine`].
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::refine::{refine, RefineParams};
+/// // four supercells: two near 0 and two near 5; merging joins each pair
+/// let mut labels = vec![0, 1, 2, 3];
+/// let features = [0.0, 0.1, 5.0, 5.1];
+/// let p = RefineParams { merge_difference: Some(0.5), ..Default::default() };
+/// assert_eq!(refine(&mut labels, 1, 4, &features, 1, &p)?, 2);
+/// assert_eq!(labels, [0, 0, 1, 1]);
+/// assert_eq!(RefineParams::default().max_rounds, 8);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefineParams {
     /// Split supercells with a feature variance above this (None: no splitting).

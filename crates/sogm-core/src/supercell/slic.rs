@@ -49,6 +49,18 @@ use super::search_window::{
 };
 
 /// Settings of [`slic`] (scikit-image's names).
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::{slic, SlicParams};
+/// // scikit-image's defaults, except the number of supercells and the compactness
+/// let p = SlicParams { n_segments: 16, compactness: 0.5, ..Default::default() };
+/// assert!(p.enforce_connectivity && p.max_num_iter == 10 && p.subsample_stride == 1);
+/// let img: Vec<f64> = (0..32 * 32).map(|i| ((i % 32) as f64 / 8.0).floor()).collect();
+/// let seg = slic(&img, 32, 32, 1, None, &p)?;
+/// assert!((10..=24).contains(&seg.n_labels));
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlicParams {
     /// Approximate number of supercells `K`.
@@ -105,6 +117,19 @@ impl Default for SlicParams {
 }
 
 /// A label raster.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::{slic, SlicParams};
+/// // a mask: the right half is never observed, so its cells get -1
+/// let (h, w) = (8, 16);
+/// let mask: Vec<bool> = (0..h * w).map(|i| i % w < 8).collect();
+/// let seg = slic(&vec![0.5; h * w], h, w, 1, Some(&mask), &SlicParams { n_segments: 2, ..Default::default() })?;
+/// assert_eq!((seg.height, seg.width, seg.labels.len()), (h, w, h * w));
+/// assert!(seg.labels.iter().zip(&mask).all(|(&l, &m)| (l >= 0) == m));
+/// assert!(seg.labels.iter().all(|&l| l < seg.n_labels as i32));
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Segmentation {
     /// Height in cells.
@@ -352,6 +377,15 @@ impl SlicInput {
     ///
     /// # Errors
     /// As [`slic`].
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::{SlicInput, SlicParams};
+    /// // the input is checked when it is prepared
+    /// let p = SlicParams::default();
+    /// assert!(SlicInput::new(&[0.0, f64::NAN], 1, 2, 1, None, &SlicParams { n_segments: 1, ..p.clone() }).is_err());
+    /// assert!(SlicInput::new(&[0.0; 4], 2, 2, 1, None, &SlicParams { n_segments: 5, ..p }).is_err()); // more supercells than cells
+    /// ```
     pub fn new(
         features: &[f64],
         h: usize,
@@ -434,6 +468,16 @@ impl SlicInput {
     }
 
     /// Segments the prepared grid (see [`slic`]).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::{SlicInput, SlicParams};
+    /// let img: Vec<f64> = (0..16 * 16).map(|i| if i % 16 < 8 { 0.0 } else { 1.0 }).collect();
+    /// let prepared = SlicInput::new(&img, 16, 16, 1, None, &SlicParams { n_segments: 4, compactness: 0.1, ..Default::default() })?;
+    /// // segmenting is deterministic: the same input gives the same labels every time
+    /// assert_eq!(prepared.segment(), prepared.segment());
+    /// # Ok::<(), sogm_core::supercell::SupercellError>(())
+    /// ```
     pub fn segment(&self) -> Segmentation {
         let (h, w, n_cells, p) = (self.h, self.w, self.n_cells, &self.params);
         let mask = self.mask.as_deref();

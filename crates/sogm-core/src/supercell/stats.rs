@@ -13,6 +13,19 @@
 use super::SupercellError;
 
 /// Statistics of every supercell of a segmentation.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::SupercellStats;
+/// // a 2 x 2 grid of two features, the left column label 0, the right label 1
+/// let labels = [0, 1, 0, 1];
+/// let features = [0.1, 0.2, 0.9, 0.8, 0.3, 0.2, 0.7, 0.8];
+/// let s = SupercellStats::compute(&labels, 2, 2, &features, 2)?;
+/// assert_eq!((s.n_labels, s.n_features, s.size.as_slice()), (2, 2, &[2, 2][..]));
+/// assert!((s.mean[0] - 0.2).abs() < 1e-12 && (s.mean[3] - 0.8).abs() < 1e-12); // (L, F)
+/// assert_eq!(s.bbox[1], [1, 0, 1, 1]);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct SupercellStats {
     /// Number of supercells `L`.
@@ -241,6 +254,18 @@ impl SupercellStats {
 }
 
 /// Points with a label each and a bucket grid for nearest-point queries.
+///
+/// # Example
+/// ```
+/// use sogm_core::supercell::SupercellStats;
+/// let labels = [0, 0, 1, 1];
+/// let s = SupercellStats::compute(&labels, 1, 4, &[0.1, 0.1, 0.9, 0.9], 1)?;
+/// let cloud = s.point_cloud(); // one point per supercell, at its centroid
+/// assert_eq!(cloud.points(), [[1.0, 0.5], [3.0, 0.5]]);
+/// let i = cloud.nearest([2.6, 0.5]).unwrap();
+/// assert_eq!(cloud.labels()[i], 1);
+/// # Ok::<(), sogm_core::supercell::SupercellError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointCloud {
     points: Vec<[f64; 2]>,
@@ -305,11 +330,25 @@ impl PointCloud {
     }
 
     /// The points.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::PointCloud;
+    /// let cloud = PointCloud::new(vec![[0.0, 0.0], [2.0, 1.0]], vec![4, 9]);
+    /// assert_eq!(cloud.points(), [[0.0, 0.0], [2.0, 1.0]]);
+    /// ```
     pub fn points(&self) -> &[[f64; 2]] {
         &self.points
     }
 
     /// The label of every point.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::PointCloud;
+    /// let cloud = PointCloud::new(vec![[0.0, 0.0], [2.0, 1.0]], vec![4, 9]);
+    /// assert_eq!(cloud.labels(), [4, 9]);
+    /// ```
     pub fn labels(&self) -> &[usize] {
         &self.labels
     }
@@ -317,6 +356,18 @@ impl PointCloud {
     /// Index (into [`points`](Self::points)) of the point nearest to `q` (lowest index on
     /// ties), or `None` for an empty cloud. Searches rings of buckets outwards until no
     /// closer point can remain.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::supercell::PointCloud;
+    /// // a brute-force check on a few hundred points
+    /// let points: Vec<[f64; 2]> = (0..300).map(|i| [((i * 37) % 101) as f64, ((i * 53) % 97) as f64 * 0.5]).collect();
+    /// let cloud = PointCloud::new(points.clone(), (0..300).collect());
+    /// let q = [33.3, 12.1];
+    /// let d = |p: &[f64; 2]| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+    /// let best = (0..300).min_by(|&a, &b| d(&points[a]).total_cmp(&d(&points[b]))).unwrap();
+    /// assert_eq!(d(&points[cloud.nearest(q).unwrap()]), d(&points[best]));
+    /// ```
     pub fn nearest(&self, q: [f64; 2]) -> Option<usize> {
         if self.points.is_empty() {
             return None;
