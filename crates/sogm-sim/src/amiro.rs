@@ -5,6 +5,16 @@ use crate::SimError;
 use crate::scene::Scene;
 
 /// The robot's geometry and limits (metres, seconds, radians).
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{drive, AmiroParams, Pose};
+/// let robot = AmiroParams::default();
+/// assert_eq!((robot.diameter, robot.wheel_separation), (0.099, 0.069));
+/// // commanded wheel speeds beyond the limits are clamped: one second at most max_speed
+/// let p = drive(&robot, Pose { x: 0.0, y: 0.0, yaw: 0.0 }, 1.0, 1.0, 1.0);
+/// assert!((p.x - robot.max_speed).abs() < 1e-12);
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct AmiroParams {
     /// Body diameter: 0.099 m.
@@ -35,6 +45,16 @@ impl Default for AmiroParams {
 }
 
 /// A planar pose: position `(x, y)` in metres and heading `yaw` in radians.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{drive, AmiroParams, Pose};
+/// // turning on the spot: the wheels opposite, the position stays
+/// let start = Pose { x: 0.3, y: -0.2, yaw: 0.0 };
+/// let p = drive(&AmiroParams::default(), start, -0.01, 0.01, 1.0);
+/// assert!((p.x - 0.3).abs() < 1e-12 && (p.y + 0.2).abs() < 1e-12);
+/// assert!((p.yaw - 0.02 / 0.069).abs() < 1e-12); // (right - left) / wheel separation
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
     /// x in metres.
@@ -81,6 +101,19 @@ fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// Whether the robot can drive straight from `a` to `b`: its body stays on the table
 /// (with the safety margin from the edge) and off every object's footprint circle.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{segment_is_safe, AmiroParams};
+/// use sogm_sim::scene::{Object, Scene, Table};
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let mug = Object::Mug { center: [0.0, 0.0], radius: 0.04, height: 0.1 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![mug] };
+/// let robot = AmiroParams::default();
+/// assert!(segment_is_safe(&scene, &robot, [-0.3, 0.3], [0.3, 0.3])); // beside the mug
+/// assert!(!segment_is_safe(&scene, &robot, [-0.3, 0.0], [0.3, 0.0])); // through it
+/// assert!(!segment_is_safe(&scene, &robot, [0.0, 0.3], [0.0, 0.49])); // off the edge
+/// ```
 pub fn segment_is_safe(scene: &Scene, params: &AmiroParams, a: [f64; 2], b: [f64; 2]) -> bool {
     let r = 0.5 * params.diameter + params.safety_margin;
     if !scene.on_table(a[0], a[1], r) || !scene.on_table(b[0], b[1], r) {
@@ -97,6 +130,20 @@ pub fn segment_is_safe(scene: &Scene, params: &AmiroParams, a: [f64; 2], b: [f64
 /// # Errors
 /// [`SimError::UnsafePath`] naming the first segment that would leave the table or
 /// enter an object.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{check_path, AmiroParams};
+/// use sogm_sim::scene::{Object, Scene, Table};
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let mug = Object::Mug { center: [0.0, 0.0], radius: 0.04, height: 0.1 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![mug] };
+/// let robot = AmiroParams::default();
+/// check_path(&scene, &robot, &[[-0.3, 0.3], [0.3, 0.3], [0.3, -0.3]])?;
+/// let err = check_path(&scene, &robot, &[[-0.3, 0.3], [0.3, -0.3]]).unwrap_err();
+/// assert!(err.to_string().contains("segment 0")); // names the segment that hits the mug
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn check_path(
     scene: &Scene,
     params: &AmiroParams,
@@ -124,6 +171,19 @@ pub fn check_path(
 /// [`connect`] (straight when safe, around the obstacles otherwise), and a stretch that
 /// cannot be reached safely is left out. Every segment of the result
 /// passes [`check_path`].
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{check_path, coverage_path, AmiroParams};
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// let scene = Scene::random(5, &SceneParams::default())?;
+/// let robot = AmiroParams::default();
+/// let path = coverage_path(&scene, &robot, 0.12)?;
+/// assert!(path.len() > 4);
+/// check_path(&scene, &robot, &path)?; // every segment stays on the table, off the objects
+/// assert!(coverage_path(&scene, &robot, 0.0).is_err());
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn coverage_path(
     scene: &Scene,
     params: &AmiroParams,
@@ -214,6 +274,24 @@ pub fn coverage_path(
 /// it is safe, otherwise a breadth-first search over a 2 cm grid of safe points on the
 /// table, shortened greedily to the fewest straight, safe segments. `None` when `b`
 /// cannot be reached.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{check_path, connect, AmiroParams};
+/// use sogm_sim::scene::{Object, Scene, Table};
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let mug = Object::Mug { center: [0.0, 0.0], radius: 0.05, height: 0.1 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![mug] };
+/// let robot = AmiroParams::default();
+/// let (a, b) = ([-0.3, 0.0], [0.3, 0.0]); // the mug is in the way
+/// let route = connect(&scene, &robot, a, b).expect("around the mug");
+/// assert!(route.len() >= 2 && route.last() == Some(&b));
+/// let mut path = vec![a];
+/// path.extend(route);
+/// check_path(&scene, &robot, &path)?;
+/// assert_eq!(connect(&scene, &robot, a, [-0.3, 0.3]), Some(vec![[-0.3, 0.3]])); // straight
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn connect(
     scene: &Scene,
     params: &AmiroParams,
@@ -335,12 +413,32 @@ pub fn connect(
 
 /// Poses at `dt` seconds along waypoints: the robot turns on the spot towards the next
 /// waypoint at its turn-rate limit, then drives straight at its speed limit.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{follow, AmiroParams};
+/// let robot = AmiroParams::default();
+/// // 0.3 m along x at 0.15 m/s, sampled at 10 Hz: about 2 s of poses
+/// let poses = follow(&robot, &[[0.0, 0.0], [0.3, 0.0]], 0.1);
+/// let last = poses.last().unwrap();
+/// assert!((last.x - 0.3).abs() < 1e-9 && last.y.abs() < 1e-12);
+/// assert!((19..=22).contains(&poses.len()));
+/// ```
 pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose> {
     follow_for(params, waypoints, dt, usize::MAX)
 }
 
 /// [`follow`] for at most `max_poses` poses (the first `max_poses` of them): a run that
 /// stops after a given duration never computes the rest of the path.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::{follow, follow_for, AmiroParams};
+/// let robot = AmiroParams::default();
+/// let path = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]];
+/// let first = follow_for(&robot, &path, 0.1, 5);
+/// assert_eq!(first, follow(&robot, &path, 0.1)[..5]);
+/// ```
 pub fn follow_for(
     params: &AmiroParams,
     waypoints: &[[f64; 2]],

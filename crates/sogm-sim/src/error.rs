@@ -1,6 +1,15 @@
 //! The errors of the simulator.
 
 /// Everything that can go wrong when building or running a simulation.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::Scene;
+/// use sogm_sim::SimError;
+/// let err = Scene::from_json("{\"floor\": [1, 1], \"colour\": 3}").unwrap_err();
+/// assert!(matches!(err, SimError::InvalidScene(_)));
+/// assert!(err.to_string().starts_with("invalid scene: "));
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {

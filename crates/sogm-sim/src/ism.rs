@@ -22,6 +22,15 @@ use crate::sensors::{Beam, Detection};
 use sogm_core::grid::{GridError, InverseSensorModel, SemanticGrid};
 
 /// Log-odds of the three layers' inverse sensor models and the classifiers' thresholds.
+///
+/// # Example
+/// ```
+/// use sogm_sim::ism::IsmParams;
+/// let p = IsmParams::default();
+/// assert_eq!((p.obstacle, p.corner, p.anomaly), ((-0.4, 0.85), (-0.2, 1.2), (-0.3, 0.9)));
+/// // the obstacle hit is OctoMap's 0.7 in log-odds
+/// assert!((p.obstacle.1 as f64 - (0.7f64 / 0.3).ln()).abs() < 0.01);
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct IsmParams {
     /// Obstacle layer (pass, hit).
@@ -49,6 +58,21 @@ impl Default for IsmParams {
 }
 
 /// Maps a world point seen from the true pose into the estimated pose's frame.
+///
+/// # Example
+/// ```
+/// use sogm_sim::amiro::Pose;
+/// use sogm_sim::ism::to_estimate;
+/// // the robot believes it is 5 cm further along x: what it sees moves with it
+/// let truth = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+/// let estimate = Pose { x: 0.05, y: 0.0, yaw: 0.0 };
+/// let p = to_estimate([0.2, 0.1], truth, estimate);
+/// assert!((p[0] - 0.25).abs() < 1e-12 && (p[1] - 0.1).abs() < 1e-12);
+/// // a heading error rotates it about the robot
+/// let turned = Pose { yaw: std::f64::consts::FRAC_PI_2, ..truth };
+/// let q = to_estimate([0.2, 0.0], truth, turned);
+/// assert!(q[0].abs() < 1e-12 && (q[1] - 0.2).abs() < 1e-12);
+/// ```
 pub fn to_estimate(p: [f64; 2], truth: Pose, estimate: Pose) -> [f64; 2] {
     let (dx, dy) = (p[0] - truth.x, p[1] - truth.y);
     let d = estimate.yaw - truth.yaw;
@@ -85,6 +109,27 @@ fn update_end_cells(
 }
 
 /// Integrates one laser scan into the obstacle and corner layers.
+///
+/// # Example
+/// ```
+/// use rand_chacha::{rand_core::SeedableRng, ChaCha8Rng};
+/// use sogm_core::grid::SemanticGrid;
+/// use sogm_sim::amiro::Pose;
+/// use sogm_sim::ism::{integrate_laser, IsmParams};
+/// use sogm_sim::run::scene_geometry;
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// use sogm_sim::sensors::LaserParams;
+/// use sogm_sim::texture::SurfaceTexture;
+/// use sogm_sim::world::World;
+/// let scene = Scene::random(3, &SceneParams::default())?;
+/// let mut grid = SemanticGrid::with_layer_names(scene_geometry(&scene, 0.01)?, &sogm_sim::DEFAULT_LAYERS)?;
+/// let pose = Pose { x: scene.table.center[0], y: scene.table.center[1], yaw: 0.0 };
+/// let beams = LaserParams::default().scan(&World::new(&scene), pose, scene.table.height, &SurfaceTexture::default(), &mut ChaCha8Rng::seed_from_u64(0));
+/// integrate_laser(&mut grid, (2, 1), &beams, scene.table.height, pose, pose, &IsmParams::default())?;
+/// let observed = |layer| grid.counts().iter().skip(layer).step_by(3).filter(|&&c| c > 0).count();
+/// assert!(observed(2) > 100 && observed(1) > 100 && observed(0) == 0); // the camera's layer untouched
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_laser(
     grid: &mut SemanticGrid,
@@ -135,6 +180,26 @@ pub fn integrate_laser(
 }
 
 /// Integrates one camera frame into the anomaly layer.
+///
+/// # Example
+/// ```
+/// use rand_chacha::{rand_core::SeedableRng, ChaCha8Rng};
+/// use sogm_core::grid::SemanticGrid;
+/// use sogm_sim::amiro::Pose;
+/// use sogm_sim::ism::{integrate_camera, IsmParams};
+/// use sogm_sim::run::scene_geometry;
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// use sogm_sim::sensors::CameraParams;
+/// use sogm_sim::texture::SurfaceTexture;
+/// use sogm_sim::world::World;
+/// let scene = Scene::random(3, &SceneParams::default())?;
+/// let mut grid = SemanticGrid::with_layer_names(scene_geometry(&scene, 0.01)?, &sogm_sim::DEFAULT_LAYERS)?;
+/// let pose = Pose { x: scene.table.center[0], y: scene.table.center[1], yaw: 0.0 };
+/// let seen = CameraParams::default().detect(&World::new(&scene), pose, scene.table.height, &SurfaceTexture::default(), &mut ChaCha8Rng::seed_from_u64(0));
+/// integrate_camera(&mut grid, 0, &seen, pose, pose, [0.01, -0.01], &IsmParams::default())?;
+/// assert!(grid.counts().iter().step_by(3).filter(|&&c| c > 0).count() > 10);
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn integrate_camera(
     grid: &mut SemanticGrid,
     layer: usize,

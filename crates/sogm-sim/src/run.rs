@@ -24,6 +24,19 @@ use sogm_core::grid::{GridGeometry, SemanticGrid};
 pub const MAX_RATE: f64 = 1000.0;
 
 /// Settings of a mapping run.
+///
+/// # Example
+/// ```
+/// use sogm_sim::run::{simulate_mapping, MappingParams};
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// let scene = Scene::random(2, &SceneParams { n_objects: 1, ..Default::default() })?;
+/// let p = MappingParams { resolution: 0.02, max_duration: 3.0, seed: 11, ..Default::default() };
+/// let a = simulate_mapping(&scene, &p, &mut |_, _| {})?;
+/// let b = simulate_mapping(&scene, &p, &mut |_, _| {})?;
+/// assert_eq!(a.grid, b.grid); // the same seed, the same map
+/// assert!(simulate_mapping(&scene, &MappingParams { rate: 0.0, ..p }, &mut |_, _| {}).is_err());
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct MappingParams {
     /// Grid resolution in metres per cell (0.01).
@@ -75,6 +88,19 @@ impl Default for MappingParams {
 }
 
 /// What a mapping run produced.
+///
+/// # Example
+/// ```
+/// use sogm_sim::run::{simulate_mapping, MappingParams};
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// let scene = Scene::random(2, &SceneParams { n_objects: 1, ..Default::default() })?;
+/// let p = MappingParams { resolution: 0.02, max_duration: 3.0, ..Default::default() };
+/// let m = simulate_mapping(&scene, &p, &mut |_, _| {})?;
+/// let [h, w, _] = m.grid.shape();
+/// assert_eq!(m.truth.len(), h * w); // one class per cell
+/// assert!(m.duration <= 3.0 + 1e-9 && !m.poses.is_empty());
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Mapping {
     /// The semantic grid (anomaly, corner, obstacle).
@@ -90,6 +116,18 @@ pub struct Mapping {
 }
 
 /// The grid geometry covering a scene's floor at `resolution`.
+///
+/// # Example
+/// ```
+/// use sogm_sim::run::scene_geometry;
+/// use sogm_sim::scene::{Scene, Table};
+/// let table = Table { center: [1.0, 0.5], size: [1.0, 0.8], height: 0.7, thickness: 0.03 };
+/// let scene = Scene { floor: [2.0, 1.6], walls: false, table, objects: vec![] };
+/// let g = scene_geometry(&scene, 0.01)?;
+/// assert_eq!((g.width, g.height), (200, 160));
+/// assert!((g.origin[0] - 0.0).abs() < 1e-9 && (g.origin[1] + 0.3).abs() < 1e-9); // centred on the table
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn scene_geometry(scene: &Scene, resolution: f64) -> Result<GridGeometry, SimError> {
     if !(resolution.is_finite() && resolution > 0.0) {
         return Err(SimError::InvalidArgument {
@@ -113,6 +151,20 @@ pub fn scene_geometry(scene: &Scene, resolution: f64) -> Result<GridGeometry, Si
 }
 
 /// Ground-truth classes of every cell centre, top-down (object over table over ground).
+///
+/// # Example
+/// ```
+/// use sogm_sim::run::{scene_geometry, truth_raster};
+/// use sogm_sim::scene::{Object, Scene, Table, CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE};
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let mug = Object::Mug { center: [0.0, 0.0], radius: 0.05, height: 0.1 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![mug] };
+/// let g = scene_geometry(&scene, 0.02)?;
+/// let truth = truth_raster(&scene, &g); // the class at each cell's centre
+/// let at = |x: f64, y: f64| g.world_to_cell(x, y).map(|(ix, iy)| truth[iy * g.width + ix]);
+/// assert_eq!((at(0.01, 0.01), at(0.3, 0.3), at(0.8, 0.0)), (Some(CLASS_OBJECT), Some(CLASS_TABLE), Some(CLASS_GROUND)));
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub fn truth_raster(scene: &Scene, g: &GridGeometry) -> Vec<u8> {
     let mut out = Vec::with_capacity(g.n_cells());
     for iy in 0..g.height {

@@ -35,6 +35,16 @@ pub const CLASS_OBJECT: u8 = 2;
 pub const CLASS_NAMES: [&str; 3] = ["ground", "table", "object"];
 
 /// The table: a top of `thickness` whose upper face is at `height`, on four legs.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Scene, Table};
+/// let table = Table { center: [0.0, 0.0], size: [1.2, 0.8], height: 0.72, thickness: 0.03 };
+/// let scene = Scene { floor: [2.4, 2.0], walls: true, table, objects: vec![] };
+/// scene.validate()?;
+/// assert!(scene.on_table(0.59, 0.0, 0.0) && !scene.on_table(0.61, 0.0, 0.0));
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Table {
@@ -49,6 +59,18 @@ pub struct Table {
 }
 
 /// An object standing on the table.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::Object;
+/// let book = Object::Book { center: [0.1, 0.0], size: [0.2, 0.1, 0.03], yaw: std::f64::consts::FRAC_PI_2 };
+/// // turned by 90 degrees: 0.1 m along x, 0.2 m along y
+/// assert!(book.covers(0.1, 0.09) && !book.covers(0.19, 0.0));
+/// assert_eq!(book.height(), 0.03);
+/// assert_eq!(book.center(), [0.1, 0.0]);
+/// let json = serde_json::to_string(&Object::Mug { center: [0.0, 0.0], radius: 0.04, height: 0.1 }).unwrap();
+/// assert!(json.contains("\"kind\":\"mug\""));
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Object {
@@ -83,6 +105,12 @@ pub enum Object {
 
 impl Object {
     /// Centre `(x, y)`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::Object;
+    /// assert_eq!(Object::Box { center: [0.2, -0.1], size: [0.1; 3], yaw: 0.3 }.center(), [0.2, -0.1]);
+    /// ```
     pub fn center(&self) -> [f64; 2] {
         match self {
             Object::Mug { center, .. }
@@ -92,6 +120,14 @@ impl Object {
     }
 
     /// Radius of a circle around the footprint.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::Object;
+    /// let b = Object::Box { center: [0.0, 0.0], size: [0.06, 0.08, 0.1], yaw: 0.0 };
+    /// assert!((b.footprint_radius() - 0.05).abs() < 1e-12); // half the diagonal
+    /// assert_eq!(Object::Mug { center: [0.0, 0.0], radius: 0.04, height: 0.1 }.footprint_radius(), 0.04);
+    /// ```
     pub fn footprint_radius(&self) -> f64 {
         match self {
             Object::Mug { radius, .. } => *radius,
@@ -102,6 +138,13 @@ impl Object {
     }
 
     /// Height above the table top.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::Object;
+    /// assert_eq!(Object::Mug { center: [0.0, 0.0], radius: 0.04, height: 0.1 }.height(), 0.1);
+    /// assert_eq!(Object::Box { center: [0.0, 0.0], size: [0.1, 0.1, 0.2], yaw: 0.0 }.height(), 0.2);
+    /// ```
     pub fn height(&self) -> f64 {
         match self {
             Object::Mug { height, .. } => *height,
@@ -110,6 +153,13 @@ impl Object {
     }
 
     /// Whether the world point `(x, y)` lies on the object's footprint.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::Object;
+    /// let mug = Object::Mug { center: [0.0, 0.0], radius: 0.04, height: 0.1 };
+    /// assert!(mug.covers(0.03, 0.02) && !mug.covers(0.03, 0.03)); // 0.036 in, 0.042 out
+    /// ```
     pub fn covers(&self, x: f64, y: f64) -> bool {
         match self {
             Object::Mug { center, radius, .. } => {
@@ -147,6 +197,18 @@ impl Object {
 }
 
 /// A table-top world.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Object, Scene, Table, CLASS_OBJECT};
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let mug = Object::Mug { center: [0.2, 0.1], radius: 0.04, height: 0.1 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![mug] };
+/// scene.validate()?;
+/// assert_eq!(scene.class_at(0.2, 0.1), CLASS_OBJECT);
+/// assert_eq!(Scene::from_json(&scene.to_json())?, scene);
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
@@ -161,6 +223,16 @@ pub struct Scene {
 }
 
 /// Settings of [`Scene::random`] (metres).
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// let p = SceneParams { n_objects: 3, walls: true, ..Default::default() };
+/// let scene = Scene::random(9, &p)?;
+/// assert_eq!((scene.objects.len(), scene.walls), (3, true));
+/// assert!(scene.table.size[0] >= p.table_size[0] && scene.table.size[1] <= p.table_size[1]);
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneParams {
     /// Number of objects.
@@ -193,6 +265,15 @@ impl Default for SceneParams {
 impl Scene {
     /// Checks the scene: positive sizes, objects on the table top with room to spare,
     /// objects not overlapping.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Object, Scene, Table};
+    /// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+    /// let off = Object::Mug { center: [0.6, 0.0], radius: 0.04, height: 0.1 }; // past the edge
+    /// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![off] };
+    /// assert!(scene.validate().is_err());
+    /// ```
     pub fn validate(&self) -> Result<(), SimError> {
         let t = &self.table;
         let finite = t
@@ -377,6 +458,19 @@ impl Scene {
     /// [`SimError::InvalidScene`] for malformed JSON, unknown fields, or a scene that
     /// does not hold together (objects off the table or overlapping, sizes that are not
     /// positive).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::Scene;
+    /// let text = r#"{"floor": [2, 2], "walls": false,
+    ///   "table": {"center": [0, 0], "size": [1, 1], "height": 0.7, "thickness": 0.03},
+    ///   "objects": [{"kind": "mug", "center": [0.1, 0.1], "radius": 0.04, "height": 0.1}]}"#;
+    /// let scene = Scene::from_json(text)?;
+    /// assert_eq!(scene.objects.len(), 1);
+    /// // a mug larger than the table does not hold together
+    /// assert!(Scene::from_json(&text.replace("\"radius\": 0.04", "\"radius\": 2")).is_err());
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
     pub fn from_json(text: &str) -> Result<Scene, SimError> {
         let scene: Scene = serde_json::from_str(text)
             .map_err(|e| SimError::InvalidScene(format!("scene file: {e}")))?;
@@ -409,6 +503,15 @@ impl Scene {
     }
 
     /// Whether `(x, y)` lies on the table top at least `margin` from its edge.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, Table};
+    /// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+    /// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![] };
+    /// assert!(scene.on_table(0.45, 0.0, 0.0));
+    /// assert!(!scene.on_table(0.45, 0.0, 0.1)); // not 10 cm from the edge
+    /// ```
     pub fn on_table(&self, x: f64, y: f64, margin: f64) -> bool {
         let t = &self.table;
         (x - t.center[0]).abs() <= 0.5 * t.size[0] - margin

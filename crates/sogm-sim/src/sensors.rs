@@ -11,6 +11,16 @@ use rand_distr::StandardNormal;
 
 /// A Hokuyo URG-04LX-like laser scanner on the robot's lid, pitched down so that its scan
 /// line sweeps the table ahead.
+///
+/// # Example
+/// ```
+/// use sogm_sim::sensors::LaserParams;
+/// let laser = LaserParams::default();
+/// assert_eq!(laser.beams, 683); // the URG-04LX
+/// assert!((laser.fov.to_degrees() - 240.0).abs() < 1e-9);
+/// laser.validate()?;
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct LaserParams {
     /// Beams per scan (683).
@@ -47,6 +57,25 @@ impl Default for LaserParams {
 }
 
 /// One beam of a scan: its origin, unit direction, and what it hit (after noise).
+///
+/// # Example
+/// ```
+/// use rand_chacha::{rand_core::SeedableRng, ChaCha8Rng};
+/// use sogm_sim::amiro::Pose;
+/// use sogm_sim::scene::{Scene, Table};
+/// use sogm_sim::sensors::LaserParams;
+/// use sogm_sim::texture::SurfaceTexture;
+/// use sogm_sim::world::World;
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![] };
+/// let laser = LaserParams { beams: 3, noise: 0.0, ..Default::default() };
+/// let pose = Pose { x: 0.0, y: 0.0, yaw: 0.0 };
+/// let beams = laser.scan(&World::new(&scene), pose, 0.7, &SurfaceTexture::default(), &mut ChaCha8Rng::seed_from_u64(0));
+/// let ahead = beams[1].hit.expect("the middle beam meets the table top");
+/// // pitched down by 45 degrees from 15 cm above the top: about 0.21 m away
+/// assert!((ahead.distance - 0.15 * 2f64.sqrt()).abs() < 1e-3);
+/// assert!((beams[1].dir.iter().map(|d| d * d).sum::<f64>() - 1.0).abs() < 1e-12);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Beam {
     /// Origin `(x, y, z)`.
@@ -72,6 +101,13 @@ fn direction(azimuth: f64, elevation: f64, yaw: f64) -> [f64; 3] {
 
 impl LaserParams {
     /// Checks the parameters (a positive, bounded beam count and sensible ranges).
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::sensors::LaserParams;
+    /// assert!(LaserParams { beams: 0, ..Default::default() }.validate().is_err());
+    /// assert!(LaserParams { range_min: 6.0, ..Default::default() }.validate().is_err());
+    /// ```
     pub fn validate(&self) -> Result<(), crate::SimError> {
         if self.beams == 0 || self.beams > 100_000 {
             return Err(crate::SimError::InvalidArgument {
@@ -99,6 +135,23 @@ impl LaserParams {
 
     /// Casts one scan from the robot at `pose` on a table top at `table_height`; returns
     /// off the `texture`'s patches read its range bias short.
+    ///
+    /// # Example
+    /// ```
+    /// use rand_chacha::{rand_core::SeedableRng, ChaCha8Rng};
+    /// use sogm_sim::amiro::Pose;
+    /// use sogm_sim::scene::{Scene, SceneParams};
+    /// use sogm_sim::sensors::LaserParams;
+    /// use sogm_sim::texture::SurfaceTexture;
+    /// use sogm_sim::world::World;
+    /// let scene = Scene::random(3, &SceneParams::default())?;
+    /// let world = World::new(&scene);
+    /// let pose = Pose { x: scene.table.center[0], y: scene.table.center[1], yaw: 1.0 };
+    /// let scan = |seed| LaserParams::default().scan(&world, pose, scene.table.height, &SurfaceTexture::default(), &mut ChaCha8Rng::seed_from_u64(seed));
+    /// assert_eq!(scan(4), scan(4)); // the noise comes from the seeded generator only
+    /// assert_eq!(scan(4).len(), 683);
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
     pub fn scan(
         &self,
         world: &World,
@@ -147,6 +200,15 @@ impl LaserParams {
 
 /// The front camera, cast as a coarse grid of rays, with a simulated anomaly detector:
 /// objects look anomalous, the table and the floor do not.
+///
+/// # Example
+/// ```
+/// use sogm_sim::sensors::CameraParams;
+/// let cam = CameraParams::default();
+/// assert_eq!((cam.rays, cam.hit_rate, cam.false_positive_rate), ([24, 8], 0.85, 0.03));
+/// cam.validate()?;
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraParams {
     /// Horizontal field of view (80 degrees).
@@ -186,6 +248,23 @@ impl Default for CameraParams {
 }
 
 /// A camera ray: origin, where it hit, and whether the detector fired there.
+///
+/// # Example
+/// ```
+/// use rand_chacha::{rand_core::SeedableRng, ChaCha8Rng};
+/// use sogm_sim::amiro::Pose;
+/// use sogm_sim::scene::{Scene, Table};
+/// use sogm_sim::sensors::CameraParams;
+/// use sogm_sim::texture::SurfaceTexture;
+/// use sogm_sim::world::World;
+/// // an empty table and no false positives: the detector never fires
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![] };
+/// let cam = CameraParams { false_positive_rate: 0.0, ..Default::default() };
+/// let seen = cam.detect(&World::new(&scene), Pose { x: 0.0, y: 0.0, yaw: 0.0 }, 0.7, &SurfaceTexture::default(), &mut ChaCha8Rng::seed_from_u64(0));
+/// assert!(!seen.is_empty() && seen.iter().all(|d| !d.anomalous));
+/// assert!(seen.iter().all(|d| d.point[0] > 0.0)); // all ahead of the robot
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Detection {
     /// Camera position `(x, y, z)`.
@@ -198,6 +277,13 @@ pub struct Detection {
 
 impl CameraParams {
     /// Checks the parameters.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::sensors::CameraParams;
+    /// assert!(CameraParams { hit_rate: 1.5, ..Default::default() }.validate().is_err());
+    /// assert!(CameraParams { rays: [0, 8], ..Default::default() }.validate().is_err());
+    /// ```
     pub fn validate(&self) -> Result<(), crate::SimError> {
         let ok = self.rays[0] > 0
             && self.rays[1] > 0
@@ -218,6 +304,26 @@ impl CameraParams {
 
     /// Casts the camera's rays from the robot at `pose` and runs the detector, which
     /// fires on the `texture`'s patches with the texture's anomaly rate.
+    ///
+    /// # Example
+    /// ```
+    /// use rand_chacha::{rand_core::SeedableRng, ChaCha8Rng};
+    /// use sogm_sim::amiro::Pose;
+    /// use sogm_sim::scene::{Object, Scene, Table};
+    /// use sogm_sim::sensors::CameraParams;
+    /// use sogm_sim::texture::SurfaceTexture;
+    /// use sogm_sim::world::World;
+    /// // a box right ahead of the camera, a detector that never misses
+    /// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+    /// let block = Object::Box { center: [0.25, 0.0], size: [0.1, 0.3, 0.1], yaw: 0.0 };
+    /// let scene = Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![block] };
+    /// let cam = CameraParams { hit_rate: 1.0, false_positive_rate: 0.0, blur: 0.0, ..Default::default() };
+    /// let seen = cam.detect(&World::new(&scene), Pose { x: 0.0, y: 0.0, yaw: 0.0 }, 0.7, &SurfaceTexture::default(), &mut ChaCha8Rng::seed_from_u64(0));
+    /// assert!(seen.iter().any(|d| d.anomalous));
+    /// // only on the box: its front face at x = 0.2 or its top, |y| <= 0.15
+    /// let on_box = |d: &&sogm_sim::sensors::Detection| (0.199..=0.301).contains(&d.point[0]) && d.point[1].abs() <= 0.151;
+    /// assert!(seen.iter().filter(|d| d.anomalous).all(|d| on_box(&d)));
+    /// ```
     pub fn detect(
         &self,
         world: &World,

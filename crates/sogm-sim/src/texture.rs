@@ -63,6 +63,13 @@ fn mix(mut z: u64) -> u64 {
 
 impl SurfaceTexture {
     /// Checks the parameters.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::texture::SurfaceTexture;
+    /// assert!(SurfaceTexture { fraction: 0.12, ..Default::default() }.validate().is_ok());
+    /// assert!(SurfaceTexture { fraction: 1.5, ..Default::default() }.validate().is_err());
+    /// ```
     pub fn validate(&self) -> Result<(), SimError> {
         let ok = (0.0..=1.0).contains(&self.fraction)
             && self.patch_size.is_finite()
@@ -83,6 +90,17 @@ impl SurfaceTexture {
     }
 
     /// Whether the table-top point `(x, y)` lies on a patch.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::texture::SurfaceTexture;
+    /// let t = SurfaceTexture { fraction: 0.12, seed: 1, ..Default::default() };
+    /// // about 12 % of the table top, in 4 cm squares: a point and its square agree
+    /// let n = 200;
+    /// let hits = (0..n * n).filter(|i| t.is_patch((i % n) as f64 * 0.01, (i / n) as f64 * 0.01)).count();
+    /// assert!((0.06..0.18).contains(&(hits as f64 / (n * n) as f64)));
+    /// assert_eq!(t.is_patch(0.081, 0.121), t.is_patch(0.119, 0.159)); // the same 4 cm square
+    /// ```
     pub fn is_patch(&self, x: f64, y: f64) -> bool {
         if self.fraction <= 0.0 {
             return false;

@@ -4,6 +4,18 @@ use crate::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene};
 use rapier3d::prelude::*;
 
 /// The first thing a ray hits.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Scene, Table, CLASS_GROUND};
+/// use sogm_sim::world::World;
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let world = World::new(&Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![] });
+/// // straight down beside the table: the floor, 1 m below
+/// let hit = world.cast([0.8, 0.0, 1.0], [0.0, 0.0, -1.0], 5.0).unwrap();
+/// assert_eq!(hit.class, CLASS_GROUND);
+/// assert!((hit.distance - 1.0).abs() < 1e-4 && hit.point[2].abs() < 1e-4);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
     /// Distance from the ray origin in metres.
@@ -15,6 +27,20 @@ pub struct Hit {
 }
 
 /// Colliders of a scene: floor, table top, four legs, objects (class in `user_data`).
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Scene, SceneParams, CLASS_OBJECT};
+/// use sogm_sim::world::World;
+/// let scene = Scene::random(3, &SceneParams::default())?;
+/// let world = World::new(&scene);
+/// // from above, straight down onto the first object
+/// let c = scene.objects[0].center();
+/// let hit = world.cast([c[0], c[1], 2.0], [0.0, 0.0, -1.0], 5.0).unwrap();
+/// assert_eq!(hit.class, CLASS_OBJECT);
+/// assert!((hit.point[2] - (scene.table.height + scene.objects[0].height())).abs() < 1e-3);
+/// # Ok::<(), sogm_sim::SimError>(())
+/// ```
 pub struct World {
     physics: PhysicsWorld,
 }
@@ -31,6 +57,20 @@ fn v(x: f64, y: f64, z: f64) -> Vector {
 
 impl World {
     /// Builds the colliders of `scene` and their BVH.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, Table, CLASS_GROUND};
+    /// use sogm_sim::world::World;
+    /// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+    /// let scene = |walls| Scene { floor: [2.0, 2.0], walls, table: table.clone(), objects: vec![] };
+    /// // a horizontal ray 30 cm above the floor, between the legs, out to the floor's border
+    /// let ray = |w: &World| w.cast([0.0, 0.0, 0.3], [1.0, 0.0, 0.0], 5.0);
+    /// let wall = ray(&World::new(&scene(true))).unwrap();
+    /// assert_eq!(wall.class, CLASS_GROUND); // walls count as ground
+    /// assert!((wall.distance - 1.0).abs() < 1e-4);
+    /// assert!(ray(&World::new(&scene(false))).is_none());
+    /// ```
     pub fn new(scene: &Scene) -> Self {
         let mut physics = PhysicsWorld::new();
         let t = &scene.table;

@@ -580,6 +580,14 @@ impl Gmm {
     }
 
     /// Features per observation.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::Gmm;
+    /// let g = Gmm::diag(1, 1, 3, vec![1.0], vec![0.0; 3], vec![1.0; 3])?;
+    /// assert_eq!(g.n_features(), 3); // the SOGM's three layers
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
     pub fn n_features(&self) -> usize {
         self.n_features
     }
