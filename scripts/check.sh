@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs sogm with its test dependencies and runs every check, in the order CI runs them:
-# Rust formatting, lints and tests (without Python), the extension's lints, Python lints
-# and formatting, the stub check against the compiled module, mypy, and pytest.
+# Rust formatting, lints, tests and docs (without Python), the extension's lints, the
+# doc-example check, Python lints and formatting, the stub check against the compiled
+# module, mypy, and pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,6 +22,8 @@ step "cargo test"
 cargo test
 step "cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p sogm-core -p sogm-sim
+step "every public Rust item has an # Example doc test"
+python scripts/check_doc_examples.py
 step "ruff check / ruff format --check"
 ruff check .
 ruff format --check .
