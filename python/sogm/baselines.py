@@ -23,14 +23,46 @@ __all__ = ["kmeans", "majority", "nearest_mean", "stratified"]
 
 
 def majority(train_classes: npt.ArrayLike, n_classes: int, n: int) -> npt.NDArray[np.int64]:
-    """``n`` steps of the majority class of ``train_classes``."""
+    """The majority-class baseline.
+
+    Parameters
+    ----------
+    train_classes : array_like of int, shape (T_train,)
+        The classes of the training steps, in ``0..C-1``.
+    n_classes : int
+        ``C``.
+    n : int
+        Number of steps to decode.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        The most frequent training class everywhere (the lowest class on ties).
+    """
     return np.full(int(n), _core.majority_class(train_classes, int(n_classes)), dtype=np.int64)
 
 
 def stratified(
     train_classes: npt.ArrayLike, n_classes: int, n: int, seed: int
 ) -> npt.NDArray[np.int64]:
-    """``n`` steps drawn from the class distribution of ``train_classes``, seeded."""
+    """The stratified random baseline.
+
+    Parameters
+    ----------
+    train_classes : array_like of int, shape (T_train,)
+        The classes of the training steps, in ``0..C-1``.
+    n_classes : int
+        ``C``.
+    n : int
+        Number of steps to decode.
+    seed : int
+        The same seed gives the same classes.
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        Classes drawn independently from the training class distribution.
+    """
     return _core.stratified_random(train_classes, int(n_classes), int(n), int(seed))
 
 
@@ -41,8 +73,27 @@ def kmeans(
     eps: float = _core.DEFAULT_EPS,
     max_iter: int = 100,
 ) -> npt.NDArray[np.int64]:
-    """Cluster index (= class) of each observation ``(T, F)``, from ``class_means``
-    ``(C, F)`` in observation space."""
+    """The k-means baseline: Lloyd's k-means with ``k = C``, started at the class means
+    so that cluster ``c`` is class ``c``.
+
+    Parameters
+    ----------
+    observations : array_like, shape (T, F)
+        The observation of every step (probabilities with ``transform="logit"``).
+    class_means : array_like, shape (C, F)
+        The hand-chosen mean of every class, in observation space.
+    transform : {"logit", "identity"}, default "logit"
+        The space the distances are measured in (the HMM's emission space).
+    eps : float, default DEFAULT_EPS
+        Probabilities are clipped to ``[eps, 1 - eps]`` before the logit.
+    max_iter : int, default 100
+        Most Lloyd iterations (0: :func:`nearest_mean`).
+
+    Returns
+    -------
+    ndarray of int64, shape (T,)
+        The cluster (= class) of every step.
+    """
     x = np.asarray(observations, dtype=float)
     m = np.asarray(class_means, dtype=float)
     if x.ndim != 2 or m.ndim != 2 or x.shape[1] != m.shape[1]:
@@ -69,6 +120,17 @@ def nearest_mean(
     state, one variance everywhere and the emissions kept at the class means would decode
     if its transitions carried no information. So the HMM's gain over it is what the
     sequence model (and with it the Bakis length) adds.
+
+    Parameters
+    ----------
+    observations : array_like, shape (T, F)
+        The observation of every step (probabilities with ``transform="logit"``).
+    class_means : array_like, shape (C, F)
+        The hand-chosen mean of every class, in observation space.
+    transform : {"logit", "identity"}, default "logit"
+        The space the distances are measured in (the HMM's emission space).
+    eps : float, default DEFAULT_EPS
+        Probabilities are clipped to ``[eps, 1 - eps]`` before the logit.
 
     Returns
     -------

@@ -131,11 +131,33 @@ class _Estimator:
         return [p for p in sig.parameters if p != "self"]
 
     def get_params(self, deep: bool = True) -> dict[str, Any]:
-        """The hyper-parameters, as given to ``__init__``."""
+        """The hyper-parameters, as given to ``__init__`` (scikit-learn's API).
+
+        Parameters
+        ----------
+        deep : bool, default True
+            Accepted for scikit-learn compatibility; there are no nested estimators.
+
+        Returns
+        -------
+        dict
+            Every ``__init__`` argument by name.
+        """
         return {name: getattr(self, name) for name in self._param_names()}
 
     def set_params(self, **params: Any) -> _Estimator:
-        """Sets hyper-parameters; unknown names raise ``InvalidArgumentError``."""
+        """Sets hyper-parameters (scikit-learn's API); learned attributes stay.
+
+        Parameters
+        ----------
+        **params
+            ``__init__`` arguments by name; an unknown name raises
+            ``InvalidArgumentError`` and nothing is set.
+
+        Returns
+        -------
+        self
+        """
         valid = set(self._param_names())
         for key in params:
             if key not in valid:
@@ -473,21 +495,62 @@ class GMMHMM(_Estimator):
         return value
 
     def score(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
-        """Summed log-likelihood ``ln P(X)`` of the sequences."""
+        """Summed log-likelihood ``ln P(X)`` of the sequences.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        float
+            The sum over the sequences of ``ln P(sequence | model)``.
+        """
         X = _as_2d(X)
         return float(self._core_model().score(X, _lengths(lengths, X.shape[0])))
 
     def score_samples(
         self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
     ) -> tuple[float, npt.NDArray[np.float64]]:
-        """Log-likelihood and state posteriors ``(n_samples, n)``."""
+        """Log-likelihood and state posteriors (forward-backward).
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        log_prob : float
+            Summed ``ln P(X)``, as :meth:`score`.
+        posteriors : ndarray, shape (n_samples, n)
+            ``P(state_t = i | X)``; every row sums to 1.
+        """
         X = _as_2d(X)
         return self._core_model().score_samples(X, _lengths(lengths, X.shape[0]))
 
     def predict_proba(
         self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
     ) -> npt.NDArray[np.float64]:
-        """State posteriors ``(n_samples, n)``."""
+        """State posteriors ``P(state_t = i | X)``.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        ndarray, shape (n_samples, n)
+            Every row sums to 1.
+        """
         return self.score_samples(X, lengths)[1]
 
     def decode(
@@ -497,6 +560,16 @@ class GMMHMM(_Estimator):
         algorithm: str | None = None,
     ) -> tuple[float, npt.NDArray[np.int64]]:
         """Most likely states.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+        algorithm : {"viterbi", "map"}, optional
+            The estimator's ``algorithm`` when omitted: the most probable state path
+            (Viterbi) or the most probable state at each step (MAP).
 
         Returns
         -------
@@ -518,7 +591,19 @@ class GMMHMM(_Estimator):
     def predict(
         self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
     ) -> npt.NDArray[np.int64]:
-        """Most likely states ``(n_samples,)`` (see ``decode``)."""
+        """Most likely states (see :meth:`decode`).
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        ndarray of int64, shape (n_samples,)
+        """
         return self.decode(X, lengths)[1]
 
     def _n_parameters(self) -> int:
@@ -535,11 +620,38 @@ class GMMHMM(_Estimator):
         return int(start + trans + n * (m - 1) + n * m * f + cov)
 
     def aic(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
-        """Akaike information criterion, ``-2 ln L + 2 k``."""
+        """Akaike information criterion, ``-2 ln L + 2 k``.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        float
+            With ``k`` the free parameters (structural zeros of ``startprob_`` and
+            ``transmat_`` not counted).
+        """
         return -2 * self.score(X, lengths) + 2 * self._n_parameters()
 
     def bic(self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None) -> float:
-        """Bayesian information criterion, ``-2 ln L + k ln n_samples``."""
+        """Bayesian information criterion, ``-2 ln L + k ln n_samples``.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other.
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        float
+            With ``k`` the free parameters, as in :meth:`aic`.
+        """
         n_samples = _as_2d(X).shape[0]
         return float(-2 * self.score(X, lengths) + self._n_parameters() * np.log(n_samples))
 
@@ -578,8 +690,14 @@ class GMMHMM(_Estimator):
         return self._core_model().sample(int(n_samples), seed, first)
 
     def get_stationary_distribution(self) -> npt.NDArray[np.float64]:
-        """The stationary distribution ``pi = pi A`` of ``transmat_`` ``(n,)``: the left
-        eigenvector of the eigenvalue nearest 1, normalised to sum 1 (as hmmlearn)."""
+        """The stationary distribution ``pi = pi A`` of ``transmat_``.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The left eigenvector of the eigenvalue nearest 1, normalised to sum 1 (as
+            hmmlearn).
+        """
         if not hasattr(self, "transmat_"):
             raise NotFittedError(
                 f"{type(self).__name__} is not fitted: call fit() or set transmat_"
@@ -601,6 +719,18 @@ class GaussianHMM(GMMHMM):
     ``"diag"`` ``(n, F)``, ``"full"`` ``(n, F, F)``, ``"tied"`` ``(F, F)``, one matrix
     shared by all states — and read, as in hmmlearn, as the full matrices ``(n, F, F)``.
     The structure's own array is ``_covars_``. ``means_`` has shape ``(n, F)``.
+
+    Parameters
+    ----------
+    n_components, covariance_type, min_covar, startprob_prior, transmat_prior
+        As in :class:`GMMHMM`.
+    algorithm, random_state, n_iter, tol, verbose, implementation
+        As in :class:`GMMHMM`.
+    means_prior, means_weight, covars_prior, covars_weight : array_like
+        In hmmlearn ``GaussianHMM``'s shapes, above.
+    params, init_params : str, default "stmc"
+        Letters of the groups to train and to initialise (there are no mixture
+        weights).
     """
 
     _learned = ("startprob_", "transmat_", "_means", "_covars_")
@@ -761,7 +891,20 @@ class OnlineDecoder:
         self.classes_ = list(classes)
 
     def push(self, x: npt.ArrayLike) -> tuple[int, str, npt.NDArray[np.float64]] | None:
-        """Adds an observation; returns ``(step, class name, posterior (C,))`` or None."""
+        """Adds one observation to the stream.
+
+        Parameters
+        ----------
+        x : array_like, shape (F,)
+            The observation (probabilities with ``transform="logit"``). A refused
+            observation raises and leaves the decoder as it was.
+
+        Returns
+        -------
+        tuple of (int, str, ndarray of shape (C,)) or None
+            The fixed-lag decision ``(step, class name, class posterior)`` about step
+            ``t - lag``, once ``lag`` further observations have arrived; None before.
+        """
         d = self._core.push(np.asarray(x, dtype=np.float64))
         if d is None:
             return None
@@ -818,6 +961,11 @@ class OnlineDecoder:
         ----------
         text : str
             The checkpoint.
+
+        Returns
+        -------
+        OnlineDecoder
+            At the checkpoint's step, with its model and lag.
 
         Raises
         ------
@@ -1066,7 +1214,22 @@ class BakisHMM(GMMHMM):
     def predict_class_proba(
         self, X: npt.ArrayLike, lengths: npt.ArrayLike | None = None
     ) -> npt.NDArray[np.float64]:
-        """Class posteriors ``P(w_t = c | X)``, ``(n_samples, C)``."""
+        """Class posteriors ``P(w_t = c | X)``: state posteriors summed over each class's
+        chain.
+
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other (probabilities with
+            ``transform="logit"``).
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+
+        Returns
+        -------
+        ndarray, shape (n_samples, C)
+            Columns in the order of ``classes``; every row sums to 1.
+        """
         X = _as_2d(X)
         return self._class_model().class_posteriors(X, _lengths(lengths, X.shape[0]))[1]
 
@@ -1076,10 +1239,24 @@ class BakisHMM(GMMHMM):
         lengths: npt.ArrayLike | None = None,
         algorithm: str | None = None,
     ) -> npt.NDArray[np.int64]:
-        """The class index of every step, ``(n_samples,)`` (names: ``classes_[i]``).
+        """The class of every step.
 
-        ``algorithm="viterbi"`` takes the classes of the most probable state path,
-        ``"map"`` the most probable class of each step.
+        Parameters
+        ----------
+        X : array_like, shape (n_samples, F)
+            The observations of all sequences, one after the other (probabilities with
+            ``transform="logit"``).
+        lengths : array_like of int, shape (n_sequences,), optional
+            Length of each sequence (summing to ``n_samples``); one sequence when omitted.
+        algorithm : {"viterbi", "map"}, optional
+            The estimator's ``algorithm`` when omitted: ``"viterbi"`` takes the classes
+            of the most probable state path, ``"map"`` the most probable class of each
+            step.
+
+        Returns
+        -------
+        ndarray of int64, shape (n_samples,)
+            Class indices; their names are ``classes_[i]``.
         """
         algorithm = self.algorithm if algorithm is None else algorithm
         X = _as_2d(X)
@@ -1088,14 +1265,32 @@ class BakisHMM(GMMHMM):
         )
 
     def online(self, lag: int = 0) -> OnlineDecoder:
-        """A streaming decoder; ``lag`` steps of fixed-lag smoothing (0: filtering)."""
+        """A streaming decoder of this model, for a controller that decodes while it
+        drives.
+
+        Parameters
+        ----------
+        lag : int, default 0
+            Steps of fixed-lag smoothing (0: filtering only).
+
+        Returns
+        -------
+        OnlineDecoder
+            At the start of a stream.
+        """
         if not isinstance(lag, (int, np.integer)) or lag < 0:
             raise InvalidArgumentError(f"lag: expected an integer >= 0, got {lag!r}")
         return OnlineDecoder(self._class_model().online(int(lag)), self.classes)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the fitted model as a versioned JSON model file (readable in Rust by
-        ``sogm_core::hmm::ClassModel::load``), with the hyper-parameters as metadata."""
+        ``sogm_core::hmm::ClassModel::load``), with the hyper-parameters as metadata.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write; every number reads back to the same bits.
+        """
         params = self.get_params()
         params["classes"] = list(params["classes"])
         cm = params["class_means"]
@@ -1113,7 +1308,18 @@ class BakisHMM(GMMHMM):
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> BakisHMM:
-        """Reads a model file written by :meth:`save` (or by Rust)."""
+        """Reads a model file written by :meth:`save` (or by Rust).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A ``sogm.class_hmm`` JSON model file.
+
+        Returns
+        -------
+        BakisHMM
+            Fitted, with the hyper-parameters of the file's metadata where it has them.
+        """
         core, meta_text = _core.ClassModel.load(os.fspath(path))
         meta = json.loads(meta_text) if meta_text else {}
         params = dict(meta.get("params", {}))
@@ -1148,7 +1354,26 @@ class BakisHMM(GMMHMM):
 def bakis_transmat(
     n_classes: int, n_per_class: int, max_jump: int, exit_prob: float
 ) -> npt.NDArray[np.float64]:
-    """The hierarchical Bakis transition matrix ``(C J, C J)`` (see :class:`BakisHMM`)."""
+    """The hierarchical Bakis transition matrix (see :class:`BakisHMM`).
+
+    Parameters
+    ----------
+    n_classes : int
+        Number of classes ``C``, one chain each.
+    n_per_class : int
+        States per chain ``J``.
+    max_jump : int
+        A state moves to itself or up to ``max_jump`` states on, equally likely (1: self
+        and next; 2: also skip one).
+    exit_prob : float
+        Probability that a chain's last state passes to the first state of another
+        chain (shared equally among them).
+
+    Returns
+    -------
+    ndarray, shape (C J, C J)
+        Row-stochastic; state ``c J + s`` is state ``s`` of class ``c``.
+    """
     n = n_classes * n_per_class
     t = np.zeros((n, n))
     for c in range(n_classes):

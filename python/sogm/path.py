@@ -103,7 +103,20 @@ def observations(
 
 
 def true_classes(truth: npt.ArrayLike, cells: npt.ArrayLike) -> npt.NDArray[np.int64]:
-    """The class of each step from a class raster ``(H, W)``."""
+    """The true class of each step of a path.
+
+    Parameters
+    ----------
+    truth : array_like of int, shape (H, W)
+        The class raster (for example ``simulate_mapping``'s ``truth``).
+    cells : array_like of int, shape (T, 2)
+        The path's cells ``(ix, iy)``, as :func:`traverse` lists them.
+
+    Returns
+    -------
+    ndarray of int64, shape (T,)
+        ``truth[iy, ix]`` of every step.
+    """
     t = np.asarray(truth)
     c = np.asarray(cells)
     if t.ndim != 2:

@@ -105,7 +105,14 @@ def grid_layer(
 
 
 def grid_layers(grid: _core.SemanticGrid, **kwargs: Any) -> dict[str, Any]:
-    """Every layer of a grid side by side; keyword arguments go to :func:`grid_layer`.
+    """Every layer of a grid side by side, one panel each.
+
+    Parameters
+    ----------
+    grid : SemanticGrid
+        The map.
+    **kwargs
+        Passed to :func:`grid_layer` for every panel (for example ``cmap``).
 
     Returns
     -------
@@ -289,6 +296,16 @@ def boxplots(
 ) -> dict[str, Any]:
     """Box plots of scores per condition (the experiment's figure), with optional
     horizontal reference lines (for example the baselines' medians).
+
+    Parameters
+    ----------
+    scores : mapping of str to array_like
+        The scores of every condition (one box each, in the mapping's order).
+    reference_lines : mapping of str to float, optional
+        Horizontal lines, labelled with their keys.
+    ax : matplotlib Axes, optional
+        Where to draw; a new figure when omitted.
+    ylabel : str, default "macro F1"
 
     Returns
     -------

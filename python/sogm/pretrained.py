@@ -27,7 +27,13 @@ _MODELS = {"table-top": "table-top.json"}
 
 
 def available() -> list[str]:
-    """Names of the shipped models."""
+    """Names of the shipped models.
+
+    Returns
+    -------
+    list of str
+        Names :func:`pretrained` accepts, sorted.
+    """
     return sorted(_MODELS)
 
 

@@ -85,5 +85,21 @@ def simulate_mapping(
 
 
 def random_paths(scene: _core.Scene, n: int, seed: int) -> npt.NDArray[np.float64]:
-    """``n`` random straight evaluation paths ``(n, 2, 2)`` across class boundaries."""
+    """Random straight evaluation paths that cross class boundaries: from a random point
+    on the table in a random direction, 0.3 to 0.9 m long (less where the floor ends).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene the paths run through.
+    n : int
+        Number of paths.
+    seed : int
+        The same seed gives the same paths.
+
+    Returns
+    -------
+    ndarray, shape (n, 2, 2)
+        ``[start, end]`` of every path, world coordinates ``(x, y)`` in metres.
+    """
     return _core.random_paths(scene, int(n), int(seed))

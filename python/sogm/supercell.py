@@ -306,9 +306,23 @@ class Supercells:
     def from_grid(
         cls, grid: _core.SemanticGrid, labels: npt.ArrayLike, eps: float = _core.DEFAULT_EPS
     ) -> Supercells:
-        """Supercells over a grid's layers, with the statistics taken of the logits of the
-        layer probabilities (clipped to ``[eps, 1 - eps]``) and world coordinates from
-        the grid's geometry."""
+        """Supercells over a grid's layers from a segmentation made elsewhere.
+
+        Parameters
+        ----------
+        grid : SemanticGrid
+            The map; the statistics are taken of the logits of its layer probabilities,
+            and world coordinates come from its geometry.
+        labels : array_like of int, shape (H, W)
+            Supercell labels ``0..L-1`` of the grid's cells, ``-1`` outside every one.
+        eps : float, default DEFAULT_EPS
+            Probabilities are clipped to ``[eps, 1 - eps]`` before the logit.
+
+        Returns
+        -------
+        Supercells
+            With ``feature_space="logit"``.
+        """
         logits = _core.transform(grid.probabilities(), "logit", eps)
         return cls(labels, logits, grid.resolution, grid.origin, "logit")
 
@@ -362,15 +376,34 @@ class Supercells:
         return cls(labels, logits, grid.resolution, grid.origin, "logit")
 
     def clustered(self, fill: float = np.nan) -> npt.NDArray[np.float64]:
-        """Every cell's supercell mean, ``(H, W, F)``; ``fill`` outside every supercell."""
+        """The clustered grid: every cell reads its supercell's mean.
+
+        Parameters
+        ----------
+        fill : float, default nan
+            The value of cells outside every supercell (label -1).
+
+        Returns
+        -------
+        ndarray, shape (H, W, F)
+            In the space of ``features`` (logits for ``feature_space="logit"``).
+        """
         out = np.full(self.features.shape, fill, dtype=np.float64)
         inside = self.labels >= 0
         out[inside] = self.mean[self.labels[inside]]
         return out
 
     def point_cloud(self) -> dict[str, npt.NDArray[Any]]:
-        """One point per non-empty supercell: ``label``, ``xy`` (world), ``size``,
-        ``mean``, ``var`` (and the probability statistics for logit features)."""
+        """The topometric point cloud: one point per non-empty supercell, its shape
+        forgotten.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``label`` ``(P,)``, ``xy`` ``(P, 2)`` (world coordinates of the centroid),
+            ``size`` ``(P,)``, ``mean`` and ``var`` ``(P, F)``, and for logit features
+            also ``mean_probability`` and ``var_probability`` ``(P, F)``.
+        """
         keep = np.nonzero(self.size > 0)[0]
         cloud: dict[str, npt.NDArray[Any]] = {
             "label": keep,
@@ -385,8 +418,19 @@ class Supercells:
         return cloud
 
     def nearest(self, points: npt.ArrayLike) -> npt.NDArray[np.int64]:
-        """Label of the supercell whose centroid is nearest to each world point, ``(n,)``
-        (the point-cloud reading: it ignores the supercells' shapes)."""
+        """The supercell whose centroid is nearest to each world point (the point-cloud
+        reading of a path: it ignores the supercells' shapes).
+
+        Parameters
+        ----------
+        points : array_like, shape (n, 2)
+            World coordinates ``(x, y)``.
+
+        Returns
+        -------
+        ndarray of int64, shape (n,)
+            Supercell labels (lowest label on ties).
+        """
         keep = np.nonzero(self.size > 0)[0]
         idx = _core.nearest_points(self.centroid_world[keep], np.asarray(points, dtype=float))
         return np.asarray(keep[idx], dtype=np.int64)
@@ -397,9 +441,25 @@ class Supercells:
         merge_difference: float | None = None,
         max_rounds: int = 8,
     ) -> Supercells:
-        """Splits supercells whose variance exceeds ``split_variance`` in any feature and
-        merges adjacent ones whose means differ by less than ``merge_difference`` (see
-        ``sogm_core::supercell::refine``); returns new ``Supercells``."""
+        """Variance-driven refinement: splits, then merges supercells (see
+        ``sogm_core::supercell::refine``).
+
+        Parameters
+        ----------
+        split_variance : float, optional
+            Every supercell whose variance exceeds it in some feature is split in two
+            by 2-means on its features, repeatedly; no splitting when omitted.
+        merge_difference : float, optional
+            Adjacent supercells whose means differ by less than it in every feature are
+            merged, closest pairs first; no merging when omitted.
+        max_rounds : int, default 8
+            Most splitting rounds.
+
+        Returns
+        -------
+        Supercells
+            New supercells over the same features; this one is unchanged.
+        """
         labels = _core.refine(
             self.labels, self.features, split_variance, merge_difference, int(max_rounds)
         )

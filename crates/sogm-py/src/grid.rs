@@ -374,6 +374,17 @@ impl PySemanticGrid {
     }
 
     /// Index of the layer called ``name``.
+    ///
+    /// Parameters
+    /// ----------
+    /// name : str
+    ///     A layer name, for example ``"obstacle"``.
+    ///
+    /// Returns
+    /// -------
+    /// int
+    ///     Its position in ``layers`` (and along the last axis of the arrays); an unknown
+    ///     name raises ``UnknownLayerError`` listing the grid's layers.
     fn layer_index(&self, name: &str) -> PyResult<usize> {
         self.inner.layer_index(name).py()
     }
@@ -538,7 +549,17 @@ impl PySemanticGrid {
         PyArray1::from_vec(py, out).reshape([v.len() / 2, 2])
     }
 
-    /// Whether world points lie in the map, ``(n,)`` bool.
+    /// Whether world points lie in the map.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like of float, shape (n, 2)
+    ///     World coordinates ``(x, y)`` in metres.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(n,)`` bool; cells are half-open, so the right and top edges are outside.
     fn contains<'py>(
         &self,
         py: Python<'py>,
@@ -695,8 +716,14 @@ impl PySemanticGrid {
         Ok(out)
     }
 
-    /// Fuses another grid's evidence into this one (log-odds add, clamped; counts add).
-    /// Both grids must have the same geometry and layers.
+    /// Fuses another grid's evidence into this one (log-odds add, clamped; counts add),
+    /// for example the maps of two robots or two runs.
+    ///
+    /// Parameters
+    /// ----------
+    /// other : SemanticGrid
+    ///     A grid of the same geometry and layers (``GeometryMismatchError`` otherwise,
+    ///     and this grid stays as it was).
     fn fuse(&mut self, py: Python<'_>, other: PyRef<'_, PySemanticGrid>) -> PyResult<()> {
         let inner = &mut self.inner;
         let other = &other.inner;
@@ -734,12 +761,27 @@ impl PySemanticGrid {
 
     /// Saves the grid as a self-describing ``.npz`` file (readable with
     /// ``numpy.load(path, allow_pickle=False)``).
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     The file to write: log-odds, counts, geometry, layer names and clamping
+    ///     bounds, with a format version; ``load`` reads it back to the same bits.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let inner = &self.inner;
         py.detach(|| inner.save_npz(&path)).py()
     }
 
     /// Loads a grid saved by ``save``; refuses truncated, foreign or newer files.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     An ``.npz`` file written by ``save`` (or by ``sogm_core``'s ``save_npz``).
+    ///
+    /// Returns
+    /// -------
+    /// SemanticGrid
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let inner = py.detach(|| SemanticGrid::load_npz(&path)).py()?;
@@ -761,6 +803,15 @@ impl PySemanticGrid {
 
     /// A grid from the bytes of an ``.npz`` file (see ``to_bytes``); refuses truncated,
     /// foreign or newer data.
+    ///
+    /// Parameters
+    /// ----------
+    /// data : bytes
+    ///     What ``to_bytes`` returned.
+    ///
+    /// Returns
+    /// -------
+    /// SemanticGrid
     #[staticmethod]
     fn from_bytes(py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<Self> {
         let bytes = data.cast::<PyBytes>().map_err(|_| {
@@ -800,6 +851,11 @@ impl PySemanticGrid {
     }
 
     /// One layer as ``nav_msgs/OccupancyGrid``.
+    ///
+    /// Parameters
+    /// ----------
+    /// layer : str or int
+    ///     The layer's name or index.
     ///
     /// Returns
     /// -------
@@ -854,6 +910,15 @@ impl PySemanticGrid {
     /// ``logit(occupancy / 100)`` (clipped to ``[eps, 1 - eps]`` and the layer's bounds)
     /// and count as observed once; unknown cells are reset. The map must have this grid's
     /// geometry.
+    ///
+    /// Parameters
+    /// ----------
+    /// layer : str or int
+    ///     The layer's name or index.
+    /// yaml_path : str or os.PathLike
+    ///     The map's YAML file; its image is read from beside it.
+    /// eps : float, default 1e-6
+    ///     Occupancies are clipped to ``[eps, 1 - eps]`` before the logit.
     #[pyo3(
         signature = (layer, yaml_path, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "(self, /, layer, yaml_path, eps=1e-06)"
@@ -908,6 +973,10 @@ impl PySemanticGrid {
     ///     msg.info.origin.position.y)``).
     /// layer, layers, clamp, eps
     ///     As in ``from_map_server``.
+    ///
+    /// Returns
+    /// -------
+    /// SemanticGrid
     #[staticmethod]
     #[pyo3(
         signature = (data, info, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
@@ -950,6 +1019,24 @@ impl PySemanticGrid {
 
     /// A new grid with the geometry of a ROS ``map_server`` map and that map as the prior
     /// of ``layer``.
+    ///
+    /// Parameters
+    /// ----------
+    /// yaml_path : str or os.PathLike
+    ///     The map's YAML file; its image is read from beside it (an origin with a yaw
+    ///     other than 0 is refused).
+    /// layer : str, default "obstacle"
+    ///     The layer that gets the map as its prior; the others start unobserved.
+    /// layers : sequence of str, optional
+    ///     The grid's layers (default: anomaly, corner, obstacle); must include ``layer``.
+    /// clamp : (float, float) or sequence of them, optional
+    ///     Clamping bounds, for all layers or per layer (default OctoMap's).
+    /// eps : float, default 1e-6
+    ///     Occupancies are clipped to ``[eps, 1 - eps]`` before the logit.
+    ///
+    /// Returns
+    /// -------
+    /// SemanticGrid
     #[staticmethod]
     #[pyo3(
         signature = (yaml_path, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),

@@ -20,7 +20,27 @@ pub struct PyScene {
 
 #[pymethods]
 impl PyScene {
-    /// A random scene from a seed.
+    /// A random scene from a seed: a table of random size and objects (mugs, boxes,
+    /// books) of random kind, size and pose placed by rejection sampling.
+    ///
+    /// Parameters
+    /// ----------
+    /// seed : int
+    ///     The same seed and parameters give the same scene.
+    /// n_objects : int, default 6
+    /// table_size : (float, float), default (1.2, 1.8)
+    ///     Range of the table's side lengths, metres.
+    /// table_height : float, default 0.72
+    /// floor_margin : float, default 0.4
+    ///     Floor around the table on every side, metres.
+    /// clearance : float, default 0.15
+    ///     Smallest gap between objects, and between an object and the table edge.
+    /// walls : bool, default False
+    ///     Walls along the border of the floor square.
+    ///
+    /// Returns
+    /// -------
+    /// Scene
     #[staticmethod]
     #[pyo3(
         signature = (seed, n_objects = 6, table_size = (1.2, 1.8), table_height = 0.72, floor_margin = 0.4, clearance = 0.15, walls = false),
@@ -55,6 +75,16 @@ impl PyScene {
     }
 
     /// A scene from JSON text (see the format in ``sogm.sim``).
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///     What ``to_json`` writes; unknown fields, objects off the table or overlapping
+    ///     raise ``InvalidArgumentError``.
+    ///
+    /// Returns
+    /// -------
+    /// Scene
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(Self {
@@ -68,6 +98,15 @@ impl PyScene {
     }
 
     /// Reads a scene file.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     A JSON scene file, as ``to_file`` writes it.
+    ///
+    /// Returns
+    /// -------
+    /// Scene
     #[staticmethod]
     fn from_file(path: PathBuf) -> PyResult<Self> {
         let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -77,6 +116,11 @@ impl PyScene {
     }
 
     /// Writes the scene file.
+    ///
+    /// Parameters
+    /// ----------
+    /// path : str or os.PathLike
+    ///     Where to write the scene's JSON (``from_file`` reads it back equal).
     fn to_file(&self, path: PathBuf) -> PyResult<()> {
         std::fs::write(&path, self.inner.to_json()).map_err(|e| {
             pyo3::exceptions::PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
@@ -101,7 +145,17 @@ impl PyScene {
         Ok(d)
     }
 
-    /// Ground-truth class (0 ground, 1 table, 2 object) of world points ``(n, 2)``.
+    /// Ground-truth class of world points, top-down: object over table over ground.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like of float, shape (n, 2)
+    ///     World coordinates ``(x, y)`` in metres.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     ``(n,)`` int64: 0 ground, 1 table, 2 object.
     fn class_at<'py>(
         &self,
         py: Python<'py>,
