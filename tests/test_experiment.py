@@ -168,6 +168,56 @@ def test_the_commented_config_reads_back(tmp_path: Path, capsys) -> None:
     assert json.loads(capsys.readouterr().out) == doc
 
 
+def test_a_toml_config_overrides_the_defaults_like_json(tmp_path: Path) -> None:
+    toml = tmp_path / "small.toml"
+    toml.write_text(
+        """# a hand-written configuration: TOML tables for the sections
+repetitions = 3
+sources = ["clustered", "cell"]
+
+[scenes]
+train = 2   # scenes to train on
+test = 1
+
+[hmm]
+bakis_lengths = [3, 10]
+class_means = { ground = [0.5, 0.5, 0.5], table = [0.4, 0.4, 0.4], object = [0.6, 0.4, 0.8] }
+
+[mapping.texture]
+fraction = 0.05
+"""
+    )
+    as_json = tmp_path / "small.json"
+    as_json.write_text(
+        json.dumps(
+            {
+                "repetitions": 3,
+                "sources": ["clustered", "cell"],
+                "scenes": {"train": 2, "test": 1},
+                "hmm": {
+                    "bakis_lengths": [3, 10],
+                    "class_means": {
+                        "ground": [0.5, 0.5, 0.5],
+                        "table": [0.4, 0.4, 0.4],
+                        "object": [0.6, 0.4, 0.8],
+                    },
+                },
+                "mapping": {"texture": {"fraction": 0.05}},
+            }
+        )
+    )
+    config = experiment.load_config(toml, seed=4)
+    assert config == experiment.load_config(as_json, seed=4)
+    assert config["scenes"]["train"] == 2 and config["scenes"]["seed"] == 4
+    assert config["mapping"]["texture"]["patch_size"] == 0.04  # the rest keeps its default
+    toml.write_text("[scenes]\ntrian = 2\n")
+    with pytest.raises(sogm.InvalidArgumentError, match="trian"):
+        experiment.load_config(toml)
+    toml.write_text("[scenes\ntrain = 2\n")
+    with pytest.raises(sogm.InvalidArgumentError, match="TOML"):
+        experiment.load_config(toml)
+
+
 def test_bad_configurations_are_refused(tmp_path: Path) -> None:
     bad = tmp_path / "bad.json"
     for doc, match in (

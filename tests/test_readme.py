@@ -45,3 +45,16 @@ def test_readme_python_examples_run(tmp_path: Path) -> None:
     names = decode_ns["names"]
     assert names[0] == "ground" and "table" in names  # type: ignore[index,operator]
     assert np.asarray(decode_ns["proba"]).shape == (len(names), 3)  # type: ignore[arg-type]
+
+
+def test_readme_toml_config_is_a_valid_configuration(tmp_path: Path) -> None:
+    from sogm import experiment
+
+    blocks = re.findall(r"```toml\n(.*?)```", README.read_text(), flags=re.S)
+    assert blocks, "the README shows a TOML configuration"
+    for i, block in enumerate(blocks):
+        path = tmp_path / f"readme{i}.toml"
+        path.write_text(block)
+        config = experiment.load_config(path)
+        assert config != experiment.load_config()  # it changes something
+        assert config["hmm"]["class_means"] == experiment.DEFAULT_CONFIG["hmm"]["class_means"]

@@ -205,7 +205,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "Writes results.csv, results.json, summary.md and box plots into --out.",
     )
     p_rep.add_argument("--quick", action="store_true", help="the quick protocol (< 1 min)")
-    p_rep.add_argument("--config", type=Path, help="JSON file overriding the defaults")
+    p_rep.add_argument(
+        "--config", type=Path, help="JSON or TOML (.toml) file overriding the defaults"
+    )
     p_rep.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     p_rep.add_argument("--jobs", type=int, default=1, help="worker processes")
     p_rep.add_argument("--seed", type=int, help="base seed of the scenes")

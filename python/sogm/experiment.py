@@ -186,7 +186,18 @@ def config_document(config: dict[str, Any] | None = None) -> dict[str, Any]:
     """A configuration as a self-documenting JSON document: the values, with a
     ``"_comment"`` beside every documented section saying why each value is what it is.
     :func:`load_config` reads it back (keys that start with ``_`` are ignored).
-    ``sogm reproduce --print-config`` prints the defaults this way."""
+    ``sogm reproduce --print-config`` prints the defaults this way.
+
+    Parameters
+    ----------
+    config : dict, optional
+        A configuration as :func:`load_config` returns it; the defaults when omitted.
+
+    Returns
+    -------
+    dict
+        A new document; ``config`` is not changed.
+    """
     doc = copy.deepcopy(DEFAULT_CONFIG if config is None else config)
     doc = {"_comment": "sogm reproduce configuration; see sogm.experiment", **doc}
     for name, why in _COMMENTS.items():
@@ -207,24 +218,74 @@ def load_config(
     path: str | os.PathLike[str] | None = None, quick: bool = False, seed: int | None = None
 ) -> dict[str, Any]:
     """The experiment's configuration: the defaults, then ``QUICK`` if asked, then the
-    JSON file at ``path`` (only known keys), then ``seed``."""
+    file at ``path``, then ``seed``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        A configuration file with any subset of the keys of ``DEFAULT_CONFIG``: TOML
+        when its name ends in ``.toml`` (tables for the sections, ``#`` comments),
+        JSON otherwise (keys starting with ``_`` are comments). An unknown key or a
+        value out of range raises ``InvalidArgumentError`` naming it.
+    quick : bool, default False
+        Start from the quick protocol (``sogm reproduce --quick``).
+    seed : int, optional
+        Overrides ``scenes.seed``.
+
+    Returns
+    -------
+    dict
+        The validated configuration.
+    """
     config = _merge(DEFAULT_CONFIG, QUICK) if quick else copy.deepcopy(DEFAULT_CONFIG)
     if path is not None:
         try:
             text = Path(path).read_text()
         except OSError as exc:
             raise InvalidArgumentError(f"config: cannot read {path}: {exc}") from exc
+        user = _parse_config(text, Path(path))
+        config = _merge(config, user)
+    if seed is not None:
+        config["scenes"]["seed"] = int(seed)
+    _validate(config)
+    return config
+
+
+def _toml_parser() -> Any:
+    """The standard library's TOML reader (Python >= 3.11), else ``tomli`` if installed."""
+    if sys.version_info >= (3, 11):
+        import tomllib
+
+        return tomllib
+    try:  # Python < 3.11
+        import tomli  # type: ignore[import-not-found, unused-ignore]
+
+        return tomli
+    except ModuleNotFoundError:
+        return None
+
+
+def _parse_config(text: str, path: Path) -> dict[str, Any]:
+    """A configuration file's content: TOML for a ``.toml`` file, JSON otherwise."""
+    if path.suffix.lower() == ".toml":
+        toml = _toml_parser()
+        if toml is None:
+            raise InvalidArgumentError(
+                f"config: reading {path} needs a TOML reader: Python >= 3.11 has one; "
+                "on older versions run `pip install tomli` (or give a JSON file)"
+            )
+        try:
+            user = toml.loads(text)
+        except toml.TOMLDecodeError as exc:
+            raise InvalidArgumentError(f"config: {path} is not valid TOML: {exc}") from exc
+    else:
         try:
             user = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InvalidArgumentError(f"config: {path} is not valid JSON: {exc}") from exc
         if not isinstance(user, dict):
             raise InvalidArgumentError("config: expected a JSON object at the top level")
-        config = _merge(config, user)
-    if seed is not None:
-        config["scenes"]["seed"] = int(seed)
-    _validate(config)
-    return config
+    return dict(user)
 
 
 def _is_number(v: Any) -> bool:
@@ -496,7 +557,21 @@ def pretrain(config: dict[str, Any] | None = None, source: str = "clustered") ->
 
 def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, Any]]:
     """One repetition of the protocol; a pure function of ``config`` and ``repetition``
-    (so local processes and a cluster give identical rows)."""
+    (so local processes and a cluster give identical rows).
+
+    Parameters
+    ----------
+    config : dict
+        As :func:`load_config` returns it.
+    repetition : int
+        Which repetition (its scenes, paths and seeds derive from it).
+
+    Returns
+    -------
+    list of dict
+        One row per condition (source and Bakis length, or baseline): the method,
+        source, length, macro F1, per-class scores and confusion matrix.
+    """
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
     train_obs, test_obs, train_cls, test_cls = repetition_paths(config, repetition)
