@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step's header says how long the checks have run so far (to see where CI's time goes).
+start=$SECONDS
+step() { printf '\n==> [%dm%02ds] %s\n' $(((SECONDS - start) / 60)) $(((SECONDS - start) % 60)) "$*"; }
 
 step "install sogm and its test dependencies (release build of the extension)"
 python -m pip install --quiet --disable-pip-version-check ".[test]"
@@ -33,3 +35,4 @@ step "mypy --strict on the package and on a file that uses the public API"
 python -m mypy python/sogm tests/typing_public_api.py
 step "pytest"
 python -m pytest
+step "done"
