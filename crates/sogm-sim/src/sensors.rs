@@ -86,14 +86,34 @@ pub struct Beam {
     pub hit: Option<Hit>,
 }
 
-/// Rotates a sensor-frame direction (x forward, y left, z up) pitched down by `pitch`
+/// The cosine and sine of an angle, taken once where many beams share it (a scan's
+/// heading and pitch, a camera row's elevation): the same values as at every beam, so the
+/// same directions bit for bit, without a `sincos` call per beam and angle.
+#[derive(Debug, Clone, Copy)]
+struct Angle {
+    cos: f64,
+    sin: f64,
+}
+
+impl Angle {
+    #[inline]
+    fn of(radians: f64) -> Self {
+        Self {
+            cos: radians.cos(),
+            sin: radians.sin(),
+        }
+    }
+}
+
+/// Rotates a sensor-frame direction (x forward, y left, z up) pitched down by `elevation`
 /// into the world with heading `yaw`.
-fn direction(azimuth: f64, elevation: f64, yaw: f64) -> [f64; 3] {
-    let (ca, sa) = (azimuth.cos(), azimuth.sin());
-    let (ce, se) = (elevation.cos(), elevation.sin());
+#[inline]
+fn direction(azimuth: Angle, elevation: Angle, yaw: Angle) -> [f64; 3] {
+    let (ca, sa) = (azimuth.cos, azimuth.sin);
+    let (ce, se) = (elevation.cos, elevation.sin);
     // Beam in the sensor's scan plane, then the plane tilted down by `elevation`.
     let (x, y, z) = (ca * ce, sa, -ca * se);
-    let (cy, sy) = (yaw.cos(), yaw.sin());
+    let (cy, sy) = (yaw.cos, yaw.sin);
     let d = [x * cy - y * sy, x * sy + y * cy, z];
     let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     [d[0] / n, d[1] / n, d[2] / n]
@@ -165,6 +185,7 @@ impl LaserParams {
             pose.y + self.forward * pose.yaw.sin(),
             table_height + self.height,
         ];
+        let (pitch, yaw) = (Angle::of(self.pitch), Angle::of(pose.yaw));
         (0..self.beams)
             .map(|i| {
                 let a = if self.beams == 1 {
@@ -172,7 +193,7 @@ impl LaserParams {
                 } else {
                     -0.5 * self.fov + self.fov * i as f64 / (self.beams - 1) as f64
                 };
-                let dir = direction(a, self.pitch, pose.yaw);
+                let dir = direction(Angle::of(a), pitch, yaw);
                 let hit = world.cast(origin, dir, self.range_max).and_then(|h| {
                     let noise: f64 = rng.sample::<f64, _>(StandardNormal) * self.noise;
                     let bias = if h.class == CLASS_TABLE && texture.is_patch(h.point[0], h.point[1])
@@ -334,12 +355,18 @@ impl CameraParams {
     ) -> Vec<Detection> {
         let origin = [pose.x, pose.y, table_height + self.height];
         let mut out = Vec::with_capacity(self.rays[0] * self.rays[1]);
+        let yaw = Angle::of(pose.yaw);
+        let azimuths: Vec<Angle> = (0..self.rays[0])
+            .map(|i| {
+                Angle::of(-0.5 * self.hfov + self.hfov * (i as f64 + 0.5) / self.rays[0] as f64)
+            })
+            .collect();
         for j in 0..self.rays[1] {
-            let el =
-                self.tilt - 0.5 * self.vfov + self.vfov * (j as f64 + 0.5) / self.rays[1] as f64;
-            for i in 0..self.rays[0] {
-                let az = -0.5 * self.hfov + self.hfov * (i as f64 + 0.5) / self.rays[0] as f64;
-                let dir = direction(az, el, pose.yaw);
+            let el = Angle::of(
+                self.tilt - 0.5 * self.vfov + self.vfov * (j as f64 + 0.5) / self.rays[1] as f64,
+            );
+            for &az in &azimuths {
+                let dir = direction(az, el, yaw);
                 let Some(h) = world.cast(origin, dir, self.range) else {
                     continue;
                 };
