@@ -180,12 +180,12 @@ impl LaserParams {
         texture: &SurfaceTexture,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Beam> {
+        let (pitch, yaw) = (Angle::of(self.pitch), Angle::of(pose.yaw));
         let origin = [
-            pose.x + self.forward * pose.yaw.cos(),
-            pose.y + self.forward * pose.yaw.sin(),
+            pose.x + self.forward * yaw.cos,
+            pose.y + self.forward * yaw.sin,
             table_height + self.height,
         ];
-        let (pitch, yaw) = (Angle::of(self.pitch), Angle::of(pose.yaw));
         (0..self.beams)
             .map(|i| {
                 let a = if self.beams == 1 {
