@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import io
+import struct
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -128,6 +132,75 @@ def test_a_header_asking_for_a_trillion_cells_is_refused_before_allocation(
             dst.writestr(name, data)
     with pytest.raises(sogm.SogmError, match=r"larger than the limit|holds"):
         sogm.SemanticGrid.load(huge)
+
+
+def lie_about_member_size(archive: bytes, name: str, claimed: int) -> bytes:
+    """Patch the uncompressed size of member `name` in its local header and directory entry."""
+    out = bytearray(archive)
+    encoded = name.encode()
+    patched = 0
+    for at in range(len(out) - 46):
+        if out[at : at + 4] == b"PK\x03\x04" and out[at + 30 :].startswith(encoded):
+            field = at + 22
+        elif out[at : at + 4] == b"PK\x01\x02" and out[at + 46 :].startswith(encoded):
+            field = at + 24
+        else:
+            continue
+        out[field : field + 4] = struct.pack("<I", claimed)
+        patched += 1
+    assert patched == 2
+    return bytes(out)
+
+
+PEAK_RSS_OF_A_LOAD = """
+import resource, sys
+import sogm
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+try:
+    sogm.SemanticGrid.load(sys.argv[1])
+    print("loaded")
+except sogm.FileFormatError as e:
+    print("refused:", e)
+print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) // 1024)
+"""
+
+
+def test_a_small_file_claiming_a_gigabyte_is_refused_without_using_it(tmp_path: Path) -> None:
+    # Found by fuzzing: the directory of a 2 KB file may claim a member of 1 GiB whose
+    # header agrees; reading must not allocate what the bytes cannot hold.
+    header = b"{'descr': '<f4', 'fortran_order': False, 'shape': (16384, 16384, 1), }"
+    header += b" " * ((64 - (10 + len(header) + 1) % 64) % 64) + b"\n"
+    npy = b"\x93NUMPY\x01\x00" + struct.pack("<H", len(header)) + header
+    small = sogm.SemanticGrid(1, 1, 0.05, layers=["obstacle"])
+    small.save(tmp_path / "small.npz")
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(tmp_path / "small.npz") as src, zipfile.ZipFile(buffer, "w") as dst:
+        for name in src.namelist():
+            data = npy + bytes(8192) if name == "log_odds.npy" else src.read(name)
+            dst.writestr(name, data, compress_type=zipfile.ZIP_DEFLATED)
+    liar = lie_about_member_size(buffer.getvalue(), "log_odds.npy", len(npy) + 16384**2 * 4)
+    assert len(liar) < 4096
+    (tmp_path / "liar.npz").write_bytes(liar)
+    run = subprocess.run(
+        [sys.executable, "-c", PEAK_RSS_OF_A_LOAD, str(tmp_path / "liar.npz")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    message, peak_growth_mib = run.stdout.splitlines()
+    assert message.startswith("refused:") and "claims 1073741952 bytes" in message
+    assert int(peak_growth_mib) < 64, f"the refused load grew the process by {peak_growth_mib} MiB"
+
+
+def test_an_ascii_pgm_asking_for_more_pixels_than_its_bytes_is_refused(tmp_path: Path) -> None:
+    # Found by fuzzing: 20 bytes asking for a billion pixels allocated a gigabyte first.
+    (tmp_path / "m.pgm").write_bytes(b"P2\n3 344444448\n2\n5 0")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    with pytest.raises(sogm.FileFormatError, match=r"need at least 2066666688 bytes"):
+        sogm.SemanticGrid.from_map_server(tmp_path / "m.yaml")
 
 
 def test_occupancy_grid_follows_nav_msgs(mapped: sogm.SemanticGrid) -> None:

@@ -19,7 +19,7 @@
 //! log-odds are finite and within their bounds. Members may be stored or deflated.
 
 use super::{GridError, GridGeometry, Layer, SemanticGrid, check_size};
-use std::io::{Read, Seek, Write};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 /// The version of the grid file layout this library writes and the newest it reads.
@@ -130,11 +130,11 @@ fn itemsize(descr: &str) -> Result<usize, GridError> {
         "<f4" | "<u4" | "<i4" => 4,
         "<f8" | "<u8" | "<i8" => 8,
         "|u1" | "|b1" => 1,
-        d if d.starts_with("<U") => {
-            4 * d[2..]
-                .parse::<usize>()
-                .map_err(|_| GridError::format(FMT, format!("bad string dtype {d:?}")))?
-        }
+        d if d.starts_with("<U") => d[2..]
+            .parse::<usize>()
+            .ok()
+            .and_then(|chars| chars.checked_mul(4))
+            .ok_or_else(|| GridError::format(FMT, format!("bad string dtype {d:?}")))?,
         d => {
             return Err(GridError::format(
                 FMT,
@@ -145,8 +145,12 @@ fn itemsize(descr: &str) -> Result<usize, GridError> {
     Ok(size)
 }
 
+/// Deflate's largest expansion: one compressed byte never inflates to more than about 1032.
+const MAX_DEFLATE_RATIO: u64 = 1032;
+
 fn read_member<R: Read + Seek>(
     archive: &mut zip::ZipArchive<R>,
+    archive_len: u64,
     name: &str,
 ) -> Result<NpyArray, GridError> {
     let file_name = format!("{name}.npy");
@@ -157,6 +161,25 @@ fn read_member<R: Read + Seek>(
         )
     })?;
     let total = file.size();
+    // The sizes in a zip's directory are claims: before anything is allocated for them,
+    // they must fit the bytes the archive really has (a 2 KB file must not make us zero
+    // gigabytes only to find it truncated).
+    let compressed = file.compressed_size();
+    let most = match file.compression() {
+        zip::CompressionMethod::Stored => compressed,
+        _ => compressed
+            .saturating_mul(MAX_DEFLATE_RATIO)
+            .saturating_add(1024),
+    };
+    if compressed > archive_len || total > most {
+        return Err(GridError::format(
+            FMT,
+            format!(
+                "{file_name} claims {total} bytes from {compressed} stored bytes in an archive \
+                 of {archive_len}: the file is corrupt"
+            ),
+        ));
+    }
     // Headers are small; read a generous prefix first.
     let mut head = vec![0u8; total.min(4096) as usize];
     file.read_exact(&mut head)
@@ -169,8 +192,8 @@ fn read_member<R: Read + Seek>(
             limit: super::MAX_VALUES,
         });
     }
-    let nbytes = n as usize * itemsize(&descr)?;
-    if (data_offset + nbytes) as u64 != total {
+    let nbytes = (n as usize).saturating_mul(itemsize(&descr)?);
+    if data_offset.saturating_add(nbytes) as u64 != total {
         return Err(GridError::format(
             FMT,
             format!(
@@ -351,10 +374,14 @@ impl SemanticGrid {
     /// assert!(SemanticGrid::read_npz(std::io::Cursor::new(b"not a zip".to_vec())).is_err());
     /// # Ok::<(), sogm_core::grid::GridError>(())
     /// ```
-    pub fn read_npz<R: Read + Seek>(reader: R) -> Result<SemanticGrid, GridError> {
+    pub fn read_npz<R: Read + Seek>(mut reader: R) -> Result<SemanticGrid, GridError> {
+        let io = |e: std::io::Error| GridError::format(FMT, format!("cannot read: {e}"));
+        let here = reader.stream_position().map_err(io)?;
+        let archive_len = reader.seek(SeekFrom::End(0)).map_err(io)?;
+        reader.seek(SeekFrom::Start(here)).map_err(io)?;
         let mut archive = zip::ZipArchive::new(reader)
             .map_err(|e| GridError::format(FMT, format!("not a zip archive: {e}")))?;
-        let version = read_member(&mut archive, "sogm_format_version")?;
+        let version = read_member(&mut archive, archive_len, "sogm_format_version")?;
         expect(&version, "sogm_format_version", "<u4", &[])?;
         let found = u32s(&version.data)[0];
         if found > FORMAT_VERSION || found == 0 {
@@ -364,7 +391,7 @@ impl SemanticGrid {
                 supported: FORMAT_VERSION as u64,
             });
         }
-        let names = read_member(&mut archive, "layer_names")?;
+        let names = read_member(&mut archive, archive_len, "layer_names")?;
         if !(names.descr.starts_with("<U") && names.shape.len() == 1) {
             return Err(GridError::format(
                 FMT,
@@ -376,15 +403,15 @@ impl SemanticGrid {
         }
         let names = utf32_strings(&names)?;
         let n = names.len();
-        let clamp = read_member(&mut archive, "clamp")?;
+        let clamp = read_member(&mut archive, archive_len, "clamp")?;
         expect(&clamp, "clamp", "<f4", &[n, 2])?;
         let clamp = f32s(&clamp.data);
-        let resolution = read_member(&mut archive, "resolution")?;
+        let resolution = read_member(&mut archive, archive_len, "resolution")?;
         expect(&resolution, "resolution", "<f8", &[])?;
-        let origin = read_member(&mut archive, "origin")?;
+        let origin = read_member(&mut archive, archive_len, "origin")?;
         expect(&origin, "origin", "<f8", &[2])?;
         let origin = f64s(&origin.data);
-        let log_odds = read_member(&mut archive, "log_odds")?;
+        let log_odds = read_member(&mut archive, archive_len, "log_odds")?;
         let [h, w] = match log_odds.shape[..] {
             [h, w, nn] if nn == n => [h, w],
             _ => {
@@ -399,7 +426,7 @@ impl SemanticGrid {
         };
         expect(&log_odds, "log_odds", "<f4", &[h, w, n])?;
         check_size(w as u64, h as u64, n as u64)?;
-        let counts = read_member(&mut archive, "counts")?;
+        let counts = read_member(&mut archive, archive_len, "counts")?;
         expect(&counts, "counts", "<u4", &[h, w, n])?;
         let geometry = GridGeometry::new(w, h, f64s(&resolution.data)[0], [origin[0], origin[1]])?;
         let layers = names

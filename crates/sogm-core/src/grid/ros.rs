@@ -392,6 +392,19 @@ pub fn decode_pgm(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), GridError> {
             }
         }
         "P2" => {
+            // Every pixel is at least one digit after one whitespace: refuse a header that
+            // asks for more pixels than the file could hold before allocating them.
+            if bytes.len() < 2 * n {
+                return Err(GridError::format(
+                    F,
+                    format!(
+                        "truncated: {width} x {height} ASCII pixels need at least {} bytes, \
+                         the file has {}",
+                        2 * n,
+                        bytes.len()
+                    ),
+                ));
+            }
             let mut px = Vec::with_capacity(n);
             for _ in 0..n {
                 px.push(scale(num(token()?, "pixel")?));
@@ -439,15 +452,19 @@ pub struct MapServerMap {
 /// Occupancy (`nav_msgs/OccupancyGrid` convention) of `pixels` (top row first, as in
 /// the image) under `map_server`'s rule for `yaml` (see the [module docs](self)).
 ///
+/// # Errors
+/// [`GridError::LengthMismatch`] unless `pixels` holds `width * height` values.
+///
 /// # Example
 /// ```
 /// use sogm_core::grid::ros::{occupancy_from_pixels, MapMode, MapServerYaml};
 /// let yaml = MapServerYaml::parse("image: m.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")?;
 /// // the image's top row is the map's last row: black (occupied), grey (unknown) above white (free)
-/// let occupancy = occupancy_from_pixels(2, 2, &[0, 205, 254, 254], &yaml);
+/// let occupancy = occupancy_from_pixels(2, 2, &[0, 205, 254, 254], &yaml)?;
 /// assert_eq!(occupancy, vec![0, 0, 100, -1]);
 /// let scale = MapServerYaml { mode: MapMode::Scale, ..yaml };
-/// assert!((1..=99).contains(&occupancy_from_pixels(1, 1, &[128], &scale)[0]));
+/// assert!((1..=99).contains(&occupancy_from_pixels(1, 1, &[128], &scale)?[0]));
+/// assert!(occupancy_from_pixels(2, 2, &[0, 205, 254], &scale).is_err()); // a pixel short
 /// # Ok::<(), sogm_core::grid::GridError>(())
 /// ```
 pub fn occupancy_from_pixels(
@@ -455,8 +472,16 @@ pub fn occupancy_from_pixels(
     height: usize,
     pixels: &[u8],
     yaml: &MapServerYaml,
-) -> Vec<i8> {
-    let mut out = vec![-1i8; width * height];
+) -> Result<Vec<i8>, GridError> {
+    let n = width.saturating_mul(height);
+    if pixels.len() != n {
+        return Err(GridError::LengthMismatch {
+            argument: "pixels",
+            expected: n,
+            got: pixels.len(),
+        });
+    }
+    let mut out = vec![-1i8; n];
     for iy in 0..height {
         let row = height - 1 - iy;
         for ix in 0..width {
@@ -490,7 +515,7 @@ pub fn occupancy_from_pixels(
             out[iy * width + ix] = value;
         }
     }
-    out
+    Ok(out)
 }
 
 /// Reads a `map_server` YAML file and its image.
@@ -543,7 +568,7 @@ pub fn load_map_server(yaml_path: impl AsRef<Path>) -> Result<MapServerMap, Grid
         yaml.resolution,
         [yaml.origin[0], yaml.origin[1]],
     )?;
-    let occupancy = occupancy_from_pixels(width, height, &pixels, &yaml);
+    let occupancy = occupancy_from_pixels(width, height, &pixels, &yaml)?;
     Ok(MapServerMap {
         geometry,
         occupancy,
