@@ -445,6 +445,11 @@ impl Hmm {
             for (g, l) in gamma.iter_mut().zip(&lg) {
                 *g = (l - total).exp();
             }
+            // Where the log-probabilities are huge (|ln P| ~ 1e200 under absurd variances)
+            // `total` cannot hold the ln 2 of two equal terms, and gamma would sum to 2:
+            // normalise once more, so that posteriors are probabilities whatever the model.
+            let renorm = gamma.iter().sum::<f64>().recip();
+            gamma.iter_mut().for_each(|g| *g *= renorm);
             let xi_t = if with_xi && t + 1 < t_len {
                 let log_b_next = &log_b[(t + 1) * n..(t + 2) * n];
                 let log_c = log_c[t + 1];
@@ -456,7 +461,8 @@ impl Hmm {
                     let la = log_alpha_i - log_c - total;
                     for edge in tr.row(i) {
                         let j = targets[edge];
-                        xi[edge] = (la + log_p[edge] + log_b_next[j] + lbeta_next[j]).exp();
+                        xi[edge] =
+                            (la + log_p[edge] + log_b_next[j] + lbeta_next[j]).exp() * renorm;
                     }
                 }
                 Some(Xi::Log(&xi))

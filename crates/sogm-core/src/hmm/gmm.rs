@@ -330,8 +330,9 @@ impl Gmm {
     ///
     /// # Errors
     /// Sizes that do not match, weights that are not distributions, non-finite means,
-    /// variances that are not positive, full covariances that are not symmetric positive
-    /// definite.
+    /// variances that are not positive or that doubles cannot evaluate a Gaussian with
+    /// (`1 / v` or `mean^2 / v` overflows: subnormal variances, say), full covariances
+    /// that are not symmetric positive definite.
     ///
     /// # Example
     /// ```
@@ -469,6 +470,22 @@ impl Gmm {
                     g.quad[d * k + c] = -0.5 * iv;
                     g.lin[d * k + c] = iv * mu;
                     g.konst[c] -= 0.5 * iv * mu * mu;
+                    // A subnormal variance (1 / v overflows) or a mean that is huge for
+                    // its variance makes the density's quadratic form infinite, and its
+                    // evaluation NaN: such a Gaussian cannot be evaluated in doubles.
+                    if !(iv.is_finite() && (iv * mu).is_finite() && (iv * mu * mu).is_finite()) {
+                        return Err(HmmError::InvalidArgument {
+                            argument: "covars",
+                            expected: "variances whose Gaussian doubles can evaluate \
+                                (1 / v and mean^2 / v finite)"
+                                .into(),
+                            got: format!(
+                                "variance {vd:e} with mean {mu:e} (state {}, mix {}, feature {d})",
+                                c / n_mix,
+                                c % n_mix
+                            ),
+                        });
+                    }
                 }
             }
             let all: Vec<usize> = (0..n_states).collect();

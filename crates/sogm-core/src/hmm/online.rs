@@ -299,11 +299,17 @@ impl OnlineDecoder {
             }
         };
         log_alpha.iter_mut().zip(&log_b).for_each(|(a, b)| *a += b);
-        let log_c = log_sum_exp(log_alpha.iter().copied());
-        if !(log_c > f64::NEG_INFINITY && log_c.is_finite()) {
+        // Normalise relative to the largest term first: subtracting it is exact for the
+        // terms that matter, where `a - ln c` would lose the small logarithm of the sum
+        // once |ln alpha| is huge (the filtered posterior then summed to 2).
+        let top = log_alpha.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(top > f64::NEG_INFINITY && top.is_finite()) || log_alpha.iter().any(|a| a.is_nan()) {
             return Err(HmmError::ImpossibleSequence { step: self.steps });
         }
-        log_alpha.iter_mut().for_each(|a| *a -= log_c);
+        log_alpha.iter_mut().for_each(|a| *a -= top);
+        let log_c_rel = log_sum_exp(log_alpha.iter().copied());
+        log_alpha.iter_mut().for_each(|a| *a -= log_c_rel);
+        let log_c = top + log_c_rel;
         self.log_likelihood += log_c;
         self.window
             .push_back(FilterStep::new(log_alpha, log_b, log_c, self.lag));
