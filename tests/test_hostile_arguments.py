@@ -1,0 +1,348 @@
+"""Hostile arguments: every argument of the public API's main calls, one at a time.
+
+Each case starts from a call that succeeds, then replaces one argument at a time with
+every value of a bank of wrong types, shapes, dtypes, strides and numbers (NaN,
+infinities, subnormals, huge integers). Whatever it does, a call may return or raise an
+``Exception`` (``SogmError``, ``TypeError``, ``ValueError``, ...), never anything else:
+a Rust panic reaches Python as ``pyo3_runtime.PanicException``, which derives from
+``BaseException`` only, and an abort would end the test run. A call that raises leaves
+its object as it was (compared by its bytes, checkpoint or pickle).
+"""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import sogm
+from sogm import baselines, hmm, metrics, sim, supercell
+from sogm import path as sogm_path
+
+BANK: list[Any] = [
+    None,
+    True,
+    -1,
+    0,
+    2**40,
+    -(2**63),
+    2**64,
+    float("nan"),
+    float("inf"),
+    -float("inf"),
+    5e-324,
+    1e308,
+    "",
+    "x",
+    b"\x00",
+    [],
+    [[]],
+    object(),
+    {"a": 1},
+    np.array([]),
+    np.array(3.0),
+    np.zeros((0, 3)),
+    np.zeros((0, 2)),
+    np.full((4, 3), np.nan),
+    np.full((4, 2), np.inf),
+    np.full((4, 3), 5e-324),
+    np.full((4, 3), 1e308),
+    np.ones((3, 3), dtype=np.int8),
+    np.ones((9, 3))[::2],
+    np.ones((3, 9)).T[::2],
+    np.ones((2, 2, 2)),
+    np.ones((2, 3, 4, 5)),
+    np.array(["a", "b"]),
+    np.ones(3, dtype=complex),
+    np.ones((4, 3), dtype=np.float32),
+    np.array([-1, 2**40]),
+    np.array([[0.0, 0.0], [1e9, -1e9]]),
+    np.array([[-5, 3], [2**40, 1]], dtype=np.int64),
+]
+
+
+def _grid() -> sogm.SemanticGrid:
+    g = sogm.SemanticGrid(8, 6, 0.1, layers=["anomaly", "corner", "obstacle"])
+    g.add_log_odds(2, 3, 2, 0.85)
+    return g
+
+
+def _observations() -> np.ndarray:
+    return np.random.default_rng(0).random((40, 3))
+
+
+def _fitted(cls: type, **kwargs: Any) -> Any:
+    model = cls(**kwargs)
+    model.fit(_observations(), [20, 20])
+    return model
+
+
+def _grid_models() -> dict[str, Any]:
+    ism = sogm.InverseSensorModel.from_probabilities(0.4, 0.7)
+    return {"obstacle": ism}
+
+
+@dataclass
+class Case:
+    """A call that succeeds: ``method`` of ``make()`` (or a function) with ``args``."""
+
+    name: str
+    make: Callable[[], Any] | None
+    method: str | Callable[..., Any]
+    args: tuple[Any, ...]
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    # Positions of iteration counts: a huge one is a legitimate request to work that long.
+    counts: tuple[int, ...] = ()
+
+
+def _state(obj: Any) -> Any:
+    if isinstance(obj, sogm.SemanticGrid):
+        return obj.to_bytes()
+    if isinstance(obj, hmm.OnlineDecoder):
+        return obj.to_json()
+    try:
+        return pickle.dumps(obj)
+    except Exception:
+        return None
+
+
+def _supercells() -> supercell.Supercells:
+    g = _grid()
+    return supercell.Supercells.segment(g, cells_per_supercell=8, mask_unobserved=False)
+
+
+PATH = np.array([[0.05, 0.05], [0.7, 0.5]])
+
+CASES = [
+    Case("grid.add_log_odds", _grid, "add_log_odds", (1, 2, 0, 0.85)),
+    Case(
+        "grid.integrate_ray", _grid, "integrate_ray", ((0.1, 0.1), (0.5, 0.4), True, _grid_models())
+    ),
+    Case(
+        "grid.integrate_scan",
+        _grid,
+        "integrate_scan",
+        ((0.1, 0.1), np.array([[0.5, 0.4], [0.2, 0.5]]), np.array([True, False]), _grid_models()),
+    ),
+    Case(
+        "grid.cast_rays",
+        _grid,
+        "cast_rays",
+        (np.array([[0.05, 0.05]]), np.array([[1.0, 1.0]]), 1.0),
+    ),
+    Case("grid.crop", _grid, "crop", (1, 1, 4, 3)),
+    Case("grid.fuse", _grid, "fuse", (_grid(),)),
+    Case("grid.traverse", _grid, "traverse", (PATH,)),
+    Case("grid.world_to_cell", _grid, "world_to_cell", (PATH,)),
+    Case("grid.cell_to_world", _grid, "cell_to_world", (np.array([[1, 2]]),)),
+    Case("grid.probabilities_at", _grid, "probabilities_at", (PATH,)),
+    Case("grid.probabilities_of_cells", _grid, "probabilities_of_cells", (np.array([[1, 2]]),)),
+    Case("grid.to_occupancy_grid", _grid, "to_occupancy_grid", ("obstacle",)),
+    Case(
+        "grid.set_prior_from_occupancy_grid",
+        _grid,
+        "set_prior_from_occupancy_grid",
+        ("corner", np.full(48, 50, dtype=np.int8)),
+    ),
+    Case("grid.layer_index", _grid, "layer_index", ("corner",)),
+    Case("SemanticGrid", None, sogm.SemanticGrid, (8, 6, 0.1), {"layers": ["a", "b"]}),
+    Case("SemanticGrid.from_bytes", None, sogm.SemanticGrid.from_bytes, (_grid().to_bytes(),)),
+    Case(
+        "InverseSensorModel.from_probabilities",
+        None,
+        sogm.InverseSensorModel.from_probabilities,
+        (0.4, 0.7),
+    ),
+    Case(
+        "BakisHMM.fit",
+        lambda: hmm.BakisHMM(n_states=2, random_state=0),
+        "fit",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "BakisHMM.predict",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "predict",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "BakisHMM.predict_proba",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "predict_proba",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "BakisHMM.decode",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "decode",
+        (_observations(), [20, 20], "map"),
+    ),
+    Case(
+        "BakisHMM.sample",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "sample",
+        (5, 1, 0),
+    ),
+    Case(
+        "BakisHMM.online", lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0), "online", (1,)
+    ),
+    Case(
+        "BakisHMM(...).fit",  # estimators check their parameters when they fit, as scikit-learn's
+        None,
+        lambda *params: hmm.BakisHMM(*params).fit(_observations(), [20, 20]),
+        (("ground", "table", "object"), 3, 2, 1, None, 0.1, "logit", "state", 0.1, 0.1, 1e-6, 1e-3),
+    ),
+    Case(
+        "GaussianHMM.fit",
+        lambda: hmm.GaussianHMM(n_components=3, random_state=0),
+        "fit",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "GaussianHMM.score_samples",
+        lambda: _fitted(hmm.GaussianHMM, n_components=3, random_state=0),
+        "score_samples",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "GMMHMM.fit",
+        lambda: hmm.GMMHMM(n_components=2, n_mix=2, random_state=0),
+        "fit",
+        (_observations(), [30, 10]),
+    ),
+    Case(
+        "GMMHMM.score",
+        lambda: _fitted(hmm.GMMHMM, n_components=2, n_mix=2, random_state=0),
+        "score",
+        (_observations(),),
+    ),
+    Case(
+        "OnlineDecoder.push",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0).online(lag=1),
+        "push",
+        (np.array([0.2, 0.3, 0.1]),),
+    ),
+    Case("bakis_transmat", None, hmm.bakis_transmat, (3, 4, 1, 0.1)),
+    Case(
+        "slic",
+        None,
+        supercell.slic,
+        (np.random.default_rng(1).random((12, 14, 3)), 6, 10.0, 5),
+        counts=(3,),
+    ),
+    Case(
+        "gaussian_filter",
+        None,
+        supercell.gaussian_filter,
+        (np.random.default_rng(1).random((12, 14)), 1.0),
+    ),
+    Case("rgb_to_lab", None, supercell.rgb_to_lab, (np.random.default_rng(1).random((4, 5, 3)),)),
+    Case("Supercells.segment", None, supercell.Supercells.segment, (_grid(), 8, 0.3, False)),
+    Case(
+        "Supercells.from_grid",
+        None,
+        supercell.Supercells.from_grid,
+        (_grid(), np.arange(48).reshape(6, 8) // 12),
+    ),
+    Case("Supercells.nearest", _supercells, "nearest", (PATH,)),
+    Case("Supercells.refine", _supercells, "refine", (0.01, 0.5, 2), counts=(2,)),
+    Case("Supercells.clustered", _supercells, "clustered", (0.0,)),
+    Case("path.traverse", None, sogm_path.traverse, (_grid(), PATH)),
+    Case(
+        "path.observations",
+        None,
+        sogm_path.observations,
+        (_grid(), np.array([[1, 1], [2, 2]]), "cell"),
+    ),
+    Case(
+        "path.observations(clustered)",
+        None,
+        sogm_path.observations,
+        (_grid(), np.array([[1, 1], [2, 2]]), "clustered", _supercells()),
+    ),
+    Case(
+        "path.true_classes",
+        None,
+        sogm_path.true_classes,
+        (np.zeros((6, 8), dtype=np.uint8), np.array([[1, 1]])),
+    ),
+    Case(
+        "metrics.macro_f1",
+        None,
+        metrics.macro_f1,
+        (np.array([0, 1, 2, 1]), np.array([0, 1, 1, 1]), 3),
+    ),
+    Case(
+        "metrics.classification_scores",
+        None,
+        metrics.classification_scores,
+        (np.array([0, 1, 2, 1]), np.array([0, 1, 1, 1]), 3),
+    ),
+    Case(
+        "metrics.boundary_recall",
+        None,
+        metrics.boundary_recall,
+        (np.arange(48).reshape(6, 8) // 12, np.arange(48).reshape(6, 8) // 16, 1),
+    ),
+    Case(
+        "baselines.kmeans",
+        None,
+        baselines.kmeans,
+        (np.random.default_rng(2).random((30, 3)), np.eye(3) * 0.8 + 0.1),
+    ),
+    Case(
+        "baselines.nearest_mean",
+        None,
+        baselines.nearest_mean,
+        (np.random.default_rng(2).random((30, 3)), np.eye(3) * 0.8 + 0.1),
+    ),
+    Case("baselines.stratified", None, baselines.stratified, (np.array([0, 1, 1, 2]), 3, 10, 7)),
+    Case("baselines.majority", None, baselines.majority, (np.array([0, 1, 1, 2]), 3, 10)),
+    Case("Scene.random", None, sim.Scene.random, (1, 3)),
+    Case("Scene.class_at", lambda: sim.Scene.random(1), "class_at", (PATH,)),
+    Case("sim.random_paths", None, sim.random_paths, (sim.Scene.random(1), 3, 0)),
+]
+
+
+def _call(case: Case, obj: Any, args: tuple[Any, ...]) -> Any:
+    target = getattr(obj, case.method) if isinstance(case.method, str) else case.method
+    return target(*args, **case.kwargs)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_every_argument_survives_every_hostile_value(
+    case: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # a call that takes a path writes here
+    warnings.simplefilter("ignore")  # some hostile inputs are refused with a warning
+    obj = case.make() if case.make is not None else None
+    _call(case, obj, case.args)  # the starting call must succeed
+    refused = 0
+    for position in range(len(case.args)):
+        for value in BANK:
+            if position in case.counts and isinstance(value, int) and value > 1000:
+                continue
+            args = (*case.args[:position], value, *case.args[position + 1 :])
+            obj = case.make() if case.make is not None else None
+            before = _state(obj)
+            try:
+                _call(case, obj, args)
+            except Exception:
+                refused += 1
+                assert _state(obj) == before, (
+                    f"{case.name}: a refused call with argument {position} = {value!r:.60} "
+                    "changed the object"
+                )
+            except BaseException as e:  # a Rust panic (PanicException) or worse
+                pytest.fail(
+                    f"{case.name}: argument {position} = {value!r:.60} raised "
+                    f"{type(e).__module__}.{type(e).__name__}: {e}"
+                )
+    # The bank is hostile: most of it must be refused, or the case tests nothing.
+    assert refused >= len(case.args) * len(BANK) // 3, f"{case.name}: only {refused} refused"
