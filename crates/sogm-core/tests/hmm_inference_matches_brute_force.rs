@@ -358,3 +358,51 @@ fn viterbi_on_bakis_chains_equals_the_dense_recursion_ties_included() {
         }
     }
 }
+
+#[test]
+fn a_subnormal_start_probability_scores_as_enumeration_does() {
+    // Found by the `hmm_covariances` fuzz target: a start probability of 5.4e-323 (11
+    // units of the last place) times a scaled emission of 1.21 rounds 1.8 % off, and the
+    // scaled forward pass, whose bound only covers states that underflow, scored the
+    // sequence 0.025 below its single possible path. A subnormal normaliser now sends the
+    // sequence to log space.
+    let t = Transitions::from_edges(
+        2,
+        &[
+            (0, 0, 1.52e-47),
+            (0, 1, 1.0 - 1.52e-47),
+            (1, 0, 0.5),
+            (1, 1, 0.5),
+        ],
+    )
+    .expect("transitions");
+    let e = Gmm::new(
+        sogm_core::hmm::CovarianceType::Spherical,
+        2,
+        2,
+        2,
+        vec![0.4, 0.6, 0.5, 0.5],
+        vec![0.0, 0.1, 0.0, 0.8, 0.9, 0.0, 0.0, 1.0],
+        vec![2.0, 0.5, 3.5e-46, 1.5e-47],
+    )
+    .expect("emissions");
+    let x = [0.5; 10];
+    for start in [5.4e-323, 1e-310, 2.3e-308, 1e-300, 0.3] {
+        let hmm = Hmm::new(vec![start, 1.0 - start], t.clone(), e.clone()).expect("model");
+        let paths = all_paths(&hmm, &x, 5);
+        let top = paths.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let total = top + paths.iter().map(|p| (p.1 - top).exp()).sum::<f64>().ln();
+        let score = hmm.score(&x).expect("a possible sequence");
+        assert!(
+            (score - total).abs() < 1e-9 * total.abs(),
+            "start {start:e}: {score} vs {total}"
+        );
+        let (best, _) = hmm.viterbi(&x).expect("a possible sequence");
+        assert!(
+            best <= score + 1e-9 * score.abs(),
+            "start {start:e}: {best} > {score}"
+        );
+        let posteriors = hmm.posteriors(&x).expect("a possible sequence");
+        assert!((posteriors.log_likelihood - total).abs() < 1e-9 * total.abs());
+    }
+}

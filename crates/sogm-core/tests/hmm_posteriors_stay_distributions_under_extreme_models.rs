@@ -153,3 +153,35 @@ fn gaussians_that_doubles_cannot_evaluate_are_refused_at_construction() {
     // Zero-weight components stay allowed (EM produces them): their log-weight is -inf.
     assert!(Gmm::diag(1, 2, 1, vec![1.0, 0.0], vec![0.0, 1.0], vec![1.0, 1.0]).is_ok());
 }
+
+#[test]
+fn observations_too_large_for_the_quadratic_form_have_density_zero_not_nan() {
+    // Found by the `hmm_covariances` fuzz target: with a variance of 9e-308 (normal, and
+    // accepted) an observation of 7.6e20 overflowed both `quad x^2` and `lin x`, whose
+    // sum `-inf + inf` was a NaN log-likelihood and a NaN score.
+    let e = Gmm::new(
+        sogm_core::hmm::CovarianceType::Spherical,
+        1,
+        2,
+        2,
+        vec![0.4, 0.6],
+        vec![0.1, 0.2, 1.0, 2.0],
+        vec![0.5, 9.005004792068614e-308],
+    )
+    .expect("valid, if absurd");
+    for x in [[7.6e20, 7.5e20], [-7.6e20, 0.0], [1e300, -1e300]] {
+        let mut out = vec![0.0];
+        e.log_likelihoods(&x, &mut out);
+        assert!(!out[0].is_nan(), "x = {x:?}: {}", out[0]);
+        assert!(out[0] < -1e40, "x = {x:?}: {}", out[0]);
+    }
+    // The HMM's block kernels, two steps at a time: the wide component (variance 0.5)
+    // still gives the far step a density, and the score is that finite number.
+    let t = sogm_core::hmm::Transitions::from_edges(1, &[(0, 0, 1.0)]).expect("one state");
+    let hmm = sogm_core::hmm::Hmm::new(vec![1.0], t, e).expect("model");
+    let x = [0.1, 0.2, 7.6e20, 7.5e20];
+    let lls = hmm.emission_log_likelihoods(&x).expect("finite input");
+    assert!(lls.iter().all(|l| !l.is_nan()), "{lls:?}");
+    let score = hmm.score(&x).expect("a possible sequence");
+    assert!(score.is_finite() && score < -1e40, "{score}");
+}

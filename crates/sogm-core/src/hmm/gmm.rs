@@ -185,7 +185,7 @@ pub struct Gmm {
     /// Per component: `ln w - 0.5 (F ln 2 pi + ln det)` (diagonal: folded into `konst`).
     log_norm: Vec<f64>,
     /// Diagonal: the quadratic form expanded for all components, feature-major:
-    /// `ln(w N(x)) = konst[k] + sum_d (quad[d][k] x_d^2 + lin[d][k] x_d)`.
+    /// `ln(w N(x)) = konst[k] + sum_d (quad[d][k] x_d + lin[d][k]) x_d`.
     konst: Vec<f64>,
     quad: Vec<f64>,
     lin: Vec<f64>,
@@ -220,18 +220,19 @@ struct DistinctForms {
     lin: Vec<f64>,
 }
 
-/// The expanded quadratic forms `konst[c] + sum_d (quad[d K + c] x_d^2 + lin[d K + c] x_d)`
-/// of `K = konst.len()` components into `out[..K]`, feature by feature in order.
+/// The expanded quadratic forms `konst[c] + sum_d (quad[d K + c] x_d + lin[d K + c]) x_d`
+/// of `K = konst.len()` components into `out[..K]`, feature by feature in order. In
+/// Horner's form, because `quad x^2 + lin x` is `-inf + inf = NaN` once `x` is so large
+/// that both products overflow; `(quad x + lin) x` is then `-inf`, the density's limit.
 #[inline(always)]
 fn diag_forms(konst: &[f64], quad: &[f64], lin: &[f64], x: &[f64], f: usize, out: &mut [f64]) {
     let k = konst.len();
     out[..k].copy_from_slice(konst);
     for (d, &xd) in x.iter().enumerate().take(f) {
-        let x2 = xd * xd;
         let quad = &quad[d * k..(d + 1) * k];
         let lin = &lin[d * k..(d + 1) * k];
         for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
-            *o += q * x2 + l * xd;
+            *o += (q * xd + l) * xd;
         }
     }
 }

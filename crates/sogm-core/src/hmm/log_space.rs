@@ -80,6 +80,12 @@ impl LostMass {
     #[inline(always)]
     pub(crate) fn finish_step(&mut self, pred: &[f64], b_t: &[f64], alpha_t: &[f64], c: f64) {
         let fresh = |p: f64, a: f64| p > 0.0 && a * c < f64::MIN_POSITIVE;
+        // A subnormal normaliser has lost its relative precision (a start probability of
+        // 5.4e-323 holds 11 units of the last place, and times a scaled emission of 1.21
+        // it rounds 1.8 % off): no bound on dropped states can vouch for it.
+        if c < f64::MIN_POSITIVE {
+            self.within = false;
+        }
         if !self.active {
             // Nothing carried: only new losses can start the bound.
             if !pred.iter().zip(alpha_t).any(|(&p, &a)| fresh(p, a)) {

@@ -274,8 +274,8 @@ pub(crate) fn log_sum_exp_rows(comps: &[f64], m: usize, out: &mut [f64]) {
 /// The expanded quadratic forms of `n` diagonal mixtures of `m` components over `f`
 /// features, component-major with each component's row padded to `stride` states (a
 /// multiple of 4, the padding finite): `ln(w N(x))` of component `k` of state `s` is
-/// `konst[k stride + s] + sum_d (quad[(d m + k) stride + s] x_d^2 + lin[(d m + k) stride
-/// + s] x_d)`.
+/// `konst[k stride + s] + sum_d (quad[(d m + k) stride + s] x_d + lin[(d m + k) stride
+/// + s]) x_d` (Horner's form: no `inf - inf` for huge `x`, see `gmm::diag_forms`).
 pub(crate) struct DiagForms<'a> {
     /// Components per mixture.
     pub m: usize,
@@ -302,12 +302,11 @@ fn component_forms(x: &[f64], forms: &DiagForms<'_>, k: usize, start: usize, a: 
             let (len, stride) = (a.len(), forms.stride);
             a.copy_from_slice(&forms.konst[k * stride + start..k * stride + start + len]);
             for (d, &xd) in x.iter().enumerate() {
-                let x2 = xd * xd;
                 let row = (d * forms.m + k) * stride + start;
                 let q = &forms.quad[row..row + len];
                 let l = &forms.lin[row..row + len];
                 for ((o, q), l) in a.iter_mut().zip(q).zip(l) {
-                    *o += q * x2 + l * xd;
+                    *o += (q * xd + l) * xd;
                 }
             }
         }
@@ -329,18 +328,17 @@ fn component_forms_of<const F: usize>(
     let konst = &forms.konst[k * stride + start..k * stride + start + len];
     let mut quad: [&[f64]; F] = [&[]; F];
     let mut lin: [&[f64]; F] = [&[]; F];
-    let (mut xs, mut x2) = ([0.0; F], [0.0; F]);
+    let mut xs = [0.0; F];
     for d in 0..F {
         let row = (d * forms.m + k) * stride + start;
         quad[d] = &forms.quad[row..row + len];
         lin[d] = &forms.lin[row..row + len];
         xs[d] = x[d];
-        x2[d] = x[d] * x[d];
     }
     for (s, o) in a.iter_mut().enumerate() {
         let mut v = konst[s];
         for d in 0..F {
-            v += quad[d][s] * x2[d] + lin[d][s] * xs[d];
+            v += (quad[d][s] * xs[d] + lin[d][s]) * xs[d];
         }
         *o = v;
     }
@@ -558,7 +556,7 @@ mod tests {
                             let mut c = konst[k * stride + s];
                             for (d, &xd) in x.iter().enumerate() {
                                 let at = (d * m + k) * stride + s;
-                                c += quad[at] * (xd * xd) + lin[at] * xd;
+                                c += (quad[at] * xd + lin[at]) * xd;
                             }
                             comps[s * m + k] = c;
                         }
