@@ -1,0 +1,81 @@
+//! Every covariance structure on hostile numbers: a two-state, two-component HMM over two
+//! features whose covariances (spherical, diagonal, full or tied), means, weights,
+//! transitions and observations come from the input. Construction refuses what is
+//! invalid; whatever it accepts gives state posteriors that are distributions, a Viterbi
+//! path of existing states no more probable than the total, and EM steps that keep the
+//! parameters finite. Never a panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use sogm_core::hmm::{CovarianceType, Gmm, Hmm, TrainOptions, Transitions};
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&kind, rest)) = data.split_first() else {
+        return;
+    };
+    let kind = [
+        CovarianceType::Spherical,
+        CovarianceType::Diag,
+        CovarianceType::Full,
+        CovarianceType::Tied,
+    ][kind as usize % 4];
+    let mut numbers = rest
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("eight bytes")));
+    let mut next = || numbers.next().unwrap_or(0.5);
+    let (n, m, f) = (2, 2, 2);
+    let w0 = next();
+    let weights = vec![w0, 1.0 - w0, 0.5, 0.5];
+    let means: Vec<f64> = (0..n * m * f).map(|_| next()).collect();
+    let Some(len) = kind.covars_len(n, m, f) else {
+        return;
+    };
+    let covars: Vec<f64> = (0..len).map(|_| next()).collect();
+    let Ok(emissions) = Gmm::new(kind, n, m, f, weights, means, covars) else {
+        return;
+    };
+    let (stay, start) = (next(), next());
+    let Ok(transitions) = Transitions::from_edges(
+        2,
+        &[(0, 0, stay), (0, 1, 1.0 - stay), (1, 0, 0.5), (1, 1, 0.5)],
+    ) else {
+        return;
+    };
+    let Ok(hmm) = Hmm::new(vec![start, 1.0 - start], transitions, emissions) else {
+        return;
+    };
+    let x: Vec<f64> = (0..5 * f).map(|_| next()).collect();
+    let score = hmm.score(&x);
+    if let Ok(score) = score {
+        assert!(!score.is_nan() && score < f64::INFINITY, "{score}");
+    }
+    if let Ok(p) = hmm.posteriors(&x) {
+        for step in p.gamma.chunks(n) {
+            assert!(
+                step.iter().all(|g| (0.0..=1.0 + 1e-9).contains(g)),
+                "{step:?}"
+            );
+            assert!((step.iter().sum::<f64>() - 1.0).abs() < 1e-6, "{step:?}");
+        }
+    }
+    if let Ok((log_p, path)) = hmm.viterbi(&x) {
+        assert_eq!(path.len(), 5);
+        assert!(path.iter().all(|&s| s < n));
+        if let Ok(score) = score {
+            assert!(
+                log_p <= score + 1e-6 * score.abs().max(1.0),
+                "{log_p} > {score}"
+            );
+        }
+    }
+    let mut trained = hmm.clone();
+    let opts = TrainOptions {
+        n_iter: 2,
+        ..TrainOptions::default()
+    };
+    if trained.fit(&[&x], &opts).is_ok() {
+        let e = trained.emissions();
+        assert!(e.means().iter().chain(e.covars()).all(|v| v.is_finite()));
+        assert!(trained.start().iter().all(|p| p.is_finite()));
+    }
+});
