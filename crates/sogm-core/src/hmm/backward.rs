@@ -441,15 +441,16 @@ impl Hmm {
             for ((l, a), b) in lg.iter_mut().zip(log_alpha_t).zip(&lbeta) {
                 *l = a + b;
             }
-            let total = log_sum_exp(lg.iter().copied());
+            // Normalised relative to the largest term: `l - ln(sum)` would lose the small
+            // logarithm of the sum where |ln P| is huge (~1e200 under absurd variances),
+            // and gamma summed to 2; divided by the sum, it is a distribution whatever the
+            // model.
+            let top = lg.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             for (g, l) in gamma.iter_mut().zip(&lg) {
-                *g = (l - total).exp();
+                *g = (l - top).exp();
             }
-            // Where the log-probabilities are huge (|ln P| ~ 1e200 under absurd variances)
-            // `total` cannot hold the ln 2 of two equal terms, and gamma would sum to 2:
-            // normalise once more, so that posteriors are probabilities whatever the model.
-            let renorm = gamma.iter().sum::<f64>().recip();
-            gamma.iter_mut().for_each(|g| *g *= renorm);
+            let inv_sum = gamma.iter().sum::<f64>().recip();
+            gamma.iter_mut().for_each(|g| *g *= inv_sum);
             let xi_t = if with_xi && t + 1 < t_len {
                 let log_b_next = &log_b[(t + 1) * n..(t + 2) * n];
                 let log_c = log_c[t + 1];
@@ -458,11 +459,11 @@ impl Hmm {
                     if log_alpha_i == f64::NEG_INFINITY {
                         continue;
                     }
-                    let la = log_alpha_i - log_c - total;
+                    let la = log_alpha_i - log_c - top;
                     for edge in tr.row(i) {
                         let j = targets[edge];
                         xi[edge] =
-                            (la + log_p[edge] + log_b_next[j] + lbeta_next[j]).exp() * renorm;
+                            (la + log_p[edge] + log_b_next[j] + lbeta_next[j]).exp() * inv_sum;
                     }
                 }
                 Some(Xi::Log(&xi))
