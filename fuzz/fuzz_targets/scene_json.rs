@@ -37,11 +37,11 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     // A coarse raster, so that a legitimately large floor stays small here.
-    if let Ok(g) = scene_geometry(&scene, 0.25) {
-        if g.n_cells() <= 1 << 22 {
-            let truth = truth_raster(&scene, &g);
-            assert_eq!(truth.len(), g.n_cells());
-            assert!(truth.iter().all(|&class| class <= 2));
-        }
+    if let Ok(g) = scene_geometry(&scene, 0.25)
+        && g.n_cells() <= 1 << 22
+    {
+        let truth = truth_raster(&scene, &g);
+        assert_eq!(truth.len(), g.n_cells());
+        assert!(truth.iter().all(|&class| class <= 2));
     }
 });

@@ -1,0 +1,74 @@
+//! The nearest supercell point (the point-cloud reading of a path) on hostile clouds:
+//! points on a lattice (ties everywhere), on a line, in one spot, spread over 1e300, and
+//! queries far outside the cloud. The bucket search must return what a brute-force scan
+//! returns: the smallest squared distance and the lowest index among the points at that
+//! distance. Squared distances of coordinates beyond 2^510 would overflow: there both
+//! sides compare them after scaling every coordinate by 2^-600 (exact). Never a panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use sogm_core::supercell::PointCloud;
+
+fn byte(data: &[u8], i: usize) -> u8 {
+    data.get(i).copied().unwrap_or(0)
+}
+
+fuzz_target!(|data: &[u8]| {
+    let n_points = 1 + byte(data, 0) as usize % 64;
+    let n_queries = 1 + byte(data, 1) as usize % 16;
+    let style = byte(data, 2);
+    let mut numbers = data
+        .get(4..)
+        .unwrap_or(&[])
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
+    let mut next = || numbers.next().unwrap_or(0.0);
+    // Coordinates by style: a lattice of halves (exact ties), raw finite numbers, or
+    // small integers scaled by a common factor.
+    let scale = {
+        let s = next();
+        if s.is_finite() && s != 0.0 { s } else { 1.0 }
+    };
+    let mut coordinate = |k: usize| {
+        let raw = next();
+        let lattice = f64::from((raw.to_bits() % 17) as u32) * 0.5 - 4.0;
+        match (style >> (k % 4)) % 3 {
+            0 => lattice,
+            1 if raw.is_finite() => raw,
+            _ => lattice * scale,
+        }
+    };
+    let points: Vec<[f64; 2]> = (0..n_points)
+        .map(|i| [coordinate(2 * i), coordinate(2 * i + 1)])
+        .collect();
+    let queries: Vec<[f64; 2]> = (0..n_queries)
+        .map(|i| [coordinate(2 * i + 1), coordinate(2 * i)])
+        .collect();
+    if points
+        .iter()
+        .chain(&queries)
+        .any(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return; // the bindings refuse them
+    }
+    let cloud = PointCloud::new(points.clone(), (0..n_points).collect());
+    let largest = points.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for q in &queries {
+        let k = if largest.max(q[0].abs()).max(q[1].abs()) > 2f64.powi(510) {
+            2f64.powi(-600)
+        } else {
+            1.0
+        };
+        let d = |p: &[f64; 2]| (p[0] * k - q[0] * k).powi(2) + (p[1] * k - q[1] * k).powi(2);
+        assert!(d(&points[0]).is_finite());
+        let brute = (0..n_points)
+            .min_by(|&a, &b| d(&points[a]).total_cmp(&d(&points[b])).then(a.cmp(&b)))
+            .expect("points");
+        let found = cloud.nearest(*q).expect("a non-empty cloud");
+        assert_eq!(
+            (d(&points[found]), found),
+            (d(&points[brute]), brute),
+            "query {q:?} in {points:?}"
+        );
+    }
+});
