@@ -5,6 +5,8 @@
 //! result is deterministic: no randomness inside, ties go to the lowest centre index, and
 //! an emptied cluster keeps its previous centre.
 
+use crate::far_scale::{FAR, FAR_INVERSE, SquaredDistance};
+
 /// Errors of [`kmeans`].
 ///
 /// # Example
@@ -58,7 +60,8 @@ pub struct KMeans {
     pub iterations: usize,
 }
 
-/// Index of the centre nearest to `x` (lowest index on ties) and the squared distance.
+/// Index of the centre nearest to `x` (lowest index on ties) and the squared distance
+/// (infinite where it overflows; such distances are still compared correctly).
 ///
 /// # Example
 /// ```
@@ -68,18 +71,20 @@ pub struct KMeans {
 /// assert_eq!(nearest(&[1.5], &[1.0, 2.0], 1).0, 0); // ties go to the lowest index
 /// ```
 pub fn nearest(x: &[f64], centres: &[f64], f: usize) -> (usize, f64) {
-    let mut best = (0, f64::INFINITY);
+    let mut best: Option<(usize, SquaredDistance)> = None;
     for (c, centre) in centres.chunks_exact(f).enumerate() {
-        let d: f64 = x.iter().zip(centre).map(|(a, b)| (a - b) * (a - b)).sum();
-        if d < best.1 {
-            best = (c, d);
+        let d = SquaredDistance::between(x, centre);
+        if best.is_none_or(|(_, b)| d.cmp(&b).is_lt()) {
+            best = Some((c, d));
         }
     }
-    best
+    best.map_or((0, f64::INFINITY), |(c, d)| (c, d.plain))
 }
 
 /// Lloyd's k-means of `data` (`(N, F)` row-major) from `init` (`(k, F)`), until no centre
-/// moves by more than `tol` (Euclidean) or `max_iter` iterations.
+/// moves by more than `tol` (Euclidean) or `max_iter` iterations. Values so large that
+/// squared distances or sums overflow (beyond about 1e154) are compared and averaged
+/// after an exact scaling by 2^-600.
 ///
 /// # Example
 /// ```
@@ -143,11 +148,25 @@ pub fn kmeans(
             if counts[c] == 0 {
                 continue;
             }
+            let count = counts[c] as f64;
+            let sum = &mut sums[c * f..(c + 1) * f];
+            let overflowed = sum.iter().any(|s| !s.is_finite());
+            if overflowed {
+                // Values so large that their sum overflows: sum them scaled (exactly).
+                sum.fill(0.0);
+                for (x, _) in data.chunks_exact(f).zip(&labels).filter(|(_, l)| **l == c) {
+                    sum.iter_mut().zip(x).for_each(|(s, v)| *s += v * FAR);
+                }
+            }
             let mut d2 = 0.0;
-            for d in 0..f {
-                let new = sums[c * f + d] / counts[c] as f64;
-                d2 += (new - centres[c * f + d]).powi(2);
-                centres[c * f + d] = new;
+            for (old, s) in centres[c * f..(c + 1) * f].iter_mut().zip(sum.iter()) {
+                let new = if overflowed {
+                    s / count * FAR_INVERSE
+                } else {
+                    s / count
+                };
+                d2 += (new - *old).powi(2);
+                *old = new;
             }
             shift = shift.max(d2.sqrt());
         }

@@ -96,6 +96,7 @@
 #![warn(missing_docs)]
 
 pub mod classify;
+mod far_scale;
 pub mod grid;
 pub mod hmm;
 pub mod kmeans;

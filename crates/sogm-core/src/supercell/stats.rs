@@ -11,6 +11,7 @@
 //! supercell point closest to many query points through a uniform bucket grid.
 
 use super::SupercellError;
+use crate::far_scale::SquaredDistance;
 
 /// Statistics of every supercell of a segmentation.
 ///
@@ -275,17 +276,7 @@ pub struct PointCloud {
     nx: usize,
     ny: usize,
     buckets: Vec<Vec<u32>>,
-    /// The largest absolute coordinate of any point.
-    max_abs: f64,
 }
-
-/// Beyond this absolute coordinate a squared distance can overflow: `(2 * 2^510)^2 * 2`
-/// is `2^1023`, the largest power of two below `f64::MAX`.
-const SQUARES_OVERFLOW_ABOVE: f64 = 3.351_951_982_485_649_3e153; // 2^510
-
-/// The power of two that brings every coordinate below `2^424` when some exceed
-/// [`SQUARES_OVERFLOW_ABOVE`]: exact, so that distances keep their order.
-const FAR_SCALE: f64 = 2.409_919_865_102_884e-181; // 2^-600
 
 impl PointCloud {
     /// Builds the cloud and its bucket grid (about one point per bucket); `labels[i]` is
@@ -328,10 +319,6 @@ impl PointCloud {
             let by = (((p[1] - lo[1]) / cell) as usize).min(ny - 1);
             buckets[by * nx + bx].push(i as u32);
         }
-        let max_abs = points
-            .iter()
-            .flat_map(|p| [p[0].abs(), p[1].abs()])
-            .fold(0.0, f64::max);
         Self {
             points,
             labels,
@@ -340,7 +327,6 @@ impl PointCloud {
             nx,
             ny,
             buckets,
-            max_abs,
         }
     }
 
@@ -371,7 +357,7 @@ impl PointCloud {
     /// Index (into [`points`](Self::points)) of the point nearest to `q` (lowest index on
     /// ties), or `None` for an empty cloud. Searches rings of buckets outwards until no
     /// closer point can remain. Coordinates so large that a squared distance would
-    /// overflow (beyond `2^510`) are compared after an exact scaling by a power of two.
+    /// overflow (beyond about 1e154) are compared after an exact scaling by 2^-600.
     ///
     /// # Example
     /// ```
@@ -392,9 +378,7 @@ impl PointCloud {
         let by = ((q[1] - self.origin[1]) / self.cell).floor();
         let clamp = |v: f64, n: usize| v.clamp(0.0, (n - 1) as f64) as i64;
         let (cx, cy) = (clamp(bx, self.nx), clamp(by, self.ny));
-        let mut best: Option<(f64, usize)> = None;
-        let far = self.max_abs.max(q[0].abs()).max(q[1].abs()) > SQUARES_OVERFLOW_ABOVE;
-        let k = if far { FAR_SCALE } else { 1.0 };
+        let mut best: Option<(SquaredDistance, usize)> = None;
         let max_ring = self.nx.max(self.ny) as i64;
         let (nx, ny) = (self.nx as i64, self.ny as i64);
         for r in 0..=max_ring {
@@ -416,10 +400,10 @@ impl PointCloud {
                     }
                     for &i in &self.buckets[yy as usize * self.nx + xx as usize] {
                         let p = self.points[i as usize];
-                        let d = (p[0] * k - q[0] * k).powi(2) + (p[1] * k - q[1] * k).powi(2);
+                        let d = SquaredDistance::between(&p, &q);
                         let better = match best {
                             None => true,
-                            Some((bd, bi)) => d < bd || (d == bd && (i as usize) < bi),
+                            Some((bd, bi)) => d.cmp(&bd).then((i as usize).cmp(&bi)).is_lt(),
                         };
                         if better {
                             best = Some((d, i as usize));
@@ -432,8 +416,8 @@ impl PointCloud {
             // indices (far below a millionth of a bucket). Only a point strictly nearer
             // than that ends the search: one as near could be a tie of lower index.
             if let Some((bd, _)) = best {
-                let bound = (r as f64 - 1e-6).max(0.0) * self.cell * k;
-                if bd < bound * bound {
+                let bound = (r as f64 - 1e-6).max(0.0) * self.cell;
+                if bd.is_below_square_of(bound) {
                     break;
                 }
             }
