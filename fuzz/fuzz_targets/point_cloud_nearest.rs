@@ -2,8 +2,8 @@
 //! points on a lattice (ties everywhere), on a line, in one spot, spread over 1e300, and
 //! queries far outside the cloud. The bucket search must return what a brute-force scan
 //! returns: the smallest squared distance and the lowest index among the points at that
-//! distance. Squared distances of coordinates beyond 2^510 would overflow: there both
-//! sides compare them after scaling every coordinate by 2^-600 (exact). Never a panic.
+//! distance. Where two squared distances overflow, the brute force compares them on the
+//! coordinates scaled by 2^-600 (exact for such values). Never a panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -52,22 +52,26 @@ fuzz_target!(|data: &[u8]| {
         return; // the bindings refuse them
     }
     let cloud = PointCloud::new(points.clone(), (0..n_points).collect());
-    let largest = points.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     for q in &queries {
-        let k = if largest.max(q[0].abs()).max(q[1].abs()) > 2f64.powi(510) {
-            2f64.powi(-600)
-        } else {
-            1.0
+        // The plain squared distances decide; only between two that overflow, the squared
+        // distances of the coordinates scaled by 2^-600 (exact for such values).
+        let s = 2f64.powi(-600);
+        let key = |p: &[f64; 2]| {
+            let plain = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+            let scaled = (p[0] * s - q[0] * s).powi(2) + (p[1] * s - q[1] * s).powi(2);
+            (plain, if plain.is_finite() { 0.0 } else { scaled })
         };
-        let d = |p: &[f64; 2]| (p[0] * k - q[0] * k).powi(2) + (p[1] * k - q[1] * k).powi(2);
-        assert!(d(&points[0]).is_finite());
-        let brute = (0..n_points)
-            .min_by(|&a, &b| d(&points[a]).total_cmp(&d(&points[b])).then(a.cmp(&b)))
-            .expect("points");
+        let order = |a: usize, b: usize| {
+            let (ka, kb) = (key(&points[a]), key(&points[b]));
+            ka.0.total_cmp(&kb.0)
+                .then(ka.1.total_cmp(&kb.1))
+                .then(a.cmp(&b))
+        };
+        let brute = (0..n_points).min_by(|&a, &b| order(a, b)).expect("points");
         let found = cloud.nearest(*q).expect("a non-empty cloud");
         assert_eq!(
-            (d(&points[found]), found),
-            (d(&points[brute]), brute),
+            (key(&points[found]), found),
+            (key(&points[brute]), brute),
             "query {q:?} in {points:?}"
         );
     }
