@@ -11,7 +11,7 @@
 //! supercell point closest to many query points through a uniform bucket grid.
 
 use super::SupercellError;
-use crate::far_scale::SquaredDistance;
+use crate::far_scale::{FAR, FAR_INVERSE, SquaredDistance};
 
 /// Statistics of every supercell of a segmentation.
 ///
@@ -157,10 +157,18 @@ impl SupercellStats {
                 }
             }
         }
+        // Features so large that a sum overflows: that sum again on the values scaled by
+        // 2^-600 (exact), so that the mean stays within its values.
+        let mean_scaled =
+            rescale_overflowed_sums(labels, c, &mut mean, |i, k| features[i * c + k] * FAR);
         for (l, &n) in size.iter().enumerate() {
             if n > 0 {
                 for k in 0..c {
-                    mean[l * c + k] /= n as f64;
+                    let m = &mut mean[l * c + k];
+                    *m /= n as f64;
+                    if mean_scaled[l * c + k] {
+                        *m *= FAR_INVERSE;
+                    }
                 }
             }
         }
@@ -176,12 +184,23 @@ impl SupercellStats {
                 var[l * c + k] += d * d;
             }
         }
+        // Deviations whose squares overflow: their sum again on the deviations scaled by
+        // 2^-600, so that a variance within the range of f64 comes out finite.
+        let var_scaled = rescale_overflowed_sums(labels, c, &mut var, |i, k| {
+            let l = labels[i] as usize;
+            let d = (features[i * c + k] - mean[l * c + k]) * FAR;
+            d * d
+        });
         let centroid = (0..l_n)
             .map(|l| {
                 if size[l] > 0 {
                     let n = size[l] as f64;
                     for k in 0..c {
-                        var[l * c + k] /= n;
+                        let v = &mut var[l * c + k];
+                        *v /= n;
+                        if var_scaled[l * c + k] {
+                            *v = *v * FAR_INVERSE * FAR_INVERSE;
+                        }
                     }
                     [sx[l] / n, sy[l] / n]
                 } else {
@@ -252,6 +271,36 @@ impl SupercellStats {
         let points: Vec<[f64; 2]> = labels.iter().map(|&l| self.centroid[l]).collect();
         PointCloud::new(points, labels)
     }
+}
+
+/// Sums `term(i, k)` over the cells `i` of every label again for the entries of `sums`
+/// (`(L, F)`) that overflowed, in place; returns which entries were summed again.
+fn rescale_overflowed_sums(
+    labels: &[i32],
+    c: usize,
+    sums: &mut [f64],
+    term: impl Fn(usize, usize) -> f64,
+) -> Vec<bool> {
+    let again: Vec<bool> = sums.iter().map(|s| !s.is_finite()).collect();
+    if again.contains(&true) {
+        for (e, s) in sums.iter_mut().enumerate() {
+            if again[e] {
+                *s = 0.0;
+            }
+        }
+        for (i, &l) in labels.iter().enumerate() {
+            if l < 0 {
+                continue;
+            }
+            for k in 0..c {
+                let e = l as usize * c + k;
+                if again[e] {
+                    sums[e] += term(i, k);
+                }
+            }
+        }
+    }
+    again
 }
 
 /// Points with a label each and a bucket grid for nearest-point queries.
