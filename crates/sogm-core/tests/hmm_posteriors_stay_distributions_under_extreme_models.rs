@@ -185,3 +185,66 @@ fn observations_too_large_for_the_quadratic_form_have_density_zero_not_nan() {
     let score = hmm.score(&x).expect("a possible sequence");
     assert!(score.is_finite() && score < -1e40, "{score}");
 }
+
+/// Found by fuzzing: a state the chain cannot be in (its start probability is 0) whose
+/// emissions are 3.8e307 above the reachable states' at every step. Its log beta grew by
+/// that much per step, overflowed to infinity, and inf - inf made every posterior of the
+/// first step NaN. The posteriors must be distributions, with no mass on that state.
+#[test]
+fn an_unreachable_state_with_huge_emissions_leaves_the_posteriors_alone() {
+    let means = vec![
+        7.716e-320,
+        1.4260258154352954e-105,
+        1.4260258159703532e-105,
+        1.4260258159703532e-105,
+        7.277300384294141e-308,
+        1.4260256789955504e-105,
+        1.4260258159703532e-105,
+        1.4260258159703532e-105,
+    ];
+    let vars = vec![
+        1.4260258159682713e-105,
+        7.277300384298441e-308,
+        1.4260258154352954e-105,
+        7.74889039106801e-304,
+        7.748604185489348e-304,
+        7.748604185489348e-304,
+        7.748604185489348e-304,
+        7.748604185489348e-304,
+    ];
+    let emissions = Gmm::diag(4, 1, 2, vec![1.0; 4], means, vars).expect("valid, if absurd");
+    let classes = vec!["ground".to_string(), "object".to_string()];
+    let transform = InputTransform::Logit {
+        eps: 1.426025815968313e-105,
+    };
+    let model = ClassModel::bakis(classes, 2, 1, 7.748604185489348e-304, emissions, transform)
+        .expect("valid, if absurd");
+    let x = [
+        1.4260258159703565e-105,
+        2.202517391123275e-106,
+        2.961055403844915e-105,
+        3.49505189e-315,
+        1.4260257055191245e-105,
+        1.4260258159703532e-105,
+        1.4260258159703532e-105,
+        1.4170841003063361e-105,
+        1.4296450818343602e-105,
+        1.4260258159703532e-105,
+        2.2905172072868e-310,
+        0.0,
+    ];
+    let z = model.transform().apply(&x).expect("transform");
+    let p = model.hmm().posteriors(&z).expect("a possible sequence");
+    assert_distributions(&p.gamma, 4);
+    // Only the object chain can start (start probabilities 0.5 on states 0 and 2, and
+    // state 0 cannot emit the first observation): state 2 at the first step for sure.
+    assert_eq!(model.hmm().start(), [0.5, 0.0, 0.5, 0.0]);
+    assert_eq!(&p.gamma[..4], [0.0, 0.0, 1.0, 0.0]);
+    assert!(p.gamma.chunks(4).all(|g| g[0] == 0.0 && g[1] == 0.0));
+    let (_, classes) = model.class_posteriors(&x).expect("a possible sequence");
+    assert_distributions(&classes, 2);
+    assert_eq!(
+        model.decode_classes(&x, Decoding::Map).expect("decode"),
+        [1; 6]
+    );
+}

@@ -438,6 +438,15 @@ impl Hmm {
                 }
             }
             let log_alpha_t = &log_alpha[t * n..(t + 1) * n];
+            // A state the chain cannot be in at t has no posterior mass and its beta
+            // matters nowhere; but where its own (relative) emissions are huge, its beta
+            // would overflow to infinity, and inf - inf poison the sums of the steps
+            // before with NaN (found by fuzzing). Pinned to -inf.
+            for (lb, &a) in lbeta.iter_mut().zip(log_alpha_t) {
+                if a == f64::NEG_INFINITY {
+                    *lb = f64::NEG_INFINITY;
+                }
+            }
             for ((l, a), b) in lg.iter_mut().zip(log_alpha_t).zip(&lbeta) {
                 *l = a + b;
             }
