@@ -134,6 +134,23 @@ def test_baselines() -> None:
     np.testing.assert_array_equal(baselines.kmeans(obs, [[0.2, 0.8], [0.8, 0.2]]), [0, 0, 1, 1])
 
 
+def test_kmeans_matches_scikit_learn_and_clusters_alike_at_any_scale() -> None:
+    from sklearn.cluster import KMeans
+
+    rng = np.random.default_rng(5)
+    centres = np.array([[0.0, 0.0, 0.0], [3.0, 0.5, -1.0], [-2.0, 4.0, 1.0]])
+    x = np.concatenate([c + rng.normal(0, 0.8, (300, 3)) for c in centres])
+    init = centres + 0.5
+    ours = sogm.baselines.kmeans(x, init, transform="identity", max_iter=300)
+    peer = KMeans(3, init=init, n_init=1, max_iter=300, tol=0.0, algorithm="lloyd").fit(x)
+    np.testing.assert_array_equal(ours, peer.labels_)
+    # Values whose squared distances overflow (found by fuzzing: every point went to
+    # the first cluster) cluster like the same values at an ordinary scale.
+    for scale in (2.0**500, 2.0**1000):
+        big = sogm.baselines.kmeans(x * scale, init * scale, transform="identity", max_iter=300)
+        np.testing.assert_array_equal(big, ours)
+
+
 def test_the_nearest_mean_baseline_takes_the_nearest_class_mean_in_logit_space() -> None:
     rng = np.random.default_rng(3)
     obs = rng.uniform(0.01, 0.99, size=(500, 3))
