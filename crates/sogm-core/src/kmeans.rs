@@ -70,15 +70,34 @@ pub struct KMeans {
 /// assert_eq!(nearest(&[2.0, 2.0], &[0.0, 0.0, 3.0, 3.0], 2), (1, 2.0));
 /// assert_eq!(nearest(&[1.5], &[1.0, 2.0], 1).0, 0); // ties go to the lowest index
 /// ```
+#[inline]
 pub fn nearest(x: &[f64], centres: &[f64], f: usize) -> (usize, f64) {
-    let mut best: Option<(usize, SquaredDistance)> = None;
+    let mut best = (0, f64::INFINITY);
     for (c, centre) in centres.chunks_exact(f).enumerate() {
-        let d = SquaredDistance::between(x, centre);
-        if best.is_none_or(|(_, b)| d.cmp(&b).is_lt()) {
-            best = Some((c, d));
+        let d: f64 = x.iter().zip(centre).map(|(a, b)| (a - b) * (a - b)).sum();
+        if d < best.1 {
+            best = (c, d);
         }
     }
-    best.map_or((0, f64::INFINITY), |(c, d)| (c, d.plain))
+    if best.1 == f64::INFINITY {
+        // Every squared distance overflowed (a finite one would be below them all).
+        best.0 = nearest_far(x, centres, f);
+    }
+    best
+}
+
+/// [`nearest`] where every squared distance overflows: compared on scaled coordinates.
+#[cold]
+#[inline(never)]
+fn nearest_far(x: &[f64], centres: &[f64], f: usize) -> usize {
+    let mut far: Option<(usize, SquaredDistance)> = None;
+    for (c, centre) in centres.chunks_exact(f).enumerate() {
+        let d = SquaredDistance::between(x, centre);
+        if far.is_none_or(|(_, b)| d.cmp(&b).is_lt()) {
+            far = Some((c, d));
+        }
+    }
+    far.map_or(0, |(c, _)| c)
 }
 
 /// Lloyd's k-means of `data` (`(N, F)` row-major) from `init` (`(k, F)`), until no centre
