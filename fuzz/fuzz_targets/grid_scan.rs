@@ -11,10 +11,7 @@ use std::collections::BTreeSet;
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::grid::{CellTraversal, GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
-
-fn byte(data: &[u8], i: usize) -> u8 {
-    data.get(i).copied().unwrap_or(0)
-}
+use sogm_fuzz::{byte, numbers};
 
 /// A coordinate along an axis of `size` cells, chosen by `selector` from `raw`, and
 /// whether the reference can walk to it (within 2^20 cells of the map).
@@ -43,12 +40,7 @@ fuzz_target!(|data: &[u8]| {
     );
     let n_rays = 1 + byte(data, 2) as usize % 6;
     let flags = byte(data, 3);
-    let mut numbers = data
-        .get(18..)
-        .unwrap_or(&[])
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.25);
+    let mut next = numbers(data, 18, 0.25);
     // A metric map with an offset origin, or one whose grid and world coordinates agree.
     let (resolution, world_origin) = if flags & 1 != 0 {
         (0.01, [-0.37, 0.2])

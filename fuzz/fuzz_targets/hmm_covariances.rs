@@ -8,6 +8,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::hmm::{CovarianceType, Gmm, Hmm, TrainOptions, Transitions};
+use sogm_fuzz::numbers;
 
 fuzz_target!(|data: &[u8]| {
     let Some((&kind, rest)) = data.split_first() else {
@@ -19,10 +20,7 @@ fuzz_target!(|data: &[u8]| {
         CovarianceType::Full,
         CovarianceType::Tied,
     ][kind as usize % 4];
-    let mut numbers = rest
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.5);
+    let mut next = numbers(rest, 0, 0.5);
     let (n, m, f) = (2, 2, 2);
     let w0 = next();
     let weights = vec![w0, 1.0 - w0, 0.5, 0.5];

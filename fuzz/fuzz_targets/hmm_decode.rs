@@ -6,12 +6,10 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::hmm::{ClassModel, Decoding, Gmm, InputTransform, OnlineDecoder, TrainOptions};
+use sogm_fuzz::numbers;
 
 fuzz_target!(|data: &[u8]| {
-    let mut numbers = data
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.5);
+    let mut next = numbers(data, 0, 0.5);
     let (n_per_class, dims) = (2, 2);
     let n_states = 2 * n_per_class;
     let weights = vec![1.0; n_states];

@@ -9,10 +9,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::kmeans::kmeans;
-
-fn byte(data: &[u8], i: usize) -> u8 {
-    data.get(i).copied().unwrap_or(0)
-}
+use sogm_fuzz::{byte, factor, numbers};
 
 fuzz_target!(|data: &[u8]| {
     let f = 1 + byte(data, 0) as usize % 3;
@@ -20,16 +17,8 @@ fuzz_target!(|data: &[u8]| {
     let k = 1 + byte(data, 2) as usize % 5;
     let style = byte(data, 3);
     let max_iter = byte(data, 4) as usize % 20;
-    let mut numbers = data
-        .get(8..)
-        .unwrap_or(&[])
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.0);
-    let scale = {
-        let s = next();
-        if s.is_finite() && s != 0.0 { s } else { 1.0 }
-    };
+    let mut next = numbers(data, 8, 0.0);
+    let scale = factor(next());
     let mut value = |i: usize| {
         let raw = next();
         let lattice = f64::from((raw.to_bits() % 9) as u32) - 4.0;

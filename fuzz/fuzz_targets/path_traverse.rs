@@ -9,10 +9,7 @@
 use libfuzzer_sys::fuzz_target;
 use sogm_core::grid::GridGeometry;
 use sogm_core::path::traverse_path;
-
-fn byte(data: &[u8], i: usize) -> u8 {
-    data.get(i).copied().unwrap_or(0)
-}
+use sogm_fuzz::{byte, numbers};
 
 fuzz_target!(|data: &[u8]| {
     let (w, h) = (
@@ -27,12 +24,7 @@ fuzz_target!(|data: &[u8]| {
         (1.0, [0.0, 0.0])
     };
     let geometry = GridGeometry::new(w, h, resolution, origin).expect("geometry");
-    let mut numbers = data
-        .get(8..)
-        .unwrap_or(&[])
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.5);
+    let mut next = numbers(data, 8, 0.5);
     // A coordinate in grid units: on the lattice of quarter cells (borders, corners and
     // centres), anywhere in the map, or raw.
     let mut coordinate = |k: usize, size: usize| {

@@ -8,27 +8,16 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::supercell::PointCloud;
-
-fn byte(data: &[u8], i: usize) -> u8 {
-    data.get(i).copied().unwrap_or(0)
-}
+use sogm_fuzz::{byte, factor, numbers};
 
 fuzz_target!(|data: &[u8]| {
     let n_points = 1 + byte(data, 0) as usize % 64;
     let n_queries = 1 + byte(data, 1) as usize % 16;
     let style = byte(data, 2);
-    let mut numbers = data
-        .get(4..)
-        .unwrap_or(&[])
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.0);
+    let mut next = numbers(data, 4, 0.0);
     // Coordinates by style: a lattice of halves (exact ties), raw finite numbers, or
     // small integers scaled by a common factor.
-    let scale = {
-        let s = next();
-        if s.is_finite() && s != 0.0 { s } else { 1.0 }
-    };
+    let scale = factor(next());
     let mut coordinate = |k: usize| {
         let raw = next();
         let lattice = f64::from((raw.to_bits() % 17) as u32) * 0.5 - 4.0;

@@ -7,10 +7,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::supercell::{SlicParams, slic};
-
-fn byte(data: &[u8], i: usize) -> u8 {
-    data.get(i).copied().unwrap_or(0)
-}
+use sogm_fuzz::{byte, numbers};
 
 fuzz_target!(|data: &[u8]| {
     let (h, w, c) = (
@@ -19,12 +16,7 @@ fuzz_target!(|data: &[u8]| {
         1 + byte(data, 2) as usize % 4,
     );
     let flags = byte(data, 3);
-    let mut numbers = data
-        .get(16..)
-        .unwrap_or(&[])
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.5);
+    let mut next = numbers(data, 16, 0.5);
     let scalar = |b: u8, raw: f64| if b & 0x80 != 0 { raw } else { b as f64 / 16.0 };
     let p = SlicParams {
         n_segments: byte(data, 4) as usize % 48,

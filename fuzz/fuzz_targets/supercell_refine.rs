@@ -13,10 +13,7 @@ use std::collections::VecDeque;
 use libfuzzer_sys::fuzz_target;
 use sogm_core::supercell::SupercellStats;
 use sogm_core::supercell::refine::{RefineParams, refine};
-
-fn byte(data: &[u8], i: usize) -> u8 {
-    data.get(i).copied().unwrap_or(0)
-}
+use sogm_fuzz::{byte, factor, numbers};
 
 /// Whether every label `0..n` is used and forms one 4-connected piece.
 fn connected_pieces(labels: &[i32], h: usize, w: usize, n: usize) -> bool {
@@ -56,22 +53,14 @@ fuzz_target!(|data: &[u8]| {
         1 + byte(data, 2) as usize % 3,
     );
     let flags = byte(data, 3);
-    let mut numbers = data
-        .get(8..)
-        .unwrap_or(&[])
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().expect("eight bytes")));
-    let mut next = || numbers.next().unwrap_or(0.0);
+    let mut next = numbers(data, 8, 0.0);
     let labels: Vec<i32> = (0..h * w)
         .map(|i| {
             let b = byte(data, 8 + i);
             if b < 16 { -1 } else { i32::from(b % 7) }
         })
         .collect();
-    let scale = {
-        let s = next();
-        if s.is_finite() && s != 0.0 { s } else { 1.0 }
-    };
+    let scale = factor(next());
     let features: Vec<f64> = (0..h * w * c)
         .map(|i| {
             let raw = next();
