@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::grid::{CellTraversal, GridGeometry, InverseSensorModel, LayerModel, SemanticGrid};
-use sogm_fuzz::{byte, numbers};
+use sogm_fuzz::{byte, numbers, size};
 
 /// A coordinate along an axis of `size` cells, chosen by `selector` from `raw`, and
 /// whether the reference can walk to it (within 2^20 cells of the map).
@@ -34,11 +34,8 @@ fn coordinate(selector: u8, raw: f64, size: f64) -> (f64, bool) {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let (w, h) = (
-        1 + byte(data, 0) as usize % 70,
-        1 + byte(data, 1) as usize % 40,
-    );
-    let n_rays = 1 + byte(data, 2) as usize % 6;
+    let (w, h) = (size(data, 0, 70), size(data, 1, 40));
+    let n_rays = size(data, 2, 6);
     let flags = byte(data, 3);
     let mut next = numbers(data, 18, 0.25);
     // A metric map with an offset origin, or one whose grid and world coordinates agree.

@@ -9,12 +9,12 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::kmeans::kmeans;
-use sogm_fuzz::{byte, factor, numbers};
+use sogm_fuzz::{byte, factor, numbers, size};
 
 fuzz_target!(|data: &[u8]| {
-    let f = 1 + byte(data, 0) as usize % 3;
-    let n = 1 + byte(data, 1) as usize % 24;
-    let k = 1 + byte(data, 2) as usize % 5;
+    let f = size(data, 0, 3);
+    let n = size(data, 1, 24);
+    let k = size(data, 2, 5);
     let style = byte(data, 3);
     let max_iter = byte(data, 4) as usize % 20;
     let mut next = numbers(data, 8, 0.0);

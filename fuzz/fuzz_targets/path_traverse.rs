@@ -9,13 +9,10 @@
 use libfuzzer_sys::fuzz_target;
 use sogm_core::grid::GridGeometry;
 use sogm_core::path::traverse_path;
-use sogm_fuzz::{byte, numbers};
+use sogm_fuzz::{byte, numbers, size};
 
 fuzz_target!(|data: &[u8]| {
-    let (w, h) = (
-        1 + byte(data, 0) as usize % 60,
-        1 + byte(data, 1) as usize % 60,
-    );
+    let (w, h) = (size(data, 0, 60), size(data, 1, 60));
     let n_points = byte(data, 2) as usize % 8;
     let flags = byte(data, 3);
     let (resolution, origin) = if flags & 1 != 0 {

@@ -8,11 +8,11 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::supercell::PointCloud;
-use sogm_fuzz::{byte, factor, numbers};
+use sogm_fuzz::{byte, factor, numbers, size};
 
 fuzz_target!(|data: &[u8]| {
-    let n_points = 1 + byte(data, 0) as usize % 64;
-    let n_queries = 1 + byte(data, 1) as usize % 16;
+    let n_points = size(data, 0, 64);
+    let n_queries = size(data, 1, 16);
     let style = byte(data, 2);
     let mut next = numbers(data, 4, 0.0);
     // Coordinates by style: a lattice of halves (exact ties), raw finite numbers, or

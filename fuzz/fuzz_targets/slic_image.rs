@@ -7,14 +7,10 @@
 
 use libfuzzer_sys::fuzz_target;
 use sogm_core::supercell::{SlicParams, slic};
-use sogm_fuzz::{byte, numbers};
+use sogm_fuzz::{byte, numbers, size};
 
 fuzz_target!(|data: &[u8]| {
-    let (h, w, c) = (
-        1 + byte(data, 0) as usize % 20,
-        1 + byte(data, 1) as usize % 20,
-        1 + byte(data, 2) as usize % 4,
-    );
+    let (h, w, c) = (size(data, 0, 20), size(data, 1, 20), size(data, 2, 4));
     let flags = byte(data, 3);
     let mut next = numbers(data, 16, 0.5);
     let scalar = |b: u8, raw: f64| if b & 0x80 != 0 { raw } else { b as f64 / 16.0 };

@@ -13,7 +13,7 @@ use std::collections::VecDeque;
 use libfuzzer_sys::fuzz_target;
 use sogm_core::supercell::SupercellStats;
 use sogm_core::supercell::refine::{RefineParams, refine};
-use sogm_fuzz::{byte, factor, numbers};
+use sogm_fuzz::{byte, factor, numbers, size};
 
 /// Whether every label `0..n` is used and forms one 4-connected piece.
 fn connected_pieces(labels: &[i32], h: usize, w: usize, n: usize) -> bool {
@@ -47,11 +47,7 @@ fn connected_pieces(labels: &[i32], h: usize, w: usize, n: usize) -> bool {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let (h, w, c) = (
-        1 + byte(data, 0) as usize % 12,
-        1 + byte(data, 1) as usize % 12,
-        1 + byte(data, 2) as usize % 3,
-    );
+    let (h, w, c) = (size(data, 0, 12), size(data, 1, 12), size(data, 2, 3));
     let flags = byte(data, 3);
     let mut next = numbers(data, 8, 0.0);
     let labels: Vec<i32> = (0..h * w)

@@ -24,3 +24,8 @@ pub fn factor(raw: f64) -> f64 {
         1.0
     }
 }
+
+/// A size from the byte at `i`: `1..=most`.
+pub fn size(data: &[u8], i: usize, most: usize) -> usize {
+    1 + byte(data, i) as usize % most
+}
