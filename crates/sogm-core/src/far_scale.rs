@@ -21,7 +21,7 @@ pub(crate) const FAR_INVERSE: f64 = 4.149_515_568_880_993e180;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SquaredDistance {
     /// `sum (a - b)^2`, possibly infinite.
-    pub(crate) plain: f64,
+    plain: f64,
     /// `sum (a FAR - b FAR)^2` when `plain` is infinite, else 0.
     scaled: f64,
 }

@@ -166,7 +166,7 @@ impl SupercellStats {
                 for k in 0..c {
                     let m = &mut mean[l * c + k];
                     *m /= n as f64;
-                    if mean_scaled[l * c + k] {
+                    if mean_scaled.as_ref().is_some_and(|a| a[l * c + k]) {
                         *m *= FAR_INVERSE;
                     }
                 }
@@ -198,7 +198,7 @@ impl SupercellStats {
                     for k in 0..c {
                         let v = &mut var[l * c + k];
                         *v /= n;
-                        if var_scaled[l * c + k] {
+                        if var_scaled.as_ref().is_some_and(|a| a[l * c + k]) {
                             *v = *v * FAR_INVERSE * FAR_INVERSE;
                         }
                     }
@@ -274,33 +274,35 @@ impl SupercellStats {
 }
 
 /// Sums `term(i, k)` over the cells `i` of every label again for the entries of `sums`
-/// (`(L, F)`) that overflowed, in place; returns which entries were summed again.
+/// (`(L, F)`) that overflowed, in place; returns which entries were summed again, or
+/// `None` (and allocates nothing) when no sum overflowed, the ordinary case.
 fn rescale_overflowed_sums(
     labels: &[i32],
     c: usize,
     sums: &mut [f64],
     term: impl Fn(usize, usize) -> f64,
-) -> Vec<bool> {
+) -> Option<Vec<bool>> {
+    if sums.iter().all(|s| s.is_finite()) {
+        return None;
+    }
     let again: Vec<bool> = sums.iter().map(|s| !s.is_finite()).collect();
-    if again.contains(&true) {
-        for (e, s) in sums.iter_mut().enumerate() {
-            if again[e] {
-                *s = 0.0;
-            }
+    for (e, s) in sums.iter_mut().enumerate() {
+        if again[e] {
+            *s = 0.0;
         }
-        for (i, &l) in labels.iter().enumerate() {
-            if l < 0 {
-                continue;
-            }
-            for k in 0..c {
-                let e = l as usize * c + k;
-                if again[e] {
-                    sums[e] += term(i, k);
-                }
+    }
+    for (i, &l) in labels.iter().enumerate() {
+        if l < 0 {
+            continue;
+        }
+        for k in 0..c {
+            let e = l as usize * c + k;
+            if again[e] {
+                sums[e] += term(i, k);
             }
         }
     }
-    again
+    Some(again)
 }
 
 /// Points with a label each and a bucket grid for nearest-point queries.
