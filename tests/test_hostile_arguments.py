@@ -64,6 +64,9 @@ BANK: list[Any] = [
     np.array([-1, 2**40]),
     np.array([[0.0, 0.0], [1e9, -1e9]]),
     np.array([[-5, 3], [2**40, 1]], dtype=np.int64),
+    (1.0, float("inf")),
+    (float("nan"), 0.5),
+    (1e-300, 1e300),
 ]
 
 
@@ -118,6 +121,41 @@ def _supercells() -> supercell.Supercells:
 
 
 PATH = np.array([[0.05, 0.05], [0.7, 0.5]])
+
+
+def _short_mapping_run(
+    scene: Any,
+    resolution: Any,
+    seed: Any,
+    max_duration: Any,
+    row_spacing: Any,
+    odometry_noise: Any,
+    heading_noise: Any,
+    camera_calibration_error: Any,
+    beams: Any,
+    laser_noise: Any,
+    hit_rate: Any,
+    false_positive_rate: Any,
+) -> Any:
+    # Every parameter of a mapping run positionally; an infinite duration is a legitimate
+    # request for the whole coverage path, so durations stop at 2 simulated seconds here.
+    if isinstance(max_duration, float) and max_duration > 2.0:
+        max_duration = 2.0
+    return sim.simulate_mapping(
+        scene,
+        resolution,
+        seed,
+        max_duration=max_duration,
+        row_spacing=row_spacing,
+        odometry_noise=odometry_noise,
+        heading_noise=heading_noise,
+        camera_calibration_error=camera_calibration_error,
+        beams=beams,
+        laser_noise=laser_noise,
+        hit_rate=hit_rate,
+        false_positive_rate=false_positive_rate,
+    )
+
 
 CASES = [
     Case("grid.add_log_odds", _grid, "add_log_odds", (1, 2, 0, 0.85)),
@@ -304,7 +342,26 @@ CASES = [
     ),
     Case("baselines.stratified", None, baselines.stratified, (np.array([0, 1, 1, 2]), 3, 10, 7)),
     Case("baselines.majority", None, baselines.majority, (np.array([0, 1, 1, 2]), 3, 10)),
-    Case("Scene.random", None, sim.Scene.random, (1, 3)),
+    Case("Scene.random", None, sim.Scene.random, (1, 3, (1.2, 1.8), 0.72, 0.4, 0.15, False)),
+    Case(
+        "sim.simulate_mapping",
+        None,
+        _short_mapping_run,
+        (
+            sim.Scene.random(1, 2),
+            0.05,  # resolution
+            0,  # seed
+            0.5,  # max_duration
+            0.12,  # row_spacing
+            0.005,  # odometry_noise
+            0.002,  # heading_noise
+            (0.01, -0.01),  # camera_calibration_error
+            60,  # beams
+            0.01,  # laser_noise
+            0.85,  # hit_rate
+            0.03,  # false_positive_rate
+        ),
+    ),
     Case("Scene.class_at", lambda: sim.Scene.random(1), "class_at", (PATH,)),
     Case("sim.random_paths", None, sim.random_paths, (sim.Scene.random(1), 3, 0)),
 ]

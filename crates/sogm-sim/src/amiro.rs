@@ -172,6 +172,11 @@ pub fn check_path(
 /// cannot be reached safely is left out. Every segment of the result
 /// passes [`check_path`].
 ///
+/// # Errors
+/// [`SimError::InvalidArgument`] for a row spacing below 1 mm or not finite;
+/// [`SimError::UnsafePath`] when the table is too small for the robot or its objects
+/// leave no stretch of it free.
+///
 /// # Example
 /// ```
 /// use sogm_sim::amiro::{check_path, coverage_path, AmiroParams};
@@ -265,6 +270,11 @@ pub fn coverage_path(
                 }
             }
         }
+    }
+    if path.is_empty() {
+        return Err(SimError::UnsafePath(
+            "the objects leave no stretch of the table free for the robot".into(),
+        ));
     }
     check_path(scene, params, &path)?;
     Ok(path)

@@ -27,7 +27,8 @@ pub enum SimError {
         /// What it was.
         got: String,
     },
-    /// A commanded path that would leave the table or enter an object.
+    /// A commanded path that would leave the table or enter an object, or a table with
+    /// no free room for the robot to map.
     #[error("unsafe path: {0}")]
     UnsafePath(String),
     /// An error of the grid the simulator writes into.

@@ -18,7 +18,8 @@
 //!
 //! `floor` is the side lengths (x, y) of the square of floor around the table centre,
 //! `walls` puts walls 0.5 m high along its border;
-//! `size` of a table or box is its full extent; `yaw` is in radians about `z`.
+//! `size` of a table or box is its full extent; `yaw` is in radians about `z`. Every
+//! length and coordinate is at most [`MAX_EXTENT`] (100 m).
 
 use crate::SimError;
 use rand::{RngExt, SeedableRng};
@@ -33,6 +34,21 @@ pub const CLASS_TABLE: u8 = 1;
 pub const CLASS_OBJECT: u8 = 2;
 /// Class names in index order.
 pub const CLASS_NAMES: [&str; 3] = ["ground", "table", "object"];
+
+/// The largest length or coordinate of a scene, in metres (floor and table sides, the
+/// table's height and centre, object sizes). The world is a table top: the colliders are
+/// computed in `f32`, and the robot's planner lays a 2 cm grid over the table, so larger
+/// worlds would lose precision or take hours to plan; [`Scene::validate`] refuses them.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Scene, Table, MAX_EXTENT};
+/// let table = |side: f64| Table { center: [0.0, 0.0], size: [side, side], height: 0.7, thickness: 0.03 };
+/// let scene = |side: f64| Scene { floor: [side, side], walls: false, table: table(side), objects: vec![] };
+/// assert!(scene(MAX_EXTENT).validate().is_ok());
+/// assert!(scene(2.0 * MAX_EXTENT).validate().is_err());
+/// ```
+pub const MAX_EXTENT: f64 = 100.0;
 
 /// The table: a top of `thickness` whose upper face is at `height`, on four legs.
 ///
@@ -180,16 +196,22 @@ impl Object {
                 center,
                 radius,
                 height,
-            } => center.iter().all(|v| v.is_finite()) && *radius > 0.0 && *height > 0.0,
+            } => {
+                center.iter().all(|v| v.is_finite())
+                    && *radius > 0.0
+                    && *radius <= MAX_EXTENT
+                    && *height > 0.0
+                    && *height <= MAX_EXTENT
+            }
             Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
                 center.iter().all(|v| v.is_finite())
-                    && size.iter().all(|v| v.is_finite() && *v > 0.0)
+                    && size.iter().all(|v| *v > 0.0 && *v <= MAX_EXTENT)
                     && yaw.is_finite()
             }
         };
         if !ok {
             return Err(SimError::InvalidScene(format!(
-                "object {i}: sizes must be finite and positive, got {self:?}"
+                "object {i}: sizes must be positive and at most {MAX_EXTENT} m, got {self:?}"
             )));
         }
         Ok(())
@@ -276,20 +298,23 @@ impl Scene {
     /// ```
     pub fn validate(&self) -> Result<(), SimError> {
         let t = &self.table;
-        let finite = t
+        let within = t
             .center
             .iter()
             .chain(&t.size)
             .chain(&self.floor)
-            .all(|v| v.is_finite());
-        if !finite
+            .chain([&t.height, &t.thickness])
+            .all(|v| v.abs() <= MAX_EXTENT);
+        if !within
             || t.size.iter().any(|&v| v <= 0.0)
             || t.height <= 0.0
             || t.thickness <= 0.0
             || t.thickness >= t.height
         {
             return Err(SimError::InvalidScene(format!(
-                "table: expected positive finite sizes with 0 < thickness < height, got {t:?}"
+                "table: expected positive sizes and a floor of at most {MAX_EXTENT} m, with \
+                 0 < thickness < height, got {t:?} on a floor of {:?}",
+                self.floor
             )));
         }
         if self.floor[0] < t.size[0] || self.floor[1] < t.size[1] {
@@ -336,7 +361,17 @@ impl Scene {
     /// # Ok::<(), sogm_sim::SimError>(())
     /// ```
     pub fn random(seed: u64, p: &SceneParams) -> Result<Scene, SimError> {
-        let sensible = p.table_size[0] > 0.0
+        let finite = [
+            p.table_size[0],
+            p.table_size[1],
+            p.table_height,
+            p.floor_margin,
+        ]
+        .iter()
+        .chain([&p.clearance])
+        .all(|v| v.is_finite());
+        let sensible = finite
+            && p.table_size[0] > 0.0
             && p.table_size[1] >= p.table_size[0]
             && p.table_height > 0.05
             && p.floor_margin >= 0.0
@@ -344,8 +379,8 @@ impl Scene {
             && p.n_objects <= 64;
         if !sensible {
             return Err(SimError::InvalidScene(format!(
-                "scene parameters out of range (table sizes 0 < min <= max, height > 0.05, \
-                 margins >= 0, at most 64 objects): {p:?}"
+                "scene parameters out of range (finite table sizes 0 < min <= max, height > 0.05, \
+                 finite margins >= 0, at most 64 objects): {p:?}"
             )));
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
