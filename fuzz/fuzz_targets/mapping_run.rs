@@ -1,17 +1,18 @@
 //! The simulator as Python reaches it: a random scene from hostile parameters (any
 //! doubles for the table's sizes and height, the floor margin and the clearance; up to 255
-//! objects), a short mapping run over it with hostile sensor and odometry parameters, and
-//! random evaluation paths. Each is refused with an error or gives what its documentation
-//! says: a scene that passes its own check; a grid of the scene's geometry with finite
-//! log-odds, the ground truth of every cell, true poses on the table top, the run's length
-//! within its limit, and the same map for the same seed; paths that start on the table,
-//! stay on the floor and are at most 0.9 m long. Never a panic.
+//! objects), a short mapping run over it with hostile sensor, odometry and surface-texture
+//! parameters, and random evaluation paths. Each is refused with an error or gives what
+//! its documentation says: a scene that passes its own check; a grid of the scene's
+//! geometry with finite log-odds, the ground truth of every cell, true poses on the table
+//! top, the run's length within its limit, and the same map for the same seed; paths that
+//! start on the table, stay on the floor and are at most 0.9 m long. Never a panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use sogm_fuzz::{byte, numbers};
 use sogm_sim::run::{MappingParams, random_paths, scene_geometry, simulate_mapping, truth_raster};
 use sogm_sim::scene::{Scene, SceneParams};
+use sogm_sim::texture::SurfaceTexture;
 
 /// A raw number, or (selected by `mode`) a sensible one offset by a small amount of it.
 fn pick(mode: u8, raw: f64, sensible: f64) -> f64 {
@@ -78,6 +79,15 @@ fuzz_target!(|data: &[u8]| {
     p.laser.noise = pick(sensible, raw[6], 0.01);
     p.camera.hit_rate = pick(sensible >> 1, raw[7], 0.5);
     p.camera.false_positive_rate = pick(sensible >> 2, next(), 0.03);
+    if flags & 2 == 2 {
+        p.texture = SurfaceTexture {
+            fraction: pick(sensible, next(), 0.3),
+            patch_size: pick(sensible >> 1, next(), 0.04),
+            anomaly_rate: pick(sensible >> 2, next(), 0.6),
+            range_bias: pick(sensible, next(), 0.03),
+            seed: u64::from(byte(data, 3)),
+        };
+    }
     // A short run (longer ones repeat the same steps and would only slow the fuzzer).
     let duration = next();
     p.max_duration = if duration.is_finite() && duration >= 0.0 {

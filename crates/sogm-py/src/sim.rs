@@ -41,6 +41,12 @@ impl PyScene {
     /// Returns
     /// -------
     /// Scene
+    ///
+    /// Raises
+    /// ------
+    /// InvalidArgumentError
+    ///     Parameters that are not finite, more than 64 objects, a floor or table larger
+    ///     than 100 m (the simulator is a table top), or objects that do not fit.
     #[staticmethod]
     #[pyo3(
         signature = (seed, n_objects = 6, table_size = (1.2, 1.8), table_height = 0.72, floor_margin = 0.4, clearance = 0.15, walls = false),
