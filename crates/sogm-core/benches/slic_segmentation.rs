@@ -1,13 +1,14 @@
 //! Criterion bench of W-SLIC's shape on a smaller grid: SLIC over a 512 x 512 x 3 grid of
 //! logits (a piecewise-constant class raster with smooth fields and noise), 500 segments,
 //! 10 iterations, connectivity enforced, plain and with subsampled iterations (stride 3);
-//! and the connectivity step alone
+//! the connectivity step alone; and a round of variance-driven splitting of its supercells
 //! (benches/bench_slic.py times 1024 x 1024 against scikit-image and fast-slic).
 #![allow(missing_docs)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use sogm_core::supercell::connectivity::enforce_connectivity;
+use sogm_core::supercell::refine::{RefineParams, refine};
 use sogm_core::supercell::{SlicParams, slic};
 use std::hint::black_box;
 
@@ -75,6 +76,19 @@ fn bench_slic(c: &mut Criterion) {
         b.iter(|| {
             let mut labels = raw.labels.clone();
             black_box(enforce_connectivity(&mut labels, H, W, 262, 1572))
+        })
+    });
+    // Every supercell whose logit variance exceeds 0.01 splits: nearly all of them here.
+    let segmented = slic(&x, H, W, C, None, &params).expect("slic");
+    let split = RefineParams {
+        split_variance: Some(0.01),
+        max_rounds: 1,
+        ..RefineParams::default()
+    };
+    group.bench_function("refine_split_one_round", |b| {
+        b.iter(|| {
+            let mut labels = segmented.labels.clone();
+            black_box(refine(&mut labels, H, W, &x, C, &split).expect("refine"))
         })
     });
     group.finish();

@@ -58,6 +58,32 @@ fn relabel_components(labels: &mut [i32], h: usize, w: usize) -> usize {
     super::connectivity::enforce_connectivity(labels, h, w, 0, usize::MAX)
 }
 
+/// The cells of every label, grouped: label `l`'s cells are
+/// `cells[start[l]..start[l + 1]]`, in increasing order.
+struct CellsByLabel {
+    start: Vec<usize>,
+    cells: Vec<usize>,
+}
+
+/// Groups the cells of `labels` (`-1`: none) by label, given every label's size.
+fn cells_by_label(labels: &[i32], size: &[usize]) -> CellsByLabel {
+    let mut start = Vec::with_capacity(size.len() + 1);
+    start.push(0);
+    for &s in size {
+        start.push(start.last().copied().unwrap_or(0) + s);
+    }
+    let mut fill = start.clone();
+    let mut cells = vec![0; start.last().copied().unwrap_or(0)];
+    for (i, &l) in labels.iter().enumerate() {
+        if l >= 0 {
+            let slot = &mut fill[l as usize];
+            cells[*slot] = i;
+            *slot += 1;
+        }
+    }
+    CellsByLabel { start, cells }
+}
+
 /// Refines a segmentation (see the [module docs](self)); returns the number of labels.
 ///
 /// # Errors
@@ -103,6 +129,9 @@ pub fn refine(
             let stats = SupercellStats::compute(labels, h, w, features, c)?;
             let mut next = n as i32;
             let mut split_any = false;
+            // The cells of every supercell, in increasing order, gathered once per round
+            // (a scan of the whole grid per split supercell would be quadratic).
+            let members = cells_by_label(labels, &stats.size);
             for l in 0..stats.n_labels {
                 let var = &stats.var[l * c..(l + 1) * c];
                 let (kmax, vmax) =
@@ -115,9 +144,9 @@ pub fn refine(
                 if vmax <= limit || stats.size[l] < 2 {
                     continue;
                 }
-                let cells: Vec<usize> = (0..h * w).filter(|&i| labels[i] == l as i32).collect();
+                let cells = &members.cells[members.start[l]..members.start[l + 1]];
                 let (mut lo, mut hi) = (cells[0], cells[0]);
-                for &i in &cells {
+                for &i in cells {
                     if features[i * c + kmax] < features[lo * c + kmax] {
                         lo = i;
                     }
