@@ -170,8 +170,10 @@ impl PyScene {
         let pts = convert::points(points, "points")?;
         Ok(PyArray1::from_vec(
             py,
-            pts.iter()
-                .map(|p| self.inner.class_at(p[0], p[1]) as i64)
+            self.inner
+                .classes_at(&pts)
+                .into_iter()
+                .map(i64::from)
                 .collect(),
         ))
     }

@@ -257,6 +257,7 @@ pub fn coverage_path(
         .map_or(0, |(i, _)| i);
     strokes.rotate_left(longest);
     let mut path: Vec<[f64; 2]> = Vec::new();
+    let mut grid = PlannerGrid::new(scene, params);
     for (a, b) in strokes {
         if !segment_is_safe(scene, params, a, b) {
             continue;
@@ -264,7 +265,7 @@ pub fn coverage_path(
         match path.last().copied() {
             None => path.extend([a, b]),
             Some(last) => {
-                if let Some(route) = connect(scene, params, last, a) {
+                if let Some(route) = connect_over(&mut grid, last, a) {
                     path.extend(route);
                     path.push(b);
                 }
@@ -308,57 +309,131 @@ pub fn connect(
     a: [f64; 2],
     b: [f64; 2],
 ) -> Option<Vec<[f64; 2]>> {
-    if segment_is_safe(scene, params, a, b) {
-        return Some(vec![b]);
+    connect_over(&mut PlannerGrid::new(scene, params), a, b)
+}
+
+/// The 8 moves from a point of the planner's grid to its neighbours, `(dx, dy)`.
+const MOVES: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
+/// The 2 cm grid of points over the table that [`connect`] searches, remembering which
+/// points are safe and which straight moves between neighbouring points are, so that the
+/// many detours of one coverage path test each only once (the answers are those of
+/// [`segment_is_safe`], bit for bit).
+struct PlannerGrid<'a> {
+    scene: &'a Scene,
+    params: &'a AmiroParams,
+    nx: usize,
+    ny: usize,
+    origin: [f64; 2],
+    /// Per point: 0 not tested yet, 1 safe, 2 not safe.
+    point: Vec<u8>,
+    /// Per point, two bits per move of [`MOVES`]: tested, and safe.
+    moves: Vec<u16>,
+}
+
+impl<'a> PlannerGrid<'a> {
+    const STEP: f64 = 0.02;
+
+    fn new(scene: &'a Scene, params: &'a AmiroParams) -> Self {
+        let t = &scene.table;
+        let (nx, ny) = (
+            (t.size[0] / Self::STEP) as usize + 1,
+            (t.size[1] / Self::STEP) as usize + 1,
+        );
+        Self {
+            scene,
+            params,
+            nx,
+            ny,
+            origin: [t.center[0] - 0.5 * t.size[0], t.center[1] - 0.5 * t.size[1]],
+            point: vec![0; nx * ny],
+            moves: vec![0; nx * ny],
+        }
     }
-    let t = &scene.table;
-    let step = 0.02;
-    let (nx, ny) = (
-        (t.size[0] / step) as usize + 1,
-        (t.size[1] / step) as usize + 1,
-    );
-    let origin = [t.center[0] - 0.5 * t.size[0], t.center[1] - 0.5 * t.size[1]];
-    let centre = |i: usize| {
+
+    fn centre(&self, i: usize) -> [f64; 2] {
         [
-            origin[0] + (i % nx) as f64 * step,
-            origin[1] + (i / nx) as f64 * step,
+            self.origin[0] + (i % self.nx) as f64 * Self::STEP,
+            self.origin[1] + (i / self.nx) as f64 * Self::STEP,
         ]
-    };
-    let cell = |p: [f64; 2]| -> usize {
-        let ix = (((p[0] - origin[0]) / step).round() as usize).min(nx - 1);
-        let iy = (((p[1] - origin[1]) / step).round() as usize).min(ny - 1);
-        iy * nx + ix
-    };
-    let free: Vec<bool> = (0..nx * ny)
-        .map(|i| segment_is_safe(scene, params, centre(i), centre(i)))
-        .collect();
-    // Enter the grid from `a` and leave it to `b` through nearby free cells reachable in
-    // a straight, safe line (the end points themselves need not be grid points).
-    let near = |p: [f64; 2]| -> Vec<usize> {
-        let c = cell(p) as i64;
-        let (cx, cy) = (c % nx as i64, c / nx as i64);
+    }
+
+    fn cell(&self, p: [f64; 2]) -> usize {
+        let ix = (((p[0] - self.origin[0]) / Self::STEP).round() as usize).min(self.nx - 1);
+        let iy = (((p[1] - self.origin[1]) / Self::STEP).round() as usize).min(self.ny - 1);
+        iy * self.nx + ix
+    }
+
+    fn safe(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        segment_is_safe(self.scene, self.params, a, b)
+    }
+
+    /// Whether the robot may stand at point `i`.
+    fn point_is_free(&mut self, i: usize) -> bool {
+        if self.point[i] == 0 {
+            let c = self.centre(i);
+            self.point[i] = if self.safe(c, c) { 1 } else { 2 };
+        }
+        self.point[i] == 1
+    }
+
+    /// Whether the straight move `m` of [`MOVES`] from point `i` to point `j` is safe.
+    fn move_is_safe(&mut self, i: usize, m: usize, j: usize) -> bool {
+        let (tested, safe) = (1u16 << (2 * m), 1u16 << (2 * m + 1));
+        if self.moves[i] & tested == 0 {
+            let ok = self.safe(self.centre(i), self.centre(j));
+            self.moves[i] |= tested | if ok { safe } else { 0 };
+        }
+        self.moves[i] & safe != 0
+    }
+
+    /// The points within two steps of `p`'s nearest point.
+    fn near(&self, p: [f64; 2]) -> Vec<usize> {
+        let c = self.cell(p) as i64;
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let (cx, cy) = (c % nx, c / nx);
         let mut out = Vec::new();
         for dy in -2..=2 {
             for dx in -2..=2 {
                 let (x, y) = (cx + dx, cy + dy);
-                if x >= 0 && y >= 0 && x < nx as i64 && y < ny as i64 {
-                    out.push(y as usize * nx + x as usize);
+                if x >= 0 && y >= 0 && x < nx && y < ny {
+                    out.push((y * nx + x) as usize);
                 }
             }
         }
         out
-    };
-    let mut prev = vec![usize::MAX; nx * ny];
+    }
+}
+
+/// [`connect`] over a planner grid shared by the detours of one coverage path.
+fn connect_over(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<Vec<[f64; 2]>> {
+    if grid.safe(a, b) {
+        return Some(vec![b]);
+    }
+    let n = grid.nx * grid.ny;
+    // Enter the grid from `a` and leave it to `b` through nearby free points reachable in
+    // a straight, safe line (the end points themselves need not be grid points).
+    let mut prev = vec![usize::MAX; n];
     let mut queue = std::collections::VecDeque::new();
-    for j in near(a) {
-        if free[j] && segment_is_safe(scene, params, a, centre(j)) {
+    for j in grid.near(a) {
+        if grid.point_is_free(j) && grid.safe(a, grid.centre(j)) {
             prev[j] = j;
             queue.push_back(j);
         }
     }
-    let exits: Vec<usize> = near(b)
+    let exits: Vec<usize> = grid
+        .near(b)
         .into_iter()
-        .filter(|&j| free[j] && segment_is_safe(scene, params, centre(j), b))
+        .filter(|&j| grid.point_is_free(j) && grid.safe(grid.centre(j), b))
         .collect();
     let mut goal = None;
     while let Some(i) = queue.pop_front() {
@@ -366,26 +441,14 @@ pub fn connect(
             goal = Some(i);
             break;
         }
-        let (x, y) = ((i % nx) as i64, (i / nx) as i64);
-        for (dx, dy) in [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
+        let (x, y) = ((i % grid.nx) as i64, (i / grid.nx) as i64);
+        for (m, &(dx, dy)) in MOVES.iter().enumerate() {
             let (xx, yy) = (x + dx, y + dy);
-            if xx < 0 || yy < 0 || xx >= nx as i64 || yy >= ny as i64 {
+            if xx < 0 || yy < 0 || xx >= grid.nx as i64 || yy >= grid.ny as i64 {
                 continue;
             }
-            let j = yy as usize * nx + xx as usize;
-            if prev[j] == usize::MAX
-                && free[j]
-                && segment_is_safe(scene, params, centre(i), centre(j))
-            {
+            let j = yy as usize * grid.nx + xx as usize;
+            if prev[j] == usize::MAX && grid.point_is_free(j) && grid.move_is_safe(i, m, j) {
                 prev[j] = i;
                 queue.push_back(j);
             }
@@ -399,7 +462,7 @@ pub fn connect(
     }
     cells.reverse();
     let mut points: Vec<[f64; 2]> = vec![a];
-    points.extend(cells.iter().map(|&c| centre(c)));
+    points.extend(cells.iter().map(|&c| grid.centre(c)));
     points.push(b);
     // Greedy shortcut: from each point, jump to the farthest point reachable straight.
     let mut route = Vec::new();
@@ -407,12 +470,12 @@ pub fn connect(
     while at + 1 < points.len() {
         let mut next = at + 1;
         for j in (at + 1..points.len()).rev() {
-            if segment_is_safe(scene, params, points[at], points[j]) {
+            if grid.safe(points[at], points[j]) {
                 next = j;
                 break;
             }
         }
-        if !segment_is_safe(scene, params, points[at], points[next]) {
+        if !grid.safe(points[at], points[next]) {
             return None;
         }
         route.push(points[next]);
@@ -507,4 +570,83 @@ pub fn follow_for(
         pose.y = b[1];
     }
     poses
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::SceneParams;
+
+    #[test]
+    fn the_planner_grid_remembers_the_answers_of_the_safety_test() {
+        // Every point and every move, asked twice in a scrambled order: the answers of
+        // `segment_is_safe` each time.
+        let p = SceneParams {
+            n_objects: 20,
+            clearance: 0.05,
+            ..SceneParams::default()
+        };
+        let robot = AmiroParams::default();
+        let scene = Scene::random(4, &p).expect("scene");
+        let mut grid = PlannerGrid::new(&scene, &robot);
+        let n = grid.nx * grid.ny;
+        let mut blocked = 0;
+        for round in 0..2 {
+            for k in 0..n {
+                let i = (k * 7919 + round * 31) % n;
+                let c = grid.centre(i);
+                assert_eq!(grid.point_is_free(i), segment_is_safe(&scene, &robot, c, c));
+                let (x, y) = ((i % grid.nx) as i64, (i / grid.nx) as i64);
+                for m in (0..MOVES.len()).rev() {
+                    let (xx, yy) = (x + MOVES[m].0, y + MOVES[m].1);
+                    if xx < 0 || yy < 0 || xx >= grid.nx as i64 || yy >= grid.ny as i64 {
+                        continue;
+                    }
+                    let j = yy as usize * grid.nx + xx as usize;
+                    let truth = segment_is_safe(&scene, &robot, c, grid.centre(j));
+                    assert_eq!(grid.move_is_safe(i, m, j), truth, "point {i}, move {m}");
+                    blocked += usize::from(!truth);
+                }
+            }
+        }
+        assert!(blocked > 1000, "only {blocked} unsafe moves");
+    }
+
+    #[test]
+    fn detours_over_one_shared_planner_grid_are_the_detours_of_fresh_ones() {
+        // What a grid remembers from earlier detours never changes a later one.
+        let p = SceneParams {
+            n_objects: 20,
+            clearance: 0.05,
+            ..SceneParams::default()
+        };
+        let robot = AmiroParams::default();
+        let mut detours = 0;
+        for seed in 0..3 {
+            let scene = Scene::random(seed, &p).expect("scene");
+            let t = &scene.table;
+            let mut shared = PlannerGrid::new(&scene, &robot);
+            let at = |fx: f64, fy: f64| {
+                [
+                    t.center[0] + fx * (0.5 * t.size[0] - 0.1),
+                    t.center[1] + fy * (0.5 * t.size[1] - 0.1),
+                ]
+            };
+            for k in 0..80 {
+                let f = k as f64 / 80.0;
+                let a = at((7.0 * f).sin(), (5.0 * f).cos());
+                let b = at((3.0 * f + 1.0).cos(), (11.0 * f).sin());
+                let fresh = connect(&scene, &robot, a, b);
+                assert_eq!(
+                    connect_over(&mut shared, a, b),
+                    fresh,
+                    "seed {seed}, {a:?} -> {b:?}"
+                );
+                if fresh.as_ref().is_some_and(|r| r.len() > 1) {
+                    detours += 1;
+                }
+            }
+        }
+        assert!(detours > 10, "only {detours} routes went around objects");
+    }
 }

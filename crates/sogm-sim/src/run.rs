@@ -11,7 +11,7 @@
 use crate::SimError;
 use crate::amiro::{AmiroParams, Pose, coverage_path, follow_for};
 use crate::ism::{IsmParams, integrate_camera, integrate_laser};
-use crate::scene::Scene;
+use crate::scene::{ClassLookup, Scene};
 use crate::sensors::{CameraParams, LaserParams};
 use crate::texture::SurfaceTexture;
 use crate::world::World;
@@ -166,11 +166,12 @@ pub fn scene_geometry(scene: &Scene, resolution: f64) -> Result<GridGeometry, Si
 /// # Ok::<(), sogm_sim::SimError>(())
 /// ```
 pub fn truth_raster(scene: &Scene, g: &GridGeometry) -> Vec<u8> {
+    let lookup = ClassLookup::new(scene);
     let mut out = Vec::with_capacity(g.n_cells());
     for iy in 0..g.height {
         for ix in 0..g.width {
             let c = g.cell_center(ix as i64, iy as i64);
-            out.push(scene.class_at(c[0], c[1]));
+            out.push(lookup.class_at(c[0], c[1]));
         }
     }
     out

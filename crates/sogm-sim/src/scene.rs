@@ -177,17 +177,7 @@ impl Object {
     /// assert!(mug.covers(0.03, 0.02) && !mug.covers(0.03, 0.03)); // 0.036 in, 0.042 out
     /// ```
     pub fn covers(&self, x: f64, y: f64) -> bool {
-        match self {
-            Object::Mug { center, radius, .. } => {
-                (x - center[0]).powi(2) + (y - center[1]).powi(2) <= radius * radius
-            }
-            Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
-                let (dx, dy) = (x - center[0], y - center[1]);
-                let (c, s) = (yaw.cos(), yaw.sin());
-                let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
-                u.abs() <= 0.5 * size[0] && v.abs() <= 0.5 * size[1]
-            }
-        }
+        Footprint::of(self).covers(x, y)
     }
 
     fn check(&self, i: usize) -> Result<(), SimError> {
@@ -215,6 +205,89 @@ impl Object {
             )));
         }
         Ok(())
+    }
+}
+
+/// An object's footprint prepared for testing many points: the rotation's cosine and
+/// sine taken once, and a bounding square that skips the points far from it without
+/// changing any answer.
+#[derive(Debug, Clone, Copy)]
+struct Footprint {
+    center: [f64; 2],
+    /// Half the side of a square around `center` outside which no point is covered: the
+    /// footprint radius, with a margin far above rounding.
+    reach: f64,
+    shape: FootprintShape,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum FootprintShape {
+    /// A mug: covered within the squared radius.
+    Disc { radius_squared: f64 },
+    /// A box or book: covered within half its sides along its own axes.
+    Rectangle { cos: f64, sin: f64, half: [f64; 2] },
+}
+
+impl Footprint {
+    fn of(o: &Object) -> Self {
+        let shape = match o {
+            Object::Mug { radius, .. } => FootprintShape::Disc {
+                radius_squared: radius * radius,
+            },
+            Object::Box { size, yaw, .. } | Object::Book { size, yaw, .. } => {
+                FootprintShape::Rectangle {
+                    cos: yaw.cos(),
+                    sin: yaw.sin(),
+                    half: [0.5 * size[0], 0.5 * size[1]],
+                }
+            }
+        };
+        Self {
+            center: o.center(),
+            reach: o.footprint_radius() * (1.0 + 1e-9) + 1e-12,
+            shape,
+        }
+    }
+
+    fn covers(&self, x: f64, y: f64) -> bool {
+        let (dx, dy) = (x - self.center[0], y - self.center[1]);
+        if dx.abs() > self.reach || dy.abs() > self.reach {
+            return false;
+        }
+        match self.shape {
+            FootprintShape::Disc { radius_squared } => dx.powi(2) + dy.powi(2) <= radius_squared,
+            FootprintShape::Rectangle { cos, sin, half } => {
+                let (u, v) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+                u.abs() <= half[0] && v.abs() <= half[1]
+            }
+        }
+    }
+}
+
+/// A scene's ground truth prepared for many points ([`Scene::classes_at`], the truth
+/// raster): every object's footprint prepared once.
+pub(crate) struct ClassLookup<'a> {
+    scene: &'a Scene,
+    footprints: Vec<Footprint>,
+}
+
+impl<'a> ClassLookup<'a> {
+    pub(crate) fn new(scene: &'a Scene) -> Self {
+        Self {
+            scene,
+            footprints: scene.objects.iter().map(Footprint::of).collect(),
+        }
+    }
+
+    /// [`Scene::class_at`].
+    pub(crate) fn class_at(&self, x: f64, y: f64) -> u8 {
+        if self.footprints.iter().any(|f| f.covers(x, y)) {
+            CLASS_OBJECT
+        } else if self.scene.on_table(x, y, 0.0) {
+            CLASS_TABLE
+        } else {
+            CLASS_GROUND
+        }
     }
 }
 
@@ -528,13 +601,24 @@ impl Scene {
     /// # Ok::<(), sogm_sim::SimError>(())
     /// ```
     pub fn class_at(&self, x: f64, y: f64) -> u8 {
-        if self.objects.iter().any(|o| o.covers(x, y)) {
-            CLASS_OBJECT
-        } else if self.on_table(x, y, 0.0) {
-            CLASS_TABLE
-        } else {
-            CLASS_GROUND
-        }
+        ClassLookup::new(self).class_at(x, y)
+    }
+
+    /// [`class_at`](Self::class_at) of many points, with the objects' footprints prepared
+    /// once.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, SceneParams};
+    /// let scene = Scene::random(3, &SceneParams::default())?;
+    /// let points = [[0.0, 0.0], [0.3, -0.2], [5.0, 5.0], scene.objects[1].center()];
+    /// let one_by_one: Vec<u8> = points.iter().map(|p| scene.class_at(p[0], p[1])).collect();
+    /// assert_eq!(scene.classes_at(&points), one_by_one);
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
+    pub fn classes_at(&self, points: &[[f64; 2]]) -> Vec<u8> {
+        let lookup = ClassLookup::new(self);
+        points.iter().map(|p| lookup.class_at(p[0], p[1])).collect()
     }
 
     /// Whether `(x, y)` lies on the table top at least `margin` from its edge.

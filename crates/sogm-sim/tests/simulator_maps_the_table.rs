@@ -255,3 +255,72 @@ fn a_bounded_run_stops_early_and_absurd_runs_are_refused() {
     .expect("run");
     assert_eq!(done.poses, all);
 }
+
+#[test]
+fn the_truth_of_every_point_follows_the_footprints_definitions() {
+    // Rotated boxes and books, mugs, and points on a fine lattice around every object
+    // (corners and rims included): the truth raster and `classes_at` against the
+    // footprints computed here from their definitions.
+    let p = SceneParams {
+        n_objects: 25,
+        table_size: [1.6, 2.0],
+        clearance: 0.02,
+        ..SceneParams::default()
+    };
+    for seed in 0..4 {
+        let scene = Scene::random(seed, &p).expect("scene");
+        let inside = |x: f64, y: f64| {
+            scene.objects.iter().any(|o| match o {
+                Object::Mug { center, radius, .. } => {
+                    (x - center[0]).powi(2) + (y - center[1]).powi(2) <= radius * radius
+                }
+                Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
+                    let (dx, dy) = (x - center[0], y - center[1]);
+                    let (u, v) = (
+                        yaw.cos() * dx + yaw.sin() * dy,
+                        -yaw.sin() * dx + yaw.cos() * dy,
+                    );
+                    u.abs() <= 0.5 * size[0] && v.abs() <= 0.5 * size[1]
+                }
+            })
+        };
+        let t = &scene.table;
+        let reference = |x: f64, y: f64| {
+            if inside(x, y) {
+                CLASS_OBJECT
+            } else if (x - t.center[0]).abs() <= 0.5 * t.size[0]
+                && (y - t.center[1]).abs() <= 0.5 * t.size[1]
+            {
+                CLASS_TABLE
+            } else {
+                CLASS_GROUND
+            }
+        };
+        let mut points = Vec::new();
+        for o in &scene.objects {
+            let (c, r) = (o.center(), o.footprint_radius());
+            for i in 0..=40 {
+                for j in 0..=40 {
+                    points.push([
+                        c[0] + r * (i as f64 / 20.0 - 1.0) * 1.05,
+                        c[1] + r * (j as f64 / 20.0 - 1.0) * 1.05,
+                    ]);
+                }
+            }
+        }
+        let classes = scene.classes_at(&points);
+        for (p, &class) in points.iter().zip(&classes) {
+            assert_eq!(class, reference(p[0], p[1]), "seed {seed} at {p:?}");
+            assert_eq!(class, scene.class_at(p[0], p[1]));
+        }
+        assert!(classes.contains(&CLASS_OBJECT) && classes.contains(&CLASS_TABLE));
+        let g = scene_geometry(&scene, 0.01).expect("geometry");
+        let truth = truth_raster(&scene, &g);
+        for iy in (0..g.height).step_by(3) {
+            for ix in 0..g.width {
+                let c = g.cell_center(ix as i64, iy as i64);
+                assert_eq!(truth[iy * g.width + ix], reference(c[0], c[1]));
+            }
+        }
+    }
+}
