@@ -577,17 +577,22 @@ mod tests {
     use super::*;
     use crate::scene::SceneParams;
 
-    #[test]
-    fn the_planner_grid_remembers_the_answers_of_the_safety_test() {
-        // Every point and every move, asked twice in a scrambled order: the answers of
-        // `segment_is_safe` each time.
+    /// A table crowded with 20 objects, 5 cm apart: many detours.
+    fn crowded(seed: u64) -> Scene {
         let p = SceneParams {
             n_objects: 20,
             clearance: 0.05,
             ..SceneParams::default()
         };
+        Scene::random(seed, &p).expect("scene")
+    }
+
+    #[test]
+    fn the_planner_grid_remembers_the_answers_of_the_safety_test() {
+        // Every point and every move, asked twice in a scrambled order: the answers of
+        // `segment_is_safe` each time.
         let robot = AmiroParams::default();
-        let scene = Scene::random(4, &p).expect("scene");
+        let scene = crowded(4);
         let mut grid = PlannerGrid::new(&scene, &robot);
         let n = grid.nx * grid.ny;
         let mut blocked = 0;
@@ -615,15 +620,10 @@ mod tests {
     #[test]
     fn detours_over_one_shared_planner_grid_are_the_detours_of_fresh_ones() {
         // What a grid remembers from earlier detours never changes a later one.
-        let p = SceneParams {
-            n_objects: 20,
-            clearance: 0.05,
-            ..SceneParams::default()
-        };
         let robot = AmiroParams::default();
         let mut detours = 0;
         for seed in 0..3 {
-            let scene = Scene::random(seed, &p).expect("scene");
+            let scene = crowded(seed);
             let t = &scene.table;
             let mut shared = PlannerGrid::new(&scene, &robot);
             let at = |fx: f64, fy: f64| {
