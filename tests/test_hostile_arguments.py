@@ -329,6 +329,26 @@ CASES = [
         (np.arange(48).reshape(6, 8) // 12, np.arange(48).reshape(6, 8) // 16, 1),
     ),
     Case(
+        "metrics.achievable_segmentation_accuracy",
+        None,
+        metrics.achievable_segmentation_accuracy,
+        (np.arange(48).reshape(6, 8) // 12, np.arange(48).reshape(6, 8) // 16),
+    ),
+    Case(
+        "metrics.undersegmentation_error",
+        None,
+        metrics.undersegmentation_error,
+        (np.arange(48).reshape(6, 8) // 12, np.arange(48).reshape(6, 8) // 16),
+    ),
+    Case("metrics.compactness", None, metrics.compactness, (np.arange(48).reshape(6, 8) // 12,)),
+    Case(
+        "metrics.explained_variation",
+        None,
+        metrics.explained_variation,
+        (np.arange(48).reshape(6, 8) // 12, np.random.default_rng(3).random((6, 8, 3))),
+    ),
+    Case("pretrained", None, sogm.pretrained, ("table-top",)),
+    Case(
         "baselines.kmeans",
         None,
         baselines.kmeans,
