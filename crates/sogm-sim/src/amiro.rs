@@ -309,6 +309,9 @@ pub fn connect(
     a: [f64; 2],
     b: [f64; 2],
 ) -> Option<Vec<[f64; 2]>> {
+    if segment_is_safe(scene, params, a, b) {
+        return Some(vec![b]); // straight: no planner grid needed
+    }
     connect_over(&mut PlannerGrid::new(scene, params), a, b)
 }
 
