@@ -103,6 +103,23 @@ def test_runs_are_deterministic_and_the_same_in_processes(
     assert a == b
 
 
+def test_the_map_cache_serves_a_map_only_to_the_simulator_revision_that_made_it(
+    tmp_path: Path, monkeypatch
+) -> None:
+    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
+    scene = sogm.sim.Scene.random(seed=2, n_objects=2)
+    mapping = {"resolution": 0.05, "max_duration": 2.0}
+    grid, truth = experiment._mapped(scene, mapping, 5)
+    entries = sorted((tmp_path / "cache" / "maps").iterdir())
+    assert len(entries) == 2  # the grid and its ground truth
+    again, again_truth = experiment._mapped(scene, mapping, 5)
+    assert again == grid and (again_truth == truth).all()
+    assert sorted((tmp_path / "cache" / "maps").iterdir()) == entries  # served, not made
+    monkeypatch.setattr(experiment._core, "SIMULATOR_REVISION", sogm.sim.SIMULATOR_REVISION + 1)
+    experiment._mapped(scene, mapping, 5)
+    assert len(list((tmp_path / "cache" / "maps").iterdir())) == 4  # made again
+
+
 def test_a_dask_cluster_gives_the_rows_of_a_local_run(tiny_config: dict, tmp_path: Path) -> None:
     import distributed
 

@@ -11,6 +11,7 @@ __all__ = [
     "DEFAULT_EPS",
     "GRID_FORMAT_VERSION",
     "MAX_VALUES",
+    "SIMULATOR_REVISION",
     "ClassModel",
     "Hmm",
     "InverseSensorModel",
@@ -37,6 +38,7 @@ __version__: str
 DEFAULT_EPS: float
 GRID_FORMAT_VERSION: int
 MAX_VALUES: int
+SIMULATOR_REVISION: int
 
 _Layer = str | int
 _Path = str | os.PathLike[str]

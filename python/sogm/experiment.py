@@ -404,7 +404,11 @@ def _cache_dir() -> Path:
 def _mapped(scene: Scene, mapping: dict[str, Any], seed: int) -> tuple[Any, np.ndarray]:
     key = hashlib.sha256(
         (
-            scene.to_json() + json.dumps(mapping, sort_keys=True) + str(seed) + _core.__version__
+            scene.to_json()
+            + json.dumps(mapping, sort_keys=True)
+            + str(seed)
+            + _core.__version__
+            + f"/simulator-{_core.SIMULATOR_REVISION}"
         ).encode()
     ).hexdigest()[:20]
     cache = _cache_dir() / "maps"

@@ -29,9 +29,12 @@ import numpy.typing as npt
 
 from . import _core
 
-__all__ = ["CLASSES", "Scene", "random_paths", "simulate_mapping"]
+__all__ = ["CLASSES", "SIMULATOR_REVISION", "Scene", "random_paths", "simulate_mapping"]
 
 CLASSES = ("ground", "table", "object")
+#: Raised whenever the same scene, parameters and seed give another map, ground truth or
+#: path (``sogm_sim::OUTPUT_REVISION``): key caches of simulated maps on it.
+SIMULATOR_REVISION: int = _core.SIMULATOR_REVISION
 Scene = _core.Scene
 
 

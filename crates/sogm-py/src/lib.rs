@@ -22,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_EPS", sogm_core::logodds::DEFAULT_EPS)?;
     m.add("GRID_FORMAT_VERSION", sogm_core::grid::npz::FORMAT_VERSION)?;
     m.add("MAX_VALUES", sogm_core::grid::MAX_VALUES)?;
+    m.add("SIMULATOR_REVISION", sogm_sim::OUTPUT_REVISION)?;
     m.add_class::<grid::PySemanticGrid>()?;
     m.add_class::<grid::PyInverseSensorModel>()?;
     m.add_class::<hmm::PyHmm>()?;

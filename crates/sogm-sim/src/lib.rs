@@ -23,6 +23,7 @@
 
 pub mod amiro;
 mod error;
+mod exact_cylinder;
 pub mod ism;
 pub mod run;
 pub mod scene;
@@ -39,3 +40,16 @@ pub use error::SimError;
 /// assert_eq!(sogm_sim::DEFAULT_LAYERS, ["anomaly", "corner", "obstacle"]);
 /// ```
 pub const DEFAULT_LAYERS: [&str; 3] = ["anomaly", "corner", "obstacle"];
+
+/// The revision of what the simulator computes, raised whenever the same scene,
+/// parameters and seed give another map, ground truth or path: caches of simulated maps
+/// (such as `sogm reproduce`'s) key on it, so that they never serve what older code made.
+///
+/// Revision 2: the mugs' rays are cast exactly (parry's GJK cast was wrong on about 2 % of
+/// the rays reaching a mug).
+///
+/// # Example
+/// ```
+/// assert!(sogm_sim::OUTPUT_REVISION >= 2);
+/// ```
+pub const OUTPUT_REVISION: u32 = 2;

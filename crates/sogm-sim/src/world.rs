@@ -1,5 +1,8 @@
 //! The scene as rapier colliders, for ray casting through rapier's BVH query pipeline.
+//! The mugs are cylinders with an exact ray cast of our own (`exact_cylinder`); every
+//! other solid is a parry cuboid.
 
+use crate::exact_cylinder::ExactCylinder;
 use crate::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene};
 use rapier3d::prelude::*;
 
@@ -131,17 +134,23 @@ impl World {
                     center,
                     radius,
                     height,
-                } => ColliderBuilder::cylinder((0.5 * height) as Real, *radius as Real)
-                    // Parry's cylinders stand along y; turn them upright along z.
-                    .rotation(v(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
-                    .translation(v(center[0], center[1], t.height + 0.5 * height)),
+                } => ColliderBuilder::new(SharedShape::new(ExactCylinder::new(
+                    (0.5 * height) as Real,
+                    *radius as Real,
+                )))
+                // Parry's cylinders stand along y; turn them upright along z.
+                .rotation(v(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
+                .translation(v(center[0], center[1], t.height + 0.5 * height)),
                 Object::Box { center, size, yaw } | Object::Book { center, size, yaw } => {
                     ColliderBuilder::cuboid(
                         (0.5 * size[0]) as Real,
                         (0.5 * size[1]) as Real,
                         (0.5 * size[2]) as Real,
                     )
-                    .rotation(v(0.0, 0.0, *yaw))
+                    // By the angle in (-pi, pi] that has the yaw's sine and cosine:
+                    // the `f32` rounding of a large yaw is another angle (0.03 rad off
+                    // at 1e6 rad), and so is a remainder by an `f64` 2 pi at 1e15.
+                    .rotation(v(0.0, 0.0, yaw.sin().atan2(yaw.cos())))
                     .translation(v(
                         center[0],
                         center[1],
