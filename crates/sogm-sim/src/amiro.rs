@@ -312,7 +312,7 @@ pub fn connect(
     if segment_is_safe(scene, params, a, b) {
         return Some(vec![b]); // straight: no planner grid needed
     }
-    connect_over(&mut PlannerGrid::new(scene, params), a, b)
+    detour(&mut PlannerGrid::new(scene, params), a, b)
 }
 
 /// The 8 moves from a point of the planner's grid to its neighbours, `(dx, dy)`.
@@ -422,6 +422,12 @@ fn connect_over(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<
     if grid.safe(a, b) {
         return Some(vec![b]);
     }
+    detour(grid, a, b)
+}
+
+/// The way around from `a` to `b` when the straight line is not safe: a breadth-first
+/// search over the planner grid's free points.
+fn detour(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<Vec<[f64; 2]>> {
     let n = grid.nx * grid.ny;
     // Enter the grid from `a` and leave it to `b` through nearby free points reachable in
     // a straight, safe line (the end points themselves need not be grid points).
