@@ -137,8 +137,8 @@ _COMMENTS = {
     "split_variance null: no variance-driven split of the SLIC supercells afterwards "
     "(a number splits every supercell whose logit variance exceeds it in some layer). "
     "Splitting at 2.0 leaves step-to-step noise on clustered input, where long chains "
-    "then help a little (0.756 at J = 3, 0.757-0.758 at J = 8-10, 0.772 at J = 30), but "
-    "clustered input drops from 0.825 to 0.757 at J = 10, near cell-wise input's 0.733 "
+    "then help a little (0.757 at J = 3, 0.758-0.759 at J = 8-10, 0.773 at J = 30), but "
+    "clustered input drops from 0.829 to 0.759 at J = 10, near cell-wise input's 0.736 "
     "(tuning seed, mean of 10 repetitions, examples/bakis_length_ablations.py)",
     "hmm.class_means": "hand-chosen per layer (anomaly, corner, obstacle) by looking at "
     "training maps of the tuning seed, never a test scene: the floor lies below the "
