@@ -89,6 +89,9 @@ impl RayCast for ExactCylinder {
     ) -> Option<RayIntersection> {
         let o = ray.origin.to_array().map(f64::from);
         let d = ray.dir.to_array().map(f64::from);
+        if d == [0.0; 3] {
+            return None; // no ray at all, as parry answers one of zero length
+        }
         let ((t0, entry), (t1, exit)) = self.chord(o, d)?;
         if t1 < 0.0 {
             return None;
@@ -195,6 +198,9 @@ mod tests {
         // The direction need not be a unit vector: times are in its length.
         let (t, _) = cast(&c, [-1.0, 0.0, 0.0], [2.0, 0.0, 0.0], true).expect("side");
         assert!((t - 0.375).abs() < 1e-6);
+        // No direction: no ray, from outside or inside.
+        assert!(cast(&c, [-1.0, 0.0, 0.0], [0.0; 3], true).is_none());
+        assert!(cast(&c, [0.0; 3], [0.0; 3], false).is_none());
         // Beyond the range.
         let far = Ray::new(Vector::new(-20.0, 0.0, 0.0), Vector::X);
         assert!(c.cast_local_ray(&far, 10.0, true).is_none());
