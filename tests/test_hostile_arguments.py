@@ -383,6 +383,12 @@ CASES = [
         ),
     ),
     Case("Scene.class_at", lambda: sim.Scene.random(1), "class_at", (PATH,)),
+    Case(
+        "Scene.cast_rays",
+        lambda: sim.Scene.random(1),
+        "cast_rays",
+        (np.array([0.0, 0.0, 1.0]), np.array([[0.0, 0.0, -1.0], [1.0, 0.0, -1.0]]), 3.0),
+    ),
     Case("sim.random_paths", None, sim.random_paths, (sim.Scene.random(1), 3, 0)),
 ]
 

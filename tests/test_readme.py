@@ -28,7 +28,7 @@ def run_blocks(tmp_path: Path) -> list[dict[str, object]]:
 
 
 def test_readme_python_examples_run(tmp_path: Path) -> None:
-    grid_ns, hmm_ns, cells_ns, sim_ns, decode_ns = run_blocks(tmp_path)[:5]
+    grid_ns, hmm_ns, cells_ns, sim_ns, rays_ns, decode_ns = run_blocks(tmp_path)[:6]
     assert (tmp_path / "map.npz").exists() and (tmp_path / "map.pgm").exists()
     assert grid_ns["window"].shape == (100, 100, 3)  # type: ignore[attr-defined]
     truth = np.asarray(hmm_ns["truth"])
@@ -42,6 +42,9 @@ def test_readme_python_examples_run(tmp_path: Path) -> None:
     observed = np.asarray(sim_ns["observed"])
     assert observed.shape == (len(sim_ns["steps"]), 3)  # type: ignore[arg-type]
     assert ((observed >= 0) & (observed <= 1)).all()
+    rays = rays_ns["rays"]
+    assert rays["point"].shape == (90, 3) and rays["hit"].any()  # type: ignore[index]
+    assert set(rays["class"][rays["hit"]].tolist()) <= {0, 1, 2}  # type: ignore[index]
     names = decode_ns["names"]
     assert names[0] == "ground" and "table" in names  # type: ignore[index,operator]
     assert np.asarray(decode_ns["proba"]).shape == (len(names), 3)  # type: ignore[arg-type]

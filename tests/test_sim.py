@@ -124,3 +124,64 @@ def test_negative_counts_and_seeds_name_the_argument() -> None:
     ):
         with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected .*got -1"):
             call()
+
+
+def test_rays_straight_down_land_on_the_class_the_truth_gives() -> None:
+    # The ray-cast world against the ground truth: from 2 m up, straight down onto points
+    # all over the floor, the table and its objects (away from footprint borders, where a
+    # ray may graze either side), each hits the class `class_at` gives, at the height of
+    # its top.
+    scene = Scene.random(seed=9, n_objects=10, clearance=0.03)
+    t = scene.table
+    rng = np.random.default_rng(4)
+    half = np.array(t["size"]) / 2 + 0.3
+    xy = np.array(t["center"]) + rng.uniform(-1, 1, (4000, 2)) * half
+    truth = scene.class_at(xy)
+    steps = [np.array(s) for s in ([0.002, 0], [-0.002, 0], [0, 0.002], [0, -0.002])]
+    inner = np.all([scene.class_at(xy + s) == truth for s in steps], axis=0)
+    origins = np.column_stack([xy, np.full(len(xy), 2.0)])
+    down = np.tile([0.0, 0.0, -1.0], (len(xy), 1))
+    rays = scene.cast_rays(origins, down, max_range=3.0)
+    assert rays["hit"].all()
+    assert (rays["class"][inner] == truth[inner]).all()
+    top = 2.0 - rays["distance"]
+    np.testing.assert_allclose(rays["point"][:, 2], top, atol=1e-9)
+    np.testing.assert_allclose(rays["point"][:, :2], xy, atol=1e-9)
+    on = inner & (truth == 0)
+    np.testing.assert_allclose(top[on], 0.0, atol=1e-4)
+    on = inner & (truth == 1)
+    np.testing.assert_allclose(top[on], t["height"], atol=1e-4)
+    on = inner & (truth == 2)
+    objects = json.loads(scene.to_json())["objects"]
+    tallest = max(o.get("height", o.get("size", [0, 0, 0])[2]) for o in objects)
+    assert (top[on] > t["height"] + 0.02).all() and (top[on] <= t["height"] + tallest + 1e-4).all()
+    assert inner.mean() > 0.9 and {0, 1, 2} <= set(truth[inner].tolist())
+
+
+def test_rays_that_miss_report_their_full_range_and_bad_rays_are_refused() -> None:
+    scene = Scene.random(seed=9, n_objects=3)
+    up = scene.cast_rays([0.0, 0.0, 1.0], [[0.0, 0.0, 2.0], [3.0, 0.0, 4.0]], max_range=2.5)
+    assert not up["hit"].any() and (up["class"] == -1).all()
+    np.testing.assert_array_equal(up["distance"], [2.5, 2.5])
+    np.testing.assert_allclose(up["point"], [[0.0, 0.0, 3.5], [1.5, 0.0, 3.0]])
+    # One origin for every ray, or one each: the same answers.
+    dirs = np.array([[0.3, 0.1, -1.0], [-0.2, 0.4, -1.0]])
+    one = scene.cast_rays([0.0, 0.0, 1.5], dirs)
+    each = scene.cast_rays([[0.0, 0.0, 1.5]] * 2, dirs)
+    for key in ("hit", "distance", "point", "class"):
+        np.testing.assert_array_equal(one[key], each[key])
+    bad = [
+        (([0.0, 0.0], dirs), "origins"),
+        (([[0.0, 0.0, 1.0]] * 3, dirs), "origins"),
+        (([0.0, np.nan, 1.0], dirs), "origins"),
+        (([0.0, 0.0, 5e3], dirs), "origins"),
+        (([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]), "directions"),
+        (([0.0, 0.0, 1.0], [[0.0, 0.0, 0.0]]), "directions"),
+        (([0.0, 0.0, 1.0], [[np.inf, 0.0, -1.0]]), "directions"),
+    ]
+    for (origins, directions), name in bad:
+        with pytest.raises(sogm.InvalidArgumentError, match=name):
+            scene.cast_rays(origins, directions)
+    for max_range in (0.0, -1.0, np.nan, np.inf, 2e3):
+        with pytest.raises(sogm.InvalidArgumentError, match="max_range"):
+            scene.cast_rays([0.0, 0.0, 1.0], dirs, max_range=max_range)

@@ -29,3 +29,10 @@ def segment(grid: sogm.SemanticGrid) -> float:
     nearest: npt.NDArray[np.int64] = cells.nearest([[0.1, 0.1]])
     assert nearest.shape == (1,)
     return sogm.metrics.compactness(labels)
+
+
+def cast(scene: sogm.sim.Scene) -> npt.NDArray[np.int64]:
+    rays = scene.cast_rays([0.0, 0.0, 1.0], [[0.0, 0.0, -1.0]], max_range=2.0)
+    distance: npt.NDArray[np.float64] = rays["distance"]
+    assert distance.shape == (1,) and rays["hit"].shape == (1,)
+    return rays["class"]

@@ -51,6 +51,17 @@ class RayCasts(TypedDict):
     distance: npt.NDArray[np.float64]
     point: npt.NDArray[np.float64]
 
+# "class" is a keyword, so this TypedDict takes the functional form.
+_SceneRayCasts = TypedDict(
+    "_SceneRayCasts",
+    {
+        "hit": npt.NDArray[np.bool_],
+        "distance": npt.NDArray[np.float64],
+        "point": npt.NDArray[np.float64],
+        "class": npt.NDArray[np.int64],
+    },
+)
+
 @type_check_only
 class ScanUpdate(TypedDict):
     passed_cells: int
@@ -393,6 +404,9 @@ class Scene:
     @property
     def table(self) -> dict[str, Any]: ...
     def class_at(self, points: npt.ArrayLike) -> _I64: ...
+    def cast_rays(
+        self, origins: npt.ArrayLike, directions: npt.ArrayLike, max_range: float = 5.0
+    ) -> _SceneRayCasts: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __ne__(self, value: object, /) -> bool: ...
 

@@ -16,6 +16,8 @@ seconds, deterministically from a seed.
   with a drifting odometry estimate and a 1 cm camera calibration error, so the layers are
   noisy, sparse and mis-registered against each other, as in real mapping.
 - Classes: 0 ground, 1 table, 2 object (top-down: object over table over ground).
+- Rays: ``Scene.cast_rays`` answers rays through the scene's solids as the sensors see
+  them, for sensors of one's own.
 """
 
 from __future__ import annotations

@@ -106,6 +106,22 @@ pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
     Ok(v.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
 }
 
+/// Rows of three numbers, shape `(n, 3)`, or (when `one` is allowed) a single row of
+/// shape `(3,)`, all finite.
+pub fn rows3(obj: &Bound<'_, PyAny>, name: &str, one: bool) -> PyResult<Vec<[f64; 3]>> {
+    let (v, shape) = floats(obj, name)?;
+    let ok = (shape.len() == 2 && shape[1] == 3) || (one && shape == [3]);
+    if !ok {
+        let expected = if one { "(3,) or (n, 3)" } else { "(n, 3)" };
+        return Err(invalid_argument(format!(
+            "{name}: expected an array of shape {expected}, got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    finite(&v, name)?;
+    Ok(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
 /// One world point `(x, y)`.
 pub fn point(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
     let (v, shape) = floats(obj, name)?;

@@ -9,6 +9,7 @@ use pyo3::types::PyDict;
 use sogm_sim::run::{MappingParams, random_paths as core_paths, simulate_mapping as core_map};
 use sogm_sim::scene::{Scene, SceneParams};
 use sogm_sim::texture::SurfaceTexture;
+use sogm_sim::world::World;
 use std::path::PathBuf;
 
 /// A table-top scene: floor, table, objects (see ``sogm.sim``).
@@ -176,6 +177,67 @@ impl PyScene {
                 .map(i64::from)
                 .collect(),
         ))
+    }
+
+    /// Casts rays through the scene's solids (floor, walls, table top and legs, objects)
+    /// as the simulator's sensors do: the first solid along each ray.
+    ///
+    /// Parameters
+    /// ----------
+    /// origins : array_like of float, shape (3,) or (n, 3)
+    ///     World start ``(x, y, z)`` of every ray in metres (one origin for all of them,
+    ///     or one each), within 1 km of the world's origin.
+    /// directions : array_like of float, shape (n, 3)
+    ///     Non-zero directions (any length).
+    /// max_range : float, default 5.0
+    ///     Longest ray, metres, at most 1 km.
+    ///
+    /// Returns
+    /// -------
+    /// dict of numpy.ndarray
+    ///     ``hit`` ``(n,)`` bool, ``distance`` ``(n,)`` metres to the hit (``max_range``
+    ///     for a miss), ``point`` ``(n, 3)`` the world point at that distance, ``class``
+    ///     ``(n,)`` int64 class of the solid hit (0 ground, 1 table, 2 object; -1 for a
+    ///     miss).
+    #[pyo3(signature = (origins, directions, max_range = 5.0))]
+    fn cast_rays<'py>(
+        &self,
+        py: Python<'py>,
+        origins: &Bound<'py, PyAny>,
+        directions: &Bound<'py, PyAny>,
+        max_range: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let origins = convert::rows3(origins, "origins", true)?;
+        let directions = convert::rows3(directions, "directions", false)?;
+        let scene = &self.inner;
+        let found = py
+            .detach(|| World::new(scene).cast_rays(&origins, &directions, max_range))
+            .map_err(sim_error)?;
+        let n = found.len();
+        let (mut hit, mut distance) = (vec![false; n], vec![max_range; n]);
+        let (mut point, mut class) = (vec![0.0; 3 * n], vec![-1i64; n]);
+        for (i, (f, d)) in found.iter().zip(&directions).enumerate() {
+            let o = origins[if origins.len() == 1 { 0 } else { i }];
+            let p = match f {
+                Some(h) => {
+                    hit[i] = true;
+                    distance[i] = h.distance;
+                    class[i] = i64::from(h.class);
+                    h.point
+                }
+                None => {
+                    let norm = d[0].hypot(d[1]).hypot(d[2]);
+                    [0, 1, 2].map(|k| o[k] + d[k] / norm * max_range)
+                }
+            };
+            point[3 * i..3 * i + 3].copy_from_slice(&p);
+        }
+        let out = PyDict::new(py);
+        out.set_item("hit", PyArray1::from_vec(py, hit))?;
+        out.set_item("distance", PyArray1::from_vec(py, distance))?;
+        out.set_item("point", PyArray1::from_vec(py, point).reshape([n, 3])?)?;
+        out.set_item("class", PyArray1::from_vec(py, class))?;
+        Ok(out)
     }
 
     fn __repr__(&self) -> String {

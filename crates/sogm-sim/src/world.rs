@@ -2,8 +2,9 @@
 //! The mugs are cylinders with an exact ray cast of our own (`exact_cylinder`); every
 //! other solid is a parry cuboid.
 
+use crate::SimError;
 use crate::exact_cylinder::ExactCylinder;
-use crate::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, Object, Scene};
+use crate::scene::{CLASS_GROUND, CLASS_OBJECT, CLASS_TABLE, MAX_EXTENT, Object, Scene};
 use rapier3d::prelude::*;
 
 /// The first thing a ray hits.
@@ -53,6 +54,11 @@ impl std::fmt::Debug for World {
         write!(f, "World({} colliders)", self.physics.colliders.len())
     }
 }
+
+/// How far from the world's origin a ray may start, and how far it may reach, in metres
+/// ([`World::cast_rays`]): ten times the scene limit, where the `f32` colliders still
+/// place a point to 0.1 mm.
+pub const MAX_REACH: f64 = 10.0 * MAX_EXTENT;
 
 fn v(x: f64, y: f64, z: f64) -> Vector {
     Vector::new(x as Real, y as Real, z as Real)
@@ -206,5 +212,96 @@ impl World {
             ],
             class,
         })
+    }
+
+    /// Casts many rays, each as [`World::cast`] does: from `origins` (one for every ray,
+    /// or one per ray) along `directions` (any length but zero; they are normalised) up
+    /// to `max_range` metres. The answers are in the order of the directions.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidArgument`] when there are neither one origin nor one per
+    /// direction, an origin is not finite or lies farther than [`MAX_REACH`] from the
+    /// world's origin, a direction is zero or not finite, or `max_range` is not in
+    /// `(0, MAX_REACH]`.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, Table, CLASS_GROUND, CLASS_TABLE};
+    /// use sogm_sim::world::World;
+    /// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+    /// let world = World::new(&Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![] });
+    /// // From 1 m up: straight down (a direction of any length) onto the top, and past its
+    /// // edge onto the floor.
+    /// let hits = world.cast_rays(&[[0.0, 0.0, 1.0]], &[[0.0, 0.0, -2.0], [2.0, 0.0, -1.0]], 3.0)?;
+    /// assert_eq!(hits[0].map(|h| h.class), Some(CLASS_TABLE));
+    /// assert!((hits[0].unwrap().distance - 0.3).abs() < 1e-4);
+    /// assert_eq!(hits[1].map(|h| h.class), Some(CLASS_GROUND));
+    /// assert!(world.cast_rays(&[[0.0, 0.0, 1.0]], &[[0.0; 3]], 3.0).is_err());
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
+    pub fn cast_rays(
+        &self,
+        origins: &[[f64; 3]],
+        directions: &[[f64; 3]],
+        max_range: f64,
+    ) -> Result<Vec<Option<Hit>>, SimError> {
+        let invalid = |argument: &'static str, expected: &str, got: String| {
+            Err(SimError::InvalidArgument {
+                argument,
+                expected: expected.into(),
+                got,
+            })
+        };
+        if origins.len() != 1 && origins.len() != directions.len() {
+            return invalid(
+                "origins",
+                &format!("one origin or one per direction ({})", directions.len()),
+                format!("{} origins", origins.len()),
+            );
+        }
+        if let Some((i, o)) = origins
+            .iter()
+            .enumerate()
+            .find(|(_, o)| !o.iter().all(|c| c.abs() <= MAX_REACH))
+        {
+            return invalid(
+                "origins",
+                &format!("finite points within {MAX_REACH} m of the world's origin"),
+                format!("{o:?} at row {i}"),
+            );
+        }
+        if !(max_range > 0.0 && max_range <= MAX_REACH) {
+            return invalid(
+                "max_range",
+                &format!("a range in (0, {MAX_REACH}] metres"),
+                format!("{max_range}"),
+            );
+        }
+        let mut units = Vec::with_capacity(directions.len());
+        for (i, d) in directions.iter().enumerate() {
+            // Scaled by the largest component first, so that no square overflows.
+            let m = d.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+            if !(m > 0.0 && d.iter().all(|c| c.is_finite())) {
+                return invalid(
+                    "directions",
+                    "finite directions that are not zero",
+                    format!("{d:?} at row {i}"),
+                );
+            }
+            let s = d.map(|c| c / m);
+            let n = s.iter().map(|c| c * c).sum::<f64>().sqrt();
+            units.push(s.map(|c| c / n));
+        }
+        Ok(units
+            .iter()
+            .enumerate()
+            .map(|(i, &dir)| {
+                self.cast(
+                    origins[if origins.len() == 1 { 0 } else { i }],
+                    dir,
+                    max_range,
+                )
+            })
+            .collect())
     }
 }

@@ -227,3 +227,69 @@ fn boxes_turned_by_any_finite_angle_stand_where_the_scene_says() {
         check_all(&scene, &world, &rays);
     }
 }
+
+#[test]
+fn a_batch_of_rays_answers_as_each_ray_alone_and_refuses_what_is_no_ray() {
+    let scene = scenes().swap_remove(5);
+    let world = World::new(&scene);
+    let mut rng = ChaCha8Rng::seed_from_u64(16);
+    let t = &scene.table;
+    let mut origins = Vec::new();
+    let mut units = Vec::new();
+    let mut directions = Vec::new();
+    for _ in 0..300 {
+        origins.push([
+            t.center[0] + rng.random_range(-0.5..0.5) * t.size[0],
+            t.center[1] + rng.random_range(-0.5..0.5) * t.size[1],
+            t.height + rng.random_range(0.01..0.3),
+        ]);
+        let u = unit(&mut rng);
+        // Any length: from 1e-200 to 1e200.
+        let scale = 10f64.powi(rng.random_range(-200..200));
+        units.push(u);
+        directions.push(u.map(|c| c * scale));
+    }
+    let batch = world.cast_rays(&origins, &directions, 3.0).expect("rays");
+    assert_eq!(batch.len(), 300);
+    let alone = |i: usize, o: [f64; 3]| world.cast(o, units[i], 3.0);
+    let same = |a: Option<sogm_sim::world::Hit>, b: Option<sogm_sim::world::Hit>| match (a, b) {
+        (Some(a), Some(b)) => a.class == b.class && (a.distance - b.distance).abs() < 1e-5,
+        (None, None) => true,
+        _ => false,
+    };
+    for (i, &o) in origins.iter().enumerate() {
+        assert!(same(batch[i], alone(i, o)), "ray {i}");
+    }
+    assert!(batch.iter().filter(|h| h.is_some()).count() > 100); // the upward rays miss
+    // One origin for every ray.
+    let from_one = world
+        .cast_rays(&origins[..1], &directions, 3.0)
+        .expect("rays");
+    assert_eq!(from_one.len(), 300);
+    for (i, &hit) in from_one.iter().enumerate() {
+        assert!(same(hit, alone(i, origins[0])), "ray {i} from one origin");
+    }
+    let o = [origins[0]];
+    let d = [[0.0, 0.0, -1.0]];
+    for (origins, directions, range) in [
+        (&origins[..2], &directions[..3], 3.0),
+        (&[[f64::NAN, 0.0, 1.0]][..], &d[..], 3.0),
+        (&[[0.0, 2e3, 1.0]][..], &d[..], 3.0),
+        (&o[..], &[[0.0; 3]][..], 3.0),
+        (&o[..], &[[f64::INFINITY, 0.0, -1.0]][..], 3.0),
+        (&o[..], &[[0.0, f64::NAN, -1.0]][..], 3.0),
+        (&o[..], &d[..], 0.0),
+        (&o[..], &d[..], -1.0),
+        (&o[..], &d[..], f64::NAN),
+        (&o[..], &d[..], f64::INFINITY),
+        (&o[..], &d[..], 2e3),
+    ] {
+        let err = world
+            .cast_rays(origins, directions, range)
+            .expect_err("not a ray");
+        assert!(
+            matches!(err, sogm_sim::SimError::InvalidArgument { .. }),
+            "{err}"
+        );
+    }
+}
