@@ -59,8 +59,17 @@ def main() -> None:
     decoded = model.predict_classes(obs)
     tr = plot.trajectory(grid, path, truth, decoded, layer="obstacle")
     tr["ax"].figure.savefig(args.out / "trajectory.png", dpi=80)
+
+    # A simulated scene from above, with the robot's coverage path over it.
+    scene = sogm.sim.Scene.random(seed=1)
+    _, _, info = sogm.sim.simulate_mapping(
+        scene, resolution=0.02, max_duration=60.0, return_info=True
+    )
+    sc = plot.scene(scene, info["poses"])
+    sc["ax"].set_title("Scene.random(seed=1), 60 s of coverage")
+    sc["ax"].figure.savefig(args.out / "scene.png", dpi=80)
     plt.close("all")
-    for name in ("grid_layers", "supercells", "path_profile", "trajectory"):
+    for name in ("grid_layers", "supercells", "path_profile", "trajectory", "scene"):
         print(args.out / f"{name}.png")
 
 

@@ -23,7 +23,7 @@ def test_make_figures_draws_every_picture(tmp_path: Path) -> None:
         text=True,
     )
     assert r.returncode == 0, r.stderr
-    for name in ("grid_layers", "supercells", "path_profile", "trajectory"):
+    for name in ("grid_layers", "supercells", "path_profile", "trajectory", "scene"):
         png = tmp_path / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert png.stat().st_size > 5000

@@ -11,6 +11,7 @@ import pytest
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+from matplotlib.patches import Circle
 
 import sogm
 from sogm import plot
@@ -86,3 +87,43 @@ def test_path_profile_and_boxplots() -> None:
     with pytest.raises(sogm.InvalidArgumentError):
         plot.path_profile(obs[:, :2])
     plt.close("all")
+
+
+def test_a_scene_from_above_draws_every_solid_where_the_truth_has_it(tmp_path: Path) -> None:
+    scene = sogm.sim.Scene.random(seed=3, n_objects=8, walls=True)
+    _, _, info = sogm.sim.simulate_mapping(
+        scene, resolution=0.05, max_duration=5.0, return_info=True
+    )
+    out = plot.scene(scene, info["poses"])
+    assert len(out["objects"]) == scene.n_objects and len(out["legs"]) == 4
+    assert out["poses"] is not None and len(out["poses"].get_xdata()) == len(info["poses"])
+    # Each object's outline against the ground truth: just inside it is object, just
+    # outside it is not.
+    for patch in out["objects"]:
+        if isinstance(patch, Circle):
+            c, r = np.array(patch.center), patch.radius
+            a = np.linspace(0, 2 * np.pi, 36, endpoint=False)
+            rim = np.column_stack([np.cos(a), np.sin(a)])
+            inside, outside = c + 0.97 * r * rim, c + 1.03 * r * rim
+        else:
+            corners = patch.get_xy()[:4]
+            c = corners.mean(axis=0)
+            edges = [
+                corners[k] + f * (corners[(k + 1) % 4] - corners[k])
+                for k in range(4)
+                for f in np.linspace(0.1, 0.9, 9)
+            ]
+            rim = np.array(edges) - c
+            inside, outside = c + 0.97 * rim, c + 1.03 * rim
+        assert (scene.class_at(inside) == 2).all()
+        assert (scene.class_at(outside) != 2).all()
+    x, y = out["table"].get_xy()
+    t = scene.table
+    np.testing.assert_allclose([x, y], np.array(t["center"]) - np.array(t["size"]) / 2)
+    out["ax"].figure.savefig(tmp_path / "scene.png")
+    assert (tmp_path / "scene.png").stat().st_size > 5000
+    plt.close("all")
+    with pytest.raises(sogm.InvalidArgumentError, match="scene"):
+        plot.scene("a table")  # type: ignore[arg-type]
+    with pytest.raises(sogm.InvalidArgumentError, match="poses"):
+        plot.scene(scene, np.zeros((4, 5)))

@@ -46,6 +46,15 @@ def test_mapping_produces_a_grid_and_its_truth() -> None:
     assert again == grid
     other, _ = simulate_mapping(scene, resolution=0.02, seed=2, max_duration=30.0)
     assert other != grid
+    # With what the run did: the same map, and the robot's poses, all on the table.
+    same, same_truth, info = simulate_mapping(
+        scene, resolution=0.02, seed=1, max_duration=30.0, return_info=True
+    )
+    assert same == grid and (same_truth == truth).all()
+    poses = info["poses"]
+    assert poses.shape == (len(poses), 3) and len(poses) > 100
+    assert 0 < info["duration"] <= 30.0 + 1e-9 and info["rays"] > 0
+    assert (scene.class_at(poses[:, :2]) == 1).all()
 
 
 def test_random_paths_cross_class_boundaries() -> None:

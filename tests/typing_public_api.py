@@ -36,3 +36,9 @@ def cast(scene: sogm.sim.Scene) -> npt.NDArray[np.int64]:
     distance: npt.NDArray[np.float64] = rays["distance"]
     assert distance.shape == (1,) and rays["hit"].shape == (1,)
     return rays["class"]
+
+
+def poses(scene: sogm.sim.Scene) -> tuple[sogm.SemanticGrid, npt.NDArray[np.float64]]:
+    grid, _truth = sogm.sim.simulate_mapping(scene, max_duration=1.0)
+    _grid, _truth, info = sogm.sim.simulate_mapping(scene, max_duration=1.0, return_info=True)
+    return grid, np.asarray(info["poses"], dtype=float)

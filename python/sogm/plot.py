@@ -7,6 +7,7 @@ seaborn and scikit-image do, so that a notebook can restyle or save them.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -24,6 +25,7 @@ __all__ = [
     "grid_layer",
     "grid_layers",
     "path_profile",
+    "scene",
     "supercell_boundaries",
     "trajectory",
 ]
@@ -226,6 +228,120 @@ def trajectory(
         )
     ax.legend(loc="upper right", fontsize="small")
     return {"ax": ax, "image": out["image"], "line": line, "true": true_art, "decoded": decoded_art}
+
+
+def _footprint(obj: Mapping[str, Any]) -> npt.NDArray[np.float64]:
+    """The corners of a box's or book's footprint, ``(4, 2)``, turned by its yaw."""
+    (cx, cy), (sx, sy), yaw = obj["center"], obj["size"][:2], obj["yaw"]
+    local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [0.5 * sx, 0.5 * sy]
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.asarray(local @ np.array([[c, s], [-s, c]]) + [cx, cy], dtype=float)
+
+
+def scene(
+    scene: _core.Scene,
+    poses: npt.ArrayLike | None = None,
+    *,
+    classes: Sequence[str] = ("ground", "table", "object"),
+    ax: Axes | None = None,
+) -> dict[str, Any]:
+    """A scene from above: the floor, the table top and its legs, every object in its
+    class colour, and optionally the robot's path over it.
+
+    Parameters
+    ----------
+    scene : sogm.sim.Scene
+    poses : array_like of float, shape (T, 2) or (T, 3), optional
+        Robot poses ``(x, y[, yaw])`` in world metres, for example the ``poses`` a mapping
+        run returns, drawn as a line from a ring (start) to a cross (end).
+    classes : sequence of str
+        Legend names of classes 0 (floor), 1 (table) and 2 (objects).
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    dict
+        ``{"ax", "floor", "table", "legs", "objects", "poses"}``: the patches (one per
+        leg and per object, in the scene's order) and the path's line (``None``
+        without poses).
+    """
+    if not isinstance(scene, _core.Scene):
+        raise InvalidArgumentError(f"scene: expected a sogm.sim.Scene, got {type(scene).__name__}")
+    path = None
+    if poses is not None:
+        path = np.asarray(poses, dtype=float)
+        if path.ndim != 2 or path.shape[1] not in (2, 3) or len(path) == 0:
+            raise InvalidArgumentError(
+                f"poses: expected shape (T, 2) or (T, 3) with T >= 1, got {path.shape}"
+            )
+    from matplotlib.patches import Circle, Polygon, Rectangle
+
+    doc = json.loads(scene.to_json())
+    ax = _axes(ax)
+    t = doc["table"]
+    (cx, cy), (fx, fy), (tx, ty) = t["center"], doc["floor"], t["size"]
+    floor = Rectangle(
+        (cx - fx / 2, cy - fy / 2),
+        fx,
+        fy,
+        facecolor=CLASS_COLOURS[0],
+        alpha=0.35,
+        edgecolor="black" if doc["walls"] else "none",
+        lw=3 if doc["walls"] else 0,
+        label=f"{classes[0]}" + (" (walls)" if doc["walls"] else ""),
+    )
+    table = Rectangle(
+        (cx - tx / 2, cy - ty / 2),
+        tx,
+        ty,
+        facecolor=CLASS_COLOURS[1],
+        alpha=0.6,
+        edgecolor="black",
+        lw=0.8,
+        label=classes[1],
+    )
+    ax.add_patch(floor)
+    ax.add_patch(table)
+    legs = []
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            # 4 cm square, 5 cm in from the edges (under the top: drawn dashed).
+            lx, ly = cx + sx * (tx / 2 - 0.07), cy + sy * (ty / 2 - 0.07)
+            leg = Rectangle(
+                (lx - 0.02, ly - 0.02), 0.04, 0.04, fill=False, ls="--", lw=0.6, color="black"
+            )
+            ax.add_patch(leg)
+            legs.append(leg)
+    objects = []
+    for i, o in enumerate(doc["objects"]):
+        style = {"facecolor": CLASS_COLOURS[2], "edgecolor": "black", "lw": 0.6}
+        if i == 0:
+            style["label"] = classes[2]
+        if o["kind"] == "mug":
+            patch: Any = Circle(tuple(o["center"]), o["radius"], **style)
+        else:
+            patch = Polygon(_footprint(o), closed=True, **style)
+        ax.add_patch(patch)
+        objects.append(patch)
+    line = None
+    if path is not None:
+        (line,) = ax.plot(path[:, 0], path[:, 1], "-", color="#1f77b4", lw=0.8, label="robot")
+        ax.plot(path[0, 0], path[0, 1], "o", mfc="none", color="#1f77b4")
+        ax.plot(path[-1, 0], path[-1, 1], "x", color="#1f77b4")
+    ax.set_xlim(cx - fx / 2 - 0.05, cx + fx / 2 + 0.05)
+    ax.set_ylim(cy - fy / 2 - 0.05, cy + fy / 2 + 0.05)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper right", fontsize="small")
+    return {
+        "ax": ax,
+        "floor": floor,
+        "table": table,
+        "legs": legs,
+        "objects": objects,
+        "poses": line,
+    }
 
 
 def path_profile(

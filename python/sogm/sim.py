@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -48,13 +48,42 @@ def _bar(step: int, steps: int) -> None:
         print(file=sys.stderr)
 
 
+@overload
+def simulate_mapping(
+    scene: _core.Scene,
+    resolution: float = ...,
+    seed: int = ...,
+    progress: bool | Callable[[int, int], Any] = ...,
+    *,
+    return_info: Literal[False] = ...,
+    **kwargs: Any,
+) -> tuple[_core.SemanticGrid, npt.NDArray[np.uint8]]: ...
+
+
+@overload
+def simulate_mapping(
+    scene: _core.Scene,
+    resolution: float = ...,
+    seed: int = ...,
+    progress: bool | Callable[[int, int], Any] = ...,
+    *,
+    return_info: Literal[True],
+    **kwargs: Any,
+) -> tuple[_core.SemanticGrid, npt.NDArray[np.uint8], dict[str, Any]]: ...
+
+
 def simulate_mapping(
     scene: _core.Scene,
     resolution: float = 0.01,
     seed: int = 0,
     progress: bool | Callable[[int, int], Any] = False,
+    *,
+    return_info: bool = False,
     **kwargs: Any,
-) -> tuple[_core.SemanticGrid, npt.NDArray[np.uint8]]:
+) -> (
+    tuple[_core.SemanticGrid, npt.NDArray[np.uint8]]
+    | tuple[_core.SemanticGrid, npt.NDArray[np.uint8], dict[str, Any]]
+):
     """Maps a scene with the AMiRo.
 
     Parameters
@@ -66,6 +95,8 @@ def simulate_mapping(
         Seed of the sensor noise, the detector and the odometry drift.
     progress : bool or callable, default False
         True draws a progress bar on stderr; a callable gets ``(step, steps)``.
+    return_info : bool, default False
+        Also return what the run did (see ``info`` below).
     **kwargs
         ``max_duration`` (s), ``row_spacing`` (m), ``odometry_noise`` (m per m),
         ``heading_noise`` (rad per rad), ``camera_calibration_error`` (m, m), ``beams``,
@@ -81,11 +112,16 @@ def simulate_mapping(
         Layers anomaly, corner, obstacle.
     truth : ndarray of uint8, shape (H, W)
         Ground-truth classes of the cells.
+    info : dict, only with ``return_info=True``
+        ``poses`` ``(T, 3)`` the robot's true poses ``(x, y, yaw)`` at 10 Hz (for
+        ``sogm.plot.scene``), ``duration`` the simulated seconds, ``rays`` the rays cast.
     """
     callback = _bar if progress is True else (progress or None)
-    grid, truth, _info = _core.simulate_mapping(
+    grid, truth, info = _core.simulate_mapping(
         scene, resolution=resolution, seed=seed, progress=callback, **kwargs
     )
+    if return_info:
+        return grid, truth, info
     return grid, truth
 
 
