@@ -279,11 +279,17 @@ def test_the_cli_has_help_for_every_command(capsys) -> None:
 
 def test_simulate_and_segment_commands(tmp_path: Path) -> None:
     out = tmp_path / "sim"
-    assert main(["simulate", "--seed", "2", "--resolution", "0.03", "--out", str(out)]) == 0
+    argv = ["simulate", "--seed", "2", "--resolution", "0.03", "--out", str(out), "--plot"]
+    assert main(argv) == 0
     grid = sogm.SemanticGrid.load(out / "grid.npz")
     truth = np.load(out / "truth.npy")
     assert truth.shape == (grid.height, grid.width)
-    assert sogm.sim.Scene.from_file(out / "scene.json") == sogm.sim.Scene.random(2)
+    scene = sogm.sim.Scene.from_file(out / "scene.json")
+    assert scene == sogm.sim.Scene.random(2)
+    poses = np.load(out / "poses.npy")
+    assert poses.shape[1] == 3 and (scene.class_at(poses[:, :2]) == 1).all()
+    for picture in ("scene.png", "layers.png"):
+        assert (out / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["segment", str(out / "grid.npz"), "--cells-per-supercell", "30"]) == 0
     labels = np.load(out / "labels.npy")
     assert labels.shape == truth.shape and labels.max() > 5

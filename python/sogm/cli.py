@@ -88,19 +88,34 @@ def simulate(args: argparse.Namespace) -> int:
     from . import sim
 
     scene = sim.Scene.from_file(args.scene) if args.scene else sim.Scene.random(args.seed)
-    grid, truth = sim.simulate_mapping(
+    if args.plot:
+        from . import plot
+
+        plt = plot._plt()  # before the run: without matplotlib, fail at once
+        plt.switch_backend("Agg")
+    grid, truth, info = sim.simulate_mapping(
         scene,
         resolution=args.resolution,
         seed=args.seed,
         progress=True,
         texture={"fraction": args.texture},
+        return_info=True,
     )
     args.out.mkdir(parents=True, exist_ok=True)
-    grid.save(args.out / "grid.npz")
-    np.save(args.out / "truth.npy", truth)
-    scene.to_file(args.out / "scene.json")
+    written = [args.out / n for n in ("grid.npz", "truth.npy", "scene.json", "poses.npy")]
+    grid.save(written[0])
+    np.save(written[1], truth)
+    scene.to_file(written[2])
+    np.save(written[3], info["poses"])
+    if args.plot:
+        drawn = plot.scene(scene, info["poses"])
+        drawn["ax"].set_title(f"{scene!r}, {info['duration']:.0f} s of coverage", fontsize=9)
+        drawn["ax"].figure.savefig(args.out / "scene.png", dpi=100)
+        plot.grid_layers(grid)["figure"].savefig(args.out / "layers.png", dpi=100)
+        plt.close("all")
+        written += [args.out / "scene.png", args.out / "layers.png"]
     print(f"{scene!r} -> {grid!r}")
-    print(f"wrote {args.out / 'grid.npz'}, {args.out / 'truth.npy'}, {args.out / 'scene.json'}")
+    print("wrote " + ", ".join(str(w) for w in written))
     return 0
 
 
@@ -226,7 +241,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "simulate",
         help="map a table-top scene with the simulated AMiRo",
         description="Maps a random scene (or --scene FILE) and writes grid.npz (the SOGM), "
-        "truth.npy (ground-truth classes) and scene.json into --out.",
+        "truth.npy (ground-truth classes), scene.json and poses.npy (the robot's true "
+        "poses x, y, yaw at 10 Hz) into --out; with --plot also scene.png and layers.png.",
     )
     p_sim.add_argument("--seed", type=int, default=0, help="scene and sensor seed")
     p_sim.add_argument("--scene", type=Path, help="a scene JSON file instead of a random one")
@@ -239,6 +255,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "every time (the experiment uses 0.12; default 0)",
     )
     p_sim.add_argument("--out", type=Path, default=Path("sogm-sim"), help="output directory")
+    p_sim.add_argument(
+        "--plot",
+        action="store_true",
+        help="also draw scene.png (the scene from above with the robot's path) and "
+        "layers.png (every layer of the map); needs matplotlib: pip install 'sogm[plot]'",
+    )
     p_seg = sub.add_parser(
         "segment",
         help="supercells of a saved grid",
