@@ -99,7 +99,10 @@ def test_the_decode_command_writes_every_step(mapped: Path, capsys) -> None:
     assert [r["class"] for r in rows] == [expected["class_names"][c] for c in expected["classes"]]
     assert [int(rows[0]["ix"]), int(rows[0]["iy"])] == list(expected["cells"][0])
     text = ";".join(f"{x},{y}" for x, y in points)
-    assert main(["decode", str(mapped / "grid.npz"), f"--path={text}", "--source", "cell"]) == 0
+    picture = mapped / "decoded.png"
+    argv = ["decode", str(mapped / "grid.npz"), f"--path={text}", "--source", "cell"]
+    assert main([*argv, "--plot", str(picture)]) == 0
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and picture.stat().st_size > 5000
 
 
 def test_the_decode_command_reports_bad_paths(mapped: Path, capsys) -> None:

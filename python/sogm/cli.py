@@ -165,6 +165,11 @@ def decode(args: argparse.Namespace) -> int:
 
     grid = SemanticGrid.load(args.grid)
     points = _read_path(args.path, args.path_file)
+    if args.plot:
+        from . import plot
+
+        plt = plot._plt()  # before decoding: without matplotlib, fail at once
+        plt.switch_backend("Agg")
     model = BakisHMM.load(args.model) if args.model else pretrained("table-top")
     cells = None  # path.decode segments the grid itself when no labels are given
     if args.source != "cell" and args.labels:
@@ -191,6 +196,13 @@ def decode(args: argparse.Namespace) -> int:
                     + [round(float(v), 6) for v in result["proba"][t]]
                 )
         print(f"wrote {args.out}")
+    if args.plot:
+        layer = "obstacle" if "obstacle" in grid.layers else 0
+        drawn = plot.trajectory(grid, result["points"], None, classes, classes=names, layer=layer)
+        drawn["ax"].set_title(f"decoded classes ({args.source} input)", fontsize=9)
+        drawn["ax"].figure.savefig(args.plot, dpi=100)
+        plt.close("all")
+        print(f"wrote {args.plot}")
     return 0
 
 
@@ -307,6 +319,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--labels", type=Path, help="supercell labels .npy (default: segment the grid)"
     )
     p_dec.add_argument("--out", type=Path, help="CSV file of the steps")
+    p_dec.add_argument(
+        "--plot",
+        type=Path,
+        help="a PNG of the path over the map's obstacle layer, every step ringed in its "
+        "decoded class; needs matplotlib: pip install 'sogm[plot]'",
+    )
     args = parser.parse_args(argv)
     commands = {
         "demo": lambda: demo(args.out, args.seed),

@@ -331,8 +331,8 @@ def scene(
     ax.set_xlim(cx - fx / 2 - 0.05, cx + fx / 2 + 0.05)
     ax.set_ylim(cy - fy / 2 - 0.05, cy + fy / 2 + 0.05)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     ax.legend(loc="upper right", fontsize="small")
     return {
         "ax": ax,
