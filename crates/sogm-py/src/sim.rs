@@ -169,13 +169,11 @@ impl PyScene {
         points: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
         let pts = convert::points(points, "points")?;
+        let scene = &self.inner;
+        let classes = py.detach(|| scene.classes_at(&pts));
         Ok(PyArray1::from_vec(
             py,
-            self.inner
-                .classes_at(&pts)
-                .into_iter()
-                .map(i64::from)
-                .collect(),
+            classes.into_iter().map(i64::from).collect(),
         ))
     }
 
