@@ -1,4 +1,4 @@
-"""Pictures of grids, supercells, paths and decoding results (matplotlib).
+"""Pictures of scenes, grids, supercells, paths and decoding results (matplotlib).
 
 Install with ``pip install sogm[plot]``. Every function draws into an existing ``ax``
 when given one (a new figure otherwise) and returns the matplotlib objects it made, as

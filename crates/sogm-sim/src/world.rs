@@ -58,6 +58,17 @@ impl std::fmt::Debug for World {
 /// How far from the world's origin a ray may start, and how far it may reach, in metres
 /// ([`World::cast_rays`]): ten times the scene limit, where the `f32` colliders still
 /// place a point to 0.1 mm.
+///
+/// # Example
+/// ```
+/// use sogm_sim::scene::{Scene, Table};
+/// use sogm_sim::world::{World, MAX_REACH};
+/// let table = Table { center: [0.0, 0.0], size: [1.0, 1.0], height: 0.7, thickness: 0.03 };
+/// let world = World::new(&Scene { floor: [2.0, 2.0], walls: false, table, objects: vec![] });
+/// let down = [[0.0, 0.0, -1.0]];
+/// assert!(world.cast_rays(&[[0.0, 0.0, 1.0]], &down, MAX_REACH).is_ok());
+/// assert!(world.cast_rays(&[[0.0, 0.0, 2.0 * MAX_REACH]], &down, 1.0).is_err());
+/// ```
 pub const MAX_REACH: f64 = 10.0 * MAX_EXTENT;
 
 fn v(x: f64, y: f64, z: f64) -> Vector {

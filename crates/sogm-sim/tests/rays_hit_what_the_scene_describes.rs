@@ -64,29 +64,43 @@ fn check_all(scene: &Scene, world: &World, rays: &[([f64; 3], [f64; 3], f64)]) -
     counts
 }
 
-#[test]
-fn random_rays_from_anywhere_hit_the_solids_the_scene_describes() {
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
+/// A ray to check: origin, unit direction, range.
+type TestRay = ([f64; 3], [f64; 3], f64);
+
+/// Checks the rays that `draw` makes for each of [`scenes`] from one seeded stream;
+/// returns how many hit the ground, the table and an object, and how many missed.
+fn check_in_every_scene(
+    seed: u64,
+    mut draw: impl FnMut(&Scene, &mut ChaCha8Rng) -> Vec<TestRay>,
+) -> [usize; 4] {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut total = [0; 4];
     for scene in scenes() {
-        let world = World::new(&scene);
+        let rays = draw(&scene, &mut rng);
+        let counts = check_all(&scene, &World::new(&scene), &rays);
+        for (t, c) in total.iter_mut().zip(counts) {
+            *t += c;
+        }
+    }
+    total
+}
+
+#[test]
+fn random_rays_from_anywhere_hit_the_solids_the_scene_describes() {
+    let total = check_in_every_scene(11, |scene, rng| {
         let [cx, cy] = scene.table.center;
         let (fx, fy) = (0.5 * scene.floor[0] + 0.2, 0.5 * scene.floor[1] + 0.2);
-        let rays: Vec<_> = (0..2000)
+        (0..2000)
             .map(|_| {
                 let o = [
                     cx + rng.random_range(-fx..fx),
                     cy + rng.random_range(-fy..fy),
                     rng.random_range(0.001..1.2),
                 ];
-                (o, unit(&mut rng), rng.random_range(0.05..6.0))
+                (o, unit(rng), rng.random_range(0.05..6.0))
             })
-            .collect();
-        let counts = check_all(&scene, &world, &rays);
-        for k in 0..4 {
-            total[k] += counts[k];
-        }
-    }
+            .collect()
+    });
     // Every class, and misses, among them: the rays went everywhere.
     assert!(total.iter().all(|&n| n > 50), "{total:?}");
 }
@@ -95,10 +109,7 @@ fn random_rays_from_anywhere_hit_the_solids_the_scene_describes() {
 fn the_sensors_rays_over_the_table_top_hit_the_solids_the_scene_describes() {
     // From a robot's height above the top: nearly horizontal laser rays and downward
     // camera rays, from around every object.
-    let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let mut total = [0; 4];
-    for scene in scenes() {
-        let world = World::new(&scene);
+    let total = check_in_every_scene(12, |scene, rng| {
         let t = &scene.table;
         let mut rays = Vec::new();
         for _ in 0..1500 {
@@ -118,11 +129,8 @@ fn the_sensors_rays_over_the_table_top_hit_the_solids_the_scene_describes() {
             let down: f64 = rng.random_range(0.3..1.5);
             rays.push((o, [c * down.cos(), s * down.cos(), -down.sin()], 1.0));
         }
-        let counts = check_all(&scene, &world, &rays);
-        for k in 0..4 {
-            total[k] += counts[k];
-        }
-    }
+        rays
+    });
     assert!(
         total[CLASS_OBJECT as usize] > 500 && total[CLASS_TABLE as usize] > 500,
         "{total:?}"
@@ -147,12 +155,9 @@ fn rays_aimed_at_edges_corners_and_rims_hit_the_solids_the_scene_describes() {
     // Where rounding decides whether a ray touches a solid: the check brackets each
     // solid between itself shrunk and grown by the tolerance, so a grazing ray may go
     // either way, but never through the solid's inside nor onto nothing.
-    let mut rng = ChaCha8Rng::seed_from_u64(13);
-    let mut total = [0; 4];
-    for scene in scenes() {
-        let world = World::new(&scene);
+    let total = check_in_every_scene(13, |scene, rng| {
         let t = &scene.table;
-        let rays: Vec<_> = edge_points(&scene, &mut rng)
+        edge_points(scene, rng)
             .into_iter()
             .map(|target| {
                 let o = [
@@ -165,12 +170,8 @@ fn rays_aimed_at_edges_corners_and_rims_hit_the_solids_the_scene_describes() {
                 let d = towards(o, jitter);
                 (o, d, rng.random_range(0.1..4.0))
             })
-            .collect();
-        let counts = check_all(&scene, &world, &rays);
-        for k in 0..4 {
-            total[k] += counts[k];
-        }
-    }
+            .collect()
+    });
     assert!(total.iter().all(|&n| n > 50), "{total:?}");
 }
 
