@@ -2,9 +2,10 @@
 //! limit, objects of any valid size and any finite yaw, walls or none) against the
 //! analytic ray tracer of the scene's solids that the integration tests use
 //! (`crates/sogm-sim/tests/common/ray_oracle.rs`): rays from anywhere around the table,
-//! and rays aimed at the edges, corners and rims of every solid. Each hit must lie
-//! between the solids grown and shrunk by a tenth of a millimetre, on a solid of its
-//! class; a miss only where no shrunk solid lies in range.
+//! and rays aimed at the edges, corners and rims of every solid, one by one and again in
+//! a batch with directions of any length. Each hit must lie between the solids grown and
+//! shrunk by a tenth of a millimetre, on a solid of its class; a miss only where no
+//! shrunk solid lies in range.
 #![no_main]
 
 #[path = "../../crates/sogm-sim/tests/common/ray_oracle.rs"]
@@ -105,6 +106,7 @@ fuzz_target!(|data: &[u8]| {
         [0, 1, 2, 3, 4, 5, 6, 7].map(|i| byte(data, i)),
     ));
     let reach = [0.5 * scene.floor[0] + 0.5, 0.5 * scene.floor[1] + 0.5];
+    let mut batch = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..64 {
         let mut u = || stream.unit();
         let origin = [
@@ -130,6 +132,23 @@ fuzz_target!(|data: &[u8]| {
         let hit = world.cast(origin, dir, range);
         if let Err(e) = check_cast(&solids, hit, origin, dir, range, 1e-4) {
             panic!("ray from {origin:?} along {dir:?} up to {range} m in {scene:?}: {e}");
+        }
+        // The same ray again in a batch, its direction of any length from 1e-300 to
+        // 1e300.
+        let scale = 10f64.powi((u() * 600.0) as i32 - 300);
+        batch.0.push(origin);
+        batch.1.push(dir.map(|x| x * scale));
+        batch.2.push(dir);
+    }
+    let (origins, scaled, units) = batch;
+    let range = 2.0 * (t.height + t.size[0].max(t.size[1]));
+    let hits = world
+        .cast_rays(&origins, &scaled, range)
+        .expect("rays of finite, non-zero directions from the scene's surroundings");
+    assert_eq!(hits.len(), origins.len());
+    for ((hit, o), d) in hits.into_iter().zip(origins).zip(units) {
+        if let Err(e) = check_cast(&solids, hit, o, d, range, 1e-4) {
+            panic!("batch ray from {o:?} along {d:?} up to {range} m in {scene:?}: {e}");
         }
     }
 });

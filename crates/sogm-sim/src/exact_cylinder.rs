@@ -81,6 +81,26 @@ impl ExactCylinder {
 }
 
 impl RayCast for ExactCylinder {
+    fn cast_local_ray(&self, ray: &Ray, max_time_of_impact: Real, solid: bool) -> Option<Real> {
+        // As below, without the normal (the world's casts need only the time of impact).
+        let o = ray.origin.to_array().map(f64::from);
+        let d = ray.dir.to_array().map(f64::from);
+        if d == [0.0; 3] {
+            return None;
+        }
+        let ((t0, _), (t1, _)) = self.chord(o, d)?;
+        let t = if t1 < 0.0 {
+            return None;
+        } else if t0 >= 0.0 {
+            t0
+        } else if solid {
+            0.0
+        } else {
+            t1
+        } as Real;
+        (t <= max_time_of_impact).then_some(t)
+    }
+
     fn cast_local_ray_and_get_normal(
         &self,
         ray: &Ray,
@@ -204,6 +224,27 @@ mod tests {
         // Beyond the range.
         let far = Ray::new(Vector::new(-20.0, 0.0, 0.0), Vector::X);
         assert!(c.cast_local_ray(&far, 10.0, true).is_none());
+    }
+
+    #[test]
+    fn the_time_of_impact_alone_is_the_one_with_the_normal() {
+        let c = ExactCylinder::new(0.06, 0.045);
+        for i in 0..500 {
+            let a = i as Real * 0.0927;
+            let o = Vector::new(0.2 * a.cos(), 0.1 * (3.0 * a).sin(), 0.2 * a.sin());
+            let d = Vector::new(-a.cos() + 0.3 * (5.0 * a).sin(), -0.4 * a.sin(), -a.sin());
+            for solid in [true, false] {
+                for (ray, max) in [(Ray::new(o, d), 5.0), (Ray::new(o * 0.1, d), 0.05)] {
+                    let with = c.cast_local_ray_and_get_normal(&ray, max, solid);
+                    let alone = c.cast_local_ray(&ray, max, solid);
+                    assert_eq!(
+                        alone,
+                        with.map(|i| i.time_of_impact),
+                        "ray {i}, solid {solid}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
