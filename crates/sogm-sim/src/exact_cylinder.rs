@@ -26,6 +26,15 @@ enum Face {
     Cap,
 }
 
+/// Where a ray first meets a cylinder.
+enum Touch {
+    /// The origin is inside a solid cylinder: at once, on no face.
+    Inside,
+    /// Entering through `Face` at the point from outside (`true`: the normal points
+    /// outward), or leaving through it from inside a hollow cylinder (`false`: inward).
+    Face(Face, [f64; 3], bool),
+}
+
 impl ExactCylinder {
     /// A cylinder of `half_height` along `y` and `radius`.
     pub(crate) fn new(half_height: Real, radius: Real) -> Self {
@@ -71,6 +80,27 @@ impl ExactCylinder {
         (t0.0 <= t1.0).then_some((t0, t1))
     }
 
+    /// The time at which `ray` first meets the surface (at once from inside a solid
+    /// cylinder), and how, or `None` when it does not; no range limit.
+    fn touch(&self, ray: &Ray, solid: bool) -> Option<(f64, Touch)> {
+        let o = ray.origin.to_array().map(f64::from);
+        let d = ray.dir.to_array().map(f64::from);
+        if d == [0.0; 3] {
+            return None; // no ray at all, as parry answers one of zero length
+        }
+        let ((t0, entry), (t1, exit)) = self.chord(o, d)?;
+        let at = |t: f64| [0, 1, 2].map(|k| o[k] + t * d[k]);
+        if t1 < 0.0 {
+            None
+        } else if t0 >= 0.0 {
+            Some((t0, Touch::Face(entry, at(t0), true)))
+        } else if solid {
+            Some((0.0, Touch::Inside))
+        } else {
+            Some((t1, Touch::Face(exit, at(t1), false)))
+        }
+    }
+
     /// The outward normal of `face` at the point `p`.
     fn normal(face: Face, p: [f64; 3]) -> Vector {
         match face {
@@ -82,23 +112,9 @@ impl ExactCylinder {
 
 impl RayCast for ExactCylinder {
     fn cast_local_ray(&self, ray: &Ray, max_time_of_impact: Real, solid: bool) -> Option<Real> {
-        // As below, without the normal (the world's casts need only the time of impact).
-        let o = ray.origin.to_array().map(f64::from);
-        let d = ray.dir.to_array().map(f64::from);
-        if d == [0.0; 3] {
-            return None;
-        }
-        let ((t0, _), (t1, _)) = self.chord(o, d)?;
-        let t = if t1 < 0.0 {
-            return None;
-        } else if t0 >= 0.0 {
-            t0
-        } else if solid {
-            0.0
-        } else {
-            t1
-        } as Real;
-        (t <= max_time_of_impact).then_some(t)
+        // Without the normal: the world's casts need only the time of impact.
+        let (t, _) = self.touch(ray, solid)?;
+        Some(t as Real).filter(|&t| t <= max_time_of_impact)
     }
 
     fn cast_local_ray_and_get_normal(
@@ -107,24 +123,13 @@ impl RayCast for ExactCylinder {
         max_time_of_impact: Real,
         solid: bool,
     ) -> Option<RayIntersection> {
-        let o = ray.origin.to_array().map(f64::from);
-        let d = ray.dir.to_array().map(f64::from);
-        if d == [0.0; 3] {
-            return None; // no ray at all, as parry answers one of zero length
-        }
-        let ((t0, entry), (t1, exit)) = self.chord(o, d)?;
-        if t1 < 0.0 {
-            return None;
-        }
-        let at = |t: f64| [0, 1, 2].map(|k| o[k] + t * d[k]);
-        let (t, normal) = if t0 >= 0.0 {
-            (t0, Self::normal(entry, at(t0)))
-        } else if solid {
-            // The origin is inside a solid cylinder.
-            (0.0, Vector::ZERO)
-        } else {
-            // From inside a hollow one: where the ray leaves it, the normal inward.
-            (t1, -Self::normal(exit, at(t1)))
+        let (t, touch) = self.touch(ray, solid)?;
+        let normal = match touch {
+            Touch::Inside => Vector::ZERO,
+            Touch::Face(face, p, outward) => {
+                let n = Self::normal(face, p);
+                if outward { n } else { -n }
+            }
         };
         let t = t as Real;
         (t <= max_time_of_impact).then(|| RayIntersection::new(t, normal, FeatureId::Unknown))
