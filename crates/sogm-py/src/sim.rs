@@ -184,7 +184,7 @@ impl PyScene {
     /// ----------
     /// origins : array_like of float, shape (3,) or (n, 3)
     ///     World start ``(x, y, z)`` of every ray in metres (one origin for all of them,
-    ///     or one each), within 1 km of the world's origin.
+    ///     or one each), every coordinate within ±1 km.
     /// directions : array_like of float, shape (n, 3)
     ///     Non-zero directions (any length).
     /// max_range : float, default 5.0

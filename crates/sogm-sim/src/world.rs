@@ -55,7 +55,7 @@ impl std::fmt::Debug for World {
     }
 }
 
-/// How far from the world's origin a ray may start, and how far it may reach, in metres
+/// The largest coordinate of a ray's origin, and the longest ray, in metres
 /// ([`World::cast_rays`]): ten times the scene limit, where the `f32` colliders still
 /// place a point to 0.1 mm.
 ///
@@ -231,8 +231,8 @@ impl World {
     ///
     /// # Errors
     /// [`SimError::InvalidArgument`] when there are neither one origin nor one per
-    /// direction, an origin is not finite or lies farther than [`MAX_REACH`] from the
-    /// world's origin, a direction is zero or not finite, or `max_range` is not in
+    /// direction, an origin has a coordinate that is not finite or beyond
+    /// `±`[`MAX_REACH`], a direction is zero or not finite, or `max_range` is not in
     /// `(0, MAX_REACH]`.
     ///
     /// # Example
@@ -277,7 +277,7 @@ impl World {
         {
             return invalid(
                 "origins",
-                &format!("finite points within {MAX_REACH} m of the world's origin"),
+                &format!("finite points with every coordinate within ±{MAX_REACH} m"),
                 format!("{o:?} at row {i}"),
             );
         }
