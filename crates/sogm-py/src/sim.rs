@@ -178,7 +178,9 @@ impl PyScene {
     }
 
     /// Casts rays through the scene's solids (floor, walls, table top and legs, objects)
-    /// as the simulator's sensors do: the first solid along each ray.
+    /// as the simulator's sensors do: the first solid along each ray. Each call builds
+    /// the scene's colliders first (some 35 µs for 20 objects), so cast many rays per
+    /// call.
     ///
     /// Parameters
     /// ----------
