@@ -44,6 +44,53 @@ impl Default for AmiroParams {
     }
 }
 
+/// The fastest drive and turn a robot may have, so that one control step stays a small
+/// motion: 100 m/s and 1 000 rad/s.
+const MAX_SPEED: (f64, f64) = (100.0, 1000.0);
+
+/// The slowest drive and turn a robot may have, so that every path ends: 1 mm/s and
+/// 1 mrad/s.
+const MIN_SPEED: (f64, f64) = (1e-3, 1e-3);
+
+impl AmiroParams {
+    /// Checks the parameters: finite sizes in `(0, 10]` m, a safety margin in `[0, 10]` m,
+    /// a speed in `[0.001, 100]` m/s and a turn rate in `[0.001, 1000]` rad/s, so that
+    /// the robot moves and every path it follows ends.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidArgument`] naming `robot` with the parameters it got.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::amiro::AmiroParams;
+    /// AmiroParams::default().validate()?;
+    /// assert!(AmiroParams { max_turn_rate: 0.0, ..Default::default() }.validate().is_err());
+    /// assert!(AmiroParams { diameter: f64::NAN, ..Default::default() }.validate().is_err());
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
+    pub fn validate(&self) -> Result<(), SimError> {
+        let size = |v: f64| v > 0.0 && v <= 10.0;
+        let ok = size(self.diameter)
+            && size(self.wheel_separation)
+            && size(self.height)
+            && (0.0..=10.0).contains(&self.safety_margin)
+            && (MIN_SPEED.0..=MAX_SPEED.0).contains(&self.max_speed)
+            && (MIN_SPEED.1..=MAX_SPEED.1).contains(&self.max_turn_rate);
+        if ok {
+            return Ok(());
+        }
+        Err(SimError::InvalidArgument {
+            argument: "robot",
+            expected: format!(
+                "sizes in (0, 10] m, a safety margin in [0, 10] m, max_speed in [{}, {}] m/s \
+                 and max_turn_rate in [{}, {}] rad/s",
+                MIN_SPEED.0, MAX_SPEED.0, MIN_SPEED.1, MAX_SPEED.1
+            ),
+            got: format!("{self:?}"),
+        })
+    }
+}
+
 /// A planar pose: position `(x, y)` in metres and heading `yaw` in radians.
 ///
 /// # Example
@@ -194,6 +241,7 @@ pub fn coverage_path(
     params: &AmiroParams,
     spacing: f64,
 ) -> Result<Vec<[f64; 2]>, SimError> {
+    params.validate()?;
     if !(spacing.is_finite() && spacing >= 0.001) {
         return Err(SimError::InvalidArgument {
             argument: "spacing",
@@ -496,32 +544,78 @@ fn detour(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<Vec<[f
 /// Poses at `dt` seconds along waypoints: the robot turns on the spot towards the next
 /// waypoint at its turn-rate limit, then drives straight at its speed limit.
 ///
+/// # Errors
+/// [`SimError::InvalidArgument`] when `params` fail [`AmiroParams::validate`], `dt` is
+/// not a positive finite number of seconds, or a waypoint is not finite or lies beyond
+/// [`MAX_REACH`](crate::world::MAX_REACH) of the origin.
+///
 /// # Example
 /// ```
 /// use sogm_sim::amiro::{follow, AmiroParams};
 /// let robot = AmiroParams::default();
 /// // 0.3 m along x at 0.15 m/s, sampled at 10 Hz: about 2 s of poses
-/// let poses = follow(&robot, &[[0.0, 0.0], [0.3, 0.0]], 0.1);
+/// let poses = follow(&robot, &[[0.0, 0.0], [0.3, 0.0]], 0.1)?;
 /// let last = poses.last().unwrap();
 /// assert!((last.x - 0.3).abs() < 1e-9 && last.y.abs() < 1e-12);
 /// assert!((19..=22).contains(&poses.len()));
+/// assert!(follow(&robot, &[[0.0, 0.0], [f64::INFINITY, 0.0]], 0.1).is_err());
+/// # Ok::<(), sogm_sim::SimError>(())
 /// ```
-pub fn follow(params: &AmiroParams, waypoints: &[[f64; 2]], dt: f64) -> Vec<Pose> {
+pub fn follow(
+    params: &AmiroParams,
+    waypoints: &[[f64; 2]],
+    dt: f64,
+) -> Result<Vec<Pose>, SimError> {
     follow_for(params, waypoints, dt, usize::MAX)
 }
 
 /// [`follow`] for at most `max_poses` poses (the first `max_poses` of them): a run that
 /// stops after a given duration never computes the rest of the path.
 ///
+/// # Errors
+/// As [`follow`].
+///
 /// # Example
 /// ```
 /// use sogm_sim::amiro::{follow, follow_for, AmiroParams};
 /// let robot = AmiroParams::default();
 /// let path = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]];
-/// let first = follow_for(&robot, &path, 0.1, 5);
-/// assert_eq!(first, follow(&robot, &path, 0.1)[..5]);
+/// let first = follow_for(&robot, &path, 0.1, 5)?;
+/// assert_eq!(first, follow(&robot, &path, 0.1)?[..5]);
+/// assert!(follow_for(&robot, &path, 0.0, 5).is_err()); // no time passes: no motion
+/// # Ok::<(), sogm_sim::SimError>(())
 /// ```
 pub fn follow_for(
+    params: &AmiroParams,
+    waypoints: &[[f64; 2]],
+    dt: f64,
+    max_poses: usize,
+) -> Result<Vec<Pose>, SimError> {
+    params.validate()?;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(SimError::InvalidArgument {
+            argument: "dt",
+            expected: "a positive finite time step in seconds".into(),
+            got: format!("{dt}"),
+        });
+    }
+    let reach = crate::world::MAX_REACH;
+    if let Some((i, w)) = waypoints
+        .iter()
+        .enumerate()
+        .find(|(_, w)| !w.iter().all(|c| c.abs() <= reach))
+    {
+        return Err(SimError::InvalidArgument {
+            argument: "waypoints",
+            expected: format!("finite points with both coordinates within ±{reach} m"),
+            got: format!("{w:?} at index {i}"),
+        });
+    }
+    Ok(follow_valid(params, waypoints, dt, max_poses))
+}
+
+/// [`follow_for`] on checked arguments.
+fn follow_valid(
     params: &AmiroParams,
     waypoints: &[[f64; 2]],
     dt: f64,

@@ -57,6 +57,42 @@ impl Default for IsmParams {
     }
 }
 
+impl IsmParams {
+    /// Checks the parameters: every (pass, hit) pair is a valid
+    /// [`InverseSensorModel`] (finite log-odds), the obstacle height
+    /// is finite and the corner jump finite and at least 0.
+    ///
+    /// # Errors
+    /// [`SimError::Grid`](crate::SimError::Grid) for a sensor model the grid refuses,
+    /// [`SimError::InvalidArgument`](crate::SimError::InvalidArgument) naming `ism` for
+    /// the heights.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::ism::IsmParams;
+    /// IsmParams::default().validate()?;
+    /// assert!(IsmParams { obstacle: (f32::NAN, 0.85), ..Default::default() }.validate().is_err());
+    /// assert!(IsmParams { corner_jump: -1.0, ..Default::default() }.validate().is_err());
+    /// # Ok::<(), sogm_sim::SimError>(())
+    /// ```
+    pub fn validate(&self) -> Result<(), crate::SimError> {
+        for (pass, hit) in [self.obstacle, self.corner, self.anomaly] {
+            InverseSensorModel::new(pass, hit)?;
+        }
+        if !(self.obstacle_height.is_finite()
+            && self.corner_jump.is_finite()
+            && self.corner_jump >= 0.0)
+        {
+            return Err(crate::SimError::InvalidArgument {
+                argument: "ism",
+                expected: "a finite obstacle_height and a finite corner_jump >= 0 (m)".into(),
+                got: format!("{self:?}"),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Maps a world point seen from the true pose into the estimated pose's frame.
 ///
 /// # Example

@@ -196,9 +196,25 @@ pub fn simulate_mapping(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Mapping, SimError> {
     scene.validate()?;
+    p.robot.validate()?;
     p.laser.validate()?;
     p.camera.validate()?;
+    p.ism.validate()?;
     p.texture.validate()?;
+    if !p
+        .camera_calibration_error
+        .iter()
+        .all(|e| e.abs() <= crate::world::MAX_REACH)
+    {
+        return Err(SimError::InvalidArgument {
+            argument: "camera_calibration_error",
+            expected: format!(
+                "finite offsets (x, y) within ±{} m",
+                crate::world::MAX_REACH
+            ),
+            got: format!("{:?}", p.camera_calibration_error),
+        });
+    }
     if !(p.rate > 0.0
         && p.rate <= MAX_RATE
         && p.max_duration >= 0.0
@@ -224,7 +240,7 @@ pub fn simulate_mapping(
     let waypoints = coverage_path(scene, &p.robot, p.row_spacing)?;
     // At most `max_duration` of driving (the float-to-int cast saturates for infinity).
     let max_steps = ((p.max_duration * p.rate).floor() as usize).saturating_add(1);
-    let poses = follow_for(&p.robot, &waypoints, dt, max_steps);
+    let poses = follow_for(&p.robot, &waypoints, dt, max_steps)?;
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let h = scene.table.height;
     let mut estimate = poses.first().copied().unwrap_or(Pose {

@@ -4,7 +4,7 @@
 use crate::amiro::Pose;
 use crate::scene::{CLASS_OBJECT, CLASS_TABLE};
 use crate::texture::SurfaceTexture;
-use crate::world::{Hit, World};
+use crate::world::{Hit, MAX_REACH, World};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -127,6 +127,8 @@ impl LaserParams {
     /// use sogm_sim::sensors::LaserParams;
     /// assert!(LaserParams { beams: 0, ..Default::default() }.validate().is_err());
     /// assert!(LaserParams { range_min: 6.0, ..Default::default() }.validate().is_err());
+    /// assert!(LaserParams { noise: f64::INFINITY, ..Default::default() }.validate().is_err());
+    /// assert!(LaserParams { pitch: f64::NAN, ..Default::default() }.validate().is_err());
     /// ```
     pub fn validate(&self) -> Result<(), crate::SimError> {
         if self.beams == 0 || self.beams > 100_000 {
@@ -136,17 +138,35 @@ impl LaserParams {
                 got: format!("{}", self.beams),
             });
         }
-        let ok = self.fov > 0.0
+        let finite = [
+            self.fov,
+            self.range_min,
+            self.range_max,
+            self.height,
+            self.pitch,
+            self.forward,
+            self.noise,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        let ok = finite
+            && self.fov > 0.0
             && self.fov <= std::f64::consts::TAU
             && self.range_min >= 0.0
             && self.range_max > self.range_min
+            && self.range_max <= MAX_REACH
             && self.noise >= 0.0
-            && self.height > 0.0;
+            && self.height > 0.0
+            && self.height <= MAX_REACH
+            && self.forward.abs() <= MAX_REACH;
         if !ok {
             return Err(crate::SimError::InvalidArgument {
                 argument: "laser",
-                expected: "0 < fov <= 2 pi, 0 <= range_min < range_max, noise >= 0, height > 0"
-                    .into(),
+                expected: format!(
+                    "finite values with 0 < fov <= 2 pi, 0 <= range_min < range_max <= \
+                     {MAX_REACH} m, noise >= 0, 0 < height <= {MAX_REACH} m, |forward| <= \
+                     {MAX_REACH} m"
+                ),
                 got: format!("{self:?}"),
             });
         }
@@ -304,19 +324,43 @@ impl CameraParams {
     /// use sogm_sim::sensors::CameraParams;
     /// assert!(CameraParams { hit_rate: 1.5, ..Default::default() }.validate().is_err());
     /// assert!(CameraParams { rays: [0, 8], ..Default::default() }.validate().is_err());
+    /// assert!(CameraParams { rays: [usize::MAX, 2], ..Default::default() }.validate().is_err());
+    /// assert!(CameraParams { blur: f64::INFINITY, ..Default::default() }.validate().is_err());
     /// ```
     pub fn validate(&self) -> Result<(), crate::SimError> {
-        let ok = self.rays[0] > 0
+        let finite = [
+            self.hfov,
+            self.vfov,
+            self.tilt,
+            self.height,
+            self.range,
+            self.blur,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        let ok = finite
+            && self.rays[0] > 0
             && self.rays[1] > 0
-            && self.rays[0] * self.rays[1] <= 100_000
+            && self.rays[0].saturating_mul(self.rays[1]) <= 100_000
+            && self.hfov > 0.0
+            && self.hfov <= std::f64::consts::TAU
+            && self.vfov > 0.0
+            && self.vfov <= std::f64::consts::PI
             && (0.0..=1.0).contains(&self.hit_rate)
             && (0.0..=1.0).contains(&self.false_positive_rate)
             && self.blur >= 0.0
-            && self.range > 0.0;
+            && self.height > 0.0
+            && self.height <= MAX_REACH
+            && self.range > 0.0
+            && self.range <= MAX_REACH;
         if !ok {
             return Err(crate::SimError::InvalidArgument {
                 argument: "camera",
-                expected: "1..100000 rays, rates in [0, 1], blur >= 0, range > 0".into(),
+                expected: format!(
+                    "finite values with 1..100000 rays, 0 < hfov <= 2 pi, 0 < vfov <= pi, \
+                     rates in [0, 1], blur >= 0, 0 < height <= {MAX_REACH} m, 0 < range <= \
+                     {MAX_REACH} m"
+                ),
                 got: format!("{self:?}"),
             });
         }

@@ -100,7 +100,7 @@ fn the_robot_never_leaves_the_table_nor_enters_an_object() {
         assert!(path.len() > 10);
         check_path(&scene, &params, &path).expect("safe");
         let r = 0.5 * params.diameter;
-        for pose in follow(&params, &path, 0.1) {
+        for pose in follow(&params, &path, 0.1).expect("valid robot") {
             assert!(scene.on_table(pose.x, pose.y, r));
             for o in &scene.objects {
                 let c = o.center();
@@ -219,9 +219,9 @@ fn a_bounded_run_stops_early_and_absurd_runs_are_refused() {
     let params = AmiroParams::default();
     let scene = Scene::random(2, &SceneParams::default()).expect("scene");
     let path = coverage_path(&scene, &params, 0.12).expect("path");
-    let all = follow(&params, &path, 0.1);
+    let all = follow(&params, &path, 0.1).expect("valid robot");
     for max in [0, 1, 7, all.len() - 1, all.len(), all.len() + 5] {
-        let some = follow_for(&params, &path, 0.1, max);
+        let some = follow_for(&params, &path, 0.1, max).expect("valid robot");
         assert_eq!(some.len(), max.min(all.len()));
         assert!(some.iter().zip(&all).all(|(a, b)| a == b));
     }

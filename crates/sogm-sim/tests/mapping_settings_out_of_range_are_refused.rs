@@ -1,0 +1,208 @@
+//! Mapping runs with sensor, robot or sensor-model settings that are not finite or out of
+//! range are refused up front with an error that names the setting: never a map silently
+//! emptied by an infinite noise, a run that never ends because the robot cannot move, or
+//! a grid poisoned by a NaN log-odds.
+use sogm_sim::SimError;
+use sogm_sim::amiro::{AmiroParams, coverage_path, follow, follow_for};
+use sogm_sim::ism::IsmParams;
+use sogm_sim::run::{MappingParams, simulate_mapping};
+use sogm_sim::scene::{Scene, SceneParams};
+use sogm_sim::sensors::{CameraParams, LaserParams};
+use sogm_sim::world::MAX_REACH;
+
+/// A short run on a small scene, so that an accepted setting costs little.
+fn short_run() -> MappingParams {
+    MappingParams {
+        resolution: 0.02,
+        max_duration: 2.0,
+        ..MappingParams::default()
+    }
+}
+
+fn scene() -> Scene {
+    let params = SceneParams {
+        n_objects: 2,
+        ..SceneParams::default()
+    };
+    Scene::random(5, &params).expect("scene")
+}
+
+/// The name the error gives to the refused setting.
+fn refused_as(p: &MappingParams) -> String {
+    match simulate_mapping(&scene(), p, &mut |_, _| {}) {
+        Err(SimError::InvalidArgument { argument, .. }) => argument.to_string(),
+        Err(SimError::Grid(e)) => format!("grid: {e}"),
+        Err(e) => panic!("refused for another reason: {e}"),
+        Ok(_) => panic!("accepted {p:?}"),
+    }
+}
+
+#[test]
+fn the_defaults_and_the_limits_themselves_are_accepted() {
+    let s = scene();
+    let mut p = short_run();
+    simulate_mapping(&s, &p, &mut |_, _| {}).expect("defaults");
+    p.laser.range_max = MAX_REACH;
+    p.camera.range = MAX_REACH;
+    p.camera_calibration_error = [MAX_REACH, -MAX_REACH];
+    p.laser.noise = 0.0;
+    p.camera.blur = 0.0;
+    p.robot.safety_margin = 0.0;
+    simulate_mapping(&s, &p, &mut |_, _| {}).expect("limits");
+}
+
+#[test]
+fn laser_settings_that_are_not_finite_or_out_of_range_are_refused() {
+    let nan = f64::NAN;
+    let inf = f64::INFINITY;
+    let cases: Vec<fn(&mut LaserParams, f64)> = vec![
+        |l, v| l.noise = v,
+        |l, v| l.fov = v,
+        |l, v| l.range_min = v,
+        |l, v| l.range_max = v,
+        |l, v| l.height = v,
+        |l, v| l.pitch = v,
+        |l, v| l.forward = v,
+    ];
+    for (k, set) in cases.iter().enumerate() {
+        for v in [nan, inf, -inf] {
+            let mut p = short_run();
+            set(&mut p.laser, v);
+            assert_eq!(refused_as(&p), "laser", "case {k} with {v}");
+        }
+    }
+    for laser in [
+        LaserParams {
+            range_max: 2.0 * MAX_REACH,
+            ..LaserParams::default()
+        },
+        LaserParams {
+            height: 2.0 * MAX_REACH,
+            ..LaserParams::default()
+        },
+        LaserParams {
+            noise: -0.01,
+            ..LaserParams::default()
+        },
+    ] {
+        let p = MappingParams {
+            laser,
+            ..short_run()
+        };
+        assert_eq!(refused_as(&p), "laser");
+    }
+}
+
+#[test]
+fn camera_settings_that_are_not_finite_or_out_of_range_are_refused() {
+    let cases: Vec<fn(&mut CameraParams, f64)> = vec![
+        |c, v| c.hfov = v,
+        |c, v| c.vfov = v,
+        |c, v| c.tilt = v,
+        |c, v| c.height = v,
+        |c, v| c.range = v,
+        |c, v| c.blur = v,
+        |c, v| c.hit_rate = v,
+        |c, v| c.false_positive_rate = v,
+    ];
+    for (k, set) in cases.iter().enumerate() {
+        for v in [f64::NAN, f64::INFINITY, -f64::INFINITY] {
+            let mut p = short_run();
+            set(&mut p.camera, v);
+            assert_eq!(refused_as(&p), "camera", "case {k} with {v}");
+        }
+    }
+    // ray counts whose product overflows, and a field of view past straight down and up
+    for camera in [
+        CameraParams {
+            rays: [usize::MAX, 2],
+            ..CameraParams::default()
+        },
+        CameraParams {
+            vfov: 4.0,
+            ..CameraParams::default()
+        },
+    ] {
+        let p = MappingParams {
+            camera,
+            ..short_run()
+        };
+        assert_eq!(refused_as(&p), "camera");
+    }
+}
+
+#[test]
+fn a_calibration_error_that_is_not_finite_is_refused() {
+    for e in [
+        [f64::INFINITY, 0.0],
+        [0.0, f64::NAN],
+        [2.0 * MAX_REACH, 0.0],
+    ] {
+        let p = MappingParams {
+            camera_calibration_error: e,
+            ..short_run()
+        };
+        assert_eq!(refused_as(&p), "camera_calibration_error", "{e:?}");
+    }
+}
+
+#[test]
+fn a_robot_that_cannot_move_is_refused_even_without_a_time_limit() {
+    // Without a time limit, a robot that never turns would follow its path for ever.
+    let cases: Vec<fn(&mut AmiroParams)> = vec![
+        |r| r.max_turn_rate = 0.0,
+        |r| r.max_speed = 0.0,
+        |r| r.max_speed = f64::NAN,
+        |r| r.max_speed = f64::INFINITY,
+        |r| r.diameter = -0.1,
+        |r| r.wheel_separation = f64::NAN,
+        |r| r.height = 0.0,
+        |r| r.safety_margin = f64::INFINITY,
+    ];
+    for (k, set) in cases.iter().enumerate() {
+        let mut p = MappingParams {
+            max_duration: f64::INFINITY,
+            ..short_run()
+        };
+        set(&mut p.robot);
+        assert_eq!(refused_as(&p), "robot", "case {k}");
+        assert!(coverage_path(&scene(), &p.robot, 0.12).is_err(), "case {k}");
+        let path = [[0.0, 0.0], [0.0, 0.3], [0.3, 0.3]];
+        assert!(follow(&p.robot, &path, 0.1).is_err(), "case {k}");
+    }
+}
+
+#[test]
+fn following_a_path_refuses_time_steps_and_waypoints_it_cannot_drive() {
+    let robot = AmiroParams::default();
+    let path = [[0.0, 0.0], [0.3, 0.0]];
+    for dt in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        assert!(follow_for(&robot, &path, dt, 10).is_err(), "dt {dt}");
+    }
+    for far in [f64::INFINITY, f64::NAN, 2.0 * MAX_REACH] {
+        let err = follow(&robot, &[[0.0, 0.0], [far, 0.0]], 0.1).expect_err("refused");
+        assert!(err.to_string().contains("index 1"), "{err}");
+    }
+    // what is accepted drives to the last waypoint
+    let poses = follow(&robot, &path, 0.1).expect("valid");
+    let last = poses.last().expect("poses");
+    assert!((last.x - 0.3).abs() < 1e-9 && last.y.abs() < 1e-12);
+}
+
+#[test]
+fn sensor_models_that_are_not_finite_are_refused() {
+    let cases: Vec<fn(&mut IsmParams)> = vec![
+        |m| m.obstacle.0 = f32::NAN,
+        |m| m.corner.1 = f32::INFINITY,
+        |m| m.anomaly.0 = -f32::INFINITY,
+        |m| m.obstacle_height = f64::NAN,
+        |m| m.corner_jump = -0.05,
+        |m| m.corner_jump = f64::INFINITY,
+    ];
+    for (k, set) in cases.iter().enumerate() {
+        let mut p = short_run();
+        set(&mut p.ism);
+        let why = refused_as(&p);
+        assert!(why == "ism" || why.starts_with("grid: "), "case {k}: {why}");
+    }
+}
