@@ -130,7 +130,8 @@ _COMMENTS = {
     "the obstacle classifier fires) every time they are seen: the persistent part of a "
     "real SOGM's noise, which repeated observation does not average away. Without it the "
     "simulated maps are cleaner than the paper's and cell-wise input is as good as "
-    "clustered input (measured on the tuning seed: 0.87 vs 0.87)",
+    "clustered input (tuning seed, full protocol, median macro F1: 0.88 vs 0.88; 0.83 vs "
+    "0.74 with it)",
     "supercells": "about 150 cells (1.5 dm^2) per supercell, so that a 4 cm patch (16 cells) "
     "is under the minimum supercell size and joins its neighbour; compactness 0.3 on the "
     "jointly [0, 1]-rescaled logits so that supercells follow object contours; "
@@ -149,8 +150,9 @@ _COMMENTS = {
     "stay at the hand-chosen class means and the paper's variance. With the emissions "
     "trained too ('stmcw'), EM hands a chain's states to whatever explains the data best "
     "(the object chain takes the table around objects, the ground chain the table rims), "
-    "the classes lose their meaning and the macro F1 drops to 0.69 (clustered) and 0.60 "
-    "(cell) on the tuning seed, below k-means",
+    "the classes lose their meaning and the median macro F1 drops to 0.68 (clustered) and "
+    "0.60 (cell) on the tuning seed, below k-means (0.72) and far below 0.83 and 0.74 with "
+    "the emissions kept",
     "hmm.skip": "Bakis chains: self, next and skip-one transitions",
     "repetitions": "independent repetitions of the whole protocol with other seeds",
 }
