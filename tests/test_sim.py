@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -172,6 +173,28 @@ def test_rays_straight_down_land_on_the_class_the_truth_gives() -> None:
     tallest = max(o.get("height", o.get("size", [0, 0, 0])[2]) for o in objects)
     assert (top[on] > t["height"] + 0.02).all() and (top[on] <= t["height"] + tallest + 1e-4).all()
     assert inner.mean() > 0.9 and {0, 1, 2} <= set(truth[inner].tolist())
+
+
+def test_a_scene_keeps_its_colliders_and_answers_as_a_fresh_copy_does() -> None:
+    # The first ray cast builds the colliders and the scene keeps them: later calls, calls
+    # from many threads at once, and a fresh copy of the scene all give the same bits, and
+    # a scene that was cast through still equals one that was not.
+    scene = Scene.random(seed=4, n_objects=12, clearance=0.05)
+    rng = np.random.default_rng(8)
+    origins = np.column_stack([rng.uniform(-1, 1, (500, 2)), np.full(500, 1.5)])
+    dirs = np.column_stack([rng.uniform(-0.5, 0.5, (500, 2)), -np.ones(500)])
+    fresh = Scene.from_json(scene.to_json())
+    first = scene.cast_rays(origins, dirs)
+    assert scene == fresh
+    with ThreadPoolExecutor(4) as pool:
+        answers = list(pool.map(lambda _: scene.cast_rays(origins, dirs), range(8)))
+    answers.append(fresh.cast_rays(origins, dirs))
+    for again in answers:
+        for key in ("hit", "distance", "point", "class"):
+            np.testing.assert_array_equal(again[key], first[key])
+    # Another scene has colliders of its own.
+    other = Scene.random(seed=5, n_objects=12, clearance=0.05).cast_rays(origins, dirs)
+    assert not np.array_equal(other["distance"], first["distance"])
 
 
 def test_rays_that_miss_report_their_full_range_and_bad_rays_are_refused() -> None:

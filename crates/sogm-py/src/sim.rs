@@ -11,12 +11,35 @@ use sogm_sim::scene::{Scene, SceneParams};
 use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
 use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
 
 /// A table-top scene: floor, table, objects (see ``sogm.sim``).
 #[pyclass(name = "Scene", module = "sogm._core", eq)]
 #[derive(Clone, PartialEq)]
 pub struct PyScene {
     inner: Scene,
+    world: WorldCache,
+}
+
+/// The scene's colliders, built by the first ray cast and kept for the next ones (a
+/// `Scene` never changes once made); copies of a scene share them.
+#[derive(Clone, Default)]
+struct WorldCache(Arc<OnceLock<World>>);
+
+impl PartialEq for WorldCache {
+    /// A cache is not part of a scene's value: scenes are equal when their contents are.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl PyScene {
+    fn new(inner: Scene) -> Self {
+        Self {
+            inner,
+            world: WorldCache::default(),
+        }
+    }
 }
 
 #[pymethods]
@@ -76,9 +99,7 @@ impl PyScene {
             walls,
         };
         let seed = convert::seed(seed, "seed")?;
-        Ok(Self {
-            inner: Scene::random(seed, &p).map_err(sim_error)?,
-        })
+        Ok(Self::new(Scene::random(seed, &p).map_err(sim_error)?))
     }
 
     /// A scene from JSON text (see the format in ``sogm.sim``).
@@ -94,9 +115,7 @@ impl PyScene {
     /// Scene
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        Ok(Self {
-            inner: Scene::from_json(text).map_err(sim_error)?,
-        })
+        Ok(Self::new(Scene::from_json(text).map_err(sim_error)?))
     }
 
     /// The scene as JSON text.
@@ -178,9 +197,9 @@ impl PyScene {
     }
 
     /// Casts rays through the scene's solids (floor, walls, table top and legs, objects)
-    /// as the simulator's sensors do: the first solid along each ray. Each call builds
-    /// the scene's colliders first (some 35 µs for 20 objects), so cast many rays per
-    /// call.
+    /// as the simulator's sensors do: the first solid along each ray. The first call
+    /// builds the scene's colliders (some 35 µs for 20 objects) and the scene keeps
+    /// them for the next calls.
     ///
     /// Parameters
     /// ----------
@@ -209,9 +228,13 @@ impl PyScene {
     ) -> PyResult<Bound<'py, PyDict>> {
         let origins = convert::rows3(origins, "origins", true)?;
         let directions = convert::rows3(directions, "directions", false)?;
-        let scene = &self.inner;
+        let (scene, world) = (&self.inner, &self.world.0);
         let found = py
-            .detach(|| World::new(scene).cast_rays(&origins, &directions, max_range))
+            .detach(|| {
+                world
+                    .get_or_init(|| World::new(scene))
+                    .cast_rays(&origins, &directions, max_range)
+            })
             .map_err(sim_error)?;
         let n = found.len();
         let (mut hit, mut distance) = (vec![false; n], vec![max_range; n]);
