@@ -318,6 +318,19 @@ def test_simulate_with_texture_and_bad_texture(tmp_path: Path, capsys) -> None:
     assert "texture" in capsys.readouterr().err
 
 
+def test_simulate_stops_at_its_duration(tmp_path: Path, capsys) -> None:
+    argv = ["simulate", "--seed", "2", "--resolution", "0.04"]
+    assert main([*argv, "--duration", "4", "--out", str(tmp_path / "short")]) == 0
+    assert main([*argv, "--duration", "inf", "--out", str(tmp_path / "whole")]) == 0
+    short = np.load(tmp_path / "short" / "poses.npy")
+    whole = np.load(tmp_path / "whole" / "poses.npy")
+    assert len(short) <= 4 * 10 + 1 < len(whole)  # 10 Hz
+    np.testing.assert_array_equal(short, whole[: len(short)])
+    capsys.readouterr()
+    assert main([*argv, "--duration", "-1", "--out", str(tmp_path / "bad")]) == 2
+    assert "max_duration" in capsys.readouterr().err
+
+
 def test_missing_files_are_one_line_errors(tmp_path: Path, capsys) -> None:
     missing = str(tmp_path / "missing.npz")
     for argv in (["segment", missing], ["decode", missing, "--path=0,0;0.1,0.1"]):

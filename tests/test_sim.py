@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import pickle
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -195,6 +197,23 @@ def test_a_scene_keeps_its_colliders_and_answers_as_a_fresh_copy_does() -> None:
     # Another scene has colliders of its own.
     other = Scene.random(seed=5, n_objects=12, clearance=0.05).cast_rays(origins, dirs)
     assert not np.array_equal(other["distance"], first["distance"])
+
+
+def test_scenes_pickle_and_copy_to_the_bit() -> None:
+    # Scenes travel to worker processes: pickled, copied or deep-copied, a scene equals
+    # its original, casts the same rays and maps to the same grid.
+    scene = Scene.random(seed=6, n_objects=8, walls=True)
+    scene.cast_rays([0.0, 0.0, 1.0], [[0.1, 0.0, -1.0]])  # colliders built before copying
+    rays = (np.array([0.0, 0.0, 1.2]), np.random.default_rng(3).normal(size=(300, 3)))
+    grid, truth = simulate_mapping(scene, resolution=0.04, max_duration=3.0, beams=90)
+    for twin in (pickle.loads(pickle.dumps(scene)), copy.copy(scene), copy.deepcopy(scene)):
+        assert twin == scene and twin.to_json() == scene.to_json()
+        a, b = twin.cast_rays(*rays), scene.cast_rays(*rays)
+        for key in ("hit", "distance", "point", "class"):
+            np.testing.assert_array_equal(a[key], b[key])
+        g, t = simulate_mapping(twin, resolution=0.04, max_duration=3.0, beams=90)
+        assert g == grid
+        np.testing.assert_array_equal(t, truth)
 
 
 def test_rays_that_miss_report_their_full_range_and_bad_rays_are_refused() -> None:

@@ -99,6 +99,7 @@ def simulate(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=True,
         texture={"fraction": args.texture},
+        max_duration=args.duration,
         return_info=True,
     )
     args.out.mkdir(parents=True, exist_ok=True)
@@ -265,6 +266,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=0.0,
         help="fraction of the table top covered by 4 cm patches the detectors misread "
         "every time (the experiment uses 0.12; default 0)",
+    )
+    p_sim.add_argument(
+        "--duration",
+        type=float,
+        default=600.0,
+        help="longest run in simulated seconds; the coverage path is cut there (the "
+        "experiment uses 120; default 600, inf for the whole path)",
     )
     p_sim.add_argument("--out", type=Path, default=Path("sogm-sim"), help="output directory")
     p_sim.add_argument(

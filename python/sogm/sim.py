@@ -18,6 +18,8 @@ seconds, deterministically from a seed.
 - Classes: 0 ground, 1 table, 2 object (top-down: object over table over ground).
 - Rays: ``Scene.cast_rays`` answers rays through the scene's solids as the sensors see
   them, for sensors of one's own.
+- Scenes never change once made; they compare equal by content, and save (``to_file``,
+  ``to_json``), pickle and copy to the bit.
 """
 
 from __future__ import annotations

@@ -153,6 +153,23 @@ impl PyScene {
         })
     }
 
+    /// Pickles as the scene's JSON text (``from_json`` reads it back equal, to the bit),
+    /// so scenes travel to worker processes.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = slf.py().get_type::<Self>().getattr("from_json")?;
+        Ok((from_json, (slf.borrow().inner.to_json(),)))
+    }
+
+    /// A copy (a scene never changes, so the copy shares the colliders already built).
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    /// A copy (the scene holds no Python objects).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+
     /// Number of objects.
     #[getter]
     fn n_objects(&self) -> usize {

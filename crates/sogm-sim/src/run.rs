@@ -215,21 +215,37 @@ pub fn simulate_mapping(
             got: format!("{:?}", p.camera_calibration_error),
         });
     }
-    if !(p.rate > 0.0
-        && p.rate <= MAX_RATE
-        && p.max_duration >= 0.0
-        && p.odometry_noise >= 0.0
-        && p.odometry_noise.is_finite()
-        && p.heading_noise >= 0.0
-        && p.heading_noise.is_finite())
-    {
+    let checks: [(&'static str, f64, bool, String); 4] = [
+        (
+            "rate",
+            p.rate,
+            p.rate > 0.0 && p.rate <= MAX_RATE,
+            format!("a rate in (0, {MAX_RATE}] Hz"),
+        ),
+        (
+            "max_duration",
+            p.max_duration,
+            p.max_duration >= 0.0,
+            "a duration >= 0 s (infinity for the whole coverage path)".into(),
+        ),
+        (
+            "odometry_noise",
+            p.odometry_noise,
+            p.odometry_noise >= 0.0 && p.odometry_noise.is_finite(),
+            "a finite noise level >= 0 (m per m)".into(),
+        ),
+        (
+            "heading_noise",
+            p.heading_noise,
+            p.heading_noise >= 0.0 && p.heading_noise.is_finite(),
+            "a finite noise level >= 0 (rad per rad)".into(),
+        ),
+    ];
+    if let Some((argument, value, _, expected)) = checks.into_iter().find(|c| !c.2) {
         return Err(SimError::InvalidArgument {
-            argument: "rate/max_duration/odometry_noise/heading_noise",
-            expected: format!("0 < rate <= {MAX_RATE} Hz, duration >= 0, finite noise levels >= 0"),
-            got: format!(
-                "{}, {}, {}, {}",
-                p.rate, p.max_duration, p.odometry_noise, p.heading_noise
-            ),
+            argument,
+            expected,
+            got: format!("{value}"),
         });
     }
     let geometry = scene_geometry(scene, p.resolution)?;

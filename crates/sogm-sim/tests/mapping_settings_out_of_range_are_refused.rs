@@ -51,11 +51,22 @@ fn the_defaults_and_the_limits_themselves_are_accepted() {
     simulate_mapping(&s, &p, &mut |_, _| {}).expect("limits");
 }
 
+/// The name under which a short run is refused after `set` changes its settings.
+fn refused_after(set: impl FnOnce(&mut MappingParams)) -> String {
+    let mut p = short_run();
+    set(&mut p);
+    refused_as(&p)
+}
+
+/// A change of a run's settings.
+type Setting = fn(&mut MappingParams);
+
+/// Values no finite setting may take.
+const NOT_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+
 #[test]
 fn laser_settings_that_are_not_finite_or_out_of_range_are_refused() {
-    let nan = f64::NAN;
-    let inf = f64::INFINITY;
-    let cases: Vec<fn(&mut LaserParams, f64)> = vec![
+    let fields: Vec<fn(&mut LaserParams, f64)> = vec![
         |l, v| l.noise = v,
         |l, v| l.fov = v,
         |l, v| l.range_min = v,
@@ -64,38 +75,28 @@ fn laser_settings_that_are_not_finite_or_out_of_range_are_refused() {
         |l, v| l.pitch = v,
         |l, v| l.forward = v,
     ];
-    for (k, set) in cases.iter().enumerate() {
-        for v in [nan, inf, -inf] {
-            let mut p = short_run();
-            set(&mut p.laser, v);
-            assert_eq!(refused_as(&p), "laser", "case {k} with {v}");
+    for (k, set) in fields.iter().enumerate() {
+        for v in NOT_FINITE {
+            assert_eq!(
+                refused_after(|p| set(&mut p.laser, v)),
+                "laser",
+                "field {k}: {v}"
+            );
         }
     }
-    for laser in [
-        LaserParams {
-            range_max: 2.0 * MAX_REACH,
-            ..LaserParams::default()
-        },
-        LaserParams {
-            height: 2.0 * MAX_REACH,
-            ..LaserParams::default()
-        },
-        LaserParams {
-            noise: -0.01,
-            ..LaserParams::default()
-        },
-    ] {
-        let p = MappingParams {
-            laser,
-            ..short_run()
-        };
-        assert_eq!(refused_as(&p), "laser");
+    let out_of_range: Vec<fn(&mut LaserParams)> = vec![
+        |l| l.range_max = 2.0 * MAX_REACH,
+        |l| l.height = 2.0 * MAX_REACH,
+        |l| l.noise = -0.01,
+    ];
+    for (k, set) in out_of_range.iter().enumerate() {
+        assert_eq!(refused_after(|p| set(&mut p.laser)), "laser", "case {k}");
     }
 }
 
 #[test]
 fn camera_settings_that_are_not_finite_or_out_of_range_are_refused() {
-    let cases: Vec<fn(&mut CameraParams, f64)> = vec![
+    let fields: Vec<fn(&mut CameraParams, f64)> = vec![
         |c, v| c.hfov = v,
         |c, v| c.vfov = v,
         |c, v| c.tilt = v,
@@ -105,29 +106,20 @@ fn camera_settings_that_are_not_finite_or_out_of_range_are_refused() {
         |c, v| c.hit_rate = v,
         |c, v| c.false_positive_rate = v,
     ];
-    for (k, set) in cases.iter().enumerate() {
-        for v in [f64::NAN, f64::INFINITY, -f64::INFINITY] {
-            let mut p = short_run();
-            set(&mut p.camera, v);
-            assert_eq!(refused_as(&p), "camera", "case {k} with {v}");
+    for (k, set) in fields.iter().enumerate() {
+        for v in NOT_FINITE {
+            assert_eq!(
+                refused_after(|p| set(&mut p.camera, v)),
+                "camera",
+                "field {k}: {v}"
+            );
         }
     }
     // ray counts whose product overflows, and a field of view past straight down and up
-    for camera in [
-        CameraParams {
-            rays: [usize::MAX, 2],
-            ..CameraParams::default()
-        },
-        CameraParams {
-            vfov: 4.0,
-            ..CameraParams::default()
-        },
-    ] {
-        let p = MappingParams {
-            camera,
-            ..short_run()
-        };
-        assert_eq!(refused_as(&p), "camera");
+    let out_of_range: Vec<fn(&mut CameraParams)> =
+        vec![|c| c.rays = [usize::MAX, 2], |c| c.vfov = 4.0];
+    for (k, set) in out_of_range.iter().enumerate() {
+        assert_eq!(refused_after(|p| set(&mut p.camera)), "camera", "case {k}");
     }
 }
 
@@ -138,11 +130,8 @@ fn a_calibration_error_that_is_not_finite_is_refused() {
         [0.0, f64::NAN],
         [2.0 * MAX_REACH, 0.0],
     ] {
-        let p = MappingParams {
-            camera_calibration_error: e,
-            ..short_run()
-        };
-        assert_eq!(refused_as(&p), "camera_calibration_error", "{e:?}");
+        let why = refused_after(|p| p.camera_calibration_error = e);
+        assert_eq!(why, "camera_calibration_error", "{e:?}");
     }
 }
 
@@ -200,9 +189,24 @@ fn sensor_models_that_are_not_finite_are_refused() {
         |m| m.corner_jump = f64::INFINITY,
     ];
     for (k, set) in cases.iter().enumerate() {
-        let mut p = short_run();
-        set(&mut p.ism);
-        let why = refused_as(&p);
+        let why = refused_after(|p| set(&mut p.ism));
         assert!(why == "ism" || why.starts_with("grid: "), "case {k}: {why}");
+    }
+}
+
+#[test]
+fn run_settings_out_of_range_are_refused_by_name() {
+    let cases: Vec<(Setting, &str)> = vec![
+        (|p| p.rate = 0.0, "rate"),
+        (|p| p.rate = 1e6, "rate"),
+        (|p| p.rate = f64::NAN, "rate"),
+        (|p| p.max_duration = -1.0, "max_duration"),
+        (|p| p.max_duration = f64::NAN, "max_duration"),
+        (|p| p.odometry_noise = f64::INFINITY, "odometry_noise"),
+        (|p| p.odometry_noise = -0.1, "odometry_noise"),
+        (|p| p.heading_noise = f64::NAN, "heading_noise"),
+    ];
+    for (set, name) in cases {
+        assert_eq!(refused_after(set), name);
     }
 }
