@@ -199,6 +199,18 @@ def test_a_scene_keeps_its_colliders_and_answers_as_a_fresh_copy_does() -> None:
     assert not np.array_equal(other["distance"], first["distance"])
 
 
+def test_a_scene_tells_its_floor_walls_and_objects_as_its_file_does() -> None:
+    for scene in (Scene.random(seed=3, n_objects=9, walls=True), Scene.random(seed=4)):
+        doc = json.loads(scene.to_json())
+        assert scene.floor == tuple(doc["floor"]) and scene.walls is doc["walls"]
+        assert len(scene.objects) == scene.n_objects == len(doc["objects"])
+        for got, want in zip(scene.objects, doc["objects"]):
+            assert got.keys() == want.keys()
+            assert {k: list(v) if isinstance(v, tuple) else v for k, v in got.items()} == want
+    kinds = {o["kind"] for o in Scene.random(seed=3, n_objects=30, clearance=0.03).objects}
+    assert kinds == {"mug", "box", "book"}
+
+
 def test_scenes_pickle_and_copy_to_the_bit() -> None:
     # Scenes travel to worker processes: pickled, copied or deep-copied, a scene equals
     # its original, casts the same rays and maps to the same grid.

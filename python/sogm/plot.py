@@ -7,7 +7,6 @@ seaborn and scikit-image do, so that a notebook can restyle or save them.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -276,19 +275,18 @@ def scene(
             )
     from matplotlib.patches import Circle, Polygon, Rectangle
 
-    doc = json.loads(scene.to_json())
     ax = _axes(ax)
-    t = doc["table"]
-    (cx, cy), (fx, fy), (tx, ty) = t["center"], doc["floor"], t["size"]
+    t = scene.table
+    (cx, cy), (fx, fy), (tx, ty) = t["center"], scene.floor, t["size"]
     floor = Rectangle(
         (cx - fx / 2, cy - fy / 2),
         fx,
         fy,
         facecolor=CLASS_COLOURS[0],
         alpha=0.35,
-        edgecolor="black" if doc["walls"] else "none",
-        lw=3 if doc["walls"] else 0,
-        label=f"{classes[0]}" + (" (walls)" if doc["walls"] else ""),
+        edgecolor="black" if scene.walls else "none",
+        lw=3 if scene.walls else 0,
+        label=f"{classes[0]}" + (" (walls)" if scene.walls else ""),
     )
     table = Rectangle(
         (cx - tx / 2, cy - ty / 2),
@@ -313,7 +311,7 @@ def scene(
             ax.add_patch(leg)
             legs.append(leg)
     objects = []
-    for i, o in enumerate(doc["objects"]):
+    for i, o in enumerate(scene.objects):
         style = {"facecolor": CLASS_COLOURS[2], "edgecolor": "black", "lw": 0.6}
         if i == 0:
             style["label"] = classes[2]

@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sogm_sim::run::{MappingParams, random_paths as core_paths, simulate_mapping as core_map};
-use sogm_sim::scene::{Scene, SceneParams};
+use sogm_sim::scene::{Object, Scene, SceneParams};
 use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
 use std::path::PathBuf;
@@ -186,6 +186,53 @@ impl PyScene {
         d.set_item("height", t.height)?;
         d.set_item("thickness", t.thickness)?;
         Ok(d)
+    }
+
+    /// Side lengths ``(x, y)`` in metres of the floor around the table's centre.
+    #[getter]
+    fn floor(&self) -> (f64, f64) {
+        (self.inner.floor[0], self.inner.floor[1])
+    }
+
+    /// Whether walls stand along the border of the floor.
+    #[getter]
+    fn walls(&self) -> bool {
+        self.inner.walls
+    }
+
+    /// The objects on the table, as dicts with the scene file's keys: ``kind`` (``"mug"``,
+    /// ``"box"`` or ``"book"``) and ``center`` ``(x, y)``; a mug's ``radius`` and
+    /// ``height``, a box's or book's ``size`` ``(x, y, z)`` and ``yaw`` (metres, radians).
+    #[getter]
+    fn objects<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .objects
+            .iter()
+            .map(|o| {
+                let d = PyDict::new(py);
+                let c = o.center();
+                match o {
+                    Object::Mug { radius, height, .. } => {
+                        d.set_item("kind", "mug")?;
+                        d.set_item("center", (c[0], c[1]))?;
+                        d.set_item("radius", radius)?;
+                        d.set_item("height", height)?;
+                    }
+                    Object::Box { size, yaw, .. } | Object::Book { size, yaw, .. } => {
+                        let kind = if matches!(o, Object::Box { .. }) {
+                            "box"
+                        } else {
+                            "book"
+                        };
+                        d.set_item("kind", kind)?;
+                        d.set_item("center", (c[0], c[1]))?;
+                        d.set_item("size", (size[0], size[1], size[2]))?;
+                        d.set_item("yaw", yaw)?;
+                    }
+                }
+                Ok(d)
+            })
+            .collect()
     }
 
     /// Ground-truth class of world points, top-down: object over table over ground.
