@@ -64,63 +64,65 @@ type Setting = fn(&mut MappingParams);
 /// Values no finite setting may take.
 const NOT_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
 
-#[test]
-fn laser_settings_that_are_not_finite_or_out_of_range_are_refused() {
-    let fields: Vec<fn(&mut LaserParams, f64)> = vec![
-        |l, v| l.noise = v,
-        |l, v| l.fov = v,
-        |l, v| l.range_min = v,
-        |l, v| l.range_max = v,
-        |l, v| l.height = v,
-        |l, v| l.pitch = v,
-        |l, v| l.forward = v,
-    ];
+/// Checks that a run is refused under `name` whenever one of the `fields` of the
+/// settings `part` selects is not finite, and for every `out_of_range` change.
+fn refuses_each<T>(
+    name: &str,
+    part: fn(&mut MappingParams) -> &mut T,
+    fields: &[fn(&mut T, f64)],
+    out_of_range: &[fn(&mut T)],
+) {
     for (k, set) in fields.iter().enumerate() {
         for v in NOT_FINITE {
-            assert_eq!(
-                refused_after(|p| set(&mut p.laser, v)),
-                "laser",
-                "field {k}: {v}"
-            );
+            let why = refused_after(|p| set(part(p), v));
+            assert_eq!(why, name, "field {k}: {v}");
         }
     }
-    let out_of_range: Vec<fn(&mut LaserParams)> = vec![
-        |l| l.range_max = 2.0 * MAX_REACH,
-        |l| l.height = 2.0 * MAX_REACH,
-        |l| l.noise = -0.01,
-    ];
     for (k, set) in out_of_range.iter().enumerate() {
-        assert_eq!(refused_after(|p| set(&mut p.laser)), "laser", "case {k}");
+        assert_eq!(refused_after(|p| set(part(p))), name, "case {k}");
     }
 }
 
 #[test]
+fn laser_settings_that_are_not_finite_or_out_of_range_are_refused() {
+    refuses_each::<LaserParams>(
+        "laser",
+        |p| &mut p.laser,
+        &[
+            |l, v| l.noise = v,
+            |l, v| l.fov = v,
+            |l, v| l.range_min = v,
+            |l, v| l.range_max = v,
+            |l, v| l.height = v,
+            |l, v| l.pitch = v,
+            |l, v| l.forward = v,
+        ],
+        &[
+            |l| l.range_max = 2.0 * MAX_REACH,
+            |l| l.height = 2.0 * MAX_REACH,
+            |l| l.noise = -0.01,
+        ],
+    );
+}
+
+#[test]
 fn camera_settings_that_are_not_finite_or_out_of_range_are_refused() {
-    let fields: Vec<fn(&mut CameraParams, f64)> = vec![
-        |c, v| c.hfov = v,
-        |c, v| c.vfov = v,
-        |c, v| c.tilt = v,
-        |c, v| c.height = v,
-        |c, v| c.range = v,
-        |c, v| c.blur = v,
-        |c, v| c.hit_rate = v,
-        |c, v| c.false_positive_rate = v,
-    ];
-    for (k, set) in fields.iter().enumerate() {
-        for v in NOT_FINITE {
-            assert_eq!(
-                refused_after(|p| set(&mut p.camera, v)),
-                "camera",
-                "field {k}: {v}"
-            );
-        }
-    }
-    // ray counts whose product overflows, and a field of view past straight down and up
-    let out_of_range: Vec<fn(&mut CameraParams)> =
-        vec![|c| c.rays = [usize::MAX, 2], |c| c.vfov = 4.0];
-    for (k, set) in out_of_range.iter().enumerate() {
-        assert_eq!(refused_after(|p| set(&mut p.camera)), "camera", "case {k}");
-    }
+    refuses_each::<CameraParams>(
+        "camera",
+        |p| &mut p.camera,
+        &[
+            |c, v| c.hfov = v,
+            |c, v| c.vfov = v,
+            |c, v| c.tilt = v,
+            |c, v| c.height = v,
+            |c, v| c.range = v,
+            |c, v| c.blur = v,
+            |c, v| c.hit_rate = v,
+            |c, v| c.false_positive_rate = v,
+        ],
+        // ray counts whose product overflows, a field of view past straight down and up
+        &[|c| c.rays = [usize::MAX, 2], |c| c.vfov = 4.0],
+    );
 }
 
 #[test]
