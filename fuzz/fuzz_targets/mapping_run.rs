@@ -1,7 +1,8 @@
 //! The simulator as Python reaches it: a random scene from hostile parameters (any
 //! doubles for the table's sizes and height, the floor margin and the clearance; up to 255
 //! objects), a short mapping run over it with hostile sensor, odometry and surface-texture
-//! parameters, and random evaluation paths. Each is refused with an error or gives what
+//! parameters (and, as Rust callers reach them, hostile robot, sensor-geometry and
+//! sensor-model parameters), and random evaluation paths. Each is refused with an error or gives what
 //! its documentation says: a scene that passes its own check; a grid of the scene's
 //! geometry with finite log-odds, the ground truth of every cell, true poses on the table
 //! top, the run's length within its limit, and the same map for the same seed; paths that
@@ -87,6 +88,18 @@ fuzz_target!(|data: &[u8]| {
             range_bias: pick(sensible, next(), 0.03),
             seed: u64::from(byte(data, 3)),
         };
+    }
+    if flags & 4 == 4 {
+        // The settings only Rust reaches: the robot, the sensors' geometry, the models.
+        p.robot.max_speed = pick(sensible, next(), 0.15);
+        p.robot.max_turn_rate = pick(sensible >> 1, next(), 2.0);
+        p.robot.safety_margin = pick(sensible >> 2, next(), 0.04);
+        p.laser.range_max = pick(sensible, next(), 5.0);
+        p.laser.pitch = pick(sensible >> 1, next(), 0.8);
+        p.camera.range = pick(sensible >> 2, next(), 1.5);
+        p.camera.blur = pick(sensible, next(), 0.01);
+        p.ism.corner_jump = pick(sensible >> 1, next(), 0.05);
+        p.ism.obstacle_height = pick(sensible >> 2, next(), 0.01);
     }
     // A short run (longer ones repeat the same steps and would only slow the fuzzer).
     let duration = next();
