@@ -134,6 +134,28 @@ def test_baselines() -> None:
     np.testing.assert_array_equal(baselines.kmeans(obs, [[0.2, 0.8], [0.8, 0.2]]), [0, 0, 1, 1])
 
 
+def test_counts_and_seeds_must_be_integers_never_truncated_or_parsed() -> None:
+    train = np.array([0, 1, 1, 2])
+    obs = np.array([[0.1, 0.9], [0.9, 0.1]])
+    scene = sogm.sim.Scene.random(1)
+    calls = [
+        (lambda v: baselines.majority(train, 3, v), "n"),
+        (lambda v: baselines.majority(train, v, 4), "n_classes"),
+        (lambda v: baselines.stratified(train, 3, v, 0), "n"),
+        (lambda v: baselines.stratified(train, 3, 4, v), "seed"),
+        (lambda v: baselines.kmeans(obs, [[0.2, 0.8], [0.8, 0.2]], max_iter=v), "max_iter"),
+        (lambda v: sogm.sim.random_paths(scene, v, 0), "n"),
+        (lambda v: sogm.sim.random_paths(scene, 3, v), "seed"),
+    ]
+    for call, name in calls:
+        for value in (2.7, 3.0, "3", True, -1, None):
+            with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected an integer"):
+                call(value)
+        assert len(np.atleast_1d(call(np.int64(3)))) > 0  # numpy integers are integers
+    with pytest.raises(sogm.InvalidArgumentError, match="n_classes"):
+        baselines.majority(train, 0, 4)
+
+
 def test_kmeans_matches_scikit_learn_and_clusters_alike_at_any_scale() -> None:
     from sklearn.cluster import KMeans
 

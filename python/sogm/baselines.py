@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 from .errors import InvalidArgumentError
 
 __all__ = ["kmeans", "majority", "nearest_mean", "stratified"]
@@ -39,7 +39,12 @@ def majority(train_classes: npt.ArrayLike, n_classes: int, n: int) -> npt.NDArra
     ndarray of int64, shape (n,)
         The most frequent training class everywhere (the lowest class on ties).
     """
-    return np.full(int(n), _core.majority_class(train_classes, int(n_classes)), dtype=np.int64)
+    n = _checks.integer(n, "n")
+    return np.full(
+        n,
+        _core.majority_class(train_classes, _checks.integer(n_classes, "n_classes", 1)),
+        dtype=np.int64,
+    )
 
 
 def stratified(
@@ -63,7 +68,12 @@ def stratified(
     ndarray of int64, shape (n,)
         Classes drawn independently from the training class distribution.
     """
-    return _core.stratified_random(train_classes, int(n_classes), int(n), int(seed))
+    return _core.stratified_random(
+        train_classes,
+        _checks.integer(n_classes, "n_classes", 1),
+        _checks.integer(n, "n"),
+        _checks.seed(seed),
+    )
 
 
 def kmeans(
@@ -102,7 +112,7 @@ def kmeans(
         )
     z = _core.transform(x, transform, eps)
     zm = _core.transform(m, transform, eps)
-    return _core.kmeans(z, zm, int(max_iter), 1e-9)[1]
+    return _core.kmeans(z, zm, _checks.integer(max_iter, "max_iter"), 1e-9)[1]
 
 
 def nearest_mean(

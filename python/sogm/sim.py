@@ -31,7 +31,7 @@ from typing import Any, Literal, overload
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 
 __all__ = ["CLASSES", "SIMULATOR_REVISION", "Scene", "random_paths", "simulate_mapping"]
 
@@ -145,4 +145,4 @@ def random_paths(scene: _core.Scene, n: int, seed: int) -> npt.NDArray[np.float6
     ndarray, shape (n, 2, 2)
         ``[start, end]`` of every path, world coordinates ``(x, y)`` in metres.
     """
-    return _core.random_paths(scene, int(n), int(seed))
+    return _core.random_paths(scene, _checks.integer(n, "n"), _checks.seed(seed))
