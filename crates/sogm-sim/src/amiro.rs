@@ -389,6 +389,15 @@ struct PlannerGrid<'a> {
     point: Vec<u8>,
     /// Per point, two bits per move of [`MOVES`]: tested, and safe.
     moves: Vec<u16>,
+    /// Per point, the number of the last search that reached it (0: none), so that a
+    /// search needs no clearing of an array over the whole table (which cost more than
+    /// the search itself on tables of tens of metres); the zeroed pages of a large table
+    /// are only touched near the obstacles searched around.
+    reached: Vec<u32>,
+    /// Per point, where that search came to it from.
+    came_from: Vec<u32>,
+    /// The number of the current search.
+    search: u32,
 }
 
 impl<'a> PlannerGrid<'a> {
@@ -408,6 +417,9 @@ impl<'a> PlannerGrid<'a> {
             origin: [t.center[0] - 0.5 * t.size[0], t.center[1] - 0.5 * t.size[1]],
             point: vec![0; nx * ny],
             moves: vec![0; nx * ny],
+            reached: vec![0; nx * ny],
+            came_from: vec![0; nx * ny],
+            search: 0,
         }
     }
 
@@ -447,6 +459,18 @@ impl<'a> PlannerGrid<'a> {
         self.moves[i] & safe != 0
     }
 
+    /// Whether the current search reached point `i`.
+    fn was_reached(&self, i: usize) -> bool {
+        self.reached[i] == self.search
+    }
+
+    /// Marks point `i` reached by the current search, coming from point `from`.
+    fn reach(&mut self, i: usize, from: usize) {
+        self.reached[i] = self.search;
+        // Point numbers fit: a table of at most 100 m has at most 5 001^2 points.
+        self.came_from[i] = from as u32;
+    }
+
     /// The points within two steps of `p`'s nearest point.
     fn near(&self, p: [f64; 2]) -> Vec<usize> {
         let c = self.cell(p) as i64;
@@ -476,14 +500,13 @@ fn connect_over(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<
 /// The way around from `a` to `b` when the straight line is not safe: a breadth-first
 /// search over the planner grid's free points.
 fn detour(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<Vec<[f64; 2]>> {
-    let n = grid.nx * grid.ny;
     // Enter the grid from `a` and leave it to `b` through nearby free points reachable in
     // a straight, safe line (the end points themselves need not be grid points).
-    let mut prev = vec![usize::MAX; n];
+    grid.search = grid.search.checked_add(1)?;
     let mut queue = std::collections::VecDeque::new();
     for j in grid.near(a) {
         if grid.point_is_free(j) && grid.safe(a, grid.centre(j)) {
-            prev[j] = j;
+            grid.reach(j, j);
             queue.push_back(j);
         }
     }
@@ -505,17 +528,21 @@ fn detour(grid: &mut PlannerGrid<'_>, a: [f64; 2], b: [f64; 2]) -> Option<Vec<[f
                 continue;
             }
             let j = yy as usize * grid.nx + xx as usize;
-            if prev[j] == usize::MAX && grid.point_is_free(j) && grid.move_is_safe(i, m, j) {
-                prev[j] = i;
+            if !grid.was_reached(j) && grid.point_is_free(j) && grid.move_is_safe(i, m, j) {
+                grid.reach(j, i);
                 queue.push_back(j);
             }
         }
     }
     let goal = goal?;
     let mut cells = vec![goal];
-    while prev[*cells.last()?] != *cells.last()? {
+    loop {
         let c = *cells.last()?;
-        cells.push(prev[c]);
+        let p = grid.came_from[c] as usize;
+        if p == c {
+            break;
+        }
+        cells.push(p);
     }
     cells.reverse();
     let mut points: Vec<[f64; 2]> = vec![a];

@@ -116,6 +116,37 @@ fn the_robot_never_leaves_the_table_nor_enters_an_object() {
 }
 
 #[test]
+fn a_table_of_sixty_metres_is_covered_row_by_row_around_its_objects() {
+    // Each detour's search once cleared an array over the whole table: minutes of a
+    // debug build here. The path must still be safe and reach across the table.
+    let params = AmiroParams::default();
+    let p = SceneParams {
+        n_objects: 20,
+        table_size: [60.0, 60.0],
+        floor_margin: 0.3,
+        ..SceneParams::default()
+    };
+    let scene = Scene::random(2, &p).expect("scene");
+    let path = coverage_path(&scene, &params, 0.12).expect("path");
+    check_path(&scene, &params, &path).expect("safe");
+    let t = &scene.table;
+    let reach = |axis: usize| {
+        let (lo, hi) = path.iter().fold((f64::MAX, f64::MIN), |(lo, hi), w| {
+            (lo.min(w[axis]), hi.max(w[axis]))
+        });
+        (hi - lo) / t.size[axis]
+    };
+    assert!(
+        reach(0) > 0.99 && reach(1) > 0.99,
+        "{} {}",
+        reach(0),
+        reach(1)
+    );
+    // 60 m at 0.12 m between rows: two waypoints a row, more around the objects
+    assert!(path.len() >= 2 * 500, "{}", path.len());
+}
+
+#[test]
 fn the_truth_raster_matches_the_footprints() {
     let scene = known_scene();
     let g = scene_geometry(&scene, 0.01).expect("geometry");
