@@ -123,6 +123,12 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
         ({"convert2lab": "yes"}, "convert2lab"),
         ({"subsample_stride": 0}, "subsample_stride: expected an integer >= 1, got 0"),
         ({"subsample_stride": -2}, "subsample_stride: expected an integer >= 1, got -2"),
+        # integers, never truncated or parsed
+        ({"subsample_stride": 2.5}, "subsample_stride: expected an integer, got 2.5"),
+        ({"max_num_iter": 9.9}, "max_num_iter: expected an integer, got 9.9"),
+        ({"max_num_iter": "10"}, "max_num_iter: expected an integer, got '10'"),
+        ({"start_label": 1.0}, "start_label: expected an integer, got 1.0"),
+        ({"start_label": True}, "start_label: expected an integer, got True"),
     ],
 )
 def test_bad_input_is_refused(kwargs, match, rng) -> None:

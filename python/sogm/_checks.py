@@ -23,6 +23,14 @@ def integer(value: Any, name: str, lo: int = 0, hi: int | None = None) -> int:
     raise InvalidArgumentError(f"{name}: expected {bound}, got {value!r}")
 
 
+def whole(value: Any, name: str) -> int:
+    """``value`` as an ``int`` if it is a Python or numpy integer (not a bool), whatever
+    its sign (the core checks the range); otherwise an ``InvalidArgumentError``."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        return int(value)
+    raise InvalidArgumentError(f"{name}: expected an integer, got {value!r}")
+
+
 def seed(value: Any, name: str = "seed") -> int:
     """A seed: an integer in ``[0, 2**64)``."""
     return integer(value, name, 0, 2**64)

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 from .errors import InvalidArgumentError
 
 __all__ = ["Supercells", "gaussian_filter", "rgb_to_lab", "slic"]
@@ -129,11 +129,12 @@ def slic(
         raise InvalidArgumentError(
             f"convert2lab: expected True, False or None, got {convert2lab!r}"
         )
+    start = _checks.whole(start_label, "start_label")
     labels, _ = _core.slic(
         arr,
         int(n_segments),
         float(compactness),
-        int(max_num_iter),
+        _checks.whole(max_num_iter, "max_num_iter"),
         sp,
         weights,
         bool(slic_zero),
@@ -144,10 +145,10 @@ def slic(
         None if mask is None else np.asarray(mask),
         widths,
         bool(convert2lab),
-        int(subsample_stride),
+        _checks.whole(subsample_stride, "subsample_stride"),
     )
-    if start_label:
-        labels[labels >= 0] += int(start_label)
+    if start:
+        labels[labels >= 0] += start
     return labels
 
 
