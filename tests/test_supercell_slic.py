@@ -195,6 +195,8 @@ def test_negative_counts_name_the_argument(rng) -> None:
     ):
         with pytest.raises(sogm.InvalidArgumentError, match=f"^{name}: expected .*got -1"):
             call()
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^max_rounds: expected an integer"):
+        cells.refine(split_variance=0.01, max_rounds=2.5)  # never truncated to 2
 
 
 @pytest.mark.parametrize("sigma", [0.6, 1.0, (2.5, 0.8), (0.0, 3.0)])

@@ -462,6 +462,10 @@ class Supercells:
             New supercells over the same features; this one is unchanged.
         """
         labels = _core.refine(
-            self.labels, self.features, split_variance, merge_difference, int(max_rounds)
+            self.labels,
+            self.features,
+            split_variance,
+            merge_difference,
+            _checks.whole(max_rounds, "max_rounds"),
         )
         return Supercells(labels, self.features, self.resolution, self.origin, self.feature_space)
