@@ -9,6 +9,11 @@ import numpy as np
 from .errors import InvalidArgumentError
 
 
+def _is_integer(value: Any) -> bool:
+    """A Python or numpy integer, and not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
 def integer(value: Any, name: str, lo: int = 0, hi: int | None = None) -> int:
     """``value`` as an ``int`` if it is a Python or numpy integer (not a bool) in
     ``[lo, hi)``; otherwise an ``InvalidArgumentError`` naming ``name``.
@@ -16,8 +21,7 @@ def integer(value: Any, name: str, lo: int = 0, hi: int | None = None) -> int:
     A float such as ``2.7`` or a string such as ``"3"`` is refused, never truncated or
     parsed.
     """
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-    if ok and int(value) >= lo and (hi is None or int(value) < hi):
+    if _is_integer(value) and int(value) >= lo and (hi is None or int(value) < hi):
         return int(value)
     bound = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi})"
     raise InvalidArgumentError(f"{name}: expected {bound}, got {value!r}")
@@ -26,7 +30,7 @@ def integer(value: Any, name: str, lo: int = 0, hi: int | None = None) -> int:
 def whole(value: Any, name: str) -> int:
     """``value`` as an ``int`` if it is a Python or numpy integer (not a bool), whatever
     its sign (the core checks the range); otherwise an ``InvalidArgumentError``."""
-    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+    if _is_integer(value):
         return int(value)
     raise InvalidArgumentError(f"{name}: expected an integer, got {value!r}")
 
