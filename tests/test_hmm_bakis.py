@@ -168,6 +168,19 @@ def test_save_load_decode_is_identical(fitted, tmp_path: Path) -> None:
         ({"transform": "probit"}, "transform"),
         ({"init_var": 0.0}, "init_var"),
         ({"exit_prob": 1.0}, "exit_prob"),
+        # numbers are numbers: never parsed from strings, never taken from bools
+        ({"n_states": True}, r"^n_states: expected an integer >= 1, got True"),
+        ({"skip": True}, r"^skip: expected an integer >= 0, got True"),
+        ({"n_mix": 1.0}, r"^n_mix: expected an integer >= 1, got 1.0"),
+        ({"n_iter": "5"}, r"^n_iter: expected an integer >= 0, got '5'"),
+        ({"init_var": "0.1"}, r"^init_var: expected a real number, got '0.1'"),
+        ({"exit_prob": "0.1"}, r"^exit_prob: expected a real number, got '0.1'"),
+        ({"eps": "0.01"}, r"^eps: expected a real number, got '0.01'"),
+        ({"tol": None}, r"^tol: expected a real number, got None"),
+        ({"min_covar": True}, r"^min_covar: expected a real number, got True"),
+        ({"class_means": "x"}, r"^class_means: expected real numbers, got 'x'"),
+        ({"class_means": [[0.3, 0.8], [0.1]]}, r"^class_means: expected real numbers"),
+        ({"random_state": 1.5}, r"^random_state: expected None or an integer in \[0, 2\*\*64\)"),
     ],
 )
 def test_bad_hyper_parameters(kwargs, match, rng) -> None:

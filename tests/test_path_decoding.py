@@ -201,6 +201,27 @@ def test_absurd_class_counts_and_sample_sizes_are_refused() -> None:
     assert baselines.majority([2, 2, 1], 10**12, 3).tolist() == [2, 2, 2]
 
 
+def test_counts_must_be_integers() -> None:
+    for call, message in (
+        (lambda: metrics.macro_f1([0], [0], 2.5), "n_classes: expected an integer >= 1, got 2.5"),
+        (lambda: metrics.macro_f1([0], [0], True), "n_classes: expected an integer >= 1, got True"),
+        (lambda: metrics.macro_f1([0], [0], 0), "n_classes: expected an integer >= 1, got 0"),
+        (
+            lambda: metrics.classification_scores([0], [0], "3"),
+            "n_classes: expected an integer >= 1, got '3'",
+        ),
+        (
+            lambda: metrics.boundary_recall(np.zeros((4, 4), int), np.zeros((4, 4), int), 1.5),
+            "tol: expected an integer >= 0, got 1.5",
+        ),
+    ):
+        with pytest.raises(sogm.InvalidArgumentError) as info:
+            call()
+        assert str(info.value) == message
+    # numpy integers are integers
+    assert metrics.macro_f1([0, 1], [0, 1], np.int64(2)) == 1.0
+
+
 def test_negative_counts_and_seeds_name_the_argument() -> None:
     for call, name in (
         (lambda: baselines.stratified([0, 1], 2, -1, 0), "n"),

@@ -129,6 +129,18 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
         ({"max_num_iter": "10"}, "max_num_iter: expected an integer, got '10'"),
         ({"start_label": 1.0}, "start_label: expected an integer, got 1.0"),
         ({"start_label": True}, "start_label: expected an integer, got True"),
+        ({"n_segments": 20.5}, "n_segments: expected an integer, got 20.5"),
+        ({"n_segments": "20"}, "n_segments: expected an integer, got '20'"),
+        # real numbers and flags, never parsed from strings
+        ({"compactness": "10"}, "compactness: expected a real number, got '10'"),
+        ({"min_size_factor": None}, "min_size_factor: expected a real number, got None"),
+        ({"max_size_factor": True}, "max_size_factor: expected a real number, got True"),
+        ({"tol": "0"}, "tol: expected a real number, got '0'"),
+        ({"spacing": ("1", "1")}, r"spacing: expected real numbers, got \('1', '1'\)"),
+        ({"feature_weights": ["a", "b", "c"]}, "feature_weights: expected real numbers"),
+        ({"sigma": "1"}, "sigma: expected real numbers, got '1'"),
+        ({"slic_zero": "no"}, "slic_zero: expected True or False, got 'no'"),
+        ({"enforce_connectivity": None}, "enforce_connectivity: expected True or False"),
     ],
 )
 def test_bad_input_is_refused(kwargs, match, rng) -> None:

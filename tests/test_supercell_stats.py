@@ -194,3 +194,19 @@ def test_bad_supercell_input_is_refused(rng) -> None:
         metrics.achievable_segmentation_accuracy(labels, labels[:3])
     with pytest.raises(sogm.InvalidArgumentError, match="threshold"):
         sogm.Supercells(labels, feats).refine(split_variance=-1.0)
+
+
+def test_segment_refuses_strings_for_numbers_and_flags() -> None:
+    grid = sogm.SemanticGrid(12, 10, 0.1, layers=["anomaly", "corner", "obstacle"])
+    grid.add_log_odds(np.arange(12), np.full(12, 4), 2, 0.85)
+    for kwargs, message in (
+        ({"cells_per_supercell": "20"}, "cells_per_supercell: expected a real number, got '20'"),
+        ({"cells_per_supercell": 0}, "cells_per_supercell: expected > 0, got 0"),
+        ({"mask_unobserved": "no"}, "mask_unobserved: expected True or False, got 'no'"),
+    ):
+        with pytest.raises(sogm.InvalidArgumentError) as info:
+            sogm.Supercells.segment(grid, **kwargs)
+        assert str(info.value) == message
+    cells = sogm.Supercells.segment(grid, cells_per_supercell=np.float32(20.0))
+    assert cells.labels.shape == (10, 12)
+    assert cells.labels.max() >= 0

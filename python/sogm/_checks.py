@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .errors import InvalidArgumentError
 
@@ -37,4 +38,47 @@ def whole(value: Any, name: str) -> int:
 
 def seed(value: Any, name: str = "seed") -> int:
     """A seed: an integer in ``[0, 2**64)``."""
-    return integer(value, name, 0, 2**64)
+    if _is_integer(value) and 0 <= int(value) < 2**64:
+        return int(value)
+    raise InvalidArgumentError(f"{name}: expected an integer in [0, 2**64), got {value!r}")
+
+
+def optional_seed(value: Any, name: str) -> int | None:
+    """A seed or ``None`` (hmmlearn's ``random_state``)."""
+    if value is None:
+        return None
+    if _is_integer(value) and 0 <= int(value) < 2**64:
+        return int(value)
+    raise InvalidArgumentError(f"{name}: expected None or an integer in [0, 2**64), got {value!r}")
+
+
+def number(value: Any, name: str) -> float:
+    """``value`` as a ``float`` if it is a Python or numpy real number (not a bool);
+    otherwise an ``InvalidArgumentError`` naming ``name``. Its range is the caller's or
+    the core's to check.
+
+    A string such as ``"0.5"`` is refused, never parsed; so is ``True``.
+    """
+    if _is_integer(value) or isinstance(value, (float, np.floating)):
+        return float(value)
+    raise InvalidArgumentError(f"{name}: expected a real number, got {value!r}")
+
+
+def flag(value: Any, name: str) -> bool:
+    """``value`` if it is ``True`` or ``False`` (Python or numpy); otherwise an
+    ``InvalidArgumentError``: ``"no"`` is not taken for true."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise InvalidArgumentError(f"{name}: expected True or False, got {value!r}")
+
+
+def reals(value: Any, name: str) -> npt.NDArray[np.float64]:
+    """``value`` as a float array if its elements are real numbers (bools, strings and
+    complex numbers and ragged lists are refused, not converted)."""
+    try:
+        arr = np.asarray(value)
+    except ValueError:  # ragged nested sequences
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "fiu":
+        raise InvalidArgumentError(f"{name}: expected real numbers, got {value!r}")
+    return arr.astype(np.float64)

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, baselines, metrics
+from . import _checks, _core, baselines, metrics
 from .errors import InvalidArgumentError
 from .hmm import BakisHMM
 from .path import SOURCES, observations, true_classes
@@ -876,8 +876,7 @@ def run(
         ``seconds``.
     """
     _validate(config)
-    if not isinstance(jobs, int) or jobs < 1:
-        raise InvalidArgumentError(f"jobs: expected an integer >= 1, got {jobs!r}")
+    _checks.integer(jobs, "jobs", 1)
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()

@@ -32,7 +32,7 @@ from typing import Any, Literal, TypeVar, cast
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 from .errors import InvalidArgumentError, SogmError
 
 __all__ = [
@@ -70,20 +70,6 @@ class ConvergenceMonitor:
     def iter(self) -> int:
         """Number of EM iterations run."""
         return len(self.history)
-
-
-def _check_seed(name: str, value: Any) -> None:
-    """A seed is None or an integer in [0, 2^64)."""
-    if value is None:
-        return
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, np.integer))
-        or not (0 <= int(value) < 2**64)
-    ):
-        raise InvalidArgumentError(
-            f"{name}: expected None or an integer in [0, 2**64), got {value!r}"
-        )
 
 
 def _check_letters(name: str, value: str) -> str:
@@ -278,12 +264,8 @@ class GMMHMM(_Estimator):
     # -- checks ---------------------------------------------------------------------------
 
     def _check_hyper(self) -> None:
-        if not isinstance(self.n_components, (int, np.integer)) or self.n_components < 1:
-            raise InvalidArgumentError(
-                f"n_components: expected an integer >= 1, got {self.n_components!r}"
-            )
-        if not isinstance(self.n_mix, (int, np.integer)) or self.n_mix < 1:
-            raise InvalidArgumentError(f"n_mix: expected an integer >= 1, got {self.n_mix!r}")
+        _checks.integer(self.n_components, "n_components", 1)
+        _checks.integer(self.n_mix, "n_mix", 1)
         if self.covariance_type not in COVARIANCE_TYPES:
             raise InvalidArgumentError(
                 f"covariance_type: expected one of {COVARIANCE_TYPES}, got {self.covariance_type!r}"
@@ -297,14 +279,12 @@ class GMMHMM(_Estimator):
                 f"implementation: expected 'log' or 'scaling', got {self.implementation!r}"
             )
         for name in ("min_covar", "startprob_prior", "transmat_prior", "weights_prior"):
-            value = getattr(self, name)
-            if not (
-                isinstance(value, (int, float, np.number)) and np.isfinite(value) and value > 0
-            ):
+            value = _checks.number(getattr(self, name), name)
+            if not (np.isfinite(value) and value > 0):
                 raise InvalidArgumentError(f"{name}: expected a finite number > 0, got {value!r}")
-        if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 0:
-            raise InvalidArgumentError(f"n_iter: expected an integer >= 0, got {self.n_iter!r}")
-        _check_seed("random_state", self.random_state)
+        _checks.integer(self.n_iter, "n_iter", 0)
+        _checks.number(self.tol, "tol")  # its range (NaN) is the core's to refuse
+        _checks.optional_seed(self.random_state, "random_state")
         _check_letters("params", self.params)
         _check_letters("init_params", self.init_params)
 
@@ -676,18 +656,12 @@ class GMMHMM(_Estimator):
         X : ndarray, shape (n_samples, F)
         states : ndarray of int64, shape (n_samples,)
         """
-        if not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
-            raise InvalidArgumentError(f"n_samples: expected an integer >= 1, got {n_samples!r}")
-        _check_seed("random_state", random_state)
-        seed = self.random_state if random_state is None else random_state
-        _check_seed("random_state", seed)
-        seed = 0 if seed is None else int(seed)
-        if currstate is not None and (
-            isinstance(currstate, bool) or not isinstance(currstate, (int, np.integer))
-        ):
-            raise InvalidArgumentError(f"currstate: expected a state index, got {currstate!r}")
-        first = None if currstate is None else int(currstate)
-        return self._core_model().sample(int(n_samples), seed, first)
+        n = _checks.integer(n_samples, "n_samples", 1)
+        given = _checks.optional_seed(random_state, "random_state")
+        seed = _checks.optional_seed(self.random_state if given is None else given, "random_state")
+        seed = 0 if seed is None else seed
+        first = None if currstate is None else _checks.whole(currstate, "currstate")
+        return self._core_model().sample(n, seed, first)
 
     def get_stationary_distribution(self) -> npt.NDArray[np.float64]:
         """The stationary distribution ``pi = pi A`` of ``transmat_``.
@@ -1111,20 +1085,21 @@ class BakisHMM(GMMHMM):
             )
         if len(set(self.classes)) != len(self.classes):
             raise InvalidArgumentError(f"classes: expected unique names, got {self.classes!r}")
-        if not isinstance(self.n_states, (int, np.integer)) or self.n_states < 1:
-            raise InvalidArgumentError(f"n_states: expected an integer >= 1, got {self.n_states!r}")
-        if not isinstance(self.skip, (int, np.integer)) or self.skip < 0:
-            raise InvalidArgumentError(f"skip: expected an integer >= 0, got {self.skip!r}")
+        _checks.integer(self.n_states, "n_states", 1)
+        _checks.integer(self.skip, "skip", 0)
         if self.transform not in ("logit", "identity"):
             raise InvalidArgumentError(
                 f"transform: expected 'logit' or 'identity', got {self.transform!r}"
             )
         if self.tie not in ("state", "class"):
             raise InvalidArgumentError(f"tie: expected 'state' or 'class', got {self.tie!r}")
-        if not (np.isfinite(self.init_var) and self.init_var > 0):
+        init_var = _checks.number(self.init_var, "init_var")
+        exit_prob = _checks.number(self.exit_prob, "exit_prob")
+        _checks.number(self.eps, "eps")  # its range is the core's to refuse
+        if not (np.isfinite(init_var) and init_var > 0):
             raise InvalidArgumentError(f"init_var: expected a number > 0, got {self.init_var!r}")
         n_classes = len(self.classes)
-        if not (0 <= self.exit_prob < 1) or (n_classes == 1 and self.exit_prob != 0):
+        if not (0 <= exit_prob < 1) or (n_classes == 1 and exit_prob != 0):
             raise InvalidArgumentError(
                 f"exit_prob: expected 0 <= exit_prob < 1 (0 with one class), got {self.exit_prob!r}"
             )
@@ -1165,7 +1140,7 @@ class BakisHMM(GMMHMM):
                     f"unknown {unknown}, missing {missing}"
                 )
             given = [given[k] for k in self.classes]
-        arr = np.asarray(given, dtype=np.float64)
+        arr = _checks.reals(given, "class_means")
         if arr.shape != (c, f):
             raise InvalidArgumentError(f"class_means: expected shape ({c}, {f}), got {arr.shape}")
         return np.asarray(_core.transform(arr, self._transform, float(self.eps)))

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 
 __all__ = [
     "achievable_segmentation_accuracy",
@@ -79,7 +79,8 @@ def boundary_recall(labels: npt.ArrayLike, truth: npt.ArrayLike, tol: int = 2) -
     float
         In ``[0, 1]``, higher is better.
     """
-    return _core.segmentation_metric("boundary_recall", labels, truth, tol=int(tol))
+    tol = _checks.integer(tol, "tol", 0)
+    return _core.segmentation_metric("boundary_recall", labels, truth, tol=tol)
 
 
 def explained_variation(labels: npt.ArrayLike, features: npt.ArrayLike) -> float:
@@ -136,7 +137,7 @@ def classification_scores(
         and ``f1`` ``(C,)``, and ``macro_f1``: scikit-learn's ``f1_score(average="macro",
         labels=range(C), zero_division=0)``.
     """
-    return _core.classification_scores(truth, predicted, int(n_classes))
+    return _core.classification_scores(truth, predicted, _checks.integer(n_classes, "n_classes", 1))
 
 
 def macro_f1(truth: npt.ArrayLike, predicted: npt.ArrayLike, n_classes: int) -> float:

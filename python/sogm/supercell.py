@@ -96,8 +96,10 @@ def slic(
     (scikit-image converts any 3-channel image, which a 3-layer SOGM is not), the search
     window is the original paper's ``2S x 2S`` (scikit-image searches ``4S x 4S``), seeds
     move to the lowest gradient of their 3 x 3 neighbourhood, masked cells are ``-1``,
-    and ``start_label`` may be any integer. As in scikit-image the features are first
-    rescaled jointly to ``[0, 1]``, then converted to Lab, then smoothed.
+    ``start_label`` may be any integer, and the counts must be integers, the other numbers
+    real numbers and the switches ``True`` or ``False`` (scikit-image converts a string
+    or a float it is given; here ``"10"`` or ``20.5`` is refused). As in scikit-image the
+    features are first rescaled jointly to ``[0, 1]``, then converted to Lab, then smoothed.
     """
     arr = np.asarray(image)
     if arr.dtype.kind not in "fiub":
@@ -117,13 +119,13 @@ def slic(
     if spacing is None:
         sp = (1.0, 1.0)
     else:
-        s = np.asarray(spacing, dtype=float).ravel()
+        s = _checks.reals(spacing, "spacing").ravel()
         if s.shape != (2,):
             raise InvalidArgumentError(f"spacing: expected (sy, sx), got {spacing!r}")
         sp = (float(s[0]), float(s[1]))
     weights = None
     if feature_weights is not None:
-        weights = [float(v) for v in np.asarray(feature_weights, dtype=float).ravel()]
+        weights = [float(v) for v in _checks.reals(feature_weights, "feature_weights").ravel()]
     widths = _sigma_arg(sigma, sp)
     if convert2lab not in (None, True, False):
         raise InvalidArgumentError(
@@ -132,16 +134,16 @@ def slic(
     start = _checks.whole(start_label, "start_label")
     labels, _ = _core.slic(
         arr,
-        int(n_segments),
-        float(compactness),
+        _checks.whole(n_segments, "n_segments"),
+        _checks.number(compactness, "compactness"),
         _checks.whole(max_num_iter, "max_num_iter"),
         sp,
         weights,
-        bool(slic_zero),
-        bool(enforce_connectivity),
-        float(min_size_factor),
-        float(max_size_factor),
-        float(tol),
+        _checks.flag(slic_zero, "slic_zero"),
+        _checks.flag(enforce_connectivity, "enforce_connectivity"),
+        _checks.number(min_size_factor, "min_size_factor"),
+        _checks.number(max_size_factor, "max_size_factor"),
+        _checks.number(tol, "tol"),
         None if mask is None else np.asarray(mask),
         widths,
         bool(convert2lab),
@@ -154,7 +156,7 @@ def slic(
 
 def _sigma_arg(sigma: Any, spacing: tuple[float, float]) -> tuple[float, float]:
     """scikit-image's rule: one width is divided by the spacing, a pair is as given."""
-    s = np.asarray(sigma, dtype=float)
+    s = _checks.reals(sigma, "sigma")
     if s.ndim == 0:
         v = float(s)
         # A bad spacing is left to the spacing check, with its own message.
@@ -360,18 +362,19 @@ class Supercells:
         Supercells
             Statistics of the logits, labels of shape ``(H, W)``.
         """
-        if not cells_per_supercell > 0:
+        if not _checks.number(cells_per_supercell, "cells_per_supercell") > 0:
             raise InvalidArgumentError(
                 f"cells_per_supercell: expected > 0, got {cells_per_supercell!r}"
             )
         logits = _core.transform(grid.probabilities(), "logit", eps)
         observed = grid.observed
-        n_cells = int(observed.sum()) if mask_unobserved else observed.size
+        masked = _checks.flag(mask_unobserved, "mask_unobserved")
+        n_cells = int(observed.sum()) if masked else observed.size
         labels = slic(
             logits,
             n_segments=max(1, int(n_cells / cells_per_supercell)),
             compactness=compactness,
-            mask=observed if mask_unobserved else None,
+            mask=observed if masked else None,
             subsample_stride=subsample_stride,
         )
         return cls(labels, logits, grid.resolution, grid.origin, "logit")
