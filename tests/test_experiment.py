@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -93,6 +94,27 @@ def test_a_small_run_writes_every_output(tiny_config: dict, tmp_path: Path) -> N
     assert set(doc["summary"]["per_class_f1"]["kmeans"]) == {"ground", "table", "object"}
     assert "| clustered |" in summary and "0.65" in summary  # beside the paper's figure
     assert result["rows"] == doc["rows"]
+
+
+def test_without_matplotlib_the_run_says_it_drew_no_box_plots(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib fails
+    path = tmp_path / "one.json"
+    path.write_text(json.dumps({**TINY, "repetitions": 1}))
+    assert main(["reproduce", "--config", str(path), "--out", str(tmp_path / "out")]) == 0
+    captured = capsys.readouterr()
+    assert f"note: {experiment.PLOTS_SKIPPED}" in captured.err
+    assert "pip install 'sogm[plot]'" in captured.err
+    assert "png" not in captured.out.splitlines()[-1]  # the "wrote ..." line
+    written = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert written == ["results.csv", "results.json", "summary.md"]
+    with pytest.warns(UserWarning, match="need matplotlib"):
+        result = experiment.run(
+            experiment.load_config(path), tmp_path / "again", jobs=1, progress=False
+        )
+    assert all(f.suffix != ".png" for f in result["files"])
 
 
 def test_runs_are_deterministic_and_the_same_in_processes(

@@ -14,6 +14,7 @@ import csv
 import json
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -77,9 +78,13 @@ def reproduce(args: argparse.Namespace) -> int:
     if args.print_config:
         print(json.dumps(experiment.config_document(config), indent=2))
         return 0
-    result = experiment.run(config, args.out, jobs=args.jobs, scheduler=args.scheduler)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        result = experiment.run(config, args.out, jobs=args.jobs, scheduler=args.scheduler)
     print((args.out / "summary.md").read_text())
     print(f"wrote {', '.join(str(f) for f in result['files'])} in {result['seconds']:.1f} s")
+    for w in said:
+        print(f"note: {w.message}", file=sys.stderr)
     return 0
 
 

@@ -35,6 +35,7 @@ import multiprocessing
 import os
 import sys
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -754,6 +755,12 @@ def _median_of(rows: list[dict[str, Any]], method: str, source: str | None = Non
     )
 
 
+#: Said when ``run`` cannot draw its box plots.
+PLOTS_SKIPPED = (
+    "box plots (sources.png, bakis.png) not drawn: they need matplotlib, pip install 'sogm[plot]'"
+)
+
+
 def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> list[Path]:
     try:
         import matplotlib
@@ -762,7 +769,8 @@ def _plots(rows: list[dict[str, Any]], config: dict[str, Any], out: Path) -> lis
         import matplotlib.pyplot as plt
 
         from .plot import boxplots
-    except ImportError:  # pragma: no cover - the plot extra is optional
+    except ImportError:  # the plot extra is optional
+        warnings.warn(PLOTS_SKIPPED, stacklevel=3)
         return []
     default = int(config["hmm"]["default_length"])
     sources = list(config["sources"])
@@ -873,7 +881,8 @@ def run(
     -------
     dict
         ``rows`` (the raw scores), ``summary`` (medians and quartiles), ``files`` written,
-        ``seconds``.
+        ``seconds``. Without matplotlib the box plots are left out with a
+        ``UserWarning``.
     """
     _validate(config)
     _checks.integer(jobs, "jobs", 1)
