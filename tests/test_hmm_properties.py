@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import textwrap
+import threading
 
 import numpy as np
 import pytest
@@ -189,6 +191,27 @@ def test_verbose_reports_every_iteration_and_fits_the_same_model(
     assert stop_loud.monitor_.history == stop.monitor_.history
     assert stop_loud.monitor_.converged == stop.monitor_.converged is True
     assert len(capsys.readouterr().err.strip().splitlines()) == stop.monitor_.iter
+
+
+def test_ctrl_c_stops_a_long_fit_and_leaves_the_model_as_it_was(
+    rng: np.random.Generator,
+) -> None:
+    X = blocks(rng)
+    model = sogm.GMMHMM(3, n_mix=2, random_state=0, n_iter=5).fit(X)
+    before = {a: getattr(model, a).copy() for a in ("startprob_", "transmat_", "means_")}
+    history = list(model.monitor_.history)
+    # 10^5 iterations that never converge take minutes; SIGINT arrives after 0.2 s.
+    model.set_params(n_iter=100_000, tol=-np.inf, random_state=1)
+    timer = threading.Timer(0.2, os.kill, args=(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            model.fit(X)
+    finally:
+        timer.cancel()
+    for a, value in before.items():
+        np.testing.assert_array_equal(getattr(model, a), value)
+    assert model.monitor_.history == history
 
 
 def test_implementation_is_accepted_as_hmmlearn_spells_it(rng: np.random.Generator) -> None:

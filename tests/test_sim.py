@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import pickle
+import signal
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -255,3 +258,42 @@ def test_rays_that_miss_report_their_full_range_and_bad_rays_are_refused() -> No
     for max_range in (0.0, -1.0, np.nan, np.inf, 2e3):
         with pytest.raises(sogm.InvalidArgumentError, match="max_range"):
             scene.cast_rays([0.0, 0.0, 1.0], dirs, max_range=max_range)
+
+
+def test_an_exception_of_the_progress_callback_stops_the_run_and_is_raised() -> None:
+    scene = Scene.random(5, n_objects=3)
+    calls = []
+
+    def fails(step: int, steps: int) -> None:
+        calls.append((step, steps))
+        raise RuntimeError("the progress bar broke")
+
+    with pytest.raises(RuntimeError, match="the progress bar broke"):
+        simulate_mapping(scene, resolution=0.02, seed=1, max_duration=30.0, progress=fails)
+    assert len(calls) == 1 and calls[0][0] == 50 < calls[0][1]  # called once, then stopped
+    for bad in ("no", 3, [print]):
+        with pytest.raises(sogm.InvalidArgumentError, match=r"^progress: expected True, False"):
+            simulate_mapping(scene, resolution=0.02, max_duration=1.0, progress=bad)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^return_info: expected True or False"):
+        simulate_mapping(scene, resolution=0.02, max_duration=1.0, return_info="no")
+
+
+def test_ctrl_c_stops_a_long_mapping_run() -> None:
+    # The whole coverage path of a 4 m table at 1 cm takes 1 to 4 s (924 simulated s);
+    # SIGINT arrives after 0.2 s. The progress callback is a built-in
+    # (dict.__setitem__), which runs no Python code: only the run's own look at pending
+    # signals can stop it before its end.
+    scene = Scene.random(5, n_objects=3, table_size=(4.0, 4.0))
+    seen: dict[int, int] = {}
+    timer = threading.Timer(0.2, os.kill, args=(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            simulate_mapping(
+                scene, resolution=0.01, max_duration=float("inf"), progress=seen.__setitem__
+            )
+    finally:
+        timer.cancel()
+    assert seen, "the run reported its progress before the interrupt"
+    step = max(seen)
+    assert step < seen[step]  # stopped part way, before the last of its steps

@@ -395,20 +395,20 @@ class GMMHMM(_Estimator):
                     **priors,
                 )
 
-            if not self.verbose:
-                history, converged = em(int(self.n_iter))
-            else:
-                # One iteration per call, so that each is reported as it ends: the same
-                # steps, and the same stopping rule, as one call of n_iter iterations.
-                history, converged = [], False
-                for it in range(int(self.n_iter)):
-                    history += em(1)[0]
-                    delta = history[-1] - history[-2] if it else float("nan")
+            # One iteration per call: the same steps, and the same stopping rule, as one
+            # call of n_iter iterations, but Python runs between them, so that Ctrl-C
+            # stops a long fit (KeyboardInterrupt, the model left as it was) and
+            # verbose reports each iteration as it ends.
+            history, converged = [], False
+            for it in range(int(self.n_iter)):
+                history += em(1)[0]
+                delta = history[-1] - history[-2] if it else float("nan")
+                if self.verbose:
                     print(f"{it + 1:>10d} {history[-1]:>16.8f} {delta:>+16.8f}", file=sys.stderr)
-                    if it and delta < float(self.tol):
-                        converged = True
-                        break
-        except Exception:
+                if it and delta < float(self.tol):
+                    converged = True
+                    break
+        except BaseException:  # KeyboardInterrupt too
             for a in self._learned:
                 if a in previous:
                     setattr(self, a, previous[a])

@@ -32,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _checks, _core
+from .errors import InvalidArgumentError
 
 __all__ = ["CLASSES", "SIMULATOR_REVISION", "Scene", "random_paths", "simulate_mapping"]
 
@@ -96,7 +97,9 @@ def simulate_mapping(
     seed : int, default 0
         Seed of the sensor noise, the detector and the odometry drift.
     progress : bool or callable, default False
-        True draws a progress bar on stderr; a callable gets ``(step, steps)``.
+        True draws a progress bar on stderr; a callable gets ``(step, steps)`` every 50
+        steps and at the end. An exception it raises stops the run and is raised. So
+        does Ctrl-C (``KeyboardInterrupt``), with or without a progress callback.
     return_info : bool, default False
         Also return what the run did (see ``info`` below).
     **kwargs
@@ -118,6 +121,11 @@ def simulate_mapping(
         ``poses`` ``(T, 3)`` the robot's true poses ``(x, y, yaw)`` at 10 Hz (for
         ``sogm.plot.scene``), ``duration`` the simulated seconds, ``rays`` the rays cast.
     """
+    if not (isinstance(progress, bool) or callable(progress)):
+        raise InvalidArgumentError(
+            f"progress: expected True, False or a callable (step, steps), got {progress!r}"
+        )
+    _checks.flag(return_info, "return_info")
     callback = _bar if progress is True else (progress or None)
     grid, truth, info = _core.simulate_mapping(
         scene, resolution=resolution, seed=seed, progress=callback, **kwargs

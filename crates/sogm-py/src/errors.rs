@@ -22,6 +22,7 @@ static OUT_OF_MAP: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static FILE_FORMAT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static UNSUPPORTED_VERSION: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static ARGUMENT_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static SOGM_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 fn raise(py: Python<'_>, cell: &'static PyOnceLock<Py<PyType>>, name: &str, msg: String) -> PyErr {
     match cell.import(py, "sogm.errors", name) {
@@ -121,10 +122,16 @@ pub fn kmeans_error(err: KMeansError) -> PyErr {
     invalid_argument(err.to_string())
 }
 
-/// A simulator error: the grid's own errors keep their classes, the rest is bad input.
+/// A simulator error: the grid's own errors keep their classes, a stopped run is a plain
+/// `SogmError` (the bindings raise the exception that stopped it instead, where there is
+/// one), the rest is bad input.
 pub fn sim_error(err: SimError) -> PyErr {
     match err {
         SimError::Grid(g) => grid_error(g),
+        SimError::Stopped { .. } => {
+            let msg = err.to_string();
+            Python::attach(|py| raise(py, &SOGM_ERROR, "SogmError", msg))
+        }
         other => invalid_argument(other.to_string()),
     }
 }

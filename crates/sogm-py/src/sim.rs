@@ -6,10 +6,13 @@ use crate::grid::PySemanticGrid;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sogm_sim::run::{MappingParams, random_paths as core_paths, simulate_mapping as core_map};
+use sogm_sim::run::{
+    MappingParams, random_paths as core_paths, simulate_mapping_cancellable as core_map,
+};
 use sogm_sim::scene::{Object, Scene, SceneParams};
 use sogm_sim::texture::SurfaceTexture;
 use sogm_sim::world::World;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
@@ -388,18 +391,34 @@ pub fn simulate_mapping<'py>(
     p.camera.false_positive_rate = false_positive_rate;
     p.texture = surface_texture(texture.as_ref(), seed)?;
     let scene_inner = scene.inner.clone();
+    // Every 50 steps the run looks at Python: a pending signal (Ctrl-C) or an exception
+    // of the progress callback stops it, and that exception is raised.
+    let mut stopped_by: Option<PyErr> = None;
     let result = py.detach(|| {
         let mut report = |step: usize, steps: usize| {
-            if let Some(cb) = &progress
-                && (step.is_multiple_of(50) || step == steps)
-            {
-                Python::attach(|py| {
-                    let _ = cb.call1(py, (step, steps));
-                });
+            if !(step.is_multiple_of(50) || step == steps) {
+                return ControlFlow::Continue(());
+            }
+            let outcome = Python::attach(|py| {
+                py.check_signals()?;
+                if let Some(cb) = &progress {
+                    cb.call1(py, (step, steps))?;
+                }
+                Ok::<(), PyErr>(())
+            });
+            match outcome {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    stopped_by = Some(e);
+                    ControlFlow::Break(())
+                }
             }
         };
         core_map(&scene_inner, &p, &mut report)
     });
+    if let Some(e) = stopped_by {
+        return Err(e);
+    }
     let m = result.map_err(sim_error)?;
     let g = *m.grid.geometry();
     let truth = PyArray1::from_vec(py, m.truth).reshape([g.height, g.width])?;

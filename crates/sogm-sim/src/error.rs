@@ -31,6 +31,16 @@ pub enum SimError {
     /// no free room for the robot to map.
     #[error("unsafe path: {0}")]
     UnsafePath(String),
+    /// The caller stopped the run: its progress callback returned `ControlFlow::Break`
+    /// after `step` of the run's `steps` steps (see
+    /// [`simulate_mapping_cancellable`](crate::run::simulate_mapping_cancellable)).
+    #[error("the mapping run was stopped after {step} of {steps} steps")]
+    Stopped {
+        /// Steps run before the stop.
+        step: usize,
+        /// Steps the run would have taken.
+        steps: usize,
+    },
     /// An error of the grid the simulator writes into.
     #[error(transparent)]
     Grid(#[from] sogm_core::grid::GridError),

@@ -19,6 +19,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use sogm_core::grid::{GridGeometry, SemanticGrid};
+use std::ops::ControlFlow;
 
 /// The highest control and sensor rate a run accepts, in Hz.
 pub const MAX_RATE: f64 = 1000.0;
@@ -179,6 +180,13 @@ pub fn truth_raster(scene: &Scene, g: &GridGeometry) -> Vec<u8> {
 
 /// Runs a mapping run; `progress(step, steps)` is called after every step.
 ///
+/// To stop a run part way (a user's interrupt, a deadline), use
+/// [`simulate_mapping_cancellable`].
+///
+/// # Errors
+/// [`SimError::InvalidArgument`], [`SimError::InvalidScene`] or [`SimError::UnsafePath`]
+/// for settings or scenes the run cannot honour, checked before it starts.
+///
 /// # Example
 /// ```
 /// use sogm_sim::run::{simulate_mapping, MappingParams};
@@ -194,6 +202,40 @@ pub fn simulate_mapping(
     scene: &Scene,
     p: &MappingParams,
     progress: &mut dyn FnMut(usize, usize),
+) -> Result<Mapping, SimError> {
+    simulate_mapping_cancellable(scene, p, &mut |step, steps| {
+        progress(step, steps);
+        ControlFlow::Continue(())
+    })
+}
+
+/// Runs a mapping run that its caller may stop: `progress(step, steps)` is called after
+/// every step, and a [`ControlFlow::Break`] ends the run there with
+/// [`SimError::Stopped`]. A run that is never stopped gives the same [`Mapping`] as
+/// [`simulate_mapping`], to the bit.
+///
+/// # Errors
+/// As [`simulate_mapping`], and [`SimError::Stopped`] when `progress` breaks.
+///
+/// # Example
+/// ```
+/// use std::ops::ControlFlow;
+/// use sogm_sim::run::{simulate_mapping_cancellable, MappingParams};
+/// use sogm_sim::scene::{Scene, SceneParams};
+/// use sogm_sim::SimError;
+/// let scene = Scene::random(1, &SceneParams { n_objects: 2, ..Default::default() })?;
+/// let params = MappingParams { resolution: 0.02, max_duration: 60.0, ..Default::default() };
+/// // Stop after 10 of the run's steps, as a deadline or a user's interrupt would.
+/// let stopped = simulate_mapping_cancellable(&scene, &params, &mut |step, _| {
+///     if step == 10 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+/// });
+/// assert!(matches!(stopped, Err(SimError::Stopped { step: 10, .. })));
+/// # Ok::<(), SimError>(())
+/// ```
+pub fn simulate_mapping_cancellable(
+    scene: &Scene,
+    p: &MappingParams,
+    progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<Mapping, SimError> {
     scene.validate()?;
     p.robot.validate()?;
@@ -306,7 +348,12 @@ pub fn simulate_mapping(
             p.camera_calibration_error,
             &p.ism,
         )?;
-        progress(i + 1, n);
+        if progress(i + 1, n).is_break() {
+            return Err(SimError::Stopped {
+                step: i + 1,
+                steps: n,
+            });
+        }
     }
     let truth = truth_raster(scene, &geometry);
     Ok(Mapping {
