@@ -142,6 +142,23 @@ def test_the_map_cache_serves_a_map_only_to_the_simulator_revision_that_made_it(
     assert len(list((tmp_path / "cache" / "maps").iterdir())) == 4  # made again
 
 
+def test_a_broken_cache_entry_is_made_again_and_no_partial_file_is_left(
+    tmp_path: Path, monkeypatch
+) -> None:
+    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
+    scene = sogm.sim.Scene.random(seed=2, n_objects=2)
+    mapping = {"resolution": 0.05, "max_duration": 2.0}
+    grid, truth = experiment._mapped(scene, mapping, 5)
+    maps = tmp_path / "cache" / "maps"
+    (entry,) = maps.glob("*.truth.npy")
+    (stored,) = maps.glob("*.npz")
+    stored.write_bytes(stored.read_bytes()[:100])  # a grid cut short, as by a crash
+    again, again_truth = experiment._mapped(scene, mapping, 5)
+    assert again == grid and (again_truth == truth).all()
+    assert sogm.SemanticGrid.load(stored) == grid  # made again, whole
+    assert sorted(p.name for p in maps.iterdir()) == sorted([entry.name, stored.name])
+
+
 def test_a_dask_cluster_gives_the_rows_of_a_local_run(tiny_config: dict, tmp_path: Path) -> None:
     import distributed
 

@@ -426,8 +426,13 @@ def _mapped(scene: Scene, mapping: dict[str, Any], seed: int) -> tuple[Any, np.n
     grid, truth, _ = _core.simulate_mapping(scene, seed=seed, **kwargs)
     try:
         cache.mkdir(parents=True, exist_ok=True)
-        grid.save(grid_path)
-        np.save(truth_path, truth)
+        # Written under a name of this process's own, then renamed: a run beside it (a
+        # worker process, a Dask worker on a shared cache) sees a whole entry or none.
+        part = f"{key}.{os.getpid()}.part"
+        grid.save(cache / f"{part}.npz")
+        np.save(cache / f"{part}.npy", truth)
+        os.replace(cache / f"{part}.npy", truth_path)
+        os.replace(cache / f"{part}.npz", grid_path)
     except OSError:
         pass
     return grid, truth
