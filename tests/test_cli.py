@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -52,3 +55,28 @@ def test_unknown_command_fails() -> None:
     with pytest.raises(SystemExit) as info:
         main(["fly"])
     assert info.value.code == 2
+
+
+def test_ctrl_c_ends_a_command_with_a_word_and_code_130(tmp_path: Path, capsys) -> None:
+    # A 4 m table mapped along its whole coverage path takes seconds; SIGINT comes first.
+    scene = sogm.sim.Scene.random(5, n_objects=3, table_size=(4.0, 4.0))
+    scene.to_file(tmp_path / "scene.json")
+    timer = threading.Timer(0.3, os.kill, args=(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        code = main(
+            [
+                "simulate",
+                "--scene",
+                str(tmp_path / "scene.json"),
+                "--duration",
+                "inf",
+                "--out",
+                str(tmp_path / "out"),
+            ]
+        )
+    finally:
+        timer.cancel()
+    assert code == 130
+    assert capsys.readouterr().err.strip().endswith("sogm simulate: interrupted")
+    assert not (tmp_path / "out" / "grid.npz").exists()  # nothing half made is written

@@ -354,6 +354,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             # the message, not a traceback.
             print(f"sogm {args.command}: {exc}", file=sys.stderr)
             return 2
+        except KeyboardInterrupt:
+            # Ctrl-C: a word and the shell's code for it (128 + SIGINT), not a traceback.
+            print(f"sogm {args.command}: interrupted", file=sys.stderr)
+            return 130
     parser.error(f"unknown command {args.command}")  # pragma: no cover
     return 2
 
