@@ -169,7 +169,10 @@ def test_save_load_decode_is_identical(fitted, tmp_path: Path) -> None:
         ({"init_var": 0.0}, "init_var"),
         ({"exit_prob": 1.0}, "exit_prob"),
         # numbers are numbers: never parsed from strings, never taken from bools
-        ({"n_states": True}, r"^n_states: expected an integer >= 1, got True"),
+        ({"n_states": True}, r"^n_states: expected an integer in \[1, 5462\), got True"),
+        ({"n_states": 10**6}, r"^n_states: expected an integer in \[1, 5462\), got 1000000"),
+        ({"jitter": -1.0}, r"^jitter: expected a finite number >= 0, got -1.0"),
+        ({"classes": np.array(3.0)}, r"^classes: expected a sequence of class names"),
         ({"skip": True}, r"^skip: expected an integer >= 0, got True"),
         ({"n_mix": 1.0}, r"^n_mix: expected an integer >= 1, got 1.0"),
         ({"n_iter": "5"}, r"^n_iter: expected an integer >= 0, got '5'"),
@@ -230,3 +233,29 @@ def test_negative_seeds_name_the_argument(fitted) -> None:
         sogm.GaussianHMM(n_components=2, random_state=-1).fit(X)
     with pytest.raises(sogm.InvalidArgumentError, match=r"^lag: expected"):
         model.online(lag=-1)
+
+
+def test_bakis_transmat_and_model_sizes_refuse_what_they_cannot_build() -> None:
+    assert sogm.hmm.bakis_transmat(2, 3, 1, 0.2).shape == (6, 6)
+    for args, message in (
+        ((0, 3, 1, 0.1), "n_classes: expected an integer >= 1, got 0"),
+        ((2, 2.0, 1, 0.1), "n_per_class: expected an integer >= 1, got 2.0"),
+        ((2, 3, 0, 0.1), "max_jump: expected an integer >= 1, got 0"),
+        ((2, 3, 1, "0.1"), "exit_prob: expected a real number, got '0.1'"),
+        ((2, 3, 1, 1.0), "exit_prob: expected 0 <= exit_prob < 1, got 1.0"),
+        (
+            (3, 10**6, 1, 0.1),
+            "n_classes * n_per_class: expected at most 16384 states (an (n, n) matrix of "
+            "float64), got 3 * 1000000 = 3000000",
+        ),
+    ):
+        with pytest.raises(sogm.InvalidArgumentError) as info:
+            sogm.hmm.bakis_transmat(*args)
+        assert str(info.value) == message
+    X = np.random.default_rng(0).normal(size=(50, 2))
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^n_components: expected an integer in"):
+        sogm.GaussianHMM(n_components=sogm.hmm.MAX_STATES + 1).fit(X)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^n_mix: expected at most 4194304"):
+        sogm.GMMHMM(n_components=16, n_mix=2**18 + 1).fit(X)
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^algorithm: expected one of"):
+        sogm.GaussianHMM(n_components=2).fit(X).decode(X, algorithm=np.array(["map"]))

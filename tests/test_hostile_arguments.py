@@ -11,6 +11,7 @@ its object as it was (compared by its bytes, checkpoint or pickle).
 
 from __future__ import annotations
 
+import inspect
 import pickle
 import warnings
 from collections.abc import Callable
@@ -102,6 +103,28 @@ class Case:
     kwargs: dict[str, Any] = field(default_factory=dict)
     # Positions of iteration counts: a huge one is a legitimate request to work that long.
     counts: tuple[int, ...] = ()
+    # The arguments' names, where the signature does not give them (a lambda's *params).
+    names: tuple[str, ...] = ()
+    # What a refusal may name instead of an argument: the setting it is part of, or the
+    # other argument of a pair whose lengths or sizes disagree.
+    aliases: dict[str, str] = field(default_factory=dict)
+
+
+# Refusals about what the data says, not about an argument's form: they name the cell,
+# point, layer or file at fault instead.
+ABOUT_THE_DATA = (sogm.OutOfMapError, sogm.UnknownLayerError, sogm.FileFormatError)
+
+
+def _names(case: Case, obj: Any) -> list[str]:
+    if case.names:
+        return list(case.names)
+    target = getattr(obj, case.method) if isinstance(case.method, str) else case.method
+    return list(inspect.signature(target).parameters)
+
+
+def _says(error: BaseException) -> str:
+    """The message of an exception and its notes (pyo3 names a failed argument there)."""
+    return " ".join([str(error), *getattr(error, "__notes__", [])])
 
 
 def _state(obj: Any) -> Any:
@@ -158,7 +181,13 @@ def _short_mapping_run(
 
 
 CASES = [
-    Case("grid.add_log_odds", _grid, "add_log_odds", (1, 2, 0, 0.85)),
+    Case(
+        "grid.add_log_odds",
+        _grid,
+        "add_log_odds",
+        (1, 2, 0, 0.85),
+        aliases={"ix": "iy"},  # ix and iy of different lengths
+    ),
     Case(
         "grid.integrate_ray", _grid, "integrate_ray", ((0.1, 0.1), (0.5, 0.4), True, _grid_models())
     ),
@@ -167,6 +196,7 @@ CASES = [
         _grid,
         "integrate_scan",
         ((0.1, 0.1), np.array([[0.5, 0.4], [0.2, 0.5]]), np.array([True, False]), _grid_models()),
+        aliases={"endpoints": "hits"},  # as many endpoints as hits
     ),
     Case(
         "grid.cast_rays",
@@ -189,7 +219,15 @@ CASES = [
         ("corner", np.full(48, 50, dtype=np.int8)),
     ),
     Case("grid.layer_index", _grid, "layer_index", ("corner",)),
-    Case("SemanticGrid", None, sogm.SemanticGrid, (8, 6, 0.1), {"layers": ["a", "b"]}),
+    Case(
+        "SemanticGrid",
+        None,
+        sogm.SemanticGrid,
+        (8, 6, 0.1),
+        {"layers": ["a", "b"]},
+        # a grid too large: width x height x layers values
+        aliases={"width": "(cells x layers)", "height": "(cells x layers)"},
+    ),
     Case("SemanticGrid.from_bytes", None, sogm.SemanticGrid.from_bytes, (_grid().to_bytes(),)),
     Case(
         "InverseSensorModel.from_probabilities",
@@ -235,6 +273,22 @@ CASES = [
         None,
         lambda *params: hmm.BakisHMM(*params).fit(_observations(), [20, 20]),
         (("ground", "table", "object"), 3, 2, 1, None, 0.1, "logit", "state", 0.1, 0.1, 1e-6, 1e-3),
+        names=(
+            "classes",
+            "n_states",
+            "n_mix",
+            "skip",
+            "class_means",
+            "init_var",
+            "transform",
+            "tie",
+            "exit_prob",
+            "jitter",
+            "eps",
+            "min_covar",
+        ),
+        # variances the Gaussian cannot evaluate, made from these
+        aliases={"init_var": "covars", "min_covar": "covars", "jitter": "covars"},
     ),
     Case(
         "GaussianHMM.fit",
@@ -259,6 +313,7 @@ CASES = [
         lambda: _fitted(hmm.GMMHMM, n_components=2, n_mix=2, random_state=0),
         "score",
         (_observations(),),
+        aliases={"X": "observation sequence"},  # impossible under the model
     ),
     Case(
         "OnlineDecoder.push",
@@ -273,6 +328,7 @@ CASES = [
         supercell.slic,
         (np.random.default_rng(1).random((12, 14, 3)), 6, 10.0, 5),
         counts=(3,),
+        aliases={"image": "n_segments"},  # an image with fewer cells than segments
     ),
     Case(
         "gaussian_filter",
@@ -362,7 +418,14 @@ CASES = [
     ),
     Case("baselines.stratified", None, baselines.stratified, (np.array([0, 1, 1, 2]), 3, 10, 7)),
     Case("baselines.majority", None, baselines.majority, (np.array([0, 1, 1, 2]), 3, 10)),
-    Case("Scene.random", None, sim.Scene.random, (1, 3, (1.2, 1.8), 0.72, 0.4, 0.15, False)),
+    Case(
+        "Scene.random",
+        None,
+        sim.Scene.random,
+        (1, 3, (1.2, 1.8), 0.72, 0.4, 0.15, False),
+        # the scene's check names the table or the floor they make
+        aliases={"table_size": "table", "table_height": "table", "floor_margin": "floor"},
+    ),
     Case(
         "sim.simulate_mapping",
         None,
@@ -406,7 +469,9 @@ def test_every_argument_survives_every_hostile_value(
     warnings.simplefilter("ignore")  # some hostile inputs are refused with a warning
     obj = case.make() if case.make is not None else None
     _call(case, obj, case.args)  # the starting call must succeed
+    names = _names(case, obj)
     refused = 0
+    unnamed: list[str] = []
     for position in range(len(case.args)):
         for value in BANK:
             if position in case.counts and isinstance(value, int) and value > 1000:
@@ -416,12 +481,20 @@ def test_every_argument_survives_every_hostile_value(
             before = _state(obj)
             try:
                 _call(case, obj, args)
-            except Exception:
+            except Exception as e:
                 refused += 1
                 assert _state(obj) == before, (
                     f"{case.name}: a refused call with argument {position} = {value!r:.60} "
                     "changed the object"
                 )
+                name = names[position]
+                said = _says(e)
+                if not (
+                    name in said
+                    or case.aliases.get(name, "\0") in said
+                    or isinstance(e, ABOUT_THE_DATA)
+                ):
+                    unnamed.append(f"{name} = {value!r:.40}: {type(e).__name__}: {said:.120}")
             except BaseException as e:  # a Rust panic (PanicException) or worse
                 pytest.fail(
                     f"{case.name}: argument {position} = {value!r:.60} raised "
@@ -429,3 +502,7 @@ def test_every_argument_survives_every_hostile_value(
                 )
     # The bank is hostile: most of it must be refused, or the case tests nothing.
     assert refused >= len(case.args) * len(BANK) // 3, f"{case.name}: only {refused} refused"
+    # Every refusal says which argument was at fault.
+    assert not unnamed, f"{case.name}: refusals that do not name the argument:\n" + "\n".join(
+        unnamed[:10]
+    )

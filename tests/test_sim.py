@@ -118,7 +118,10 @@ def test_bad_simulation_parameters_are_refused() -> None:
         simulate_mapping(scene, hit_rate=1.5)
     # Infinite noise would empty the map without a word; an infinite calibration error
     # would move every detection off it.
-    with pytest.raises(sogm.InvalidArgumentError, match=r"laser.*noise: inf"):
+    with pytest.raises(
+        sogm.InvalidArgumentError,
+        match=r"laser_noise: expected a finite range noise >= 0 m, got inf",
+    ):
         simulate_mapping(scene, laser_noise=float("inf"))
     for error in ((float("inf"), 0.0), (0.0, float("nan")), (1e6, 0.0)):
         with pytest.raises(sogm.InvalidArgumentError, match="camera_calibration_error"):

@@ -201,7 +201,8 @@ def test_segment_refuses_strings_for_numbers_and_flags() -> None:
     grid.add_log_odds(np.arange(12), np.full(12, 4), 2, 0.85)
     for kwargs, message in (
         ({"cells_per_supercell": "20"}, "cells_per_supercell: expected a real number, got '20'"),
-        ({"cells_per_supercell": 0}, "cells_per_supercell: expected > 0, got 0"),
+        ({"cells_per_supercell": 0}, "cells_per_supercell: expected a number >= 1, got 0"),
+        ({"cells_per_supercell": 0.5}, "cells_per_supercell: expected a number >= 1, got 0.5"),
         ({"mask_unobserved": "no"}, "mask_unobserved: expected True or False, got 'no'"),
     ):
         with pytest.raises(sogm.InvalidArgumentError) as info:

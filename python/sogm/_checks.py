@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InvalidArgumentError
+from .errors import ArgumentTypeError, InvalidArgumentError
 
 
 def _is_integer(value: Any) -> bool:
@@ -25,7 +25,7 @@ def integer(value: Any, name: str, lo: int = 0, hi: int | None = None) -> int:
     if _is_integer(value) and int(value) >= lo and (hi is None or int(value) < hi):
         return int(value)
     bound = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi})"
-    raise InvalidArgumentError(f"{name}: expected {bound}, got {value!r}")
+    raise InvalidArgumentError(f"{name}: expected {bound}, got {value!r:.80}")
 
 
 def whole(value: Any, name: str) -> int:
@@ -33,14 +33,14 @@ def whole(value: Any, name: str) -> int:
     its sign (the core checks the range); otherwise an ``InvalidArgumentError``."""
     if _is_integer(value):
         return int(value)
-    raise InvalidArgumentError(f"{name}: expected an integer, got {value!r}")
+    raise InvalidArgumentError(f"{name}: expected an integer, got {value!r:.80}")
 
 
 def seed(value: Any, name: str = "seed") -> int:
     """A seed: an integer in ``[0, 2**64)``."""
     if _is_integer(value) and 0 <= int(value) < 2**64:
         return int(value)
-    raise InvalidArgumentError(f"{name}: expected an integer in [0, 2**64), got {value!r}")
+    raise InvalidArgumentError(f"{name}: expected an integer in [0, 2**64), got {value!r:.80}")
 
 
 def optional_seed(value: Any, name: str) -> int | None:
@@ -49,7 +49,9 @@ def optional_seed(value: Any, name: str) -> int | None:
         return None
     if _is_integer(value) and 0 <= int(value) < 2**64:
         return int(value)
-    raise InvalidArgumentError(f"{name}: expected None or an integer in [0, 2**64), got {value!r}")
+    raise InvalidArgumentError(
+        f"{name}: expected None or an integer in [0, 2**64), got {value!r:.80}"
+    )
 
 
 def number(value: Any, name: str) -> float:
@@ -61,7 +63,7 @@ def number(value: Any, name: str) -> float:
     """
     if _is_integer(value) or isinstance(value, (float, np.floating)):
         return float(value)
-    raise InvalidArgumentError(f"{name}: expected a real number, got {value!r}")
+    raise InvalidArgumentError(f"{name}: expected a real number, got {value!r:.80}")
 
 
 def flag(value: Any, name: str) -> bool:
@@ -69,16 +71,31 @@ def flag(value: Any, name: str) -> bool:
     ``InvalidArgumentError``: ``"no"`` is not taken for true."""
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
-    raise InvalidArgumentError(f"{name}: expected True or False, got {value!r}")
+    raise InvalidArgumentError(f"{name}: expected True or False, got {value!r:.80}")
 
 
-def reals(value: Any, name: str) -> npt.NDArray[np.float64]:
-    """``value`` as a float array if its elements are real numbers (bools, strings and
-    complex numbers and ragged lists are refused, not converted)."""
+def reals(value: Any, name: str, *, bools: bool = False) -> npt.NDArray[np.float64]:
+    """``value`` as a float array if its elements are real numbers (strings, complex
+    numbers and ragged lists are refused, not converted; bools too unless ``bools``)."""
     try:
         arr = np.asarray(value)
     except ValueError:  # ragged nested sequences
         arr = np.asarray(None)
-    if arr.dtype.kind not in "fiu":
-        raise InvalidArgumentError(f"{name}: expected real numbers, got {value!r}")
+    if arr.dtype.kind not in ("fiub" if bools else "fiu"):
+        raise InvalidArgumentError(f"{name}: expected real numbers, got {value!r:.80}")
     return arr.astype(np.float64)
+
+
+def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
+    """``value`` if it is one of the strings ``options``; otherwise an
+    ``InvalidArgumentError`` that lists them (an array or a list is refused, not
+    compared element by element)."""
+    if isinstance(value, str) and value in options:
+        return value
+    raise InvalidArgumentError(f"{name}: expected one of {options}, got {value!r:.80}")
+
+
+def instance(value: Any, cls: type | tuple[type, ...], name: str, what: str) -> None:
+    """An ``ArgumentTypeError`` naming ``name`` unless ``value`` is a ``cls``."""
+    if not isinstance(value, cls):
+        raise ArgumentTypeError(f"{name}: expected {what}, got {type(value).__name__}")

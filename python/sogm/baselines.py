@@ -11,7 +11,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -104,12 +104,25 @@ def kmeans(
     ndarray of int64, shape (T,)
         The cluster (= class) of every step.
     """
-    x = np.asarray(observations, dtype=float)
-    m = np.asarray(class_means, dtype=float)
+    transform = cast(
+        Literal["identity", "logit"],
+        _checks.choice(transform, "transform", ("logit", "identity")),
+    )
+    x = _checks.reals(observations, "observations")
+    m = _checks.reals(class_means, "class_means")
     if x.ndim != 2 or m.ndim != 2 or x.shape[1] != m.shape[1]:
         raise InvalidArgumentError(
             f"observations/class_means: expected (T, F) and (C, F), got {x.shape} and {m.shape}"
         )
+    for name, values, rows in (("observations", x, "step"), ("class_means", m, "class")):
+        if values.shape[0] == 0:
+            raise InvalidArgumentError(f"{name}: expected at least one {rows}, got none")
+        if not np.isfinite(values).all():
+            raise InvalidArgumentError(f"{name}: expected finite values")
+        if transform == "logit" and ((values < 0) | (values > 1)).any():
+            raise InvalidArgumentError(
+                f"{name}: expected probabilities in [0, 1] with transform='logit'"
+            )
     z = _core.transform(x, transform, eps)
     zm = _core.transform(m, transform, eps)
     return _core.kmeans(z, zm, _checks.integer(max_iter, "max_iter"), 1e-9)[1]

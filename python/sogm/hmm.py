@@ -48,6 +48,11 @@ __all__ = [
 _LETTERS = "stmcw"
 _Model = TypeVar("_Model", bound="GMMHMM")
 
+#: Most states a model may have: its transition matrix is dense, (n, n) float64 (2 GiB).
+MAX_STATES = 16384
+#: Most mixture components (states x components per state) a model may have.
+MAX_COMPONENTS = 2**22
+
 #: hmmlearn's covariance structures.
 COVARIANCE_TYPES = ("diag", "spherical", "full", "tied")
 _Structure = Literal["spherical", "diag", "full", "tied"]
@@ -264,20 +269,16 @@ class GMMHMM(_Estimator):
     # -- checks ---------------------------------------------------------------------------
 
     def _check_hyper(self) -> None:
-        _checks.integer(self.n_components, "n_components", 1)
-        _checks.integer(self.n_mix, "n_mix", 1)
-        if self.covariance_type not in COVARIANCE_TYPES:
+        n = _checks.integer(self.n_components, "n_components", 1, MAX_STATES + 1)
+        m = _checks.integer(self.n_mix, "n_mix", 1)
+        if n * m > MAX_COMPONENTS:
             raise InvalidArgumentError(
-                f"covariance_type: expected one of {COVARIANCE_TYPES}, got {self.covariance_type!r}"
+                f"n_mix: expected at most {MAX_COMPONENTS} mixture components in all "
+                f"(n_components x n_mix), got {n} x {m}"
             )
-        if self.algorithm not in ("viterbi", "map"):
-            raise InvalidArgumentError(
-                f"algorithm: expected 'viterbi' or 'map', got {self.algorithm!r}"
-            )
-        if self.implementation not in ("log", "scaling"):
-            raise InvalidArgumentError(
-                f"implementation: expected 'log' or 'scaling', got {self.implementation!r}"
-            )
+        _checks.choice(self.covariance_type, "covariance_type", COVARIANCE_TYPES)
+        _checks.choice(self.algorithm, "algorithm", ("viterbi", "map"))
+        _checks.choice(self.implementation, "implementation", ("log", "scaling"))
         for name in ("min_covar", "startprob_prior", "transmat_prior", "weights_prior"):
             value = _checks.number(getattr(self, name), name)
             if not (np.isfinite(value) and value > 0):
@@ -557,9 +558,9 @@ class GMMHMM(_Estimator):
             ``ln P(X, states)`` for Viterbi; ``ln P(X)`` for ``"map"``.
         states : ndarray of int64, shape (n_samples,)
         """
-        algorithm = self.algorithm if algorithm is None else algorithm
-        if algorithm not in ("viterbi", "map"):
-            raise InvalidArgumentError(f"algorithm: expected 'viterbi' or 'map', got {algorithm!r}")
+        algorithm = _checks.choice(
+            self.algorithm if algorithm is None else algorithm, "algorithm", ("viterbi", "map")
+        )
         X = _as_2d(X)
         lens = _lengths(lengths, X.shape[0])
         model = self._core_model()
@@ -879,7 +880,7 @@ class OnlineDecoder:
             The fixed-lag decision ``(step, class name, class posterior)`` about step
             ``t - lag``, once ``lag`` further observations have arrived; None before.
         """
-        d = self._core.push(np.asarray(x, dtype=np.float64))
+        d = self._core.push(_checks.reals(x, "x"))
         if d is None:
             return None
         step, cls, post = d
@@ -1079,23 +1080,28 @@ class BakisHMM(GMMHMM):
         return "logit" if self.transform == "logit" else "identity"
 
     def _check_hyper(self) -> None:
-        if isinstance(self.classes, str) or len(self.classes) < 1:
+        names = self.classes
+        if (
+            not isinstance(names, (list, tuple, np.ndarray))
+            or np.ndim(names) != 1
+            or len(names) < 1
+            or not all(isinstance(c, str) for c in names)
+        ):
             raise InvalidArgumentError(
-                f"classes: expected a sequence of class names, got {self.classes!r}"
+                f"classes: expected a sequence of class names, got {self.classes!r:.80}"
             )
         if len(set(self.classes)) != len(self.classes):
             raise InvalidArgumentError(f"classes: expected unique names, got {self.classes!r}")
-        _checks.integer(self.n_states, "n_states", 1)
+        _checks.integer(self.n_states, "n_states", 1, MAX_STATES // len(names) + 1)
         _checks.integer(self.skip, "skip", 0)
-        if self.transform not in ("logit", "identity"):
-            raise InvalidArgumentError(
-                f"transform: expected 'logit' or 'identity', got {self.transform!r}"
-            )
-        if self.tie not in ("state", "class"):
-            raise InvalidArgumentError(f"tie: expected 'state' or 'class', got {self.tie!r}")
+        _checks.choice(self.transform, "transform", ("logit", "identity"))
+        _checks.choice(self.tie, "tie", ("state", "class"))
         init_var = _checks.number(self.init_var, "init_var")
         exit_prob = _checks.number(self.exit_prob, "exit_prob")
         _checks.number(self.eps, "eps")  # its range is the core's to refuse
+        jitter = _checks.number(self.jitter, "jitter")
+        if not (np.isfinite(jitter) and jitter >= 0):
+            raise InvalidArgumentError(f"jitter: expected a finite number >= 0, got {jitter!r}")
         if not (np.isfinite(init_var) and init_var > 0):
             raise InvalidArgumentError(f"init_var: expected a number > 0, got {self.init_var!r}")
         n_classes = len(self.classes)
@@ -1161,7 +1167,7 @@ class BakisHMM(GMMHMM):
             self.weights_ = np.full((n, m), 1.0 / m)
         if "m" in self.init_params or not hasattr(self, "means_"):
             base = np.repeat(self._class_means(Z), j, axis=0)[:, None, :]
-            sd = np.sqrt(self.init_var) * self.jitter
+            sd = np.sqrt(float(self.init_var)) * float(self.jitter)
             if self.tie == "class":
                 # Tied states share a mixture: jitter the components, not the states.
                 noise = np.repeat(rng.normal(0, sd, size=(c, 1, m, f)), j, axis=1)
@@ -1233,7 +1239,9 @@ class BakisHMM(GMMHMM):
         ndarray of int64, shape (n_samples,)
             Class indices; their names are ``classes_[i]``.
         """
-        algorithm = self.algorithm if algorithm is None else algorithm
+        algorithm = _checks.choice(
+            self.algorithm if algorithm is None else algorithm, "algorithm", ("viterbi", "map")
+        )
         X = _as_2d(X)
         return self._class_model().decode_classes(
             X, _lengths(lengths, X.shape[0]), algorithm=algorithm
@@ -1349,7 +1357,18 @@ def bakis_transmat(
     ndarray, shape (C J, C J)
         Row-stochastic; state ``c J + s`` is state ``s`` of class ``c``.
     """
+    n_classes = _checks.integer(n_classes, "n_classes", 1)
+    n_per_class = _checks.integer(n_per_class, "n_per_class", 1)
+    max_jump = _checks.integer(max_jump, "max_jump", 1)
+    exit_prob = _checks.number(exit_prob, "exit_prob")
+    if not 0 <= exit_prob < 1:
+        raise InvalidArgumentError(f"exit_prob: expected 0 <= exit_prob < 1, got {exit_prob!r}")
     n = n_classes * n_per_class
+    if n > MAX_STATES:
+        raise InvalidArgumentError(
+            f"n_classes * n_per_class: expected at most {MAX_STATES} states (an "
+            f"(n, n) matrix of float64), got {n_classes} * {n_per_class} = {n}"
+        )
     t = np.zeros((n, n))
     for c in range(n_classes):
         b = c * n_per_class

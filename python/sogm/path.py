@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 from .errors import InvalidArgumentError
 from .supercell import Supercells
 
@@ -45,6 +45,7 @@ def traverse(
     distance : ndarray, shape (T,)
         Metres along the path.
     """
+    _checks.instance(grid, _core.SemanticGrid, "grid", "a SemanticGrid")
     return grid.traverse(path)
 
 
@@ -75,6 +76,10 @@ def observations(
     ndarray, shape (T, N)
         Probabilities in the grid's layer order.
     """
+    _checks.instance(grid, _core.SemanticGrid, "grid", "a SemanticGrid")
+    _checks.choice(source, "source", SOURCES)
+    if supercells is not None:
+        _checks.instance(supercells, Supercells, "supercells", "Supercells")
     c = np.asarray(cells)
     if c.ndim != 2 or c.shape[1] != 2 or c.dtype.kind not in "iu":
         raise InvalidArgumentError(f"cells: expected integers of shape (T, 2), got {c.shape}")
@@ -83,8 +88,6 @@ def observations(
     ix, iy = c[:, 0], c[:, 1]
     if source == "cell":
         return grid.probabilities_of_cells(c)
-    if source not in SOURCES:
-        raise InvalidArgumentError(f"source: expected one of {SOURCES}, got {source!r}")
     if supercells is None:
         raise InvalidArgumentError(f"supercells: source {source!r} needs the Supercells")
     if supercells.labels.shape != (grid.height, grid.width):
@@ -121,8 +124,8 @@ def true_classes(truth: npt.ArrayLike, cells: npt.ArrayLike) -> npt.NDArray[np.i
     c = np.asarray(cells)
     if t.ndim != 2:
         raise InvalidArgumentError(f"truth: expected an (H, W) raster, got shape {t.shape}")
-    if c.ndim != 2 or c.shape[1] != 2:
-        raise InvalidArgumentError(f"cells: expected shape (T, 2), got {c.shape}")
+    if c.ndim != 2 or c.shape[1] != 2 or c.dtype.kind not in "iu":
+        raise InvalidArgumentError(f"cells: expected integers of shape (T, 2), got {c.shape}")
     if (c[:, 0] >= t.shape[1]).any() or (c[:, 1] >= t.shape[0]).any() or (c < 0).any():
         raise InvalidArgumentError("cells: expected cells inside the truth raster")
     return np.asarray(t[c[:, 1], c[:, 0]], dtype=np.int64)
@@ -159,12 +162,17 @@ def decode(
         ``classes`` ``(T,)`` int64 (Viterbi), ``class_names`` list of str,
         ``proba`` ``(T, C)`` class posteriors.
     """
+    from .hmm import BakisHMM
+
+    _checks.instance(grid, _core.SemanticGrid, "grid", "a SemanticGrid")
+    _checks.choice(source, "source", SOURCES)
+    if supercells is not None:
+        _checks.instance(supercells, Supercells, "supercells", "Supercells")
     if model is None:
         from .pretrained import pretrained
 
         model = pretrained("table-top")
-    if source not in SOURCES:
-        raise InvalidArgumentError(f"source: expected one of {SOURCES}, got {source!r}")
+    _checks.instance(model, BakisHMM, "model", "a BakisHMM")
     cells, distance = traverse(grid, path)
     if len(cells) == 0:
         raise InvalidArgumentError("path: expected a path that passes at least one cell")

@@ -60,8 +60,8 @@ def pretrained(name: str = "table-top") -> BakisHMM:
     >>> model.predict_classes(np.full((20, 3), 0.5)).shape
     (20,)
     """
-    if name not in _MODELS:
-        raise InvalidArgumentError(f"name: expected one of {available()}, got {name!r}")
+    if not isinstance(name, str) or name not in _MODELS:
+        raise InvalidArgumentError(f"name: expected one of {available()}, got {name!r:.80}")
     source = resources.files("sogm") / "models" / _MODELS[name]
     with resources.as_file(source) as path:
         return BakisHMM.load(path)

@@ -191,7 +191,7 @@ def gaussian_filter(
         truncate=4.0)``: a kernel truncated at 4 standard deviations, the grid mirrored
         about its border.
     """
-    arr = np.asarray(image, dtype=np.float64)
+    arr = _checks.reals(image, "image", bools=True)
     flat = arr.ndim == 2
     if flat:
         arr = arr[..., None]
@@ -213,7 +213,7 @@ def rgb_to_lab(image: npt.ArrayLike) -> npt.NDArray[np.float64]:
     numpy.ndarray of float64, shape (H, W, 3)
         ``L`` in ``[0, 100]``, ``a`` and ``b``.
     """
-    return _core.rgb_to_lab(np.asarray(image, dtype=np.float64))
+    return _core.rgb_to_lab(_checks.reals(image, "image", bools=True))
 
 
 def _sigmoid(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
@@ -326,6 +326,7 @@ class Supercells:
         Supercells
             With ``feature_space="logit"``.
         """
+        _checks.instance(grid, _core.SemanticGrid, "grid", "a SemanticGrid")
         logits = _core.transform(grid.probabilities(), "logit", eps)
         return cls(labels, logits, grid.resolution, grid.origin, "logit")
 
@@ -348,7 +349,8 @@ class Supercells:
         ----------
         grid : SemanticGrid
         cells_per_supercell : float, default 150
-            Number of (observed) cells divided by the number of seeds.
+            Number of (observed) cells divided by the number of seeds, at least 1
+            (``inf``: one supercell).
         compactness : float, default 0.3
             As in :func:`slic` (the features are first rescaled jointly to [0, 1]).
         mask_unobserved : bool, default True
@@ -362,9 +364,10 @@ class Supercells:
         Supercells
             Statistics of the logits, labels of shape ``(H, W)``.
         """
-        if not _checks.number(cells_per_supercell, "cells_per_supercell") > 0:
+        _checks.instance(grid, _core.SemanticGrid, "grid", "a SemanticGrid")
+        if not _checks.number(cells_per_supercell, "cells_per_supercell") >= 1:
             raise InvalidArgumentError(
-                f"cells_per_supercell: expected > 0, got {cells_per_supercell!r}"
+                f"cells_per_supercell: expected a number >= 1, got {cells_per_supercell!r}"
             )
         logits = _core.transform(grid.probabilities(), "logit", eps)
         observed = grid.observed
@@ -392,7 +395,7 @@ class Supercells:
         ndarray, shape (H, W, F)
             In the space of ``features`` (logits for ``feature_space="logit"``).
         """
-        out = np.full(self.features.shape, fill, dtype=np.float64)
+        out = np.full(self.features.shape, _checks.number(fill, "fill"), dtype=np.float64)
         inside = self.labels >= 0
         out[inside] = self.mean[self.labels[inside]]
         return out
@@ -436,7 +439,7 @@ class Supercells:
             Supercell labels (lowest label on ties).
         """
         keep = np.nonzero(self.size > 0)[0]
-        idx = _core.nearest_points(self.centroid_world[keep], np.asarray(points, dtype=float))
+        idx = _core.nearest_points(self.centroid_world[keep], _checks.reals(points, "points"))
         return np.asarray(keep[idx], dtype=np.int64)
 
     def refine(

@@ -44,9 +44,9 @@ pub fn classification_scores<'py>(
 
 /// The majority class of the training labels.
 #[pyfunction]
-pub fn majority_class(train: &Bound<'_, PyAny>, n_classes: i128) -> PyResult<usize> {
+pub fn majority_class(train_classes: &Bound<'_, PyAny>, n_classes: i128) -> PyResult<usize> {
     Ok(sogm_core::classify::majority_class(
-        &classes(train, "train")?,
+        &classes(train_classes, "train_classes")?,
         convert::count(n_classes, "n_classes")?,
     ))
 }
@@ -55,15 +55,20 @@ pub fn majority_class(train: &Bound<'_, PyAny>, n_classes: i128) -> PyResult<usi
 #[pyfunction]
 pub fn stratified_random<'py>(
     py: Python<'py>,
-    train: &Bound<'py, PyAny>,
+    train_classes: &Bound<'py, PyAny>,
     n_classes: i128,
     n: i128,
     seed: i128,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
     let n_classes = convert::count(n_classes, "n_classes")?;
     let (n, seed) = (convert::count(n, "n")?, convert::seed(seed, "seed")?);
-    let v = sogm_core::classify::stratified_random(&classes(train, "train")?, n_classes, n, seed)
-        .map_err(classify_error)?;
+    let v = sogm_core::classify::stratified_random(
+        &classes(train_classes, "train_classes")?,
+        n_classes,
+        n,
+        seed,
+    )
+    .map_err(classify_error)?;
     Ok(PyArray1::from_vec(
         py,
         v.into_iter().map(|c| c as i64).collect(),

@@ -386,6 +386,12 @@ pub fn simulate_mapping<'py>(
         ..MappingParams::default()
     };
     p.laser.beams = beams as usize;
+    // The laser's own check speaks of `noise` among its fields; name the keyword here.
+    if !(laser_noise.is_finite() && laser_noise >= 0.0) {
+        return Err(invalid_argument(format!(
+            "laser_noise: expected a finite range noise >= 0 m, got {laser_noise}"
+        )));
+    }
     p.laser.noise = laser_noise;
     p.camera.hit_rate = hit_rate;
     p.camera.false_positive_rate = false_positive_rate;

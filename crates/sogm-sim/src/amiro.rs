@@ -244,7 +244,7 @@ pub fn coverage_path(
     params.validate()?;
     if !(spacing.is_finite() && spacing >= 0.001) {
         return Err(SimError::InvalidArgument {
-            argument: "spacing",
+            argument: "row_spacing",
             expected: "a row spacing of at least 0.001 m".into(),
             got: format!("{spacing}"),
         });

@@ -18,7 +18,7 @@ use crate::world::World;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use sogm_core::grid::{GridGeometry, SemanticGrid};
+use sogm_core::grid::{GridError, GridGeometry, SemanticGrid};
 use std::ops::ControlFlow;
 
 /// The highest control and sensor rate a run accepts, in Hz.
@@ -140,7 +140,7 @@ pub fn scene_geometry(scene: &Scene, resolution: f64) -> Result<GridGeometry, Si
     let c = scene.table.center;
     let w = (scene.floor[0] / resolution).ceil() as usize;
     let h = (scene.floor[1] / resolution).ceil() as usize;
-    Ok(GridGeometry::new(
+    GridGeometry::new(
         w,
         h,
         resolution,
@@ -148,7 +148,20 @@ pub fn scene_geometry(scene: &Scene, resolution: f64) -> Result<GridGeometry, Si
             c[0] - 0.5 * w as f64 * resolution,
             c[1] - 0.5 * h as f64 * resolution,
         ],
-    )?)
+    )
+    .map_err(|e| too_fine(resolution, e))
+}
+
+/// A grid too large for the floor is a resolution too fine: say which setting it is.
+fn too_fine(resolution: f64, e: GridError) -> SimError {
+    match e {
+        GridError::TooLarge { .. } => SimError::InvalidArgument {
+            argument: "resolution",
+            expected: "metres per cell coarse enough for the floor's grid".into(),
+            got: format!("{resolution} ({e})"),
+        },
+        other => other.into(),
+    }
 }
 
 /// Ground-truth classes of every cell centre, top-down (object over table over ground).
@@ -291,7 +304,8 @@ pub fn simulate_mapping_cancellable(
         });
     }
     let geometry = scene_geometry(scene, p.resolution)?;
-    let mut grid = SemanticGrid::with_layer_names(geometry, &crate::DEFAULT_LAYERS)?;
+    let mut grid = SemanticGrid::with_layer_names(geometry, &crate::DEFAULT_LAYERS)
+        .map_err(|e| too_fine(p.resolution, e))?;
     let (anomaly, corner, obstacle) = (0, 1, 2);
     let world = World::new(scene);
     let dt = 1.0 / p.rate;

@@ -212,3 +212,21 @@ fn run_settings_out_of_range_are_refused_by_name() {
         assert_eq!(refused_after(set), name);
     }
 }
+
+#[test]
+fn a_resolution_too_fine_for_the_floor_and_a_bad_row_spacing_are_named() {
+    // 1 µm cells over a 2.6 m floor would be 10^13 values: refused as the resolution,
+    // not as an anonymous grid that is too large.
+    assert_eq!(refused_after(|p| p.resolution = 1e-6), "resolution");
+    assert_eq!(refused_after(|p| p.resolution = 5e-324), "resolution");
+    for spacing in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-9] {
+        assert_eq!(refused_after(|p| p.row_spacing = spacing), "row_spacing");
+    }
+    let mut p = short_run();
+    p.resolution = 1e-6;
+    let message = simulate_mapping(&scene(), &p, &mut |_, _| {})
+        .expect_err("too fine")
+        .to_string();
+    assert!(message.starts_with("invalid resolution: "), "{message}");
+    assert!(message.contains("larger than the limit"), "{message}");
+}
