@@ -102,7 +102,7 @@ class Case:
     args: tuple[Any, ...]
     kwargs: dict[str, Any] = field(default_factory=dict)
     # Positions of iteration counts: a huge one is a legitimate request to work that long.
-    counts: tuple[int, ...] = ()
+    counts: tuple[int | str, ...] = ()
     # The arguments' names, where the signature does not give them (a lambda's *params).
     names: tuple[str, ...] = ()
     # What a refusal may name instead of an argument: the setting it is part of, or the
@@ -159,6 +159,7 @@ def _short_mapping_run(
     laser_noise: Any,
     hit_rate: Any,
     false_positive_rate: Any,
+    **more: Any,
 ) -> Any:
     # Every parameter of a mapping run positionally; an infinite duration is a legitimate
     # request for the whole coverage path, so durations stop at 2 simulated seconds here.
@@ -177,6 +178,7 @@ def _short_mapping_run(
         laser_noise=laser_noise,
         hit_rate=hit_rate,
         false_positive_rate=false_positive_rate,
+        **more,
     )
 
 
@@ -271,8 +273,20 @@ CASES = [
     Case(
         "BakisHMM(...).fit",  # estimators check their parameters when they fit, as scikit-learn's
         None,
-        lambda *params: hmm.BakisHMM(*params).fit(_observations(), [20, 20]),
+        lambda *params, **more: hmm.BakisHMM(*params, **more).fit(_observations(), [20, 20]),
         (("ground", "table", "object"), 3, 2, 1, None, 0.1, "logit", "state", 0.1, 0.1, 1e-6, 1e-3),
+        {
+            "startprob_prior": 1.0,
+            "transmat_prior": 1.0,
+            "weights_prior": 1.0,
+            "algorithm": "viterbi",
+            "random_state": 0,
+            "n_iter": 3,
+            "tol": 1e-2,
+            "params": "st",
+            "init_params": "stmcw",
+        },
+        counts=("n_iter",),
         names=(
             "classes",
             "n_states",
@@ -327,8 +341,24 @@ CASES = [
         None,
         supercell.slic,
         (np.random.default_rng(1).random((12, 14, 3)), 6, 10.0, 5),
+        {
+            "spacing": (1.0, 1.0),
+            "enforce_connectivity": True,
+            "min_size_factor": 0.5,
+            "max_size_factor": 3.0,
+            "slic_zero": False,
+            "start_label": 0,
+            "mask": np.ones((12, 14), dtype=bool),
+            "channel_axis": -1,
+            "feature_weights": [1.0, 1.0, 1.0],
+            "tol": 0.0,
+            "sigma": 0.5,
+            "convert2lab": False,
+            "subsample_stride": 1,
+        },
         counts=(3,),
-        aliases={"image": "n_segments"},  # an image with fewer cells than segments
+        # a sigma is divided by the spacing; another channel axis makes the mask's shape wrong
+        aliases={"image": "n_segments", "spacing": "sigma", "channel_axis": "like the image"},
     ),
     Case(
         "gaussian_filter",
@@ -337,7 +367,13 @@ CASES = [
         (np.random.default_rng(1).random((12, 14)), 1.0),
     ),
     Case("rgb_to_lab", None, supercell.rgb_to_lab, (np.random.default_rng(1).random((4, 5, 3)),)),
-    Case("Supercells.segment", None, supercell.Supercells.segment, (_grid(), 8, 0.3, False)),
+    Case(
+        "Supercells.segment",
+        None,
+        supercell.Supercells.segment,
+        (_grid(), 8, 0.3, False),
+        {"eps": 1e-6, "subsample_stride": 1},
+    ),
     Case(
         "Supercells.from_grid",
         None,
@@ -444,6 +480,14 @@ CASES = [
             0.85,  # hit_rate
             0.03,  # false_positive_rate
         ),
+        {"texture": {"fraction": 0.1}, "progress": False, "return_info": False},
+    ),
+    Case(
+        "path.decode",
+        None,
+        sogm_path.decode,
+        (_grid(), PATH),
+        {"model": None, "source": "clustered", "supercells": None},
     ),
     Case("Scene.class_at", lambda: sim.Scene.random(1), "class_at", (PATH,)),
     Case(
@@ -456,9 +500,9 @@ CASES = [
 ]
 
 
-def _call(case: Case, obj: Any, args: tuple[Any, ...]) -> Any:
+def _call(case: Case, obj: Any, args: tuple[Any, ...], kwargs: dict[str, Any] | None = None) -> Any:
     target = getattr(obj, case.method) if isinstance(case.method, str) else case.method
-    return target(*args, **case.kwargs)
+    return target(*args, **(case.kwargs if kwargs is None else kwargs))
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
@@ -472,22 +516,29 @@ def test_every_argument_survives_every_hostile_value(
     names = _names(case, obj)
     refused = 0
     unnamed: list[str] = []
-    for position in range(len(case.args)):
+    # Every positional argument, then every keyword argument of the starting call.
+    slots: list[tuple[int | str, str]] = [(i, names[i]) for i in range(len(case.args))]
+    slots += [(key, key) for key in case.kwargs]
+    for position, name in slots:
         for value in BANK:
             if position in case.counts and isinstance(value, int) and value > 1000:
                 continue
-            args = (*case.args[:position], value, *case.args[position + 1 :])
+            if isinstance(position, int):
+                args = (*case.args[:position], value, *case.args[position + 1 :])
+                kwargs = case.kwargs
+            else:
+                args, kwargs = case.args, {**case.kwargs, position: value}
             obj = case.make() if case.make is not None else None
             before = _state(obj)
             try:
-                _call(case, obj, args)
+                _call(case, obj, args, kwargs)
             except Exception as e:
-                refused += 1
+                if isinstance(position, int):
+                    refused += 1
                 assert _state(obj) == before, (
-                    f"{case.name}: a refused call with argument {position} = {value!r:.60} "
+                    f"{case.name}: a refused call with argument {name} = {value!r:.60} "
                     "changed the object"
                 )
-                name = names[position]
                 said = _says(e)
                 if not (
                     name in said
@@ -497,7 +548,7 @@ def test_every_argument_survives_every_hostile_value(
                     unnamed.append(f"{name} = {value!r:.40}: {type(e).__name__}: {said:.120}")
             except BaseException as e:  # a Rust panic (PanicException) or worse
                 pytest.fail(
-                    f"{case.name}: argument {position} = {value!r:.60} raised "
+                    f"{case.name}: argument {name} = {value!r:.60} raised "
                     f"{type(e).__module__}.{type(e).__name__}: {e}"
                 )
     # The bank is hostile: most of it must be refused, or the case tests nothing.

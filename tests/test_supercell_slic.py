@@ -127,8 +127,11 @@ def test_asa_at_least_that_of_scikit_image(seed: int) -> None:
         ({"subsample_stride": 2.5}, "subsample_stride: expected an integer, got 2.5"),
         ({"max_num_iter": 9.9}, "max_num_iter: expected an integer, got 9.9"),
         ({"max_num_iter": "10"}, "max_num_iter: expected an integer, got '10'"),
-        ({"start_label": 1.0}, "start_label: expected an integer, got 1.0"),
-        ({"start_label": True}, "start_label: expected an integer, got True"),
+        ({"start_label": 1.0}, r"start_label: expected an integer in \[-\d+, \d+\), got 1.0"),
+        ({"start_label": True}, r"start_label: expected an integer in \[-\d+, \d+\), got True"),
+        ({"start_label": 2**63}, r"start_label: expected an integer in \[-\d+, \d+\), got 9223"),
+        ({"channel_axis": 3}, r"channel_axis: expected an integer in \[-3, 3\), got 3"),
+        ({"channel_axis": 1.0}, r"channel_axis: expected an integer in \[-3, 3\), got 1.0"),
         ({"n_segments": 20.5}, "n_segments: expected an integer, got 20.5"),
         ({"n_segments": "20"}, "n_segments: expected an integer, got '20'"),
         # real numbers and flags, never parsed from strings

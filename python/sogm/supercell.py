@@ -104,6 +104,8 @@ def slic(
     arr = np.asarray(image)
     if arr.dtype.kind not in "fiub":
         raise InvalidArgumentError(f"image: expected real numbers, got dtype {arr.dtype}")
+    if channel_axis is not None:
+        _checks.integer(channel_axis, "channel_axis", -3, 3)
     if channel_axis is None:
         if arr.ndim != 2:
             raise InvalidArgumentError(
@@ -127,11 +129,12 @@ def slic(
     if feature_weights is not None:
         weights = [float(v) for v in _checks.reals(feature_weights, "feature_weights").ravel()]
     widths = _sigma_arg(sigma, sp)
-    if convert2lab not in (None, True, False):
+    if not (convert2lab is None or isinstance(convert2lab, (bool, np.bool_))):
         raise InvalidArgumentError(
-            f"convert2lab: expected True, False or None, got {convert2lab!r}"
+            f"convert2lab: expected True, False or None, got {convert2lab!r:.80}"
         )
-    start = _checks.whole(start_label, "start_label")
+    # Labels stay int64: a start beyond +-2^62 would overflow them.
+    start = _checks.integer(start_label, "start_label", -(2**62), 2**62)
     labels, _ = _core.slic(
         arr,
         _checks.whole(n_segments, "n_segments"),
