@@ -305,6 +305,32 @@ CASES = [
         aliases={"init_var": "covars", "min_covar": "covars", "jitter": "covars"},
     ),
     Case(
+        "GMMHMM(...).fit",  # every hyper-parameter, checked when the estimator fits
+        None,
+        lambda n_components, **more: hmm.GMMHMM(n_components, **more).fit(
+            _observations(), [20, 20]
+        ),
+        (2,),
+        {
+            "n_mix": 2,
+            "covariance_type": "diag",
+            "min_covar": 1e-3,
+            "startprob_prior": 1.0,
+            "transmat_prior": 1.0,
+            "weights_prior": 1.0,
+            "algorithm": "viterbi",
+            "random_state": 0,
+            "n_iter": 3,
+            "tol": 1e-2,
+            "params": "stmcw",
+            "init_params": "stmcw",
+            "implementation": "log",
+        },
+        counts=("n_iter",),
+        # a prior of 1e308 overflows the M-step's sums: refused as the weights it made
+        aliases={"weights_prior": "weights"},
+    ),
+    Case(
         "GaussianHMM.fit",
         lambda: hmm.GaussianHMM(n_components=3, random_state=0),
         "fit",
