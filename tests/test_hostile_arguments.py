@@ -327,8 +327,6 @@ CASES = [
             "implementation": "log",
         },
         counts=("n_iter",),
-        # a prior of 1e308 overflows the M-step's sums: refused as the weights it made
-        aliases={"weights_prior": "weights"},
     ),
     Case(
         "GaussianHMM.fit",

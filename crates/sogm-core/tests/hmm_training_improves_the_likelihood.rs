@@ -189,3 +189,35 @@ fn training_start_and_transitions_only_equals_the_full_e_step() {
         assert_eq!(fitted, stepped, "{letters}");
     }
 }
+
+#[test]
+fn dirichlet_priors_near_the_largest_float_give_the_uniform_estimate() {
+    // A concentration of 1e308 outweighs any count: the MAP estimates are uniform over
+    // each row's entries. The sums of such terms overflow; they must not turn into zeros.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (n, m) = (3, 2);
+    let mut hmm = model(&mut rng, n, m, 1);
+    let x: Vec<f64> = (0..200).map(|_| rng.random_range(-2.0..2.0)).collect();
+    let opts = TrainOptions {
+        n_iter: 2,
+        startprob_prior: 1e308,
+        transmat_prior: 1e308,
+        weights_prior: f64::MAX,
+        ..TrainOptions::default()
+    };
+    hmm.fit(&[&x], &opts).expect("fit");
+    for &w in hmm.emissions().weights() {
+        assert!((w - 0.5).abs() < 1e-12, "weight {w}");
+    }
+    for &p in hmm.start() {
+        assert!((p - 1.0 / n as f64).abs() < 1e-12, "start {p}");
+    }
+    let a = hmm.transitions().to_dense();
+    for i in 0..n {
+        let row = &a[i * n..(i + 1) * n];
+        let support = row.iter().filter(|&&p| p > 0.0).count() as f64;
+        for &p in row.iter().filter(|&&p| p > 0.0) {
+            assert!((p - 1.0 / support).abs() < 1e-12, "row {i}: {row:?}");
+        }
+    }
+}

@@ -552,16 +552,11 @@ impl Hmm {
                 continue;
             }
             if opts.params.weights {
-                let a1 = opts.weights_prior - 1.0;
-                let w: Vec<f64> = (0..m)
-                    .map(|k| (post_mix[g * m + k] + a1).max(0.0))
-                    .collect();
-                let s: f64 = w.iter().sum();
-                if s > 0.0 {
-                    for k in 0..m {
-                        weights[i * m + k] = w[k] / s;
-                    }
-                }
+                dirichlet_update(
+                    &mut weights[i * m..(i + 1) * m],
+                    &post_mix[g * m..(g + 1) * m],
+                    opts.weights_prior,
+                );
             }
             // Tied: the state's matrix pools its components' scatter matrices (and with a
             // shared covariance, all states' do).
@@ -894,14 +889,37 @@ pub(crate) fn floor_eigenvalues(a: &mut [f64], f: usize, floor: f64) {
 
 /// `p ∝ max(counts + prior - 1, 0)`; a row with nothing left keeps its old values.
 fn dirichlet_update(p: &mut [f64], counts: &[f64], prior: f64) {
+    if let Some(new) = dirichlet_map(counts, prior) {
+        p.copy_from_slice(&new);
+    }
+}
+
+/// The MAP estimate of a categorical distribution under a symmetric Dirichlet prior:
+/// `max(counts + prior - 1, 0)` normalised, or `None` when nothing is left.
+///
+/// A prior near `f64::MAX` makes the sum overflow: the terms are then halved (exact for
+/// normal numbers) and divided by the largest before they are summed, so the estimate is
+/// the near-uniform one the prior asks for instead of zeros. Below that the result is
+/// `v / sum` to the bit, as it always was.
+fn dirichlet_map(counts: &[f64], prior: f64) -> Option<Vec<f64>> {
     // `prior - 1` first: with no prior it is exactly 0 and tiny counts keep their value
     // (`c + 1 - 1` would round them to 0).
     let a1 = prior - 1.0;
     let new: Vec<f64> = counts.iter().map(|c| (c + a1).max(0.0)).collect();
     let s: f64 = new.iter().sum();
     if s > 0.0 && s.is_finite() {
-        p.iter_mut().zip(new).for_each(|(x, v)| *x = v / s);
+        return Some(new.iter().map(|v| v / s).collect());
     }
+    let halves: Vec<f64> = counts
+        .iter()
+        .map(|c| (0.5 * c + 0.5 * a1).max(0.0))
+        .collect();
+    let top = halves.iter().copied().fold(0.0, f64::max);
+    if !(top > 0.0 && top.is_finite()) {
+        return None;
+    }
+    let s: f64 = halves.iter().map(|v| v / top).sum();
+    Some(halves.iter().map(|v| v / top / s).collect())
 }
 
 fn check_options(hmm: &Hmm, opts: &TrainOptions) -> Result<(), HmmError> {
