@@ -2,8 +2,9 @@
 //! features whose covariances (spherical, diagonal, full or tied), means, weights,
 //! transitions and observations come from the input. Construction refuses what is
 //! invalid; whatever it accepts gives state posteriors that are distributions, a Viterbi
-//! path of existing states no more probable than the total, and EM steps that keep the
-//! parameters finite. Never a panic.
+//! path of existing states no more probable than the total, and EM steps, under any
+//! Dirichlet priors, that keep the parameters finite and the distributions distributions.
+//! Never a panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -67,13 +68,33 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     let mut trained = hmm.clone();
+    // Dirichlet concentrations from the input: any finite value > 0 is legal, up to
+    // f64::MAX, where the MAP sums would overflow.
+    let mut prior = || {
+        let v = next().abs();
+        if v.is_finite() && v > 0.0 { v } else { 1.0 }
+    };
     let opts = TrainOptions {
         n_iter: 2,
+        startprob_prior: prior(),
+        transmat_prior: prior(),
+        weights_prior: prior(),
         ..TrainOptions::default()
     };
     if trained.fit(&[&x], &opts).is_ok() {
         let e = trained.emissions();
         assert!(e.means().iter().chain(e.covars()).all(|v| v.is_finite()));
-        assert!(trained.start().iter().all(|p| p.is_finite()));
+        let sums_to_one = |p: &[f64]| {
+            p.iter().all(|v| v.is_finite() && *v >= 0.0)
+                && (p.iter().sum::<f64>() - 1.0).abs() < 1e-9
+        };
+        assert!(sums_to_one(trained.start()), "{:?}", trained.start());
+        for w in e.weights().chunks(m) {
+            assert!(sums_to_one(w), "{w:?}");
+        }
+        let a = trained.transitions().to_dense();
+        for row in a.chunks(n) {
+            assert!(sums_to_one(row), "{row:?}");
+        }
     }
 });

@@ -53,7 +53,10 @@ fuzz_target!(|data: &[u8]| {
     let mut next = numbers(data, 4, 0.3);
     let size = [pick(modes, next(), 1.0), pick(modes >> 1, next(), 0.8)];
     let table = Table {
-        center: [pick(modes >> 2, next(), 0.5), pick(modes >> 2, next(), -0.5)],
+        center: [
+            pick(modes >> 2, next(), 0.5),
+            pick(modes >> 2, next(), -0.5),
+        ],
         size,
         height: pick(modes >> 3, next(), 0.7),
         thickness: pick(modes >> 4, next(), 0.03),
