@@ -125,35 +125,39 @@ def test_runs_are_deterministic_and_the_same_in_processes(
     assert a == b
 
 
+SMALL_MAP = {"resolution": 0.05, "max_duration": 2.0}
+
+
+@pytest.fixture
+def cached_map(tmp_path: Path, monkeypatch) -> tuple[sogm.sim.Scene, Path, object, np.ndarray]:
+    """A small map made through an empty cache: its scene, the cache's folder of maps,
+    the grid and its ground truth."""
+    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
+    scene = sogm.sim.Scene.random(seed=2, n_objects=2)
+    grid, truth = experiment._mapped(scene, SMALL_MAP, 5)
+    return scene, tmp_path / "cache" / "maps", grid, truth
+
+
 def test_the_map_cache_serves_a_map_only_to_the_simulator_revision_that_made_it(
-    tmp_path: Path, monkeypatch
+    cached_map, monkeypatch
 ) -> None:
-    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
-    scene = sogm.sim.Scene.random(seed=2, n_objects=2)
-    mapping = {"resolution": 0.05, "max_duration": 2.0}
-    grid, truth = experiment._mapped(scene, mapping, 5)
-    entries = sorted((tmp_path / "cache" / "maps").iterdir())
+    scene, maps, grid, truth = cached_map
+    entries = sorted(maps.iterdir())
     assert len(entries) == 2  # the grid and its ground truth
-    again, again_truth = experiment._mapped(scene, mapping, 5)
+    again, again_truth = experiment._mapped(scene, SMALL_MAP, 5)
     assert again == grid and (again_truth == truth).all()
-    assert sorted((tmp_path / "cache" / "maps").iterdir()) == entries  # served, not made
+    assert sorted(maps.iterdir()) == entries  # served, not made
     monkeypatch.setattr(experiment._core, "SIMULATOR_REVISION", sogm.sim.SIMULATOR_REVISION + 1)
-    experiment._mapped(scene, mapping, 5)
-    assert len(list((tmp_path / "cache" / "maps").iterdir())) == 4  # made again
+    experiment._mapped(scene, SMALL_MAP, 5)
+    assert len(list(maps.iterdir())) == 4  # made again
 
 
-def test_a_broken_cache_entry_is_made_again_and_no_partial_file_is_left(
-    tmp_path: Path, monkeypatch
-) -> None:
-    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
-    scene = sogm.sim.Scene.random(seed=2, n_objects=2)
-    mapping = {"resolution": 0.05, "max_duration": 2.0}
-    grid, truth = experiment._mapped(scene, mapping, 5)
-    maps = tmp_path / "cache" / "maps"
+def test_a_broken_cache_entry_is_made_again_and_no_partial_file_is_left(cached_map) -> None:
+    scene, maps, grid, truth = cached_map
     (entry,) = maps.glob("*.truth.npy")
     (stored,) = maps.glob("*.npz")
     stored.write_bytes(stored.read_bytes()[:100])  # a grid cut short, as by a crash
-    again, again_truth = experiment._mapped(scene, mapping, 5)
+    again, again_truth = experiment._mapped(scene, SMALL_MAP, 5)
     assert again == grid and (again_truth == truth).all()
     assert sogm.SemanticGrid.load(stored) == grid  # made again, whole
     assert sorted(p.name for p in maps.iterdir()) == sorted([entry.name, stored.name])

@@ -182,6 +182,20 @@ def _short_mapping_run(
     )
 
 
+# The estimators' EM settings, as keyword arguments of a fit that succeeds.
+EM_SETTINGS: dict[str, Any] = {
+    "startprob_prior": 1.0,
+    "transmat_prior": 1.0,
+    "weights_prior": 1.0,
+    "algorithm": "viterbi",
+    "random_state": 0,
+    "n_iter": 3,
+    "tol": 1e-2,
+    "params": "stmcw",
+    "init_params": "stmcw",
+}
+
+
 CASES = [
     Case(
         "grid.add_log_odds",
@@ -275,17 +289,7 @@ CASES = [
         None,
         lambda *params, **more: hmm.BakisHMM(*params, **more).fit(_observations(), [20, 20]),
         (("ground", "table", "object"), 3, 2, 1, None, 0.1, "logit", "state", 0.1, 0.1, 1e-6, 1e-3),
-        {
-            "startprob_prior": 1.0,
-            "transmat_prior": 1.0,
-            "weights_prior": 1.0,
-            "algorithm": "viterbi",
-            "random_state": 0,
-            "n_iter": 3,
-            "tol": 1e-2,
-            "params": "st",
-            "init_params": "stmcw",
-        },
+        {**EM_SETTINGS, "params": "st"},
         counts=("n_iter",),
         names=(
             "classes",
@@ -312,18 +316,10 @@ CASES = [
         ),
         (2,),
         {
+            **EM_SETTINGS,
             "n_mix": 2,
             "covariance_type": "diag",
             "min_covar": 1e-3,
-            "startprob_prior": 1.0,
-            "transmat_prior": 1.0,
-            "weights_prior": 1.0,
-            "algorithm": "viterbi",
-            "random_state": 0,
-            "n_iter": 3,
-            "tol": 1e-2,
-            "params": "stmcw",
-            "init_params": "stmcw",
             "implementation": "log",
         },
         counts=("n_iter",),
