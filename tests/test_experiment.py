@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -136,6 +139,27 @@ def cached_map(tmp_path: Path, monkeypatch) -> tuple[sogm.sim.Scene, Path, objec
     scene = sogm.sim.Scene.random(seed=2, n_objects=2)
     grid, truth = experiment._mapped(scene, SMALL_MAP, 5)
     return scene, tmp_path / "cache" / "maps", grid, truth
+
+
+def test_ctrl_c_stops_a_run_in_worker_processes_without_waiting_for_the_rest(
+    tmp_path: Path, monkeypatch
+) -> None:
+    # 200 repetitions of two maps each take 10 to 30 s on two workers; SIGINT comes after
+    # half a second. The run must stop there, not wait for every repetition on its way out.
+    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))
+    path = tmp_path / "many.json"
+    path.write_text(json.dumps({**TINY, "repetitions": 200}))
+    config = experiment.load_config(path)
+    timer = threading.Timer(0.5, os.kill, args=(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            experiment.run(config, tmp_path / "out", jobs=2, progress=False)
+    finally:
+        timer.cancel()
+    made = len(list((tmp_path / "cache" / "maps").glob("*.truth.npy")))
+    assert made < 200, f"{made} of 400 maps made: the run went on"
+    assert not (tmp_path / "out" / "results.csv").exists()
 
 
 def test_the_map_cache_serves_a_map_only_to_the_simulator_revision_that_made_it(

@@ -846,10 +846,14 @@ def _run_on_dask(
         n = int(config["repetitions"])
         futures = client.map(run_repetition, [config] * n, range(n), pure=False)
         rows: list[dict[str, Any]] = []
-        for done, future in enumerate(as_completed(futures), 1):  # type: ignore[no-untyped-call]
-            rows.extend(future.result())
-            if report:
-                report(done, n)
+        try:
+            for done, future in enumerate(as_completed(futures), 1):  # type: ignore[no-untyped-call]
+                rows.extend(future.result())
+                if report:
+                    report(done, n)
+        except BaseException:
+            client.cancel(futures)  # Ctrl-C or a failed repetition: free the cluster
+            raise
         return rows
     finally:
         if own:
@@ -928,10 +932,16 @@ def run(
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
             futures = [pool.submit(run_repetition, config, r) for r in range(n)]
-            for done, f in enumerate(futures, 1):
-                rows.extend(f.result())
-                if report:
-                    report(done, n)
+            try:
+                for done, f in enumerate(futures, 1):
+                    rows.extend(f.result())
+                    if report:
+                        report(done, n)
+            except BaseException:
+                # Ctrl-C or a failed repetition: drop the repetitions not yet started
+                # instead of waiting for all of them on the way out.
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
     rows.sort(key=lambda r: (r["repetition"], r["method"], r["source"], r["bakis_length"] or 0))
     text, summary = _summary(rows, config)
     files = [out_dir / "results.csv", out_dir / "results.json", out_dir / "summary.md"]
