@@ -658,9 +658,9 @@ class GMMHMM(_Estimator):
         states : ndarray of int64, shape (n_samples,)
         """
         n = _checks.integer(n_samples, "n_samples", 1)
-        given = _checks.optional_seed(random_state, "random_state")
-        seed = _checks.optional_seed(self.random_state if given is None else given, "random_state")
-        seed = 0 if seed is None else seed
+        seed = _checks.optional_seed(random_state, "random_state")
+        if seed is None:
+            seed = _checks.optional_seed(self.random_state, "random_state") or 0
         first = None if currstate is None else _checks.whole(currstate, "currstate")
         return self._core_model().sample(n, seed, first)
 
