@@ -8,6 +8,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -216,6 +217,42 @@ def test_a_dask_cluster_gives_the_rows_of_a_local_run(tiny_config: dict, tmp_pat
         assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
         rows = json.loads((out / "results.json").read_text())["rows"]
         assert rows == local
+
+
+def test_ctrl_c_cancels_the_runs_tasks_on_a_dask_cluster(tmp_path: Path, monkeypatch) -> None:
+    import distributed
+
+    monkeypatch.setenv("SOGM_CACHE", str(tmp_path / "cache"))  # before the workers start
+    path = tmp_path / "many.json"
+    path.write_text(json.dumps({**TINY, "repetitions": 200}))
+    config = experiment.load_config(path)
+
+    def ctrl_c_after_the_first(done: int, total: int) -> None:
+        if done == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def tasks_left(client: distributed.Client) -> int:
+        return client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        with pytest.raises(KeyboardInterrupt):
+            experiment.run(
+                config, tmp_path / "out", scheduler=client, progress=ctrl_c_after_the_first
+            )
+        # The caller's client stays open, and its cluster drops the other repetitions
+        # instead of running all 200 of them.
+        deadline = time.monotonic() + 30
+        while tasks_left(client) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert tasks_left(client) == 0
+        made = len(list((tmp_path / "cache" / "maps").glob("*.truth.npy")))
+    assert made < 40, f"{made} of 400 maps made: the cluster went on"
+    assert not (tmp_path / "out" / "results.csv").exists()
 
 
 def test_a_split_variance_splits_the_supercells_behind_the_clustered_source(
