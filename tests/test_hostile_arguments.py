@@ -11,6 +11,7 @@ its object as it was (compared by its bytes, checkpoint or pickle).
 
 from __future__ import annotations
 
+import functools
 import inspect
 import pickle
 import warnings
@@ -19,11 +20,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 import pytest
 
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+
 import sogm
-from sogm import baselines, hmm, metrics, sim, supercell
+from sogm import baselines, hmm, metrics, plot, sim, supercell
 from sogm import path as sogm_path
 
 BANK: list[Any] = [
@@ -180,6 +186,19 @@ def _short_mapping_run(
         false_positive_rate=false_positive_rate,
         **more,
     )
+
+
+def _closing(draw: Callable[..., Any]) -> Callable[..., Any]:
+    """A plotting function that closes its figures once drawn (thousands are drawn here)."""
+
+    @functools.wraps(draw)
+    def call(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return draw(*args, **kwargs)
+        finally:
+            plt.close("all")
+
+    return call
 
 
 # The estimators' EM settings, as keyword arguments of a fit that succeeds.
@@ -517,6 +536,60 @@ CASES = [
         (np.array([0.0, 0.0, 1.0]), np.array([[0.0, 0.0, -1.0], [1.0, 0.0, -1.0]]), 3.0),
     ),
     Case("sim.random_paths", None, sim.random_paths, (sim.Scene.random(1), 3, 0)),
+    Case(
+        "plot.grid_layer",
+        None,
+        _closing(plot.grid_layer),
+        (_grid(), "obstacle"),
+        {
+            "ax": None,
+            "values": "log_odds",
+            "cmap": "magma",
+            "colorbar": False,
+            "unobserved": "white",
+        },
+    ),
+    Case("plot.grid_layers", None, _closing(plot.grid_layers), (_grid(),), {"cmap": "magma"}),
+    Case(
+        "plot.supercell_boundaries",
+        None,
+        _closing(plot.supercell_boundaries),
+        (_grid(), np.arange(48).reshape(6, 8) // 12, 1),
+        {"ax": None, "color": "red", "colorbar": False},
+    ),
+    Case(
+        "plot.trajectory",
+        None,
+        _closing(plot.trajectory),
+        (_grid(), PATH, [0, 2], [1, 2]),
+        {"classes": ("ground", "table", "object"), "layer": 2, "ax": None},
+    ),
+    Case(
+        "plot.scene",
+        None,
+        _closing(plot.scene),
+        (sim.Scene.random(1, 2), PATH),
+        {"classes": ("floor", "table", "object"), "ax": None},
+    ),
+    Case(
+        "plot.path_profile",
+        None,
+        _closing(plot.path_profile),
+        (_observations()[:4], np.full((4, 3), 1 / 3)),
+        {
+            "layers": ("anomaly", "corner", "obstacle"),
+            "classes": ("ground", "table", "object"),
+            "distance": np.linspace(0.0, 0.3, 4),
+            "axes": None,
+        },
+    ),
+    Case(
+        "plot.boxplots",
+        None,
+        _closing(plot.boxplots),
+        ({"J = 3": [0.5, 0.6], "J = 8": np.array([0.7, 0.65])},),
+        {"reference_lines": {"k-means": 0.58}, "ax": None, "ylabel": "macro F1"},
+    ),
 ]
 
 

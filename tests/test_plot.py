@@ -70,6 +70,14 @@ def test_trajectory_with_true_and_decoded_classes(mapped) -> None:
     labels = [t.get_text() for t in out["ax"].get_legend().get_texts()]
     assert labels == ["path", "true class", "decoded class"]
     plt.close("all")
+    # A class outside the names, or one class per step too few, is refused before drawing
+    # (before, -1 took the palette's last colour and 3 its fourth, with no word said).
+    for bad in (truth - 1, truth + 1, truth[:-1]):
+        with pytest.raises(sogm.InvalidArgumentError, match="true_classes"):
+            plot.trajectory(mapped, path, bad, decoded)
+    with pytest.raises(sogm.InvalidArgumentError, match="decoded_classes"):
+        plot.trajectory(mapped, path, truth, decoded.astype(float))
+    assert not plt.get_fignums()
 
 
 def test_path_profile_and_boxplots() -> None:
@@ -123,7 +131,7 @@ def test_a_scene_from_above_draws_every_solid_where_the_truth_has_it(tmp_path: P
     out["ax"].figure.savefig(tmp_path / "scene.png")
     assert (tmp_path / "scene.png").stat().st_size > 5000
     plt.close("all")
-    with pytest.raises(sogm.InvalidArgumentError, match="scene"):
+    with pytest.raises(sogm.ArgumentTypeError, match="scene"):
         plot.scene("a table")  # type: ignore[arg-type]
     with pytest.raises(sogm.InvalidArgumentError, match="poses"):
         plot.scene(scene, np.zeros((4, 5)))

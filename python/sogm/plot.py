@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from . import _checks, _core
 from .errors import InvalidArgumentError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -46,6 +46,78 @@ def _axes(ax: Axes | None) -> Axes:
         return ax
     _, new = _plt().subplots()
     return new  # type: ignore[no-any-return]
+
+
+def _check_ax(ax: Any, name: str = "ax") -> None:
+    """``ax`` is None or a matplotlib ``Axes``."""
+    from matplotlib.axes import Axes
+
+    if ax is not None:
+        _checks.instance(ax, Axes, name, "None or a matplotlib Axes")
+
+
+def _check_grid(grid: Any) -> None:
+    _checks.instance(grid, _core.SemanticGrid, "grid", "a sogm.SemanticGrid")
+
+
+def _layer_index(grid: _core.SemanticGrid, layer: Any) -> int:
+    """The index of ``layer``, a layer's name or index (``UnknownLayerError`` for a name
+    the grid lacks)."""
+    if isinstance(layer, str):
+        return int(grid.layer_index(layer))
+    return _checks.integer(layer, "layer", 0, len(grid.layers))
+
+
+def _colour(value: Any, name: str) -> None:
+    from matplotlib.colors import is_color_like
+
+    if isinstance(value, np.ndarray) or not is_color_like(value):
+        raise InvalidArgumentError(f"{name}: expected a matplotlib colour, got {value!r:.80}")
+
+
+def _colormap(value: Any) -> Any:
+    if not isinstance(value, str):
+        from matplotlib.colors import Colormap
+
+        _checks.instance(value, (str, Colormap), "cmap", "a colormap or its name")
+    try:
+        return _plt().get_cmap(value)
+    except ValueError as exc:
+        raise InvalidArgumentError(f"cmap: {value!r:.80} is not a known colormap") from exc
+
+
+def _names(value: Any, name: str, n: int | None = None) -> list[str]:
+    """A sequence of strings (``n`` of them, or at least one)."""
+    ok = isinstance(value, (list, tuple, np.ndarray)) and np.ndim(value) == 1
+    if ok and all(isinstance(v, str) for v in value) and (len(value) == n or n is None):
+        if len(value) >= 1:
+            return list(value)
+    want = f"{n} names" if n is not None else "a sequence of names"
+    raise InvalidArgumentError(f"{name}: expected {want}, got {value!r:.80}")
+
+
+def _real_array(
+    value: Any, name: str, shape: tuple[int | None, ...], what: str
+) -> npt.NDArray[np.float64]:
+    """Real numbers of ``shape`` (``None``: any length)."""
+    arr = _checks.reals(value, name)
+    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+        raise InvalidArgumentError(f"{name}: expected shape {what}, got {arr.shape}")
+    return arr
+
+
+def _class_indices(value: Any, name: str, t: int, n_classes: int) -> npt.NDArray[np.int64]:
+    """``t`` class indices in ``[0, n_classes)``."""
+    arr = np.asarray(value) if not isinstance(value, (str, bytes)) else np.asarray(None)
+    if arr.dtype.kind not in "iu" or arr.shape != (t,):
+        raise InvalidArgumentError(
+            f"{name}: expected {t} integer class indices, one per point of path, got {value!r:.80}"
+        )
+    if t and (arr.min() < 0 or arr.max() >= n_classes):
+        raise InvalidArgumentError(
+            f"{name}: expected class indices in [0, {n_classes}), got {arr.min()}..{arr.max()}"
+        )
+    return arr.astype(np.int64)
 
 
 def _extent(grid: _core.SemanticGrid) -> tuple[float, float, float, float]:
@@ -81,17 +153,18 @@ def grid_layer(
     dict
         ``{"ax", "image", "colorbar"}``.
     """
-    if values not in ("probability", "log_odds"):
-        raise InvalidArgumentError(f"values: expected 'probability' or 'log_odds', got {values!r}")
-    k = layer if isinstance(layer, int) else grid.layer_index(layer)
-    if not 0 <= k < len(grid.layers):
-        raise InvalidArgumentError(f"layer: index {k} out of range for {len(grid.layers)} layers")
-    data = grid.probabilities()[..., k] if values == "probability" else grid.log_odds[..., k]
-    data = np.ma.masked_array(data, mask=~grid.observed) if unobserved else data
-    ax = _axes(ax)
-    cm = _plt().get_cmap(cmap)
-    if unobserved:
+    _check_grid(grid)
+    k = _layer_index(grid, layer)
+    _check_ax(ax)
+    _checks.choice(values, "values", ("probability", "log_odds"))
+    cm = _colormap(cmap)
+    _checks.flag(colorbar, "colorbar")
+    if unobserved is not None:
+        _colour(unobserved, "unobserved")
         cm = cm.with_extremes(bad=unobserved)
+    data = grid.probabilities()[..., k] if values == "probability" else grid.log_odds[..., k]
+    data = np.ma.masked_array(data, mask=~grid.observed) if unobserved is not None else data
+    ax = _axes(ax)
     lim = (
         (0.0, 1.0)
         if values == "probability"
@@ -120,6 +193,7 @@ def grid_layers(grid: _core.SemanticGrid, **kwargs: Any) -> dict[str, Any]:
     dict
         ``{"figure", "axes", "images"}``.
     """
+    _check_grid(grid)
     plt = _plt()
     n = len(grid.layers)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
@@ -153,11 +227,14 @@ def supercell_boundaries(
     dict
         ``{"ax", "image", "boundaries"}`` (the boundary overlay image).
     """
-    lab = np.asarray(labels)
-    if lab.shape != (grid.height, grid.width):
+    _check_grid(grid)
+    lab = np.asarray(labels) if not isinstance(labels, (str, bytes)) else np.asarray(None)
+    if lab.dtype.kind not in "iu" or lab.shape != (grid.height, grid.width):
         raise InvalidArgumentError(
-            f"labels: expected shape ({grid.height}, {grid.width}), got {lab.shape}"
+            f"labels: expected integer labels of shape ({grid.height}, {grid.width}), "
+            f"got {labels!r:.80}"
         )
+    _colour(color, "color")
     out = grid_layer(grid, layer, ax=ax, **kwargs)
     edge = np.zeros(lab.shape, bool)
     edge[:, 1:] |= lab[:, 1:] != lab[:, :-1]
@@ -200,26 +277,29 @@ def trajectory(
     dict
         ``{"ax", "image", "line", "true", "decoded"}``.
     """
-    pts = np.asarray(path, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise InvalidArgumentError(f"path: expected shape (T, 2), got {pts.shape}")
+    _check_grid(grid)
+    pts = _real_array(path, "path", (None, 2), "(T, 2)")
+    names = _names(classes, "classes")
+    t = d = None
+    if true_classes is not None:
+        t = _class_indices(true_classes, "true_classes", len(pts), len(names))
+    if decoded_classes is not None:
+        d = _class_indices(decoded_classes, "decoded_classes", len(pts), len(names))
     out = grid_layer(grid, layer, ax=ax, colorbar=False, cmap="Greys")
     ax = out["ax"]
     (line,) = ax.plot(pts[:, 0], pts[:, 1], "-", color="black", lw=1, label="path")
-    colours = np.array(CLASS_COLOURS * (len(classes) // len(CLASS_COLOURS) + 1))
+    colours = np.array(CLASS_COLOURS * (len(names) // len(CLASS_COLOURS) + 1))
     true_art = decoded_art = None
-    if true_classes is not None:
-        t = np.asarray(true_classes, dtype=int)
+    if t is not None:
         true_art = ax.scatter(
             pts[:, 0], pts[:, 1], c=colours[t], s=12, label="true class", zorder=3
         )
-    if decoded_classes is not None:
-        d = np.asarray(decoded_classes, dtype=int)
+    if d is not None:
         decoded_art = ax.scatter(
             pts[:, 0],
             pts[:, 1],
             facecolors="none",
-            edgecolors=colours[d],
+            edgecolors=colours[d].tolist(),
             s=60,
             lw=1.2,
             label="decoded class",
@@ -264,15 +344,16 @@ def scene(
         leg and per object, in the scene's order) and the path's line (``None``
         without poses).
     """
-    if not isinstance(scene, _core.Scene):
-        raise InvalidArgumentError(f"scene: expected a sogm.sim.Scene, got {type(scene).__name__}")
+    _checks.instance(scene, _core.Scene, "scene", "a sogm.sim.Scene")
     path = None
     if poses is not None:
-        path = np.asarray(poses, dtype=float)
+        path = _checks.reals(poses, "poses")
         if path.ndim != 2 or path.shape[1] not in (2, 3) or len(path) == 0:
             raise InvalidArgumentError(
                 f"poses: expected shape (T, 2) or (T, 3) with T >= 1, got {path.shape}"
             )
+    classes = _names(classes, "classes", 3)
+    _check_ax(ax)
     from matplotlib.patches import Circle, Polygon, Rectangle
 
     ax = _axes(ax)
@@ -369,12 +450,31 @@ def path_profile(
     dict
         ``{"figure", "axes", "layer_lines", "posterior"}``.
     """
-    obs = np.asarray(observations, dtype=float)
-    if obs.ndim != 2 or obs.shape[1] != len(layers):
-        raise InvalidArgumentError(
-            f"observations: expected shape (T, {len(layers)}), got {obs.shape}"
+    layers = _names(layers, "layers")
+    classes = _names(classes, "classes")
+    what = f"(T, {len(layers)}), one column per name in layers"
+    obs = _real_array(observations, "observations", (None, len(layers)), what)
+    t = len(obs)
+    post = None
+    if class_posterior is not None:
+        what = (
+            f"({t}, {len(classes)}): a row per step of observations, a column per name in classes"
         )
-    x = np.arange(len(obs)) if distance is None else np.asarray(distance, dtype=float)
+        post = _real_array(class_posterior, "class_posterior", (t, len(classes)), what)
+    if distance is not None:
+        what = f"({t},), one per step of observations"
+    x = np.arange(t) if distance is None else _real_array(distance, "distance", (t,), what)
+    if axes is not None:
+        from matplotlib.axes import Axes
+
+        n = 2 if post is not None else 1
+        one_d = isinstance(axes, Sequence) or (isinstance(axes, np.ndarray) and axes.ndim == 1)
+        given = list(axes) if one_d else []
+        if len(given) < n or not all(isinstance(a, Axes) for a in given):
+            raise InvalidArgumentError(
+                f"axes: expected a sequence of {n} matplotlib Axes, got {axes!r:.80}"
+            )
+        axes = given
     plt = _plt()
     if axes is None:
         n = 2 if class_posterior is not None else 1
@@ -386,12 +486,7 @@ def path_profile(
     axes[0].set_ylabel("probability")
     axes[0].legend(loc="upper left", fontsize="small")
     posterior = None
-    if class_posterior is not None:
-        post = np.asarray(class_posterior, dtype=float)
-        if post.shape != (len(obs), len(classes)):
-            raise InvalidArgumentError(
-                f"class_posterior: expected shape ({len(obs)}, {len(classes)}), got {post.shape}"
-            )
+    if post is not None:
         colours = [CLASS_COLOURS[i % len(CLASS_COLOURS)] for i in range(len(classes))]
         posterior = axes[1].stackplot(x, post.T, labels=list(classes), colors=colours)
         axes[1].set_ylim(0, 1)
@@ -426,13 +521,31 @@ def boxplots(
     dict
         ``{"ax", "boxes", "lines"}``.
     """
-    if not scores:
-        raise InvalidArgumentError("scores: expected at least one condition, got none")
+    if not isinstance(scores, Mapping) or not scores:
+        raise InvalidArgumentError(
+            f"scores: expected a mapping of condition names to scores, got {scores!r:.80}"
+        )
+    names = _names(list(scores), "scores")
+    data = [_checks.reals(scores[k], f"scores[{k!r}]").ravel() for k in names]
+    refs: dict[str, float] = {}
+    if reference_lines is not None:
+        if not isinstance(reference_lines, Mapping):
+            raise InvalidArgumentError(
+                f"reference_lines: expected a mapping of names to numbers, "
+                f"got {reference_lines!r:.80}"
+            )
+        for key, value in reference_lines.items():
+            if not isinstance(key, str):
+                raise InvalidArgumentError(
+                    f"reference_lines: expected names (strings) as keys, got {key!r:.80}"
+                )
+            refs[key] = _checks.number(value, f"reference_lines[{key!r}]")
+    _check_ax(ax)
+    _checks.instance(ylabel, str, "ylabel", "a string")
     ax = _axes(ax)
-    names = list(scores)
-    boxes = ax.boxplot([np.asarray(scores[k], dtype=float) for k in names], tick_labels=names)
+    boxes = ax.boxplot(data, tick_labels=names)
     lines = []
-    for i, (name, value) in enumerate((reference_lines or {}).items()):
+    for i, (name, value) in enumerate(refs.items()):
         lines.append(
             ax.axhline(
                 value, ls="--", lw=1, color=CLASS_COLOURS[(i + 3) % len(CLASS_COLOURS)], label=name
