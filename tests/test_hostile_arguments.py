@@ -650,3 +650,51 @@ def test_every_argument_survives_every_hostile_value(
     assert not unnamed, f"{case.name}: refusals that do not name the argument:\n" + "\n".join(
         unnamed[:10]
     )
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_no_number_argument_takes_a_bool(
+    case: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Python counts True as 1, but a flag passed for a count, a length or a probability
+    # is a caller's mistake: every scalar number of every call refuses Python's and
+    # numpy's bools, also inside a pair such as an origin (x, y).
+    monkeypatch.chdir(tmp_path)
+    warnings.simplefilter("ignore")
+    obj = case.make() if case.make is not None else None
+    names = _names(case, obj)
+    slots: list[tuple[int | str, str, Any]] = [
+        (i, names[i], v) for i, v in enumerate(case.args)
+    ] + [(k, k, v) for k, v in case.kwargs.items()]
+    tried: list[str] = []
+    accepted: list[str] = []
+    for position, name, start in slots:
+        if _is_number(start):
+            variants = [True, np.True_, False]
+        elif isinstance(start, tuple) and start and all(_is_number(v) for v in start):
+            variants = [(True, *start[1:]), (*start[:-1], np.True_)]
+        else:
+            continue
+        for value in variants:
+            if isinstance(position, int):
+                args = (*case.args[:position], value, *case.args[position + 1 :])
+                kwargs = case.kwargs
+            else:
+                args, kwargs = case.args, {**case.kwargs, position: value}
+            obj = case.make() if case.make is not None else None
+            tried.append(name)
+            try:
+                _call(case, obj, args, kwargs)
+            except Exception as e:
+                assert name in _says(e) or case.aliases.get(name, "\0") in _says(e), (
+                    f"{case.name}: {name} = {value!r} refused without its name: {_says(e)}"
+                )
+            else:
+                accepted.append(f"{name} = {value!r}")
+    assert not accepted, f"{case.name}: bools taken for numbers: {accepted}"

@@ -74,12 +74,25 @@ def flag(value: Any, name: str) -> bool:
     raise InvalidArgumentError(f"{name}: expected True or False, got {value!r:.80}")
 
 
+def _holds_bool(value: Any, depth: int = 2) -> bool:
+    """A list or tuple with a bool among its elements (or theirs, ``depth`` levels down),
+    which numpy would turn into 1 or 0 beside the numbers."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if depth and isinstance(value, (list, tuple)):
+        return any(_holds_bool(v, depth - 1) for v in value)
+    return False
+
+
 def reals(value: Any, name: str, *, bools: bool = False) -> npt.NDArray[np.float64]:
     """``value`` as a float array if its elements are real numbers (strings, complex
-    numbers and ragged lists are refused, not converted; bools too unless ``bools``)."""
+    numbers and ragged lists are refused, not converted; bools too unless ``bools``,
+    also as elements of a list or tuple, such as ``(True, 0.5)``)."""
     try:
         arr = np.asarray(value)
     except ValueError:  # ragged nested sequences
+        arr = np.asarray(None)
+    if not bools and _holds_bool(value):
         arr = np.asarray(None)
     if arr.dtype.kind not in ("fiub" if bools else "fiu"):
         raise InvalidArgumentError(f"{name}: expected real numbers, got {value!r:.80}")

@@ -1261,9 +1261,8 @@ class BakisHMM(GMMHMM):
         OnlineDecoder
             At the start of a stream.
         """
-        if not isinstance(lag, (int, np.integer)) or lag < 0:
-            raise InvalidArgumentError(f"lag: expected an integer >= 0, got {lag!r}")
-        return OnlineDecoder(self._class_model().online(int(lag)), self.classes)
+        lag = _checks.integer(lag, "lag", 0)
+        return OnlineDecoder(self._class_model().online(lag), self.classes)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the fitted model as a versioned JSON model file (readable in Rust by

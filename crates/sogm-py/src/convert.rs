@@ -7,7 +7,120 @@
 
 use crate::errors::{argument_type, invalid_argument};
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyList, PyTuple};
+
+/// A scalar number argument: a Python or numpy integer or real, never a bool. Python
+/// counts `True` as 1, but a flag passed where a count or a length belongs is a caller's
+/// mistake. Anything else is an `ArgumentTypeError` and an integer too large for `T` an
+/// `InvalidArgumentError`; pyo3 adds the argument's name as a note
+/// (`while processing 'width'`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Number<T>(pub T);
+
+/// What a [`Number`] of this type expects, for its messages.
+pub trait NumberKind {
+    /// For example "an integer".
+    const EXPECTED: &'static str;
+    /// The range beyond which a Python number does not fit, for example "in [0, 2**64)".
+    const RANGE: &'static str;
+}
+
+impl NumberKind for i64 {
+    const EXPECTED: &'static str = "an integer";
+    const RANGE: &'static str = "in [-2**63, 2**63)";
+}
+
+impl NumberKind for i128 {
+    const EXPECTED: &'static str = "an integer";
+    const RANGE: &'static str = "in [-2**127, 2**127)";
+}
+
+impl NumberKind for u64 {
+    const EXPECTED: &'static str = "an integer";
+    const RANGE: &'static str = "in [0, 2**64)";
+}
+
+impl NumberKind for f64 {
+    const EXPECTED: &'static str = "a real number";
+    const RANGE: &'static str = "within the range of a float64";
+}
+
+impl NumberKind for f32 {
+    const EXPECTED: &'static str = "a real number";
+    const RANGE: &'static str = "within the range of a float64";
+}
+
+/// Python's `bool` or numpy's (`numpy.bool`, `numpy.bool_` before numpy 2).
+fn is_bool(obj: &Bound<'_, PyAny>) -> bool {
+    obj.is_instance_of::<PyBool>()
+        || obj.get_type().fully_qualified_name().is_ok_and(|n| {
+            n.to_cow()
+                .is_ok_and(|n| n == "numpy.bool" || n == "numpy.bool_")
+        })
+}
+
+/// A bool, or a list or tuple with one among its elements (or theirs, `depth` levels
+/// down): numpy would take it for 1 or 0 beside the numbers.
+fn holds_bool(obj: &Bound<'_, PyAny>, depth: u32) -> bool {
+    if is_bool(obj) {
+        return true;
+    }
+    if depth == 0 {
+        return false;
+    }
+    if let Ok(list) = obj.cast::<PyList>() {
+        return list.iter().any(|v| holds_bool(&v, depth - 1));
+    }
+    if let Ok(tuple) = obj.cast::<PyTuple>() {
+        return tuple.iter().any(|v| holds_bool(&v, depth - 1));
+    }
+    false
+}
+
+/// The repr of `obj`, at most 80 characters (its type's name if it has none).
+fn short_repr(obj: &Bound<'_, PyAny>) -> String {
+    match obj.repr() {
+        Ok(r) => r.to_string().chars().take(80).collect(),
+        Err(_) => type_name(obj),
+    }
+}
+
+impl<'a, 'py, T> FromPyObject<'a, 'py> for Number<T>
+where
+    T: FromPyObject<'a, 'py> + NumberKind,
+{
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let refused = |obj: &Bound<'_, PyAny>| {
+            argument_type(format!("expected {}, got {}", T::EXPECTED, short_repr(obj)))
+        };
+        if is_bool(&obj) {
+            return Err(refused(&obj));
+        }
+        match T::extract(obj) {
+            Ok(v) => Ok(Number(v)),
+            Err(e) => {
+                let e: PyErr = e.into();
+                let py = obj.py();
+                if e.is_instance_of::<PyOverflowError>(py) {
+                    Err(invalid_argument(format!(
+                        "expected {} {}, got {}",
+                        T::EXPECTED,
+                        T::RANGE,
+                        short_repr(&obj)
+                    )))
+                } else if e.is_instance_of::<PyTypeError>(py) {
+                    Err(refused(&obj))
+                } else {
+                    Err(e)
+                }
+            }
+        }
+    }
+}
 
 /// A contiguous copy (or view) of an argument as a numpy array of `dtype`, after checking
 /// that its dtype kind is one of `kinds` (numpy's kind letters).
@@ -19,6 +132,17 @@ fn as_array<'py>(
     what: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let py = obj.py();
+    if !kinds.contains('b') && holds_bool(obj, 2) {
+        let among = if is_bool(obj) {
+            ""
+        } else {
+            "a bool among them: "
+        };
+        return Err(argument_type(format!(
+            "{name}: expected {what}, got {among}{}",
+            short_repr(obj)
+        )));
+    }
     let np = py.import("numpy")?;
     let arr = np
         .call_method1("asarray", (obj,))
