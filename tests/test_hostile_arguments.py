@@ -598,6 +598,21 @@ def _call(case: Case, obj: Any, args: tuple[Any, ...], kwargs: dict[str, Any] | 
     return target(*args, **(case.kwargs if kwargs is None else kwargs))
 
 
+def _slots(case: Case, obj: Any) -> list[tuple[int | str, str, Any]]:
+    """Every positional argument, then every keyword argument of the starting call:
+    where it goes, its name and its starting value."""
+    names = _names(case, obj)
+    slots: list[tuple[int | str, str, Any]] = [(i, names[i], v) for i, v in enumerate(case.args)]
+    return slots + [(key, key, v) for key, v in case.kwargs.items()]
+
+
+def _with(case: Case, position: int | str, value: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
+    """The starting call's arguments with ``value`` in ``position``."""
+    if isinstance(position, int):
+        return (*case.args[:position], value, *case.args[position + 1 :]), case.kwargs
+    return case.args, {**case.kwargs, position: value}
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
 def test_every_argument_survives_every_hostile_value(
     case: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -606,21 +621,13 @@ def test_every_argument_survives_every_hostile_value(
     warnings.simplefilter("ignore")  # some hostile inputs are refused with a warning
     obj = case.make() if case.make is not None else None
     _call(case, obj, case.args)  # the starting call must succeed
-    names = _names(case, obj)
     refused = 0
     unnamed: list[str] = []
-    # Every positional argument, then every keyword argument of the starting call.
-    slots: list[tuple[int | str, str]] = [(i, names[i]) for i in range(len(case.args))]
-    slots += [(key, key) for key in case.kwargs]
-    for position, name in slots:
+    for position, name, _ in _slots(case, obj):
         for value in BANK:
             if position in case.counts and isinstance(value, int) and value > 1000:
                 continue
-            if isinstance(position, int):
-                args = (*case.args[:position], value, *case.args[position + 1 :])
-                kwargs = case.kwargs
-            else:
-                args, kwargs = case.args, {**case.kwargs, position: value}
+            args, kwargs = _with(case, position, value)
             obj = case.make() if case.make is not None else None
             before = _state(obj)
             try:
@@ -668,13 +675,8 @@ def test_no_number_argument_takes_a_bool(
     monkeypatch.chdir(tmp_path)
     warnings.simplefilter("ignore")
     obj = case.make() if case.make is not None else None
-    names = _names(case, obj)
-    slots: list[tuple[int | str, str, Any]] = [
-        (i, names[i], v) for i, v in enumerate(case.args)
-    ] + [(k, k, v) for k, v in case.kwargs.items()]
-    tried: list[str] = []
     accepted: list[str] = []
-    for position, name, start in slots:
+    for position, name, start in _slots(case, obj):
         if _is_number(start):
             variants = [True, np.True_, False]
         elif isinstance(start, tuple) and start and all(_is_number(v) for v in start):
@@ -682,13 +684,8 @@ def test_no_number_argument_takes_a_bool(
         else:
             continue
         for value in variants:
-            if isinstance(position, int):
-                args = (*case.args[:position], value, *case.args[position + 1 :])
-                kwargs = case.kwargs
-            else:
-                args, kwargs = case.args, {**case.kwargs, position: value}
+            args, kwargs = _with(case, position, value)
             obj = case.make() if case.make is not None else None
-            tried.append(name)
             try:
                 _call(case, obj, args, kwargs)
             except Exception as e:

@@ -1,7 +1,7 @@
 //! `sogm._core.ClassModel` (the path decoder), `sogm._core.OnlineDecoder`, and the input
 //! transform as a function.
 
-use crate::convert::{self, Number};
+use crate::convert;
 use crate::errors::{IntoPy, invalid_argument};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -36,18 +36,14 @@ pub(crate) fn transform_arg(kind: &str, eps: f64) -> PyResult<InputTransform> {
 /// numpy.ndarray
 ///     float64, the shape of ``X``.
 #[pyfunction]
-#[pyo3(
-    signature = (X, kind = "logit", eps = Number(1e-6)),
-    text_signature = "(X, kind=\"logit\", eps=1e-6)"
-)]
+#[pyo3(signature = (X, kind = "logit", eps = 1e-6))]
 #[allow(non_snake_case)]
 pub fn transform<'py>(
     py: Python<'py>,
     X: &Bound<'py, PyAny>,
     kind: &str,
-    eps: Number<f64>,
+    #[pyo3(from_py_with = convert::real)] eps: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let eps = eps.0;
     let t = transform_arg(kind, eps)?;
     let (v, shape) = convert::floats(X, "X")?;
     let z = t.apply(&v).py()?.into_owned();
@@ -117,10 +113,7 @@ fn split<'a>(x: &'a [f64], sizes: &[usize]) -> Vec<&'a [f64]> {
 #[pymethods]
 impl PyClassModel {
     #[new]
-    #[pyo3(
-        signature = (startprob, transmat, weights, means, covars, classes, state_class, transform = "logit", eps = Number(1e-6), covariance_type = None),
-        text_signature = "(startprob, transmat, weights, means, covars, classes, state_class, transform=\"logit\", eps=1e-6, covariance_type=None)"
-    )]
+    #[pyo3(signature = (startprob, transmat, weights, means, covars, classes, state_class, transform = "logit", eps = 1e-6, covariance_type = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         startprob: &Bound<'_, PyAny>,
@@ -131,10 +124,9 @@ impl PyClassModel {
         classes: Vec<String>,
         state_class: Vec<usize>,
         transform: &str,
-        eps: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] eps: f64,
         covariance_type: Option<&str>,
     ) -> PyResult<Self> {
-        let eps = eps.0;
         let hmm =
             crate::hmm::build_hmm(startprob, transmat, weights, means, covars, covariance_type)?;
         let inner =
@@ -277,12 +269,11 @@ impl PyClassModel {
     }
 
     /// A streaming decoder at the start of a stream; ``lag`` steps of smoothing.
-    #[pyo3(
-        signature = (lag = Number(0)),
-        text_signature = "($self, lag=0)"
-    )]
-    fn online(&self, lag: Number<i128>) -> PyResult<PyOnlineDecoder> {
-        let lag = lag.0;
+    #[pyo3(signature = (lag = 0))]
+    fn online(
+        &self,
+        #[pyo3(from_py_with = convert::wide_integer)] lag: i128,
+    ) -> PyResult<PyOnlineDecoder> {
         Ok(PyOnlineDecoder {
             inner: OnlineDecoder::new(self.inner.clone(), convert::count(lag, "lag")?),
         })

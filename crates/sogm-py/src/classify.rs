@@ -1,6 +1,6 @@
 //! `sogm._core` functions for scoring decoded classes and the baselines.
 
-use crate::convert::{self, Number};
+use crate::convert;
 use crate::errors::{classify_error, invalid_argument};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -23,9 +23,8 @@ pub fn classification_scores<'py>(
     py: Python<'py>,
     truth: &Bound<'py, PyAny>,
     predicted: &Bound<'py, PyAny>,
-    n_classes: Number<i128>,
+    #[pyo3(from_py_with = convert::wide_integer)] n_classes: i128,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let n_classes = n_classes.0;
     let n_classes = convert::count(n_classes, "n_classes")?;
     let t = classes(truth, "truth")?;
     let p = classes(predicted, "predicted")?;
@@ -47,9 +46,8 @@ pub fn classification_scores<'py>(
 #[pyfunction]
 pub fn majority_class(
     train_classes: &Bound<'_, PyAny>,
-    n_classes: Number<i128>,
+    #[pyo3(from_py_with = convert::wide_integer)] n_classes: i128,
 ) -> PyResult<usize> {
-    let n_classes = n_classes.0;
     Ok(sogm_core::classify::majority_class(
         &classes(train_classes, "train_classes")?,
         convert::count(n_classes, "n_classes")?,
@@ -61,13 +59,10 @@ pub fn majority_class(
 pub fn stratified_random<'py>(
     py: Python<'py>,
     train_classes: &Bound<'py, PyAny>,
-    n_classes: Number<i128>,
-    n: Number<i128>,
-    seed: Number<i128>,
+    #[pyo3(from_py_with = convert::wide_integer)] n_classes: i128,
+    #[pyo3(from_py_with = convert::wide_integer)] n: i128,
+    #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let n_classes = n_classes.0;
-    let n = n.0;
-    let seed = seed.0;
     let n_classes = convert::count(n_classes, "n_classes")?;
     let (n, seed) = (convert::count(n, "n")?, convert::seed(seed, "seed")?);
     let v = sogm_core::classify::stratified_random(

@@ -11,15 +11,7 @@ use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyList, PyTuple};
 
-/// A scalar number argument: a Python or numpy integer or real, never a bool. Python
-/// counts `True` as 1, but a flag passed where a count or a length belongs is a caller's
-/// mistake. Anything else is an `ArgumentTypeError` and an integer too large for `T` an
-/// `InvalidArgumentError`; pyo3 adds the argument's name as a note
-/// (`while processing 'width'`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Number<T>(pub T);
-
-/// What a [`Number`] of this type expects, for its messages.
+/// What a scalar number argument of this type expects, for the messages of [`number`].
 pub trait NumberKind {
     /// For example "an integer".
     const EXPECTED: &'static str;
@@ -27,29 +19,21 @@ pub trait NumberKind {
     const RANGE: &'static str;
 }
 
-impl NumberKind for i64 {
-    const EXPECTED: &'static str = "an integer";
-    const RANGE: &'static str = "in [-2**63, 2**63)";
+macro_rules! number_kind {
+    ($($t:ty => $expected:literal, $range:literal;)*) => {
+        $(impl NumberKind for $t {
+            const EXPECTED: &'static str = $expected;
+            const RANGE: &'static str = $range;
+        })*
+    };
 }
 
-impl NumberKind for i128 {
-    const EXPECTED: &'static str = "an integer";
-    const RANGE: &'static str = "in [-2**127, 2**127)";
-}
-
-impl NumberKind for u64 {
-    const EXPECTED: &'static str = "an integer";
-    const RANGE: &'static str = "in [0, 2**64)";
-}
-
-impl NumberKind for f64 {
-    const EXPECTED: &'static str = "a real number";
-    const RANGE: &'static str = "within the range of a float64";
-}
-
-impl NumberKind for f32 {
-    const EXPECTED: &'static str = "a real number";
-    const RANGE: &'static str = "within the range of a float64";
+number_kind! {
+    i64 => "an integer", "in [-2**63, 2**63)";
+    i128 => "an integer", "in [-2**127, 2**127)";
+    u64 => "an integer", "in [0, 2**64)";
+    f64 => "a real number", "within the range of a float64";
+    f32 => "a real number", "within the range of a float64";
 }
 
 /// Python's `bool` or numpy's (`numpy.bool`, `numpy.bool_` before numpy 2).
@@ -87,39 +71,89 @@ fn short_repr(obj: &Bound<'_, PyAny>) -> String {
     }
 }
 
-impl<'a, 'py, T> FromPyObject<'a, 'py> for Number<T>
+/// A scalar number argument: a Python or numpy integer or real, never a bool. Python
+/// counts `True` as 1, but a flag passed where a count or a length belongs is a caller's
+/// mistake. Anything else is an `ArgumentTypeError`, and an integer too large for `T` an
+/// `InvalidArgumentError`. Used as `#[pyo3(from_py_with = convert::real)]` (and the
+/// other extractors below), so that pyo3 adds the argument's name as a note
+/// (`while processing 'width'`).
+pub fn number<T>(obj: &Bound<'_, PyAny>) -> PyResult<T>
 where
-    T: FromPyObject<'a, 'py> + NumberKind,
+    T: NumberKind + for<'a, 'py> FromPyObject<'a, 'py>,
 {
-    type Error = PyErr;
-
-    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let refused = |obj: &Bound<'_, PyAny>| {
-            argument_type(format!("expected {}, got {}", T::EXPECTED, short_repr(obj)))
-        };
-        if is_bool(&obj) {
-            return Err(refused(&obj));
-        }
-        match T::extract(obj) {
-            Ok(v) => Ok(Number(v)),
-            Err(e) => {
-                let e: PyErr = e.into();
-                let py = obj.py();
-                if e.is_instance_of::<PyOverflowError>(py) {
-                    Err(invalid_argument(format!(
-                        "expected {} {}, got {}",
-                        T::EXPECTED,
-                        T::RANGE,
-                        short_repr(&obj)
-                    )))
-                } else if e.is_instance_of::<PyTypeError>(py) {
-                    Err(refused(&obj))
-                } else {
-                    Err(e)
-                }
-            }
-        }
+    let refused = || argument_type(format!("expected {}, got {}", T::EXPECTED, short_repr(obj)));
+    if is_bool(obj) {
+        return Err(refused());
     }
+    let py = obj.py();
+    obj.extract::<T>().map_err(|e| {
+        let e: PyErr = e.into();
+        if e.is_instance_of::<PyOverflowError>(py) {
+            invalid_argument(format!(
+                "expected {} {}, got {}",
+                T::EXPECTED,
+                T::RANGE,
+                short_repr(obj)
+            ))
+        } else if e.is_instance_of::<PyTypeError>(py) {
+            refused()
+        } else {
+            e
+        }
+    })
+}
+
+/// A real number argument (see [`number`]).
+pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(obj)
+}
+
+/// A real number argument stored as `f32` (see [`number`]).
+pub fn real32(obj: &Bound<'_, PyAny>) -> PyResult<f32> {
+    number(obj)
+}
+
+/// An integer argument within `i64` (see [`number`]).
+pub fn integer(obj: &Bound<'_, PyAny>) -> PyResult<i64> {
+    number(obj)
+}
+
+/// An integer argument within `i128`, whose range the caller checks (seeds, counts).
+pub fn wide_integer(obj: &Bound<'_, PyAny>) -> PyResult<i128> {
+    number(obj)
+}
+
+/// `None` or a real number argument.
+pub fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        real(obj).map(Some)
+    }
+}
+
+/// `None` or an integer argument within `i128`.
+pub fn optional_wide_integer(obj: &Bound<'_, PyAny>) -> PyResult<Option<i128>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        wide_integer(obj).map(Some)
+    }
+}
+
+/// A pair `(a, b)` of real numbers: a tuple, a list or an array of two.
+pub fn real_pair(obj: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    let refused = || {
+        argument_type(format!(
+            "expected a pair (a, b) of real numbers, got {}",
+            short_repr(obj)
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyString>() || obj.len().ok() != Some(2) {
+        return Err(refused());
+    }
+    let item = |i: usize| obj.get_item(i).map_err(|_| refused());
+    Ok((real(&item(0)?)?, real(&item(1)?)?))
 }
 
 /// A contiguous copy (or view) of an argument as a numpy array of `dtype`, after checking

@@ -1,6 +1,6 @@
 //! `sogm._core.SemanticGrid` and `sogm._core.InverseSensorModel`.
 
-use crate::convert::{self, Number};
+use crate::convert;
 use crate::errors::{IntoPy, argument_type, invalid_argument};
 use numpy::ndarray::{ArrayView3, ShapeBuilder};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
@@ -35,9 +35,10 @@ pub struct PyInverseSensorModel {
 #[pymethods]
 impl PyInverseSensorModel {
     #[new]
-    fn new(pass_log_odds: Number<f32>, hit_log_odds: Number<f32>) -> PyResult<Self> {
-        let pass_log_odds = pass_log_odds.0;
-        let hit_log_odds = hit_log_odds.0;
+    fn new(
+        #[pyo3(from_py_with = convert::real32)] pass_log_odds: f32,
+        #[pyo3(from_py_with = convert::real32)] hit_log_odds: f32,
+    ) -> PyResult<Self> {
         Ok(Self {
             inner: InverseSensorModel::new(pass_log_odds, hit_log_odds).py()?,
         })
@@ -50,9 +51,10 @@ impl PyInverseSensorModel {
     /// p_pass, p_hit : float
     ///     Probabilities strictly between 0 and 1 (OctoMap's defaults: 0.4 and 0.7).
     #[staticmethod]
-    fn from_probabilities(p_pass: Number<f64>, p_hit: Number<f64>) -> PyResult<Self> {
-        let p_pass = p_pass.0;
-        let p_hit = p_hit.0;
+    fn from_probabilities(
+        #[pyo3(from_py_with = convert::real)] p_pass: f64,
+        #[pyo3(from_py_with = convert::real)] p_hit: f64,
+    ) -> PyResult<Self> {
         Ok(Self {
             inner: InverseSensorModel::from_probabilities(p_pass, p_hit).py()?,
         })
@@ -136,7 +138,7 @@ fn layer_arg(grid: &SemanticGrid, layer: &Bound<'_, PyAny>) -> PyResult<usize> {
     if let Ok(name) = layer.extract::<String>() {
         return grid.layer_index(&name).py();
     }
-    if let Ok(Number(index)) = layer.extract::<Number<i64>>() {
+    if let Ok(index) = convert::integer(layer) {
         let n = grid.n_layers() as i64;
         if (0..n).contains(&index) {
             return Ok(index as usize);
@@ -230,22 +232,18 @@ impl PySemanticGrid {
 impl PySemanticGrid {
     #[new]
     #[pyo3(
-        signature = (width, height, resolution, origin = (Number(0.0), Number(0.0)), layers = None, clamp = None),
+        signature = (width, height, resolution, origin = (0.0, 0.0), layers = None, clamp = None),
         text_signature = "(width, height, resolution, origin=(0.0, 0.0), layers=None, clamp=None)"
     )]
     fn new(
         py: Python<'_>,
-        width: Number<i64>,
-        height: Number<i64>,
-        resolution: Number<f64>,
-        origin: (Number<f64>, Number<f64>),
+        #[pyo3(from_py_with = convert::integer)] width: i64,
+        #[pyo3(from_py_with = convert::integer)] height: i64,
+        #[pyo3(from_py_with = convert::real)] resolution: f64,
+        #[pyo3(from_py_with = convert::real_pair)] origin: (f64, f64),
         layers: Option<&Bound<'_, PyAny>>,
         clamp: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let width = width.0;
-        let height = height.0;
-        let resolution = resolution.0;
-        let origin = (origin.0.0, origin.1.0);
         if width < 1 || height < 1 {
             return Err(invalid_argument(format!(
                 "width/height: expected at least 1 cell in each direction, got width={width}, height={height}"
@@ -655,23 +653,18 @@ impl PySemanticGrid {
     ///     cell (-1 when free), ``distance`` ``(n,)`` metres from the origin to where the
     ///     ray enters it (free rays: how far they were checked), ``point`` ``(n, 2)``
     ///     the world point at that distance.
-    #[pyo3(
-        signature = (origins, directions, max_range, layer = None, threshold = Number(0.5), ignore_unknown = false),
-        text_signature = "($self, origins, directions, max_range, layer=None, threshold=0.5, ignore_unknown=False)"
-    )]
+    #[pyo3(signature = (origins, directions, max_range, layer = None, threshold = 0.5, ignore_unknown = false))]
     #[allow(clippy::too_many_arguments)]
     fn cast_rays<'py>(
         &self,
         py: Python<'py>,
         origins: &Bound<'py, PyAny>,
         directions: &Bound<'py, PyAny>,
-        max_range: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] max_range: f64,
         layer: Option<&Bound<'py, PyAny>>,
-        threshold: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] threshold: f64,
         ignore_unknown: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let max_range = max_range.0;
-        let threshold = threshold.0;
         let origins = match convert::floats(origins, "origins")?.1.len() {
             1 => vec![convert::point(origins, "origins")?],
             _ => convert::points(origins, "origins")?,
@@ -760,15 +753,11 @@ impl PySemanticGrid {
     ///     Window size in cells; the window must lie inside the map.
     fn crop(
         &self,
-        ix: Number<i64>,
-        iy: Number<i64>,
-        width: Number<i64>,
-        height: Number<i64>,
+        #[pyo3(from_py_with = convert::integer)] ix: i64,
+        #[pyo3(from_py_with = convert::integer)] iy: i64,
+        #[pyo3(from_py_with = convert::integer)] width: i64,
+        #[pyo3(from_py_with = convert::integer)] height: i64,
     ) -> PyResult<Self> {
-        let ix = ix.0;
-        let iy = iy.0;
-        let width = width.0;
-        let height = height.0;
         if ix < 0 || iy < 0 || width < 1 || height < 1 {
             return Err(invalid_argument(format!(
                 "window: expected a non-empty window inside the map, got ix={ix}, iy={iy}, width={width}, height={height}"
@@ -912,21 +901,16 @@ impl PySemanticGrid {
     /// mode : {"trinary", "scale"}, default "trinary"
     /// occupied_thresh, free_thresh : float, default 0.65, 0.196
     ///     ``map_saver``'s thresholds, ``0 <= free_thresh < occupied_thresh <= 1``.
-    #[pyo3(
-        signature = (layer, yaml_path, mode = "trinary", occupied_thresh = Number(0.65), free_thresh = Number(0.196)),
-        text_signature = "($self, layer, yaml_path, mode=\"trinary\", occupied_thresh=0.65, free_thresh=0.196)"
-    )]
+    #[pyo3(signature = (layer, yaml_path, mode = "trinary", occupied_thresh = 0.65, free_thresh = 0.196))]
     fn save_map_server(
         &self,
         py: Python<'_>,
         layer: &Bound<'_, PyAny>,
         yaml_path: PathBuf,
         mode: &str,
-        occupied_thresh: Number<f64>,
-        free_thresh: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] occupied_thresh: f64,
+        #[pyo3(from_py_with = convert::real)] free_thresh: f64,
     ) -> PyResult<()> {
-        let occupied_thresh = occupied_thresh.0;
-        let free_thresh = free_thresh.0;
         let layer = layer_arg(&self.inner, layer)?;
         let mode = mode_arg(mode)?;
         let inner = &self.inner;
@@ -948,7 +932,7 @@ impl PySemanticGrid {
     /// eps : float, default 1e-6
     ///     Occupancies are clipped to ``[eps, 1 - eps]`` before the logit.
     #[pyo3(
-        signature = (layer, yaml_path, eps = Number(sogm_core::logodds::DEFAULT_EPS)),
+        signature = (layer, yaml_path, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "(self, /, layer, yaml_path, eps=1e-06)"
     )]
     fn set_prior_from_map_server(
@@ -956,9 +940,8 @@ impl PySemanticGrid {
         py: Python<'_>,
         layer: &Bound<'_, PyAny>,
         yaml_path: PathBuf,
-        eps: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] eps: f64,
     ) -> PyResult<()> {
-        let eps = eps.0;
         let layer = layer_arg(&self.inner, layer)?;
         let map = py.detach(|| ros::load_map_server(&yaml_path)).py()?;
         self.inner.set_map_server_prior(layer, &map, eps).py()
@@ -975,16 +958,15 @@ impl PySemanticGrid {
     ///     Row-major from the origin cell, as ``to_occupancy_grid`` gives it.
     /// eps : float, default 1e-6
     #[pyo3(
-        signature = (layer, data, eps = Number(sogm_core::logodds::DEFAULT_EPS)),
+        signature = (layer, data, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "($self, /, layer, data, eps=1e-06)"
     )]
     fn set_prior_from_occupancy_grid(
         &mut self,
         layer: &Bound<'_, PyAny>,
         data: &Bound<'_, PyAny>,
-        eps: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] eps: f64,
     ) -> PyResult<()> {
-        let eps = eps.0;
         let layer = layer_arg(&self.inner, layer)?;
         let occupancy = occupancy_arg(&self.inner, data)?;
         self.inner.set_occupancy_prior(layer, &occupancy, eps).py()
@@ -1009,7 +991,7 @@ impl PySemanticGrid {
     /// SemanticGrid
     #[staticmethod]
     #[pyo3(
-        signature = (data, info, layer = "obstacle", layers = None, clamp = None, eps = Number(sogm_core::logodds::DEFAULT_EPS)),
+        signature = (data, info, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "(data, info, layer='obstacle', layers=None, clamp=None, eps=1e-06)"
     )]
     fn from_occupancy_grid(
@@ -1019,9 +1001,8 @@ impl PySemanticGrid {
         layer: &str,
         layers: Option<&Bound<'_, PyAny>>,
         clamp: Option<&Bound<'_, PyAny>>,
-        eps: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] eps: f64,
     ) -> PyResult<Self> {
-        let eps = eps.0;
         let field = |name: &str| {
             info.get_item(name).map_err(|_| {
                 invalid_argument(format!(
@@ -1029,11 +1010,14 @@ impl PySemanticGrid {
                 ))
             })
         };
-        let Number(width) = field("width")?.extract::<Number<i64>>()?;
-        let Number(height) = field("height")?.extract::<Number<i64>>()?;
-        let Number(resolution) = field("resolution")?.extract::<Number<f64>>()?;
-        let origin: Vec<Number<f64>> = field("origin")?.extract()?;
-        let origin: Vec<f64> = origin.into_iter().map(|n| n.0).collect();
+        let width = convert::integer(&field("width")?)?;
+        let height = convert::integer(&field("height")?)?;
+        let resolution = convert::real(&field("resolution")?)?;
+        let origin = convert::vector(
+            convert::floats(&field("origin")?, "origin")?,
+            "origin",
+            None,
+        )?;
         let (x, y) = match origin[..] {
             [x, y] | [x, y, 0.0] => (x, y),
             _ => {
@@ -1042,15 +1026,7 @@ impl PySemanticGrid {
                 )));
             }
         };
-        let mut grid = Self::new(
-            py,
-            Number(width),
-            Number(height),
-            Number(resolution),
-            (Number(x), Number(y)),
-            layers,
-            clamp,
-        )?;
+        let mut grid = Self::new(py, width, height, resolution, (x, y), layers, clamp)?;
         let k = grid.inner.layer_index(layer).py()?;
         let occupancy = occupancy_arg(&grid.inner, data)?;
         grid.inner.set_occupancy_prior(k, &occupancy, eps).py()?;
@@ -1079,7 +1055,7 @@ impl PySemanticGrid {
     /// SemanticGrid
     #[staticmethod]
     #[pyo3(
-        signature = (yaml_path, layer = "obstacle", layers = None, clamp = None, eps = Number(sogm_core::logodds::DEFAULT_EPS)),
+        signature = (yaml_path, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "(yaml_path, layer='obstacle', layers=None, clamp=None, eps=1e-06)"
     )]
     fn from_map_server(
@@ -1088,17 +1064,16 @@ impl PySemanticGrid {
         layer: &str,
         layers: Option<&Bound<'_, PyAny>>,
         clamp: Option<&Bound<'_, PyAny>>,
-        eps: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] eps: f64,
     ) -> PyResult<Self> {
-        let eps = eps.0;
         let map = py.detach(|| ros::load_map_server(&yaml_path)).py()?;
         let g = map.geometry;
         let mut grid = Self::new(
             py,
-            Number(g.width as i64),
-            Number(g.height as i64),
-            Number(g.resolution),
-            (Number(g.origin[0]), Number(g.origin[1])),
+            g.width as i64,
+            g.height as i64,
+            g.resolution,
+            (g.origin[0], g.origin[1]),
             layers,
             clamp,
         )?;

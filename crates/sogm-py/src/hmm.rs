@@ -2,7 +2,7 @@
 //! transform, in hmmlearn's array shapes. The estimators of `sogm.hmm` build one from
 //! their attributes for every call.
 
-use crate::convert::{self, Number};
+use crate::convert;
 use crate::errors::{IntoPy, invalid_argument};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -218,10 +218,7 @@ impl PyHmm {
 #[pymethods]
 impl PyHmm {
     #[new]
-    #[pyo3(
-        signature = (startprob, transmat, weights, means, covars, transform = "identity", eps = Number(1e-6), covariance_type = None),
-        text_signature = "(startprob, transmat, weights, means, covars, transform=\"identity\", eps=1e-6, covariance_type=None)"
-    )]
+    #[pyo3(signature = (startprob, transmat, weights, means, covars, transform = "identity", eps = 1e-6, covariance_type = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         startprob: &Bound<'_, PyAny>,
@@ -230,10 +227,9 @@ impl PyHmm {
         means: &Bound<'_, PyAny>,
         covars: &Bound<'_, PyAny>,
         transform: &str,
-        eps: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] eps: f64,
         covariance_type: Option<&str>,
     ) -> PyResult<Self> {
-        let eps = eps.0;
         let hmm = build_hmm(startprob, transmat, weights, means, covars, covariance_type)?;
         let transform = crate::class_model::transform_arg(transform, eps)?;
         Ok(Self { hmm, transform })
@@ -342,13 +338,10 @@ impl PyHmm {
     fn sample<'py>(
         &self,
         py: Python<'py>,
-        n: Number<i128>,
-        seed: Number<i128>,
-        currstate: Option<Number<i128>>,
+        #[pyo3(from_py_with = convert::wide_integer)] n: i128,
+        #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
+        #[pyo3(from_py_with = convert::optional_wide_integer)] currstate: Option<i128>,
     ) -> PyResult<Sample<'py>> {
-        let n = n.0;
-        let seed = seed.0;
-        let currstate = currstate.map(|v| v.0);
         let (n, seed) = (
             convert::count(n, "n_samples")?,
             convert::seed(seed, "seed")?,
@@ -388,23 +381,20 @@ impl PyHmm {
     /// ``means_prior`` ``(n, M, F)``, ``means_weight`` ``(n, M)``, ``covars_prior`` (the
     /// shape of ``covars``) and ``covars_weight`` ``(n, M)`` (tied: ``(n,)``), flattened,
     /// all four or none: MAP updates of the emissions (``sogm_core::hmm::EmissionPriors``).
-    #[pyo3(
-        signature = (X, lengths = None, n_iter = Number(10), tol = Number(1e-2), params = "stmcw", startprob_prior = Number(1.0), transmat_prior = Number(1.0), weights_prior = Number(1.0), min_covar = Number(1e-3), tie = None, shared_covariance = false, means_prior = None, means_weight = None, covars_prior = None, covars_weight = None),
-        text_signature = "($self, X, lengths=None, n_iter=10, tol=1e-2, params=\"stmcw\", startprob_prior=1.0, transmat_prior=1.0, weights_prior=1.0, min_covar=1e-3, tie=None, shared_covariance=False, means_prior=None, means_weight=None, covars_prior=None, covars_weight=None)"
-    )]
+    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None, shared_covariance = false, means_prior = None, means_weight = None, covars_prior = None, covars_weight = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn fit(
         &mut self,
         py: Python<'_>,
         X: &Bound<'_, PyAny>,
         lengths: Option<&Bound<'_, PyAny>>,
-        n_iter: Number<i128>,
-        tol: Number<f64>,
+        #[pyo3(from_py_with = convert::wide_integer)] n_iter: i128,
+        #[pyo3(from_py_with = convert::real)] tol: f64,
         params: &str,
-        startprob_prior: Number<f64>,
-        transmat_prior: Number<f64>,
-        weights_prior: Number<f64>,
-        min_covar: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] startprob_prior: f64,
+        #[pyo3(from_py_with = convert::real)] transmat_prior: f64,
+        #[pyo3(from_py_with = convert::real)] weights_prior: f64,
+        #[pyo3(from_py_with = convert::real)] min_covar: f64,
         tie: Option<Vec<usize>>,
         shared_covariance: bool,
         means_prior: Option<Vec<f64>>,
@@ -412,12 +402,6 @@ impl PyHmm {
         covars_prior: Option<Vec<f64>>,
         covars_weight: Option<Vec<f64>>,
     ) -> PyResult<(Vec<f64>, bool)> {
-        let n_iter = n_iter.0;
-        let tol = tol.0;
-        let startprob_prior = startprob_prior.0;
-        let transmat_prior = transmat_prior.0;
-        let weights_prior = weights_prior.0;
-        let min_covar = min_covar.0;
         let (x, t, lengths) = self.observations(X, lengths)?;
         let f = self.hmm.emissions().n_features();
         let seqs = sequences(&x, t, f, lengths)?;
@@ -479,11 +463,9 @@ pub fn kmeans<'py>(
     py: Python<'py>,
     data: &Bound<'py, PyAny>,
     init: &Bound<'py, PyAny>,
-    max_iter: Number<i128>,
-    tol: Number<f64>,
+    #[pyo3(from_py_with = convert::wide_integer)] max_iter: i128,
+    #[pyo3(from_py_with = convert::real)] tol: f64,
 ) -> PyResult<Clusters<'py>> {
-    let max_iter = max_iter.0;
-    let tol = tol.0;
     let max_iter = convert::count(max_iter, "max_iter")?;
     let (x, xs) = shaped(data, "data", 2)?;
     let (c, cs) = shaped(init, "init", 2)?;

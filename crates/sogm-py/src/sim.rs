@@ -1,6 +1,6 @@
 //! `sogm._core.Scene`, `simulate_mapping` and `random_paths`: the AMiRo simulator.
 
-use crate::convert::{self, Number};
+use crate::convert;
 use crate::errors::{invalid_argument, sim_error};
 use crate::grid::PySemanticGrid;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
@@ -76,24 +76,18 @@ impl PyScene {
     ///     than 100 m (the simulator is a table top), or objects that do not fit.
     #[staticmethod]
     #[pyo3(
-        signature = (seed, n_objects = Number(6), table_size = (Number(1.2), Number(1.8)), table_height = Number(0.72), floor_margin = Number(0.4), clearance = Number(0.15), walls = false),
+        signature = (seed, n_objects = 6, table_size = (1.2, 1.8), table_height = 0.72, floor_margin = 0.4, clearance = 0.15, walls = false),
         text_signature = "(seed, n_objects=6, table_size=(1.2, 1.8), table_height=0.72, floor_margin=0.4, clearance=0.15, walls=False)"
     )]
     fn random(
-        seed: Number<i128>,
-        n_objects: Number<i64>,
-        table_size: (Number<f64>, Number<f64>),
-        table_height: Number<f64>,
-        floor_margin: Number<f64>,
-        clearance: Number<f64>,
+        #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
+        #[pyo3(from_py_with = convert::integer)] n_objects: i64,
+        #[pyo3(from_py_with = convert::real_pair)] table_size: (f64, f64),
+        #[pyo3(from_py_with = convert::real)] table_height: f64,
+        #[pyo3(from_py_with = convert::real)] floor_margin: f64,
+        #[pyo3(from_py_with = convert::real)] clearance: f64,
         walls: bool,
     ) -> PyResult<Self> {
-        let seed = seed.0;
-        let n_objects = n_objects.0;
-        let table_size = (table_size.0.0, table_size.1.0);
-        let table_height = table_height.0;
-        let floor_margin = floor_margin.0;
-        let clearance = clearance.0;
         if n_objects < 0 {
             return Err(invalid_argument(format!(
                 "n_objects: expected a number >= 0, got {n_objects}"
@@ -291,18 +285,14 @@ impl PyScene {
     ///     for a miss), ``point`` ``(n, 3)`` the world point at that distance, ``class``
     ///     ``(n,)`` int64 class of the solid hit (0 ground, 1 table, 2 object; -1 for a
     ///     miss).
-    #[pyo3(
-        signature = (origins, directions, max_range = Number(5.0)),
-        text_signature = "($self, origins, directions, max_range=5.0)"
-    )]
+    #[pyo3(signature = (origins, directions, max_range = 5.0))]
     fn cast_rays<'py>(
         &self,
         py: Python<'py>,
         origins: &Bound<'py, PyAny>,
         directions: &Bound<'py, PyAny>,
-        max_range: Number<f64>,
+        #[pyo3(from_py_with = convert::real)] max_range: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let max_range = max_range.0;
         let origins = convert::rows3(origins, "origins", true)?;
         let directions = convert::rows3(directions, "directions", false)?;
         let (scene, world) = (&self.inner, &self.world.0);
@@ -358,38 +348,27 @@ impl PyScene {
 /// and a dict with ``poses (T, 3)``, ``duration`` (simulated s) and ``rays``.
 #[pyfunction]
 #[pyo3(
-    signature = (scene, resolution = Number(0.01), seed = Number(0), max_duration = Number(600.0), row_spacing = Number(0.12), odometry_noise = Number(0.005), heading_noise = Number(0.002), camera_calibration_error = (Number(0.01), Number(-0.01)), beams = Number(683), laser_noise = Number(0.01), hit_rate = Number(0.85), false_positive_rate = Number(0.03), texture = None, progress = None),
+    signature = (scene, resolution = 0.01, seed = 0, max_duration = 600.0, row_spacing = 0.12, odometry_noise = 0.005, heading_noise = 0.002, camera_calibration_error = (0.01, -0.01), beams = 683, laser_noise = 0.01, hit_rate = 0.85, false_positive_rate = 0.03, texture = None, progress = None),
     text_signature = "(scene, resolution=0.01, seed=0, max_duration=600.0, row_spacing=0.12, odometry_noise=0.005, heading_noise=0.002, camera_calibration_error=(0.01, -0.01), beams=683, laser_noise=0.01, hit_rate=0.85, false_positive_rate=0.03, texture=None, progress=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_mapping<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    resolution: Number<f64>,
-    seed: Number<i128>,
-    max_duration: Number<f64>,
-    row_spacing: Number<f64>,
-    odometry_noise: Number<f64>,
-    heading_noise: Number<f64>,
-    camera_calibration_error: (Number<f64>, Number<f64>),
-    beams: Number<i64>,
-    laser_noise: Number<f64>,
-    hit_rate: Number<f64>,
-    false_positive_rate: Number<f64>,
+    #[pyo3(from_py_with = convert::real)] resolution: f64,
+    #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
+    #[pyo3(from_py_with = convert::real)] max_duration: f64,
+    #[pyo3(from_py_with = convert::real)] row_spacing: f64,
+    #[pyo3(from_py_with = convert::real)] odometry_noise: f64,
+    #[pyo3(from_py_with = convert::real)] heading_noise: f64,
+    #[pyo3(from_py_with = convert::real_pair)] camera_calibration_error: (f64, f64),
+    #[pyo3(from_py_with = convert::integer)] beams: i64,
+    #[pyo3(from_py_with = convert::real)] laser_noise: f64,
+    #[pyo3(from_py_with = convert::real)] hit_rate: f64,
+    #[pyo3(from_py_with = convert::real)] false_positive_rate: f64,
     texture: Option<Bound<'py, PyDict>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(PySemanticGrid, Bound<'py, PyArray2<u8>>, Bound<'py, PyDict>)> {
-    let resolution = resolution.0;
-    let seed = seed.0;
-    let max_duration = max_duration.0;
-    let row_spacing = row_spacing.0;
-    let odometry_noise = odometry_noise.0;
-    let heading_noise = heading_noise.0;
-    let camera_calibration_error = (camera_calibration_error.0.0, camera_calibration_error.1.0);
-    let beams = beams.0;
-    let laser_noise = laser_noise.0;
-    let hit_rate = hit_rate.0;
-    let false_positive_rate = false_positive_rate.0;
     let seed = convert::seed(seed, "seed")?;
     if beams <= 0 || beams > 100_000 {
         return Err(invalid_argument(format!(
@@ -475,8 +454,7 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
             invalid_argument("texture: expected a dict with string keys".to_string())
         })?;
         let number = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
-            v.extract::<Number<f64>>()
-                .map(|n| n.0)
+            convert::real(v)
                 .map_err(|_| invalid_argument(format!("texture: {key} must be a number, got {v}")))
         };
         match key.as_str() {
@@ -485,7 +463,7 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
             "anomaly_rate" => t.anomaly_rate = number(&value)?,
             "range_bias" => t.range_bias = number(&value)?,
             "seed" => {
-                t.seed = value.extract::<Number<u64>>().map(|n| n.0).map_err(|_| {
+                t.seed = convert::number::<u64>(&value).map_err(|_| {
                     invalid_argument(format!(
                         "texture: seed must be an integer >= 0, got {value}"
                     ))
@@ -508,11 +486,9 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
 pub fn random_paths<'py>(
     py: Python<'py>,
     scene: &PyScene,
-    n: Number<i128>,
-    seed: Number<i128>,
+    #[pyo3(from_py_with = convert::wide_integer)] n: i128,
+    #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-    let n = n.0;
-    let seed = seed.0;
     let (n, seed) = (convert::count(n, "n")?, convert::seed(seed, "seed")?);
     let paths = core_paths(&scene.inner, n, seed).map_err(sim_error)?;
     let flat: Vec<f64> = paths

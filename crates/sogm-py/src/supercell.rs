@@ -1,6 +1,6 @@
 //! `sogm._core.slic`: multi-channel SLIC.
 
-use crate::convert::{self, Number};
+use crate::convert;
 use crate::errors::{invalid_argument, supercell_error};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -14,38 +14,26 @@ use sogm_core::supercell::{SlicInput, SlicParams, slic as core_slic};
 ///     ``(H, W)`` int64, ``0..L`` and ``-1`` for masked cells.
 /// iterations : int
 #[pyfunction]
-#[pyo3(
-    signature = (image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask, sigma = (Number(0.0), Number(0.0)), convert2lab = false, subsample_stride = Number(1)),
-    text_signature = "(image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask, sigma=(0.0, 0.0), convert2lab=False, subsample_stride=1)"
-)]
+#[pyo3(signature = (image, n_segments, compactness, max_num_iter, spacing, feature_weights, slic_zero, enforce_connectivity, min_size_factor, max_size_factor, tol, mask, sigma = (0.0, 0.0), convert2lab = false, subsample_stride = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn slic<'py>(
     py: Python<'py>,
     image: &Bound<'py, PyAny>,
-    n_segments: Number<i64>,
-    compactness: Number<f64>,
-    max_num_iter: Number<i128>,
-    spacing: (Number<f64>, Number<f64>),
+    #[pyo3(from_py_with = convert::integer)] n_segments: i64,
+    #[pyo3(from_py_with = convert::real)] compactness: f64,
+    #[pyo3(from_py_with = convert::wide_integer)] max_num_iter: i128,
+    #[pyo3(from_py_with = convert::real_pair)] spacing: (f64, f64),
     feature_weights: Option<Vec<f64>>,
     slic_zero: bool,
     enforce_connectivity: bool,
-    min_size_factor: Number<f64>,
-    max_size_factor: Number<f64>,
-    tol: Number<f64>,
+    #[pyo3(from_py_with = convert::real)] min_size_factor: f64,
+    #[pyo3(from_py_with = convert::real)] max_size_factor: f64,
+    #[pyo3(from_py_with = convert::real)] tol: f64,
     mask: Option<&Bound<'py, PyAny>>,
-    sigma: (Number<f64>, Number<f64>),
+    #[pyo3(from_py_with = convert::real_pair)] sigma: (f64, f64),
     convert2lab: bool,
-    subsample_stride: Number<i128>,
+    #[pyo3(from_py_with = convert::wide_integer)] subsample_stride: i128,
 ) -> PyResult<(Bound<'py, PyArray2<i64>>, usize)> {
-    let n_segments = n_segments.0;
-    let compactness = compactness.0;
-    let max_num_iter = max_num_iter.0;
-    let spacing = (spacing.0.0, spacing.1.0);
-    let min_size_factor = min_size_factor.0;
-    let max_size_factor = max_size_factor.0;
-    let tol = tol.0;
-    let sigma = (sigma.0.0, sigma.1.0);
-    let subsample_stride = subsample_stride.0;
     let max_num_iter = convert::count(max_num_iter, "max_num_iter")?;
     let subsample_stride = usize::try_from(subsample_stride)
         .ok()
@@ -138,9 +126,8 @@ fn image_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, [usize; 3])> {
 pub fn gaussian_filter<'py>(
     py: Python<'py>,
     image: &Bound<'py, PyAny>,
-    sigma: (Number<f64>, Number<f64>),
+    #[pyo3(from_py_with = convert::real_pair)] sigma: (f64, f64),
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-    let sigma = (sigma.0.0, sigma.1.0);
     let (mut v, [h, w, c]) = image_arg(image)?;
     convert::finite(&v, "image")?;
     py.detach(|| {
@@ -267,21 +254,15 @@ pub fn nearest_points<'py>(
 
 /// Variance-driven refinement; returns new labels ``(H, W)`` int64.
 #[pyfunction]
-#[pyo3(
-    signature = (labels, features, split_variance = None, merge_difference = None, max_rounds = Number(8)),
-    text_signature = "(labels, features, split_variance=None, merge_difference=None, max_rounds=8)"
-)]
+#[pyo3(signature = (labels, features, split_variance = None, merge_difference = None, max_rounds = 8))]
 pub fn refine<'py>(
     py: Python<'py>,
     labels: &Bound<'py, PyAny>,
     features: &Bound<'py, PyAny>,
-    split_variance: Option<Number<f64>>,
-    merge_difference: Option<Number<f64>>,
-    max_rounds: Number<i128>,
+    #[pyo3(from_py_with = convert::optional_real)] split_variance: Option<f64>,
+    #[pyo3(from_py_with = convert::optional_real)] merge_difference: Option<f64>,
+    #[pyo3(from_py_with = convert::wide_integer)] max_rounds: i128,
 ) -> PyResult<Bound<'py, PyArray2<i64>>> {
-    let split_variance = split_variance.map(|v| v.0);
-    let merge_difference = merge_difference.map(|v| v.0);
-    let max_rounds = max_rounds.0;
     let max_rounds = convert::count(max_rounds, "max_rounds")?;
     let (mut l, h, w) = labels_arg(labels)?;
     let (f, c) = features_arg(features, h, w)?;
@@ -299,19 +280,15 @@ pub fn refine<'py>(
 /// ``"boundary_recall"`` (with ``tol``), ``"compactness"`` or ``"explained_variation"``
 /// (with ``features``).
 #[pyfunction]
-#[pyo3(
-    signature = (name, labels, truth = None, features = None, tol = Number(2)),
-    text_signature = "(name, labels, truth=None, features=None, tol=2)"
-)]
+#[pyo3(signature = (name, labels, truth = None, features = None, tol = 2))]
 pub fn segmentation_metric(
     py: Python<'_>,
     name: &str,
     labels: &Bound<'_, PyAny>,
     truth: Option<&Bound<'_, PyAny>>,
     features: Option<&Bound<'_, PyAny>>,
-    tol: Number<i128>,
+    #[pyo3(from_py_with = convert::wide_integer)] tol: i128,
 ) -> PyResult<f64> {
-    let tol = tol.0;
     let tol = convert::count(tol, "tol")?;
     use sogm_core::supercell::metrics;
     let (l, h, w) = labels_arg(labels)?;
