@@ -3,7 +3,8 @@
 //!
 //! Arrays of any real dtype and memory layout are converted once (`numpy.ascontiguousarray`
 //! with the target dtype); anything else is refused with a `TypeError`, and wrong shapes
-//! with a `ValueError`.
+//! with a `ValueError`. Scalar numbers are read by [`number`] and its named extractors
+//! ([`real`], [`integer`], [`real_pair`], ...), which refuse bools.
 
 use crate::errors::{argument_type, invalid_argument};
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
