@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -135,3 +136,24 @@ def test_a_scene_from_above_draws_every_solid_where_the_truth_has_it(tmp_path: P
         plot.scene("a table")  # type: ignore[arg-type]
     with pytest.raises(sogm.InvalidArgumentError, match="poses"):
         plot.scene(scene, np.zeros((4, 5)))
+
+
+def test_without_matplotlib_every_function_says_how_to_install_it(
+    mapped, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for module in ("matplotlib", "matplotlib.pyplot", "matplotlib.axes", "matplotlib.colors"):
+        monkeypatch.setitem(sys.modules, module, None)  # importing it fails
+    scene = sogm.sim.Scene.random(seed=1, n_objects=2)
+    path = np.array([[-0.5, 1.0], [0.5, 1.5]])
+    calls = [
+        lambda: plot.grid_layer(mapped, 0),
+        lambda: plot.grid_layers(mapped),
+        lambda: plot.supercell_boundaries(mapped, np.zeros((30, 40), int)),
+        lambda: plot.trajectory(mapped, path, [0, 1], [0, 2]),
+        lambda: plot.scene(scene, path),
+        lambda: plot.path_profile(np.full((2, 3), 0.5), axes=[object()]),
+        lambda: plot.boxplots({"a": [0.5]}),
+    ]
+    for call in calls:
+        with pytest.raises(ImportError, match=r"pip install 'sogm\[plot\]'"):
+            call()

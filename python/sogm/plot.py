@@ -50,6 +50,7 @@ def _axes(ax: Axes | None) -> Axes:
 
 def _check_ax(ax: Any, name: str = "ax") -> None:
     """``ax`` is None or a matplotlib ``Axes``."""
+    _plt()  # without matplotlib: the ImportError that says how to install it
     from matplotlib.axes import Axes
 
     if ax is not None:
@@ -69,6 +70,7 @@ def _layer_index(grid: _core.SemanticGrid, layer: Any) -> int:
 
 
 def _colour(value: Any, name: str) -> None:
+    _plt()
     from matplotlib.colors import is_color_like
 
     if isinstance(value, np.ndarray) or not is_color_like(value):
@@ -465,6 +467,7 @@ def path_profile(
         what = f"({t},), one per step of observations"
     x = np.arange(t) if distance is None else _real_array(distance, "distance", (t,), what)
     if axes is not None:
+        _plt()
         from matplotlib.axes import Axes
 
         n = 2 if post is not None else 1
