@@ -623,6 +623,7 @@ def test_every_argument_survives_every_hostile_value(
     _call(case, obj, case.args)  # the starting call must succeed
     refused = 0
     unnamed: list[str] = []
+    foreign: list[str] = []
     for position, name, _ in _slots(case, obj):
         for value in BANK:
             if position in case.counts and isinstance(value, int) and value > 1000:
@@ -640,6 +641,10 @@ def test_every_argument_survives_every_hostile_value(
                     "changed the object"
                 )
                 said = _says(e)
+                # A legitimate count too large for memory may run out of it; everything
+                # else is refused with sogm's exceptions, so one except catches them all.
+                if not isinstance(e, (sogm.SogmError, MemoryError)):
+                    foreign.append(f"{name} = {value!r:.40}: {type(e).__name__}: {said:.120}")
                 if not (
                     name in said
                     or case.aliases.get(name, "\0") in said
@@ -657,6 +662,7 @@ def test_every_argument_survives_every_hostile_value(
     assert not unnamed, f"{case.name}: refusals that do not name the argument:\n" + "\n".join(
         unnamed[:10]
     )
+    assert not foreign, f"{case.name}: refusals that are no SogmError:\n" + "\n".join(foreign[:10])
 
 
 def _is_number(value: Any) -> bool:

@@ -39,7 +39,7 @@ def majority(train_classes: npt.ArrayLike, n_classes: int, n: int) -> npt.NDArra
     ndarray of int64, shape (n,)
         The most frequent training class everywhere (the lowest class on ties).
     """
-    n = _checks.integer(n, "n")
+    n = _checks.integer(n, "n", 0, 2**63)  # numpy lengths are int64
     return np.full(
         n,
         _core.majority_class(train_classes, _checks.integer(n_classes, "n_classes", 1)),

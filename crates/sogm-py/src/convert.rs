@@ -8,6 +8,7 @@
 
 use crate::errors::{argument_type, invalid_argument};
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::PyClass;
 use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyList, PyTuple};
@@ -139,6 +140,32 @@ pub fn optional_wide_integer(obj: &Bound<'_, PyAny>) -> PyResult<Option<i128>> {
         Ok(None)
     } else {
         wide_integer(obj).map(Some)
+    }
+}
+
+/// `True` or `False` (Python's or numpy's); an `ArgumentTypeError` for anything else.
+pub fn flag(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if is_bool(obj) {
+        return obj.is_truthy();
+    }
+    Err(argument_type(format!(
+        "expected True or False, got {}",
+        short_repr(obj)
+    )))
+}
+
+/// An instance of the compiled class `T`, borrowed; an `ArgumentTypeError` naming the
+/// class for anything else (pyo3's own refusal is a plain `TypeError`).
+pub fn instance<'py, T: PyClass>(obj: &Bound<'py, PyAny>) -> PyResult<PyRef<'py, T>> {
+    match obj.cast::<T>() {
+        Ok(it) => Ok(it.try_borrow()?),
+        Err(_) => {
+            let class = T::type_object(obj.py()).name()?;
+            Err(argument_type(format!(
+                "expected a {class}, got {}",
+                type_name(obj)
+            )))
+        }
     }
 }
 

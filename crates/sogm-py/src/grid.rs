@@ -391,8 +391,16 @@ impl PySemanticGrid {
     /// int
     ///     Its position in ``layers`` (and along the last axis of the arrays); an unknown
     ///     name raises ``UnknownLayerError`` listing the grid's layers.
-    fn layer_index(&self, name: &str) -> PyResult<usize> {
-        self.inner.layer_index(name).py()
+    fn layer_index(&self, name: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let name: String = name.extract().map_err(|_| {
+            argument_type(format!(
+                "name: expected a layer name (str), got {}",
+                name.get_type()
+                    .name()
+                    .map_or_else(|_| "an object".into(), |n| n.to_string())
+            ))
+        })?;
+        self.inner.layer_index(&name).py()
     }
 
     /// Adds log-odds to cells of one layer, clamping and counting each update.
@@ -452,7 +460,7 @@ impl PySemanticGrid {
         py: Python<'py>,
         start: &Bound<'py, PyAny>,
         end: &Bound<'py, PyAny>,
-        hit: bool,
+        #[pyo3(from_py_with = convert::flag)] hit: bool,
         models: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let start = convert::point(start, "start")?;
@@ -663,7 +671,7 @@ impl PySemanticGrid {
         #[pyo3(from_py_with = convert::real)] max_range: f64,
         layer: Option<&Bound<'py, PyAny>>,
         #[pyo3(from_py_with = convert::real)] threshold: f64,
-        ignore_unknown: bool,
+        #[pyo3(from_py_with = convert::flag)] ignore_unknown: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let origins = match convert::floats(origins, "origins")?.1.len() {
             1 => vec![convert::point(origins, "origins")?],
@@ -730,7 +738,14 @@ impl PySemanticGrid {
     /// other : SemanticGrid
     ///     A grid of the same geometry and layers (``GeometryMismatchError`` otherwise,
     ///     and this grid stays as it was).
-    fn fuse(&mut self, py: Python<'_>, other: PyRef<'_, PySemanticGrid>) -> PyResult<()> {
+    fn fuse(
+        &mut self,
+        py: Python<'_>,
+        #[pyo3(from_py_with = convert::instance::<PySemanticGrid>)] other: PyRef<
+            '_,
+            PySemanticGrid,
+        >,
+    ) -> PyResult<()> {
         let inner = &mut self.inner;
         let other = &other.inner;
         py.detach(|| inner.fuse(other)).py()

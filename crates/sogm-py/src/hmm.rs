@@ -396,7 +396,7 @@ impl PyHmm {
         #[pyo3(from_py_with = convert::real)] weights_prior: f64,
         #[pyo3(from_py_with = convert::real)] min_covar: f64,
         tie: Option<Vec<usize>>,
-        shared_covariance: bool,
+        #[pyo3(from_py_with = convert::flag)] shared_covariance: bool,
         means_prior: Option<Vec<f64>>,
         means_weight: Option<Vec<f64>>,
         covars_prior: Option<Vec<f64>>,

@@ -86,7 +86,7 @@ impl PyScene {
         #[pyo3(from_py_with = convert::real)] table_height: f64,
         #[pyo3(from_py_with = convert::real)] floor_margin: f64,
         #[pyo3(from_py_with = convert::real)] clearance: f64,
-        walls: bool,
+        #[pyo3(from_py_with = convert::flag)] walls: bool,
     ) -> PyResult<Self> {
         if n_objects < 0 {
             return Err(invalid_argument(format!(
@@ -354,7 +354,7 @@ impl PyScene {
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_mapping<'py>(
     py: Python<'py>,
-    scene: &PyScene,
+    #[pyo3(from_py_with = convert::instance::<PyScene>)] scene: PyRef<'py, PyScene>,
     #[pyo3(from_py_with = convert::real)] resolution: f64,
     #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
     #[pyo3(from_py_with = convert::real)] max_duration: f64,
@@ -366,7 +366,7 @@ pub fn simulate_mapping<'py>(
     #[pyo3(from_py_with = convert::real)] laser_noise: f64,
     #[pyo3(from_py_with = convert::real)] hit_rate: f64,
     #[pyo3(from_py_with = convert::real)] false_positive_rate: f64,
-    texture: Option<Bound<'py, PyDict>>,
+    texture: Option<Bound<'py, PyAny>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(PySemanticGrid, Bound<'py, PyArray2<u8>>, Bound<'py, PyDict>)> {
     let seed = convert::seed(seed, "seed")?;
@@ -441,7 +441,7 @@ pub fn simulate_mapping<'py>(
 
 /// The table-top texture from a dict of ``fraction``, ``patch_size``, ``anomaly_rate``,
 /// ``range_bias`` and ``seed`` (each optional; the seed defaults to the run's).
-fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<SurfaceTexture> {
+fn surface_texture(d: Option<&Bound<'_, PyAny>>, run_seed: u64) -> PyResult<SurfaceTexture> {
     let mut t = SurfaceTexture {
         seed: run_seed,
         ..SurfaceTexture::default()
@@ -449,6 +449,15 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
     let Some(d) = d else {
         return Ok(t);
     };
+    let d = d.cast::<PyDict>().map_err(|_| {
+        crate::errors::argument_type(format!(
+            "texture: expected a dict of fraction, patch_size, anomaly_rate, range_bias \
+             and seed, got {}",
+            d.get_type()
+                .name()
+                .map_or_else(|_| "an object".into(), |n| n.to_string())
+        ))
+    })?;
     for (key, value) in d.iter() {
         let key: String = key.extract().map_err(|_| {
             invalid_argument("texture: expected a dict with string keys".to_string())
@@ -485,7 +494,7 @@ fn surface_texture(d: Option<&Bound<'_, PyDict>>, run_seed: u64) -> PyResult<Sur
 #[pyfunction]
 pub fn random_paths<'py>(
     py: Python<'py>,
-    scene: &PyScene,
+    #[pyo3(from_py_with = convert::instance::<PyScene>)] scene: PyRef<'py, PyScene>,
     #[pyo3(from_py_with = convert::wide_integer)] n: i128,
     #[pyo3(from_py_with = convert::wide_integer)] seed: i128,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {

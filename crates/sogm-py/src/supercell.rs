@@ -24,14 +24,14 @@ pub fn slic<'py>(
     #[pyo3(from_py_with = convert::wide_integer)] max_num_iter: i128,
     #[pyo3(from_py_with = convert::real_pair)] spacing: (f64, f64),
     feature_weights: Option<Vec<f64>>,
-    slic_zero: bool,
-    enforce_connectivity: bool,
+    #[pyo3(from_py_with = convert::flag)] slic_zero: bool,
+    #[pyo3(from_py_with = convert::flag)] enforce_connectivity: bool,
     #[pyo3(from_py_with = convert::real)] min_size_factor: f64,
     #[pyo3(from_py_with = convert::real)] max_size_factor: f64,
     #[pyo3(from_py_with = convert::real)] tol: f64,
     mask: Option<&Bound<'py, PyAny>>,
     #[pyo3(from_py_with = convert::real_pair)] sigma: (f64, f64),
-    convert2lab: bool,
+    #[pyo3(from_py_with = convert::flag)] convert2lab: bool,
     #[pyo3(from_py_with = convert::wide_integer)] subsample_stride: i128,
 ) -> PyResult<(Bound<'py, PyArray2<i64>>, usize)> {
     let max_num_iter = convert::count(max_num_iter, "max_num_iter")?;
