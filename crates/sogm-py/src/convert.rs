@@ -11,7 +11,7 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::PyClass;
 use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyList, PyTuple};
+use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
 
 /// What a scalar number argument of this type expects, for the messages of [`number`].
 pub trait NumberKind {
@@ -40,11 +40,16 @@ number_kind! {
 
 /// Python's `bool` or numpy's (`numpy.bool`, `numpy.bool_` before numpy 2).
 fn is_bool(obj: &Bound<'_, PyAny>) -> bool {
-    obj.is_instance_of::<PyBool>()
-        || obj.get_type().fully_qualified_name().is_ok_and(|n| {
-            n.to_cow()
-                .is_ok_and(|n| n == "numpy.bool" || n == "numpy.bool_")
-        })
+    if obj.is_instance_of::<PyBool>() {
+        return true;
+    }
+    if obj.is_exact_instance_of::<PyFloat>() || obj.is_exact_instance_of::<PyInt>() {
+        return false; // the common case, without looking up the type's name
+    }
+    obj.get_type().fully_qualified_name().is_ok_and(|n| {
+        n.to_cow()
+            .is_ok_and(|n| n == "numpy.bool" || n == "numpy.bool_")
+    })
 }
 
 /// A bool, or a list or tuple with one among its elements (or theirs, `depth` levels
