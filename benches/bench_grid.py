@@ -4,7 +4,9 @@ Each scan has 683 beams over +-120 degrees (a Hokuyo URG-04LX), ranges up to 5 m
 hits, the rest max-range), from a random pose; all three layers are written. Prints the
 distinct cell updates per second (each cell once per scan, OctoMap's rule), the log-odds
 value updates per second (cells x layers), the traversal steps per second, and, measured
-in the same run for scale, the machine's memory copy bandwidth. The last line is JSON.
+in the same run for scale, the machine's memory copy bandwidth and the ceiling it sets
+(the cache lines a scan touches, read and written back at that bandwidth). The last line
+is JSON.
 
 Run: python benches/bench_grid.py [--scans 200]
 """
@@ -37,6 +39,22 @@ def memory_copy_bandwidth(nbytes: int = 1 << 29, repeats: int = 5) -> float:
         np.copyto(dst, src)
         best = min(best, time.perf_counter() - t)
     return 2 * nbytes / best
+
+
+def cache_lines_per_scan(
+    scans: list[tuple[np.ndarray, np.ndarray, np.ndarray]], models: dict[str, object]
+) -> tuple[float, float]:
+    """Mean cells and mean 64-byte cache lines a scan touches in one of the grid's two
+    arrays (log-odds ``float32`` and update counts ``uint32``, 3 values a cell in each),
+    each scan into an empty grid."""
+    cells = lines = 0
+    for origin, ends, hits in scans:
+        grid = sogm.SemanticGrid(2000, 2000, 0.01)
+        grid.integrate_scan(origin, ends, hits, models)
+        touched = np.flatnonzero(grid.observed.ravel())
+        cells += len(touched)
+        lines += len(np.unique(touched * 3 // 16))  # 16 four-byte values a line
+    return cells / len(scans), lines / len(scans)
 
 
 def make_scans(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -81,6 +99,11 @@ def main() -> None:
         steps += int(np.sum(moves + 1))
     bandwidth = memory_copy_bandwidth()
     n_layers = len(grid.layers)
+    # The bandwidth ceiling: every touched line of both arrays read once and written
+    # back once, streamed at the copy bandwidth (which counts read + write bytes).
+    scan_cells, scan_lines = cache_lines_per_scan(scans[:20], models)
+    scan_bytes = scan_lines * 64 * 2 * 2
+    ceiling = bandwidth / scan_bytes * scan_cells
     result = {
         "workload": "W-GRID",
         "scans": args.scans,
@@ -90,6 +113,9 @@ def main() -> None:
         "value_updates_per_second": cells * n_layers / elapsed,
         "traversal_steps_per_second": steps / elapsed,
         "memory_copy_bytes_per_second": bandwidth,
+        "cache_lines_per_scan": scan_lines,
+        "cells_per_cache_line": scan_cells / scan_lines,
+        "bandwidth_ceiling_cell_updates_per_second": ceiling,
         "threads": 1,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
     }
@@ -99,6 +125,11 @@ def main() -> None:
     print(f"  {cells * n_layers / elapsed / 1e6:.1f} M log-odds value updates/s (cells x layers)")
     print(f"  {steps / elapsed / 1e6:.1f} M traversal steps/s (duplicates included)")
     print(f"  memory copy bandwidth (numpy, same run): {bandwidth / 1e9:.1f} GB/s")
+    print(
+        f"  a scan touches {scan_lines:.0f} cache lines of each array"
+        f" ({scan_cells / scan_lines:.1f} cells a line): {scan_bytes / 1e6:.1f} MB moved,"
+        f" a ceiling of {ceiling / 1e6:.0f} M cell updates/s at that bandwidth"
+    )
     print(json.dumps(result))
 
 
