@@ -152,6 +152,18 @@ def test_fusion_sums_independent_evidence(grid: sogm.SemanticGrid) -> None:
     assert other.log_odds[1, 1, 0] == 2.0
 
 
+def test_a_grid_fused_with_itself_fuses_a_copy_of_itself(grid: sogm.SemanticGrid) -> None:
+    grid.add_log_odds(1, 1, 0, 1.25)
+    grid.add_log_odds(2, 2, 1, -0.5)
+    twice = grid.copy()
+    twice.fuse(grid.copy())
+    grid.fuse(grid)  # raised "Already mutably borrowed" (a RuntimeError) before
+    assert grid == twice
+    assert grid.log_odds[1, 1, 0] == 2.5 and grid.counts[2, 2, 1] == 2
+    with pytest.raises(sogm.ArgumentTypeError, match="other: expected a SemanticGrid"):
+        grid.fuse("a map")
+
+
 def test_crop_keeps_values_at_their_world_positions(grid: sogm.SemanticGrid) -> None:
     grid.add_log_odds(12, 7, "corner", 1.5)
     window = grid.crop(10, 5, 8, 6)

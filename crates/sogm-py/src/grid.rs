@@ -737,16 +737,17 @@ impl PySemanticGrid {
     /// ----------
     /// other : SemanticGrid
     ///     A grid of the same geometry and layers (``GeometryMismatchError`` otherwise,
-    ///     and this grid stays as it was).
-    fn fuse(
-        &mut self,
-        py: Python<'_>,
-        #[pyo3(from_py_with = convert::instance::<PySemanticGrid>)] other: PyRef<
-            '_,
-            PySemanticGrid,
-        >,
-    ) -> PyResult<()> {
-        let inner = &mut self.inner;
+    ///     and this grid stays as it was). The grid itself counts as a copy of itself:
+    ///     ``g.fuse(g)`` doubles its evidence, as ``g.fuse(g.copy())`` does.
+    fn fuse(slf: &Bound<'_, Self>, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<()> {
+        if other.is(slf) {
+            let copy = slf.borrow().inner.clone();
+            let inner = &mut slf.borrow_mut().inner;
+            return py.detach(|| inner.fuse(&copy)).py();
+        }
+        let other = convert::instance::<PySemanticGrid>(other)
+            .map_err(|e| argument_type(format!("other: {}", e.value(other.py()))))?;
+        let inner = &mut slf.try_borrow_mut()?.inner;
         let other = &other.inner;
         py.detach(|| inner.fuse(other)).py()
     }
