@@ -108,6 +108,20 @@ def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
     raise InvalidArgumentError(f"{name}: expected one of {options}, got {value!r:.80}")
 
 
+def names(value: Any, name: str, what: str = "names", n: int | None = None) -> list[str]:
+    """``value`` as a list if it is a 1-D list, tuple or array of strings, ``n`` of them
+    (or at least one); otherwise an ``InvalidArgumentError`` (a single string is refused,
+    not split into letters)."""
+    if (
+        (isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1))
+        and all(isinstance(v, str) for v in value)
+        and (len(value) == n if n is not None else len(value) >= 1)
+    ):
+        return list(value)
+    want = f"{n} {what}" if n is not None else f"a sequence of {what}"
+    raise InvalidArgumentError(f"{name}: expected {want}, got {value!r:.80}")
+
+
 def instance(value: Any, cls: type | tuple[type, ...], name: str, what: str) -> None:
     """An ``ArgumentTypeError`` naming ``name`` unless ``value`` is a ``cls``."""
     if not isinstance(value, cls):

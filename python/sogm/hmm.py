@@ -1080,16 +1080,7 @@ class BakisHMM(GMMHMM):
         return "logit" if self.transform == "logit" else "identity"
 
     def _check_hyper(self) -> None:
-        names = self.classes
-        if (
-            not isinstance(names, (list, tuple, np.ndarray))
-            or np.ndim(names) != 1
-            or len(names) < 1
-            or not all(isinstance(c, str) for c in names)
-        ):
-            raise InvalidArgumentError(
-                f"classes: expected a sequence of class names, got {self.classes!r:.80}"
-            )
+        names = _checks.names(self.classes, "classes", "class names")
         if len(set(self.classes)) != len(self.classes):
             raise InvalidArgumentError(f"classes: expected unique names, got {self.classes!r}")
         _checks.integer(self.n_states, "n_states", 1, MAX_STATES // len(names) + 1)

@@ -88,16 +88,6 @@ def _colormap(value: Any) -> Any:
         raise InvalidArgumentError(f"cmap: {value!r:.80} is not a known colormap") from exc
 
 
-def _names(value: Any, name: str, n: int | None = None) -> list[str]:
-    """A sequence of strings (``n`` of them, or at least one)."""
-    ok = isinstance(value, (list, tuple, np.ndarray)) and np.ndim(value) == 1
-    if ok and all(isinstance(v, str) for v in value) and (len(value) == n or n is None):
-        if len(value) >= 1:
-            return list(value)
-    want = f"{n} names" if n is not None else "a sequence of names"
-    raise InvalidArgumentError(f"{name}: expected {want}, got {value!r:.80}")
-
-
 def _real_array(
     value: Any, name: str, shape: tuple[int | None, ...], what: str
 ) -> npt.NDArray[np.float64]:
@@ -281,7 +271,7 @@ def trajectory(
     """
     _check_grid(grid)
     pts = _real_array(path, "path", (None, 2), "(T, 2)")
-    names = _names(classes, "classes")
+    names = _checks.names(classes, "classes")
     t = d = None
     if true_classes is not None:
         t = _class_indices(true_classes, "true_classes", len(pts), len(names))
@@ -354,7 +344,7 @@ def scene(
             raise InvalidArgumentError(
                 f"poses: expected shape (T, 2) or (T, 3) with T >= 1, got {path.shape}"
             )
-    classes = _names(classes, "classes", 3)
+    classes = _checks.names(classes, "classes", n=3)
     _check_ax(ax)
     from matplotlib.patches import Circle, Polygon, Rectangle
 
@@ -452,8 +442,8 @@ def path_profile(
     dict
         ``{"figure", "axes", "layer_lines", "posterior"}``.
     """
-    layers = _names(layers, "layers")
-    classes = _names(classes, "classes")
+    layers = _checks.names(layers, "layers")
+    classes = _checks.names(classes, "classes")
     what = f"(T, {len(layers)}), one column per name in layers"
     obs = _real_array(observations, "observations", (None, len(layers)), what)
     t = len(obs)
@@ -528,7 +518,7 @@ def boxplots(
         raise InvalidArgumentError(
             f"scores: expected a mapping of condition names to scores, got {scores!r:.80}"
         )
-    names = _names(list(scores), "scores")
+    names = _checks.names(list(scores), "scores")
     data = [_checks.reals(scores[k], f"scores[{k!r}]").ravel() for k in names]
     refs: dict[str, float] = {}
     if reference_lines is not None:

@@ -224,7 +224,8 @@ fn as_array<'py>(
     np.call_method1("ascontiguousarray", (arr, dtype))
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
+/// The name of `obj`'s type, for messages ("an object" if it has none).
+pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()
         .name()
         .map(|n| n.to_string())

@@ -395,9 +395,7 @@ impl PySemanticGrid {
         let name: String = name.extract().map_err(|_| {
             argument_type(format!(
                 "name: expected a layer name (str), got {}",
-                name.get_type()
-                    .name()
-                    .map_or_else(|_| "an object".into(), |n| n.to_string())
+                convert::type_name(name)
             ))
         })?;
         self.inner.layer_index(&name).py()

@@ -453,9 +453,7 @@ fn surface_texture(d: Option<&Bound<'_, PyAny>>, run_seed: u64) -> PyResult<Surf
         crate::errors::argument_type(format!(
             "texture: expected a dict of fraction, patch_size, anomaly_rate, range_bias \
              and seed, got {}",
-            d.get_type()
-                .name()
-                .map_or_else(|_| "an object".into(), |n| n.to_string())
+            convert::type_name(d)
         ))
     })?;
     for (key, value) in d.iter() {
