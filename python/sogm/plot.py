@@ -48,13 +48,13 @@ def _axes(ax: Axes | None) -> Axes:
     return new  # type: ignore[no-any-return]
 
 
-def _check_ax(ax: Any, name: str = "ax") -> None:
+def _check_ax(ax: Any) -> None:
     """``ax`` is None or a matplotlib ``Axes``."""
     _plt()  # without matplotlib: the ImportError that says how to install it
     from matplotlib.axes import Axes
 
     if ax is not None:
-        _checks.instance(ax, Axes, name, "None or a matplotlib Axes")
+        _checks.instance(ax, Axes, "ax", "None or a matplotlib Axes")
 
 
 def _check_grid(grid: Any) -> None:

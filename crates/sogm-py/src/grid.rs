@@ -743,8 +743,15 @@ impl PySemanticGrid {
             let inner = &mut slf.borrow_mut().inner;
             return py.detach(|| inner.fuse(&copy)).py();
         }
-        let other = convert::instance::<PySemanticGrid>(other)
-            .map_err(|e| argument_type(format!("other: {}", e.value(other.py()))))?;
+        let other = other
+            .cast::<PySemanticGrid>()
+            .map_err(|_| {
+                argument_type(format!(
+                    "other: expected a SemanticGrid, got {}",
+                    convert::type_name(other)
+                ))
+            })?
+            .try_borrow()?;
         let inner = &mut slf.try_borrow_mut()?.inner;
         let other = &other.inner;
         py.detach(|| inner.fuse(other)).py()
