@@ -117,6 +117,18 @@ def _calls() -> list[tuple[str, Callable[[sogm.SemanticGrid], Any], type[Excepti
             "pass",
         ),
         (
+            "bool in a model pair",
+            lambda g: g.integrate_scan((0, 0), [[0.5, 0.5]], [True], {"obstacle": (True, 0.8)}),
+            TypeError,
+            r"models\['obstacle'\]",
+        ),
+        (
+            "model beyond float32",
+            lambda g: g.integrate_scan((0, 0), [[0.5, 0.5]], [True], {"obstacle": (1e300, 1)}),
+            ValueError,
+            r"models\['obstacle'\]",
+        ),
+        (
             "no models",
             lambda g: g.integrate_scan((0, 0), [[0.5, 0.5]], [True], {}),
             ValueError,

@@ -200,3 +200,8 @@ def test_inputs_of_any_real_dtype_and_layout_are_accepted(grid: sogm.SemanticGri
     c = grid.copy()
     c.integrate_scan((0, 0), strided, [True, False, True], {"obstacle": (-0.4, 0.8)})
     assert c == a
+    # A model's pair of log-odds is a pair like any other: a list or an array of two.
+    for pair in ([-0.4, 0.8], np.array([-0.4, 0.8], dtype=np.float32), (np.float64(-0.4), 0.8)):
+        d = grid.copy()
+        d.integrate_scan((0, 0), ends, [True, False, True], {"obstacle": pair})
+        assert d == a

@@ -95,7 +95,7 @@ def _fitted(cls: type, **kwargs: Any) -> Any:
 
 def _grid_models() -> dict[str, Any]:
     ism = sogm.InverseSensorModel.from_probabilities(0.4, 0.7)
-    return {"obstacle": ism}
+    return {"obstacle": ism, "corner": (-0.4, 0.85)}  # a model, and a pair of log-odds
 
 
 @dataclass
@@ -419,6 +419,13 @@ CASES = [
         supercell.Supercells.from_grid,
         (_grid(), np.arange(48).reshape(6, 8) // 12),
     ),
+    Case(
+        "Supercells",
+        None,
+        supercell.Supercells,
+        (np.arange(48).reshape(6, 8) // 12, np.random.default_rng(2).random((6, 8, 3))),
+        {"resolution": 0.1, "origin": (0.5, -0.5), "feature_space": "logit"},
+    ),
     Case("Supercells.nearest", _supercells, "nearest", (PATH,)),
     Case("Supercells.refine", _supercells, "refine", (0.01, 0.5, 2), counts=(2,)),
     Case("Supercells.clustered", _supercells, "clustered", (0.0,)),
@@ -671,6 +678,15 @@ def _is_number(value: Any) -> bool:
     )
 
 
+def _bools_for(value: Any) -> list[Any]:
+    """Bools in the place of a scalar number, or of one number of a tuple of numbers."""
+    if _is_number(value):
+        return [True, np.True_, False]
+    if isinstance(value, tuple) and value and all(_is_number(v) for v in value):
+        return [(True, *value[1:]), (*value[:-1], np.True_)]
+    return []
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
 def test_no_number_argument_takes_a_bool(
     case: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -683,12 +699,14 @@ def test_no_number_argument_takes_a_bool(
     obj = case.make() if case.make is not None else None
     accepted: list[str] = []
     for position, name, start in _slots(case, obj):
-        if _is_number(start):
-            variants = [True, np.True_, False]
-        elif isinstance(start, tuple) and start and all(_is_number(v) for v in start):
-            variants = [(True, *start[1:]), (*start[:-1], np.True_)]
+        if isinstance(start, dict):
+            # A dict of numbers or pairs (a texture, a grid's sensor models): each value
+            # in turn takes the bools.
+            variants = [
+                {**start, key: bad} for key, value in start.items() for bad in _bools_for(value)
+            ]
         else:
-            continue
+            variants = _bools_for(start)
         for value in variants:
             args, kwargs = _with(case, position, value)
             obj = case.make() if case.make is not None else None

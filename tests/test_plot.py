@@ -78,6 +78,10 @@ def test_trajectory_with_true_and_decoded_classes(mapped) -> None:
             plot.trajectory(mapped, path, bad, decoded)
     with pytest.raises(sogm.InvalidArgumentError, match="decoded_classes"):
         plot.trajectory(mapped, path, truth, decoded.astype(float))
+    # A bool is no class index, not even inside a list of ints; nor is a ragged list.
+    for bad in ([True, *truth[1:].tolist()], [[0], *truth[1:].tolist()], truth.astype(bool)):
+        with pytest.raises(sogm.InvalidArgumentError, match="decoded_classes"):
+            plot.trajectory(mapped, path, truth, bad)
     assert not plt.get_fignums()
 
 

@@ -88,7 +88,9 @@ class InverseSensorModel:
     def __ne__(self, value: object, /) -> bool: ...
     def __reduce__(self) -> tuple[type[InverseSensorModel], tuple[float, float]]: ...
 
-_Model = InverseSensorModel | tuple[float, float]
+# A pair of real numbers: a tuple, a list or an array of two (never a bool).
+_Pair = Sequence[float] | npt.NDArray[np.floating[Any] | np.integer[Any]]
+_Model = InverseSensorModel | _Pair
 
 @final
 class SemanticGrid:
@@ -97,7 +99,7 @@ class SemanticGrid:
         width: int,
         height: int,
         resolution: float,
-        origin: tuple[float, float] = (0.0, 0.0),
+        origin: _Pair = (0.0, 0.0),
         layers: Sequence[str] | None = None,
         clamp: npt.ArrayLike | None = None,
     ) -> SemanticGrid: ...
@@ -345,7 +347,7 @@ def slic(
     n_segments: int,
     compactness: float,
     max_num_iter: int,
-    spacing: tuple[float, float],
+    spacing: _Pair,
     feature_weights: Sequence[float] | None,
     slic_zero: bool,
     enforce_connectivity: bool,
@@ -353,11 +355,11 @@ def slic(
     max_size_factor: float,
     tol: float,
     mask: npt.ArrayLike | None,
-    sigma: tuple[float, float] = ...,
+    sigma: _Pair = ...,
     convert2lab: bool = False,
     subsample_stride: int = 1,
 ) -> tuple[_I64, int]: ...
-def gaussian_filter(image: npt.ArrayLike, sigma: tuple[float, float]) -> _F64: ...
+def gaussian_filter(image: npt.ArrayLike, sigma: _Pair) -> _F64: ...
 def rgb_to_lab(image: npt.ArrayLike) -> _F64: ...
 def supercell_stats(labels: npt.ArrayLike, features: npt.ArrayLike) -> dict[str, Any]: ...
 def nearest_points(points: npt.ArrayLike, queries: npt.ArrayLike) -> _I64: ...
@@ -387,7 +389,7 @@ class Scene:
     def random(
         seed: int,
         n_objects: int = 6,
-        table_size: tuple[float, float] = (1.2, 1.8),
+        table_size: _Pair = (1.2, 1.8),
         table_height: float = 0.72,
         floor_margin: float = 0.4,
         clearance: float = 0.15,
@@ -427,7 +429,7 @@ def simulate_mapping(
     row_spacing: float = 0.12,
     odometry_noise: float = 0.005,
     heading_noise: float = 0.002,
-    camera_calibration_error: tuple[float, float] = (0.01, -0.01),
+    camera_calibration_error: _Pair = (0.01, -0.01),
     beams: int = 683,
     laser_noise: float = 0.01,
     hit_rate: float = 0.85,

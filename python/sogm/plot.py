@@ -100,7 +100,11 @@ def _real_array(
 
 def _class_indices(value: Any, name: str, t: int, n_classes: int) -> npt.NDArray[np.int64]:
     """``t`` class indices in ``[0, n_classes)``."""
-    arr = np.asarray(value) if not isinstance(value, (str, bytes)) else np.asarray(None)
+    try:  # a string, a ragged list or a list holding a bool is no list of indices
+        refused = isinstance(value, (str, bytes)) or _checks._holds_bool(value)
+        arr = np.asarray(None) if refused else np.asarray(value)
+    except ValueError:
+        arr = np.asarray(None)
     if arr.dtype.kind not in "iu" or arr.shape != (t,):
         raise InvalidArgumentError(
             f"{name}: expected {t} integer class indices, one per point of path, got {value!r:.80}"

@@ -261,11 +261,18 @@ class Supercells:
         labels: npt.ArrayLike,
         features: npt.ArrayLike,
         resolution: float = 1.0,
-        origin: tuple[float, float] = (0.0, 0.0),
+        origin: Sequence[float] | npt.NDArray[np.floating[Any]] = (0.0, 0.0),
         feature_space: str = "logit",
     ) -> None:
-        lab = np.asarray(labels)
-        feat = np.asarray(features, dtype=np.float64)
+        try:
+            lab = np.asarray(labels)
+        except ValueError:  # ragged nested sequences
+            lab = np.asarray(None)
+        if lab.dtype.kind not in "iu":
+            raise InvalidArgumentError(
+                f"labels: expected integer supercell labels, got {labels!r:.80}"
+            )
+        feat = _checks.reals(features, "features")
         if feat.ndim == 2:
             feat = feat[..., None]
         if lab.ndim != 2 or feat.ndim != 3 or feat.shape[:2] != lab.shape:
@@ -273,17 +280,20 @@ class Supercells:
                 f"labels/features: expected (H, W) and (H, W, F) of the same H, W, "
                 f"got {lab.shape} and {np.shape(features)}"
             )
-        if feature_space not in ("logit", "probability", "other"):
-            raise InvalidArgumentError(
-                f"feature_space: expected 'logit', 'probability' or 'other', got {feature_space!r}"
-            )
-        if not (np.isfinite(resolution) and resolution > 0):
+        res = _checks.number(resolution, "resolution")
+        if not (np.isfinite(res) and res > 0):
             raise InvalidArgumentError(f"resolution: expected a number > 0, got {resolution!r}")
+        corner = _checks.reals(origin, "origin")
+        if corner.shape != (2,) or not np.all(np.isfinite(corner)):
+            raise InvalidArgumentError(
+                f"origin: expected a finite point (x, y), got {origin!r:.80}"
+            )
+        _checks.choice(feature_space, "feature_space", ("logit", "probability", "other"))
         stats = _core.supercell_stats(lab, feat)
         self.labels = np.asarray(lab, dtype=np.int64)
         self.features = feat
-        self.resolution = float(resolution)
-        self.origin = (float(origin[0]), float(origin[1]))
+        self.resolution = res
+        self.origin = (float(corner[0]), float(corner[1]))
         self.feature_space = feature_space
         self.size = stats["size"]
         self.centroid = stats["centroid"]

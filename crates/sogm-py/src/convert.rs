@@ -71,7 +71,7 @@ fn holds_bool(obj: &Bound<'_, PyAny>, depth: u32) -> bool {
 }
 
 /// The repr of `obj`, at most 80 characters (its type's name if it has none).
-fn short_repr(obj: &Bound<'_, PyAny>) -> String {
+pub(crate) fn short_repr(obj: &Bound<'_, PyAny>) -> String {
     match obj.repr() {
         Ok(r) => r.to_string().chars().take(80).collect(),
         Err(_) => type_name(obj),

@@ -197,15 +197,27 @@ fn models_arg(grid: &SemanticGrid, models: &Bound<'_, PyAny>) -> PyResult<Vec<La
     let mut out = Vec::with_capacity(dict.len());
     for (key, value) in dict.iter() {
         let layer = layer_arg(grid, &key)?;
+        let key = key.repr()?;
         let model = if let Ok(m) = value.extract::<PyInverseSensorModel>() {
             m.inner
-        } else if let Ok((pass, hit)) = value.extract::<(f32, f32)>() {
-            InverseSensorModel::new(pass, hit).py()?
         } else {
-            return Err(argument_type(format!(
-                "models[{}]: expected an InverseSensorModel or a (pass_log_odds, hit_log_odds) pair",
-                key.repr()?
-            )));
+            // The same pair as everywhere else: a tuple, list or array of two real
+            // numbers, never a bool.
+            let (pass, hit) = convert::real_pair(&value).map_err(|_| {
+                argument_type(format!(
+                    "models[{}]: expected an InverseSensorModel or a (pass_log_odds, \
+                     hit_log_odds) pair of real numbers, got {}",
+                    key,
+                    convert::short_repr(&value)
+                ))
+            })?;
+            InverseSensorModel::new(pass as f32, hit as f32).map_err(|_| {
+                invalid_argument(format!(
+                    "models[{}]: expected finite pass and hit log-odds (within the range of \
+                     a 32-bit float), got ({pass:?}, {hit:?})",
+                    key
+                ))
+            })?
         };
         out.push(LayerModel::new(layer, model));
     }
