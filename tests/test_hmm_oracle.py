@@ -207,6 +207,32 @@ def standard_em_full(params: dict[str, np.ndarray], X: np.ndarray, post: np.ndar
     return np.einsum("tsm,tsmi,tsmj->smij", resp, c, c) / r[..., None, None]
 
 
+@pytest.mark.parametrize("kind", ["diag", "spherical"])
+def test_features_far_from_zero_score_and_decode_as_hmmlearn(kind: str) -> None:
+    # Timestamps in seconds around 1.7e9, a spread of seconds: the expanded quadratic
+    # form that diagonal densities are evaluated with loses about 1e-16 mu^2 / v nats,
+    # here some 70, so such models are evaluated directly, as hmmlearn does.
+    rng = np.random.default_rng(3)
+    t0 = 1.7e9
+    means = t0 + np.array([[0.0, 10.0], [4.0, 2.0]])
+    covars = np.array([[4.0, 9.0], [1.0, 2.0]]) if kind == "diag" else np.array([4.0, 1.0])
+    params = {
+        "startprob_": np.array([0.6, 0.4]),
+        "transmat_": np.array([[0.9, 0.1], [0.2, 0.8]]),
+        "means_": means,
+    }
+    X = means[rng.integers(0, 2, 40)] + rng.normal(0.0, 2.0, (40, 2))
+    ours = sogm.GaussianHMM(2, covariance_type=kind, init_params="")
+    theirs = hmm.GaussianHMM(2, covariance_type=kind, init_params="", implementation="log")
+    for model in (ours, theirs):
+        for name, value in params.items():
+            setattr(model, name, value)
+        model.covars_ = covars
+    assert ours.score(X) == pytest.approx(theirs.score(X), rel=1e-9)
+    np.testing.assert_allclose(ours.predict_proba(X), theirs.predict_proba(X), atol=1e-9)
+    np.testing.assert_array_equal(ours.predict(X), theirs.predict(X))
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_full_covariances_equal_hmmlearn_and_the_standard_update(seed: int) -> None:
     rng = np.random.default_rng(300 + seed)

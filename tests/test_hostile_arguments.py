@@ -93,6 +93,23 @@ def _fitted(cls: type, **kwargs: Any) -> Any:
     return model
 
 
+def _saved(what: str) -> Any:
+    """A grid, a scene or a Bakis HMM, after writing it to the working directory (the
+    test's temporary directory), so that a case can read it back by name."""
+    if what == "grid":
+        g = _grid()
+        g.save("grid.npz")
+        g.save_map_server("obstacle", "map.yaml")
+        return g
+    if what == "scene":
+        scene = sim.Scene.random(seed=1, n_objects=2)
+        scene.to_file("scene.json")
+        return scene
+    model = _fitted(hmm.BakisHMM, n_states=2, random_state=0)
+    model.save("model.json")
+    return model
+
+
 def _grid_models() -> dict[str, Any]:
     ism = sogm.InverseSensorModel.from_probabilities(0.4, 0.7)
     return {"obstacle": ism, "corner": (-0.4, 0.85)}  # a model, and a pair of log-odds
@@ -254,6 +271,41 @@ CASES = [
         ("corner", np.full(48, 50, dtype=np.int8)),
     ),
     Case("grid.layer_index", _grid, "layer_index", ("corner",)),
+    Case("grid.contains", _grid, "contains", (PATH,)),
+    Case("grid.save", _grid, "save", ("saved.npz",)),
+    Case(
+        "grid.save_map_server",
+        _grid,
+        "save_map_server",
+        ("obstacle", "saved.yaml", "trinary", 0.65, 0.196),
+    ),
+    Case("SemanticGrid.load", lambda: _saved("grid"), "load", ("grid.npz",)),
+    Case(
+        "SemanticGrid.from_map_server",
+        lambda: _saved("grid"),
+        "from_map_server",
+        ("map.yaml", "obstacle", ["anomaly", "obstacle"], (-4.0, 4.0), 1e-6),
+    ),
+    Case(
+        "grid.set_prior_from_map_server",
+        lambda: _saved("grid"),
+        "set_prior_from_map_server",
+        ("corner", "map.yaml", 1e-6),
+    ),
+    Case(
+        "SemanticGrid.from_occupancy_grid",
+        None,
+        sogm.SemanticGrid.from_occupancy_grid,
+        (
+            np.full(48, 50, dtype=np.int8),
+            {"width": 8, "height": 6, "resolution": 0.1, "origin": (0.0, 0.0, 0.0)},
+            "obstacle",
+            ["anomaly", "obstacle"],
+            (-4.0, 4.0),
+            1e-6,
+        ),
+    ),
+    Case("InverseSensorModel", None, sogm.InverseSensorModel, (-0.4, 0.85)),
     Case(
         "SemanticGrid",
         None,
@@ -301,6 +353,31 @@ CASES = [
         (5, 1, 0),
     ),
     Case(
+        "BakisHMM.predict_classes",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "predict_classes",
+        (_observations(), [20, 20], "viterbi"),
+    ),
+    Case(
+        "BakisHMM.predict_class_proba",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "predict_class_proba",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "BakisHMM.bic",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "bic",
+        (_observations(), [20, 20]),
+    ),
+    Case(
+        "BakisHMM.save",
+        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        "save",
+        ("m.json",),
+    ),
+    Case("BakisHMM.load", lambda: _saved("model"), "load", ("model.json",)),
+    Case(
         "BakisHMM.online", lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0), "online", (1,)
     ),
     Case(
@@ -342,6 +419,33 @@ CASES = [
             "implementation": "log",
         },
         counts=("n_iter",),
+    ),
+    Case(
+        "GaussianHMM(...).fit",  # every hyper-parameter, checked when the estimator fits
+        None,
+        lambda n_components, **more: hmm.GaussianHMM(n_components, **more).fit(
+            _observations(), [20, 20]
+        ),
+        (2,),
+        {
+            **{k: v for k, v in EM_SETTINGS.items() if k != "weights_prior"},
+            "params": "stmc",
+            "init_params": "stmc",
+            "covariance_type": "full",
+            "min_covar": 1e-3,
+            "means_prior": 0.0,
+            "means_weight": 0.0,
+            "covars_prior": 0.01,
+            "covars_weight": 1.0,
+        },
+        counts=("n_iter",),
+        aliases={"covars_prior": "covars"},  # covariances the Gaussian cannot evaluate
+    ),
+    Case(
+        "GMMHMM.aic",
+        lambda: _fitted(hmm.GMMHMM, n_components=2, n_mix=2, random_state=0),
+        "aic",
+        (_observations(), [20, 20]),
     ),
     Case(
         "GaussianHMM.fit",
@@ -536,6 +640,9 @@ CASES = [
         {"model": None, "source": "clustered", "supercells": None},
     ),
     Case("Scene.class_at", lambda: sim.Scene.random(1), "class_at", (PATH,)),
+    Case("Scene.from_json", None, sim.Scene.from_json, (sim.Scene.random(1, 2).to_json(),)),
+    Case("Scene.from_file", lambda: _saved("scene"), "from_file", ("scene.json",)),
+    Case("Scene.to_file", lambda: sim.Scene.random(1, 2), "to_file", ("saved.json",)),
     Case(
         "Scene.cast_rays",
         lambda: sim.Scene.random(1),
@@ -648,6 +755,12 @@ def test_every_argument_survives_every_hostile_value(
                     "changed the object"
                 )
                 said = _says(e)
+                # The operating system's refusal of a file (it does not exist, a directory
+                # is in the way) is Python's own OSError, naming the file as `open` does.
+                about_a_file = isinstance(e, OSError) and isinstance(value, str)
+                if about_a_file:
+                    assert e.filename == value, f"{case.name}: {name} = {value!r}: {said}"
+                    continue
                 # A legitimate count too large for memory may run out of it; everything
                 # else is refused with sogm's exceptions, so one except catches them all.
                 if not isinstance(e, (sogm.SogmError, MemoryError)):

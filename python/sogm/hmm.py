@@ -454,7 +454,7 @@ class GMMHMM(_Estimator):
         for name, shape in self._prior_shapes(n, m, f).items():
             raw = getattr(self, name, None)
             default = 1.0 if name == "covars_weight" else 0.0
-            v = np.asarray(default if raw is None else raw, dtype=np.float64)
+            v = _checks.reals(default if raw is None else raw, name)
             try:
                 values[name] = np.broadcast_to(v, shape)
             except ValueError:
@@ -1277,7 +1277,7 @@ class BakisHMM(GMMHMM):
                 "history": self.monitor_.history,
                 "converged": self.monitor_.converged,
             }
-        self._class_model().save(os.fspath(path), json.dumps(meta))
+        self._class_model().save(path, json.dumps(meta))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> BakisHMM:
@@ -1293,7 +1293,7 @@ class BakisHMM(GMMHMM):
         BakisHMM
             Fitted, with the hyper-parameters of the file's metadata where it has them.
         """
-        core, meta_text = _core.ClassModel.load(os.fspath(path))
+        core, meta_text = _core.ClassModel.load(path)
         meta = json.loads(meta_text) if meta_text else {}
         params = dict(meta.get("params", {}))
         params["classes"] = tuple(core.classes)

@@ -247,7 +247,11 @@ impl PyClassModel {
 
     /// Writes the model file (versioned JSON); ``metadata`` is a JSON text or None.
     #[pyo3(signature = (path, metadata = None))]
-    fn save(&self, path: PathBuf, metadata: Option<&str>) -> PyResult<()> {
+    fn save(
+        &self,
+        #[pyo3(from_py_with = convert::path)] path: PathBuf,
+        metadata: Option<&str>,
+    ) -> PyResult<()> {
         let meta = match metadata {
             None => None,
             Some(text) => Some(
@@ -260,7 +264,9 @@ impl PyClassModel {
 
     /// Reads a model file: ``(model, metadata JSON text or None)``.
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<(Self, Option<String>)> {
+    fn load(
+        #[pyo3(from_py_with = convert::path)] path: PathBuf,
+    ) -> PyResult<(Self, Option<String>)> {
         let (inner, meta) = ClassModel::load(&path).map_err(|e| match e {
             sogm_core::hmm::HmmError::Io { .. } => crate::errors::hmm_io_error(e),
             other => crate::errors::file_format(other.to_string()),
@@ -350,9 +356,9 @@ impl PyOnlineDecoder {
 
     /// Resumes a stream from ``to_json``'s checkpoint; it continues bit for bit.
     #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
+    fn from_json(#[pyo3(from_py_with = convert::text)] text: String) -> PyResult<Self> {
         Ok(Self {
-            inner: OnlineDecoder::from_json(text).py()?,
+            inner: OnlineDecoder::from_json(&text).py()?,
         })
     }
 

@@ -174,6 +174,22 @@ pub fn instance<'py, T: PyClass>(obj: &Bound<'py, PyAny>) -> PyResult<PyRef<'py,
     }
 }
 
+/// A file path: a `str` or an `os.PathLike` such as `pathlib.Path`.
+pub fn path(obj: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
+    obj.extract().map_err(|_| {
+        argument_type(format!(
+            "expected a path (str or os.PathLike), got {}",
+            type_name(obj)
+        ))
+    })
+}
+
+/// A text argument (a name, a mode, JSON): a `str`.
+pub fn text(obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    obj.extract()
+        .map_err(|_| argument_type(format!("expected a str, got {}", type_name(obj))))
+}
+
 /// A pair `(a, b)` of real numbers: a tuple, a list or an array of two.
 pub fn real_pair(obj: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
     let refused = || {

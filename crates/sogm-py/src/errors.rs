@@ -58,11 +58,7 @@ pub fn grid_error(err: GridError) -> PyErr {
         GridError::UnsupportedVersion { .. } => {
             raise(py, &UNSUPPORTED_VERSION, "UnsupportedVersionError", msg)
         }
-        GridError::Io { source, .. } => match source.kind() {
-            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
-            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),
-            _ => PyOSError::new_err(msg),
-        },
+        GridError::Io { path, source } => os_error(&path, &source),
         _ => raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg),
     })
 }
@@ -83,15 +79,33 @@ pub fn file_format(msg: impl Into<String>) -> PyErr {
 
 /// An I/O error of a model file as the matching `OSError`.
 pub fn hmm_io_error(err: HmmError) -> PyErr {
-    let msg = err.to_string();
     match err {
-        HmmError::Io { source, .. } => match source.kind() {
+        HmmError::Io { path, source } => os_error(&path, &source),
+        other => hmm_error(other),
+    }
+}
+
+/// The operating system's refusal of a file, raised as Python raises it for `open`:
+/// `OSError(errno, strerror, filename)`, which is the subclass the error number names
+/// (`FileNotFoundError`, `IsADirectoryError`, `PermissionError`, ...) with `filename`
+/// set, and reads `[Errno 2] No such file or directory: 'x'`.
+pub fn os_error(path: &str, source: &std::io::Error) -> PyErr {
+    let Some(errno) = source.raw_os_error() else {
+        let msg = format!("{path:?}: {source}");
+        return match source.kind() {
             std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
             std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),
             _ => PyOSError::new_err(msg),
-        },
-        other => hmm_error(other),
-    }
+        };
+    };
+    Python::attach(|py| {
+        let strerror = py
+            .import("os")
+            .and_then(|os| os.call_method1("strerror", (errno,)))
+            .and_then(|text| text.extract::<String>())
+            .unwrap_or_else(|_| source.to_string());
+        PyOSError::new_err((errno, strerror, path.to_string()))
+    })
 }
 
 /// `Result<T, E>` of a core module into `PyResult<T>`.

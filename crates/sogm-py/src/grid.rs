@@ -39,6 +39,17 @@ impl PyInverseSensorModel {
         #[pyo3(from_py_with = convert::real32)] pass_log_odds: f32,
         #[pyo3(from_py_with = convert::real32)] hit_log_odds: f32,
     ) -> PyResult<Self> {
+        for (name, value) in [
+            ("pass_log_odds", pass_log_odds),
+            ("hit_log_odds", hit_log_odds),
+        ] {
+            if !value.is_finite() {
+                return Err(invalid_argument(format!(
+                    "{name}: expected a finite log-odds within the range of a 32-bit float, \
+                     got {value}"
+                )));
+            }
+        }
         Ok(Self {
             inner: InverseSensorModel::new(pass_log_odds, hit_log_odds).py()?,
         })
@@ -812,7 +823,11 @@ impl PySemanticGrid {
     /// path : str or os.PathLike
     ///     The file to write: log-odds, counts, geometry, layer names and clamping
     ///     bounds, with a format version; ``load`` reads it back to the same bits.
-    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+    fn save(
+        &self,
+        py: Python<'_>,
+        #[pyo3(from_py_with = convert::path)] path: PathBuf,
+    ) -> PyResult<()> {
         let inner = &self.inner;
         py.detach(|| inner.save_npz(&path)).py()
     }
@@ -828,7 +843,7 @@ impl PySemanticGrid {
     /// -------
     /// SemanticGrid
     #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+    fn load(py: Python<'_>, #[pyo3(from_py_with = convert::path)] path: PathBuf) -> PyResult<Self> {
         let inner = py.detach(|| SemanticGrid::load_npz(&path)).py()?;
         Ok(Self { inner })
     }
@@ -934,18 +949,21 @@ impl PySemanticGrid {
     /// mode : {"trinary", "scale"}, default "trinary"
     /// occupied_thresh, free_thresh : float, default 0.65, 0.196
     ///     ``map_saver``'s thresholds, ``0 <= free_thresh < occupied_thresh <= 1``.
-    #[pyo3(signature = (layer, yaml_path, mode = "trinary", occupied_thresh = 0.65, free_thresh = 0.196))]
+    #[pyo3(
+        signature = (layer, yaml_path, mode = "trinary".to_string(), occupied_thresh = 0.65, free_thresh = 0.196),
+        text_signature = "($self, /, layer, yaml_path, mode='trinary', occupied_thresh=0.65, free_thresh=0.196)"
+    )]
     fn save_map_server(
         &self,
         py: Python<'_>,
         layer: &Bound<'_, PyAny>,
-        yaml_path: PathBuf,
-        mode: &str,
+        #[pyo3(from_py_with = convert::path)] yaml_path: PathBuf,
+        #[pyo3(from_py_with = convert::text)] mode: String,
         #[pyo3(from_py_with = convert::real)] occupied_thresh: f64,
         #[pyo3(from_py_with = convert::real)] free_thresh: f64,
     ) -> PyResult<()> {
         let layer = layer_arg(&self.inner, layer)?;
-        let mode = mode_arg(mode)?;
+        let mode = mode_arg(&mode)?;
         let inner = &self.inner;
         py.detach(|| inner.save_map_server(layer, &yaml_path, mode, occupied_thresh, free_thresh))
             .py()
@@ -966,13 +984,13 @@ impl PySemanticGrid {
     ///     Occupancies are clipped to ``[eps, 1 - eps]`` before the logit.
     #[pyo3(
         signature = (layer, yaml_path, eps = sogm_core::logodds::DEFAULT_EPS),
-        text_signature = "(self, /, layer, yaml_path, eps=1e-06)"
+        text_signature = "($self, /, layer, yaml_path, eps=1e-06)"
     )]
     fn set_prior_from_map_server(
         &mut self,
         py: Python<'_>,
         layer: &Bound<'_, PyAny>,
-        yaml_path: PathBuf,
+        #[pyo3(from_py_with = convert::path)] yaml_path: PathBuf,
         #[pyo3(from_py_with = convert::real)] eps: f64,
     ) -> PyResult<()> {
         let layer = layer_arg(&self.inner, layer)?;
@@ -1024,14 +1042,14 @@ impl PySemanticGrid {
     /// SemanticGrid
     #[staticmethod]
     #[pyo3(
-        signature = (data, info, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
+        signature = (data, info, layer = "obstacle".to_string(), layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "(data, info, layer='obstacle', layers=None, clamp=None, eps=1e-06)"
     )]
     fn from_occupancy_grid(
         py: Python<'_>,
         data: &Bound<'_, PyAny>,
         info: &Bound<'_, PyAny>,
-        layer: &str,
+        #[pyo3(from_py_with = convert::text)] layer: String,
         layers: Option<&Bound<'_, PyAny>>,
         clamp: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = convert::real)] eps: f64,
@@ -1043,12 +1061,24 @@ impl PySemanticGrid {
                 ))
             })
         };
-        let width = convert::integer(&field("width")?)?;
-        let height = convert::integer(&field("height")?)?;
-        let resolution = convert::real(&field("resolution")?)?;
+        // A field's refusal names the field, as info['width'], and keeps its class.
+        let named = |name: &str, e: PyErr| {
+            Python::attach(|py| {
+                let msg = format!("info[{name:?}]: {}", e.value(py));
+                if e.is_instance_of::<pyo3::exceptions::PyTypeError>(py) {
+                    argument_type(msg)
+                } else {
+                    invalid_argument(msg)
+                }
+            })
+        };
+        let width = convert::integer(&field("width")?).map_err(|e| named("width", e))?;
+        let height = convert::integer(&field("height")?).map_err(|e| named("height", e))?;
+        let resolution =
+            convert::real(&field("resolution")?).map_err(|e| named("resolution", e))?;
         let origin = convert::vector(
-            convert::floats(&field("origin")?, "origin")?,
-            "origin",
+            convert::floats(&field("origin")?, "info['origin']")?,
+            "info['origin']",
             None,
         )?;
         let (x, y) = match origin[..] {
@@ -1060,7 +1090,7 @@ impl PySemanticGrid {
             }
         };
         let mut grid = Self::new(py, width, height, resolution, (x, y), layers, clamp)?;
-        let k = grid.inner.layer_index(layer).py()?;
+        let k = grid.inner.layer_index(&layer).py()?;
         let occupancy = occupancy_arg(&grid.inner, data)?;
         grid.inner.set_occupancy_prior(k, &occupancy, eps).py()?;
         Ok(grid)
@@ -1088,13 +1118,13 @@ impl PySemanticGrid {
     /// SemanticGrid
     #[staticmethod]
     #[pyo3(
-        signature = (yaml_path, layer = "obstacle", layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
+        signature = (yaml_path, layer = "obstacle".to_string(), layers = None, clamp = None, eps = sogm_core::logodds::DEFAULT_EPS),
         text_signature = "(yaml_path, layer='obstacle', layers=None, clamp=None, eps=1e-06)"
     )]
     fn from_map_server(
         py: Python<'_>,
-        yaml_path: PathBuf,
-        layer: &str,
+        #[pyo3(from_py_with = convert::path)] yaml_path: PathBuf,
+        #[pyo3(from_py_with = convert::text)] layer: String,
         layers: Option<&Bound<'_, PyAny>>,
         clamp: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = convert::real)] eps: f64,
@@ -1110,7 +1140,7 @@ impl PySemanticGrid {
             layers,
             clamp,
         )?;
-        let k = grid.inner.layer_index(layer).py()?;
+        let k = grid.inner.layer_index(&layer).py()?;
         grid.inner.set_map_server_prior(k, &map, eps).py()?;
         Ok(grid)
     }

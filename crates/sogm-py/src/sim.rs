@@ -1,7 +1,7 @@
 //! `sogm._core.Scene`, `simulate_mapping` and `random_paths`: the AMiRo simulator.
 
 use crate::convert;
-use crate::errors::{invalid_argument, sim_error};
+use crate::errors::{invalid_argument, os_error, sim_error};
 use crate::grid::PySemanticGrid;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
@@ -110,15 +110,16 @@ impl PyScene {
     /// Parameters
     /// ----------
     /// text : str
-    ///     What ``to_json`` writes; unknown fields, objects off the table or overlapping
-    ///     raise ``InvalidArgumentError``.
+    ///     What ``to_json`` writes; text that is not JSON, unknown fields, objects off
+    ///     the table or overlapping raise ``InvalidArgumentError``.
     ///
     /// Returns
     /// -------
     /// Scene
     #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Ok(Self::new(Scene::from_json(text).map_err(sim_error)?))
+    fn from_json(#[pyo3(from_py_with = convert::text)] text: String) -> PyResult<Self> {
+        let scene = Scene::from_json(&text).map_err(|e| invalid_argument(format!("text: {e}")))?;
+        Ok(Self::new(scene))
     }
 
     /// The scene as JSON text.
@@ -131,17 +132,20 @@ impl PyScene {
     /// Parameters
     /// ----------
     /// path : str or os.PathLike
-    ///     A JSON scene file, as ``to_file`` writes it.
+    ///     A JSON scene file, as ``to_file`` writes it. A file that is no scene raises
+    ///     ``FileFormatError`` naming it; one that cannot be read, the ``OSError`` that
+    ///     ``open`` would (``FileNotFoundError``, ...).
     ///
     /// Returns
     /// -------
     /// Scene
     #[staticmethod]
-    fn from_file(path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("cannot read {}: {e}", path.display()))
-        })?;
-        Self::from_json(&text)
+    fn from_file(#[pyo3(from_py_with = convert::path)] path: PathBuf) -> PyResult<Self> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| os_error(&name, &e))?;
+        let scene = Scene::from_json(&text)
+            .map_err(|e| crate::errors::file_format(format!("scene file {name:?}: {e}")))?;
+        Ok(Self::new(scene))
     }
 
     /// Writes the scene file.
@@ -150,10 +154,9 @@ impl PyScene {
     /// ----------
     /// path : str or os.PathLike
     ///     Where to write the scene's JSON (``from_file`` reads it back equal).
-    fn to_file(&self, path: PathBuf) -> PyResult<()> {
-        std::fs::write(&path, self.inner.to_json()).map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
-        })
+    fn to_file(&self, #[pyo3(from_py_with = convert::path)] path: PathBuf) -> PyResult<()> {
+        std::fs::write(&path, self.inner.to_json())
+            .map_err(|e| os_error(&path.display().to_string(), &e))
     }
 
     /// Pickles as the scene's JSON text (``from_json`` reads it back equal, to the bit),

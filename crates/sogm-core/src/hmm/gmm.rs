@@ -15,7 +15,11 @@
 //! training, where the M-step estimates the shared parameters (see [`super::train`]).
 //!
 //! Diagonal components evaluate all `K = n M` log-densities at once from the expanded
-//! quadratic form, feature-major so that the loop over components vectorises. Where
+//! quadratic form, feature-major so that the loop over components vectorises. The
+//! expansion rounds off about `1e-16 mu^2 / v` nats; a model with a mean that far from
+//! zero for its variance (`mu^2 / v > 2^20`, such as a timestamp in seconds with a
+//! spread of seconds, where the expansion loses some 70 nats) is evaluated component
+//! by component as `(x - mu)^2 / v` instead, as hmmlearn evaluates every density. Where
 //! states share their mixtures (tied emissions, as `BakisHMM(tie="class")` trains them),
 //! and at most half the states have one of their own, the per-state log-likelihoods of a
 //! block of steps evaluate each distinct mixture once and copy its value to its states
@@ -201,7 +205,17 @@ pub struct Gmm {
     /// emissions): the forms of the distinct mixtures only, evaluated once per step and
     /// copied to the states that share them.
     distinct: Option<DistinctForms>,
+    /// Diagonal: whether the expanded forms are accurate. They add `mu^2 / v` to the
+    /// constant and take it off again through the linear term, which loses about
+    /// `1e-16 mu^2 / v` nats; where that could exceed `1e-10` (a feature far from zero
+    /// for its spread, such as a timestamp in seconds), every density is evaluated
+    /// directly as `(x - mu)^2 / v` instead.
+    expanded_accurate: bool,
 }
+
+/// The largest `mu^2 / v` of a diagonal component evaluated by the expanded forms: its
+/// rounding then stays below `2^20 * 2^-53`, about `1e-10` nats.
+const EXPANDED_FORM_LIMIT: f64 = 1_048_576.0;
 
 /// The component-major forms of a set of distinct mixtures, and which one each state has.
 #[derive(Debug, Clone, PartialEq)]
@@ -449,6 +463,7 @@ impl Gmm {
             lin_cm: Vec::new(),
             chol: Vec::new(),
             distinct: None,
+            expanded_accurate: true,
         };
         if kind.is_diagonal() {
             if let Some(i) = g.covars.iter().position(|v| *v <= 0.0) {
@@ -471,6 +486,7 @@ impl Gmm {
                     g.quad[d * k + c] = -0.5 * iv;
                     g.lin[d * k + c] = iv * mu;
                     g.konst[c] -= 0.5 * iv * mu * mu;
+                    g.expanded_accurate &= iv * mu * mu <= EXPANDED_FORM_LIMIT;
                     // A subnormal variance (1 / v overflows) or a mean that is huge for
                     // its variance makes the density's quadratic form infinite, and its
                     // evaluation NaN: such a Gaussian cannot be evaluated in doubles.
@@ -510,7 +526,7 @@ impl Gmm {
                     })
                 })
                 .collect();
-            if 2 * reps.len() <= n_states {
+            if 2 * reps.len() <= n_states && g.expanded_accurate {
                 let (konst_cm, quad_cm, lin_cm) = g.component_major_forms(&reps);
                 let (konst, quad, lin) =
                     g.forms_of(&reps, reps.len() * n_mix, |i, j| i * n_mix + j);
@@ -780,7 +796,7 @@ impl Gmm {
     /// ```
     #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
-        if self.kind.is_diagonal() {
+        if self.kind.is_diagonal() && self.expanded_accurate {
             diag_forms(&self.konst, &self.quad, &self.lin, x, self.n_features, out);
         } else {
             let k = self.n_states * self.n_mix;
@@ -886,7 +902,7 @@ impl Gmm {
             }
             return;
         }
-        if self.kind.is_diagonal() {
+        if self.kind.is_diagonal() && self.expanded_accurate {
             let forms = super::vexp::DiagForms {
                 m,
                 stride: n.next_multiple_of(4),

@@ -1,0 +1,122 @@
+//! Emission densities stay exact for features far from zero for their spread. The fast
+//! diagonal evaluation expands `(x - mu)^2 / v` into `x^2 / v - 2 x mu / v + mu^2 / v`
+//! and rounds off about `1e-16 mu^2 / v` nats: for a timestamp in
+//! seconds (`mu = 1.7e9`, `v = 4`) that is some 70 nats, and for the means near `1e45`
+//! that the `hmm_covariances` fuzz target found it made a log-density of `+7.9e28` and a
+//! Viterbi path more probable than all paths together. Such models are evaluated
+//! directly; every evaluation path must agree with the textbook formula.
+use sogm_core::hmm::{CovarianceType, Gmm, Hmm, Transitions};
+
+/// `ln N(x | mu, v)` of one feature, as the textbook writes it.
+fn ln_normal(x: f64, mu: f64, v: f64) -> f64 {
+    -0.5 * ((2.0 * std::f64::consts::PI * v).ln() + (x - mu) * (x - mu) / v)
+}
+
+fn ln_sum_exp(a: f64, b: f64) -> f64 {
+    let m = a.max(b);
+    m + ((a - m).exp() + (b - m).exp()).ln()
+}
+
+#[test]
+fn timestamps_in_seconds_get_their_exact_log_density() {
+    let (t0, means, vars) = (1.7e9, [1.7e9, 1.7e9 + 5.0], [4.0, 9.0]);
+    let g =
+        Gmm::diag(2, 1, 1, vec![1.0, 1.0], means.to_vec(), vars.to_vec()).expect("a valid model");
+    let xs = [t0 - 3.0, t0, t0 + 2.5, t0 + 10.0, t0 + 1000.0];
+    let mut block = vec![0.0; xs.len() * 2];
+    let mut comps = vec![0.0; xs.len() * 2];
+    g.block_log_likelihoods_with(&xs, &mut block, &mut comps);
+    for (t, &x) in xs.iter().enumerate() {
+        let mut one = [0.0; 2];
+        g.log_likelihoods(&[x], &mut one);
+        let mut all = [0.0; 2];
+        g.all_component_log_likelihoods(&[x], &mut all);
+        for s in 0..2 {
+            let want = ln_normal(x, means[s], vars[s]);
+            for (how, got) in [
+                ("one", one[s]),
+                ("block", block[t * 2 + s]),
+                ("all", all[s]),
+            ] {
+                assert!(
+                    (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                    "x = {x}, state {s}, {how}: {got} instead of {want}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn means_near_1e45_give_no_positive_log_density_and_no_path_above_the_total() {
+    // The fuzz target's model: two states of two spherical components over two features.
+    let w0 = 0.4000000074505806;
+    let means = vec![
+        0.1,
+        1.1278055305604997e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+        -9.739918652085409e-33,
+        1.2967244919455559e47,
+        1.1278055297264741e45,
+    ];
+    let vars = vec![
+        1.1278055297264732e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+    ];
+    let weights = vec![w0, 1.0 - w0, 0.5, 0.5];
+    let g = Gmm::new(
+        CovarianceType::Spherical,
+        2,
+        2,
+        2,
+        weights.clone(),
+        means.clone(),
+        vars.clone(),
+    )
+    .expect("a valid model");
+    let x = [
+        1.1278055297235013e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+        -2.9982787565261394e-182,
+        -2.986512020327695e-182,
+        1.127805529729732e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+        1.1278055297264741e45,
+        0.5,
+    ];
+    // Every log-density against the textbook mixture.
+    let mut ll = vec![0.0; 5 * 2];
+    g.block_log_likelihoods_with(&x, &mut ll, &mut [0.0; 5 * 4]);
+    for t in 0..5 {
+        for s in 0..2 {
+            let comp = |k: usize| {
+                let c = s * 2 + k;
+                weights[c].ln()
+                    + (0..2)
+                        .map(|d| ln_normal(x[t * 2 + d], means[c * 2 + d], vars[c]))
+                        .sum::<f64>()
+            };
+            let want = ln_sum_exp(comp(0), comp(1));
+            let got = ll[t * 2 + s];
+            assert!(got <= 0.0, "step {t}, state {s}: a log-density of {got}");
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "step {t}, state {s}: {got} instead of {want}"
+            );
+        }
+    }
+    // The best path is one of all paths: never more probable than their sum.
+    let transitions =
+        Transitions::from_edges(2, &[(0, 0, 0.3), (0, 1, 0.7), (1, 0, 0.5), (1, 1, 0.5)])
+            .expect("a chain");
+    let hmm = Hmm::new(vec![0.4, 0.6], transitions, g).expect("a valid HMM");
+    let score = hmm.score(&x).expect("finite observations");
+    let (best, _) = hmm.viterbi(&x).expect("finite observations");
+    assert!(best <= score + 1e-9 * score.abs(), "{best} > {score}");
+}
