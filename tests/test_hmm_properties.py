@@ -246,3 +246,39 @@ def test_a_single_observation_fits_without_warnings(kind: str) -> None:
         warnings.simplefilter("error")
         model = sogm.GMMHMM(2, covariance_type=kind, random_state=0).fit(np.zeros((1, 2)))
     assert np.all(np.isfinite(model.covars_))
+
+
+@pytest.mark.parametrize("kind", ["spherical", "diag", "full", "tied"])
+def test_training_on_timestamps_equals_training_on_their_offsets(kind: str) -> None:
+    # EM commutes with translation: a model fitted to features around 1.7e9 (timestamps
+    # in seconds) is the model fitted to the same data around 0, moved back. Evaluated
+    # and accumulated about zero, such features lost their spread: the score came out
+    # +1595 instead of -216 and the covariances thousands off. hmmlearn's fit breaks here
+    # (NaN start probabilities), so translation is the oracle.
+    rng = np.random.default_rng(3)
+    t0 = 1.7e9
+    means = np.array([[0.0, 10.0], [4.0, 2.0]])
+    X = means[np.repeat([0, 1, 0, 1], 100)] + rng.normal(0.0, 2.0, (400, 2))
+    covars = {
+        "spherical": np.array([4.0, 1.0]),
+        "diag": np.array([[4.0, 9.0], [1.0, 2.0]]),
+        "full": np.array([np.diag([4.0, 9.0]), np.diag([1.0, 2.0])]),
+        "tied": np.diag([4.0, 9.0]),
+    }[kind]
+    fitted = []
+    for shift in (0.0, t0):
+        model = sogm.GaussianHMM(2, covariance_type=kind, init_params="", n_iter=5, tol=-np.inf)
+        model.startprob_ = np.array([0.6, 0.4])
+        model.transmat_ = np.array([[0.9, 0.1], [0.2, 0.8]])
+        model.means_ = means + shift
+        model.covars_ = covars
+        model.fit(X + shift)
+        fitted.append((model, model.score(X + shift), model.predict_proba(X + shift)))
+    (near, near_score, near_proba), (far, far_score, far_proba) = fitted
+    # Up to the rounding of the data themselves: a double near 1.7e9 is exact to 2.4e-7.
+    np.testing.assert_allclose(far.means_ - t0, near.means_, atol=1e-5)
+    np.testing.assert_allclose(far._covars_, near._covars_, rtol=1e-6)
+    np.testing.assert_allclose(far.transmat_, near.transmat_, atol=1e-6)
+    assert far_score == pytest.approx(near_score, rel=1e-8)
+    np.testing.assert_allclose(far_proba, near_proba, atol=1e-6)
+    assert far.monitor_.history == pytest.approx(near.monitor_.history, rel=1e-8)

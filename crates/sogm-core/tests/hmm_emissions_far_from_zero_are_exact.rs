@@ -120,3 +120,91 @@ fn means_near_1e45_give_no_positive_log_density_and_no_path_above_the_total() {
     let (best, _) = hmm.viterbi(&x).expect("finite observations");
     assert!(best <= score + 1e-9 * score.abs(), "{best} > {score}");
 }
+
+/// Two-state data around `t0` in both features, with a spread of about 2.
+fn offset_data(t0: f64) -> Vec<f64> {
+    let mut state = 0u64;
+    let mut noise = || {
+        // A small linear congruential generator: fixed, portable numbers in [-2, 2).
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    (0..400)
+        .flat_map(|t| {
+            let (a, b) = if (t / 25) % 2 == 0 {
+                (0.0, 10.0)
+            } else {
+                (4.0, 2.0)
+            };
+            [t0 + a + noise(), t0 + b + noise()]
+        })
+        .collect()
+}
+
+#[test]
+fn training_on_timestamps_is_training_on_their_offsets_moved_back() {
+    // EM commutes with translation: the model fitted to timestamps around 1.7e9 must be
+    // the model fitted to the same data around 0, moved by 1.7e9. Sums of x^2 about zero
+    // made the covariances thousands off.
+    let t0 = 1.7e9;
+    for kind in [
+        CovarianceType::Spherical,
+        CovarianceType::Diag,
+        CovarianceType::Full,
+        CovarianceType::Tied,
+    ] {
+        let fitted = |shift: f64| {
+            let means = vec![shift, shift + 10.0, shift + 4.0, shift + 2.0];
+            let covars = match kind {
+                CovarianceType::Spherical => vec![4.0, 1.0],
+                CovarianceType::Diag => vec![4.0, 9.0, 1.0, 2.0],
+                CovarianceType::Full => vec![4.0, 0.0, 0.0, 9.0, 1.0, 0.0, 0.0, 2.0],
+                CovarianceType::Tied => vec![4.0, 0.0, 0.0, 9.0, 4.0, 0.0, 0.0, 9.0],
+            };
+            let g = Gmm::new(kind, 2, 1, 2, vec![1.0, 1.0], means, covars).expect("a model");
+            let t =
+                Transitions::from_edges(2, &[(0, 0, 0.9), (0, 1, 0.1), (1, 0, 0.2), (1, 1, 0.8)])
+                    .expect("a chain");
+            let mut hmm = Hmm::new(vec![0.6, 0.4], t, g).expect("an HMM");
+            let x = offset_data(shift);
+            let opts = sogm_core::hmm::TrainOptions {
+                n_iter: 5,
+                tol: f64::NEG_INFINITY,
+                ..Default::default()
+            };
+            let report = hmm.fit(&[&x], &opts).expect("a fit");
+            (hmm, report.history)
+        };
+        let (near, near_history) = fitted(0.0);
+        let (far, far_history) = fitted(t0);
+        let (a, b) = (near.emissions(), far.emissions());
+        for (m0, m1) in a.means().iter().zip(b.means()) {
+            assert!(
+                (m1 - t0 - m0).abs() < 1e-5,
+                "{kind:?}: mean {m1} - t0 vs {m0}"
+            );
+        }
+        for (c0, c1) in a.covars().iter().zip(b.covars()) {
+            assert!(
+                (c1 - c0).abs() < 1e-5 * c0.abs().max(1.0),
+                "{kind:?}: covariance {c1} vs {c0}"
+            );
+        }
+        for (l0, l1) in near_history.iter().zip(&far_history) {
+            assert!(
+                (l1 - l0).abs() < 1e-6 * l0.abs(),
+                "{kind:?}: log-likelihood {l1} vs {l0}"
+            );
+        }
+        for (p0, p1) in near
+            .transitions()
+            .probs()
+            .iter()
+            .zip(far.transitions().probs())
+        {
+            assert!((p1 - p0).abs() < 1e-7, "{kind:?}: transition {p1} vs {p0}");
+        }
+    }
+}

@@ -23,6 +23,14 @@
 //!   means of the previous iteration instead; both converge to the same fixed points, but
 //!   single steps differ.
 //!
+//! The emission statistics are sums of `x` and of `x^2` about zero, which lose the
+//! spread of a feature far from zero for it: for timestamps in seconds (`1.7e9`, a spread
+//! of seconds) the covariances came out thousands off. So where some feature's mean
+//! over the sequences exceeds `2^10` times its standard deviation, [`Hmm::fit`] trains on
+//! the observations and the model moved by minus that mean (the means prior too) and moves
+//! the fitted means back: Gaussian EM commutes with translation, so this is the same fit,
+//! with the digits kept. Other data are trained on as given, to the bit.
+//!
 //! A row, state or component that received no responsibility keeps its previous
 //! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
 //! of all states of a group are pooled and every state of the group gets the same mixture.
@@ -755,6 +763,54 @@ impl Hmm {
         opts: &TrainOptions,
     ) -> Result<FitReport, HmmError> {
         check_options(self, opts)?;
+        let f = self.emissions().n_features();
+        if let Some(centre) = far_from_zero_centre(sequences, f) {
+            // Trained on translated copies (see the module docs); `self` changes only
+            // once the fit has succeeded.
+            let moved: Vec<Vec<f64>> = sequences
+                .iter()
+                .map(|s| {
+                    s.chunks_exact(f)
+                        .flat_map(|x| x.iter().zip(&centre).map(|(v, c)| v - c))
+                        .collect()
+                })
+                .collect();
+            let moved: Vec<&[f64]> = moved.iter().map(Vec::as_slice).collect();
+            let mut opts = opts.clone();
+            if let Some(pr) = &mut opts.priors {
+                translate(&mut pr.means_prior, &centre, -1.0);
+            }
+            let mut model = self.translated(&centre, -1.0)?;
+            let report = model.fit_as_given(&moved, &opts)?;
+            *self = model.translated(&centre, 1.0)?;
+            return Ok(report);
+        }
+        self.fit_as_given(sequences, opts)
+    }
+
+    /// The model with every mean moved by `sign` times `centre` (per feature).
+    fn translated(&self, centre: &[f64], sign: f64) -> Result<Hmm, HmmError> {
+        let e = self.emissions();
+        let mut means = e.means().to_vec();
+        translate(&mut means, centre, sign);
+        let emissions = Gmm::new(
+            e.covariance_type(),
+            e.n_states(),
+            e.n_mix(),
+            e.n_features(),
+            e.weights().to_vec(),
+            means,
+            e.covars().to_vec(),
+        )?;
+        Hmm::new(self.start().to_vec(), self.transitions().clone(), emissions)
+    }
+
+    /// [`Self::fit`] on the observations as they are.
+    fn fit_as_given(
+        &mut self,
+        sequences: &[&[f64]],
+        opts: &TrainOptions,
+    ) -> Result<FitReport, HmmError> {
         // Reserved for at most 1024 iterations: `n_iter` is a limit, not a promise.
         let mut history = Vec::with_capacity(opts.n_iter.min(1024));
         let mut converged = false;
@@ -772,6 +828,51 @@ impl Hmm {
             }
         }
         Ok(FitReport { history, converged })
+    }
+}
+
+/// How far from zero, in standard deviations, a feature's mean may lie before [`Hmm::fit`]
+/// trains on translated observations: its sums of squares then lose at most `2^20`
+/// times the rounding of the spread, about `1e-10` of it.
+const CENTRING_LIMIT: f64 = 1024.0;
+
+/// The per-feature mean of the observations if some feature's mean lies more than
+/// [`CENTRING_LIMIT`] standard deviations from zero (a constant feature: any mean but
+/// zero), else `None` (also where the sums overflow).
+fn far_from_zero_centre(sequences: &[&[f64]], f: usize) -> Option<Vec<f64>> {
+    let steps = sequences.iter().map(|s| s.len() / f.max(1)).sum::<usize>();
+    if f == 0 || steps == 0 {
+        return None;
+    }
+    let mut centre = vec![0.0; f];
+    for x in sequences.iter().flat_map(|s| s.chunks_exact(f)) {
+        for (c, v) in centre.iter_mut().zip(x) {
+            *c += v;
+        }
+    }
+    centre.iter_mut().for_each(|c| *c /= steps as f64);
+    if !centre.iter().all(|c| c.is_finite()) {
+        return None;
+    }
+    let mut spread = vec![0.0; f];
+    for x in sequences.iter().flat_map(|s| s.chunks_exact(f)) {
+        for ((s, v), c) in spread.iter_mut().zip(x).zip(&centre) {
+            *s += (v - c) * (v - c);
+        }
+    }
+    let far = centre
+        .iter()
+        .zip(&spread)
+        .any(|(c, s)| c * c > CENTRING_LIMIT * CENTRING_LIMIT * (s / steps as f64));
+    far.then_some(centre)
+}
+
+/// Moves every `F`-vector of `values` (means, means prior) by `sign` times `centre`.
+fn translate(values: &mut [f64], centre: &[f64], sign: f64) {
+    for v in values.chunks_exact_mut(centre.len()) {
+        for (v, c) in v.iter_mut().zip(centre) {
+            *v += sign * c;
+        }
     }
 }
 
