@@ -93,6 +93,19 @@ def _fitted(cls: type, **kwargs: Any) -> Any:
     return model
 
 
+def _fitting(cls: type) -> Callable[..., Any]:
+    """An estimator of ``cls`` made from the arguments, fitted to two sequences."""
+
+    def fit(n_components: Any, **more: Any) -> Any:
+        return cls(n_components, **more).fit(_observations(), [20, 20])
+
+    return fit
+
+
+def _fitted_bakis() -> hmm.BakisHMM:
+    return _fitted(hmm.BakisHMM, n_states=2, random_state=0)
+
+
 def _saved(what: str) -> Any:
     """A grid, a scene or a Bakis HMM, after writing it to the working directory (the
     test's temporary directory), so that a case can read it back by name."""
@@ -105,7 +118,7 @@ def _saved(what: str) -> Any:
         scene = sim.Scene.random(seed=1, n_objects=2)
         scene.to_file("scene.json")
         return scene
-    model = _fitted(hmm.BakisHMM, n_states=2, random_state=0)
+    model = _fitted_bakis()
     model.save("model.json")
     return model
 
@@ -328,58 +341,26 @@ CASES = [
         "fit",
         (_observations(), [20, 20]),
     ),
-    Case(
-        "BakisHMM.predict",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
-        "predict",
-        (_observations(), [20, 20]),
-    ),
-    Case(
-        "BakisHMM.predict_proba",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
-        "predict_proba",
-        (_observations(), [20, 20]),
-    ),
-    Case(
-        "BakisHMM.decode",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
-        "decode",
-        (_observations(), [20, 20], "map"),
-    ),
-    Case(
-        "BakisHMM.sample",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
-        "sample",
-        (5, 1, 0),
-    ),
+    Case("BakisHMM.predict", _fitted_bakis, "predict", (_observations(), [20, 20])),
+    Case("BakisHMM.predict_proba", _fitted_bakis, "predict_proba", (_observations(), [20, 20])),
+    Case("BakisHMM.decode", _fitted_bakis, "decode", (_observations(), [20, 20], "map")),
+    Case("BakisHMM.sample", _fitted_bakis, "sample", (5, 1, 0)),
     Case(
         "BakisHMM.predict_classes",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        _fitted_bakis,
         "predict_classes",
         (_observations(), [20, 20], "viterbi"),
     ),
     Case(
         "BakisHMM.predict_class_proba",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
+        _fitted_bakis,
         "predict_class_proba",
         (_observations(), [20, 20]),
     ),
-    Case(
-        "BakisHMM.bic",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
-        "bic",
-        (_observations(), [20, 20]),
-    ),
-    Case(
-        "BakisHMM.save",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0),
-        "save",
-        ("m.json",),
-    ),
+    Case("BakisHMM.bic", _fitted_bakis, "bic", (_observations(), [20, 20])),
+    Case("BakisHMM.save", _fitted_bakis, "save", ("m.json",)),
     Case("BakisHMM.load", lambda: _saved("model"), "load", ("model.json",)),
-    Case(
-        "BakisHMM.online", lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0), "online", (1,)
-    ),
+    Case("BakisHMM.online", _fitted_bakis, "online", (1,)),
     Case(
         "BakisHMM(...).fit",  # estimators check their parameters when they fit, as scikit-learn's
         None,
@@ -407,9 +388,7 @@ CASES = [
     Case(
         "GMMHMM(...).fit",  # every hyper-parameter, checked when the estimator fits
         None,
-        lambda n_components, **more: hmm.GMMHMM(n_components, **more).fit(
-            _observations(), [20, 20]
-        ),
+        _fitting(hmm.GMMHMM),
         (2,),
         {
             **EM_SETTINGS,
@@ -423,9 +402,7 @@ CASES = [
     Case(
         "GaussianHMM(...).fit",  # every hyper-parameter, checked when the estimator fits
         None,
-        lambda n_components, **more: hmm.GaussianHMM(n_components, **more).fit(
-            _observations(), [20, 20]
-        ),
+        _fitting(hmm.GaussianHMM),
         (2,),
         {
             **{k: v for k, v in EM_SETTINGS.items() if k != "weights_prior"},
@@ -474,7 +451,7 @@ CASES = [
     ),
     Case(
         "OnlineDecoder.push",
-        lambda: _fitted(hmm.BakisHMM, n_states=2, random_state=0).online(lag=1),
+        lambda: _fitted_bakis().online(lag=1),
         "push",
         (np.array([0.2, 0.3, 0.1]),),
     ),
