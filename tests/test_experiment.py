@@ -369,8 +369,12 @@ def test_bad_configurations_are_refused(tmp_path: Path) -> None:
     bad.write_text("{not json")
     with pytest.raises(sogm.InvalidArgumentError, match="JSON"):
         experiment.load_config(bad)
-    with pytest.raises(sogm.InvalidArgumentError, match="cannot read"):
+    # A file the operating system refuses raises its own OSError, naming the file.
+    with pytest.raises(FileNotFoundError) as missing:
         experiment.load_config(tmp_path / "missing.json")
+    assert missing.value.filename == str(tmp_path / "missing.json")
+    with pytest.raises(sogm.InvalidArgumentError, match="path"):
+        experiment.load_config("")
 
 
 def test_the_cli_has_help_for_every_command(capsys) -> None:
@@ -459,7 +463,9 @@ def test_repetition_paths_align_observations_with_classes(tiny_config: dict) -> 
     assert all(np.array_equal(a, b) for a, b in zip(test_cls, again[3]))
     other = experiment.repetition_paths(tiny_config, 0)[3]
     assert [len(c) for c in other] != [len(c) for c in test_cls]
-    with pytest.raises(sogm.InvalidArgumentError, match="repetition: expected >= 0, got -1"):
+    with pytest.raises(
+        sogm.InvalidArgumentError, match="repetition: expected an integer >= 0, got -1"
+    ):
         experiment.repetition_paths(tiny_config, -1)
 
 

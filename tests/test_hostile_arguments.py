@@ -29,7 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 import sogm
-from sogm import baselines, hmm, metrics, plot, sim, supercell
+from sogm import baselines, experiment, hmm, metrics, plot, sim, supercell
 from sogm import path as sogm_path
 
 BANK: list[Any] = [
@@ -244,6 +244,8 @@ EM_SETTINGS: dict[str, Any] = {
     "init_params": "stmcw",
 }
 
+
+QUICK = experiment.load_config(quick=True)
 
 CASES = [
     Case(
@@ -627,6 +629,9 @@ CASES = [
         (np.array([0.0, 0.0, 1.0]), np.array([[0.0, 0.0, -1.0], [1.0, 0.0, -1.0]]), 3.0),
     ),
     Case("sim.random_paths", None, sim.random_paths, (sim.Scene.random(1), 3, 0)),
+    Case("experiment.load_config", None, experiment.load_config, (None, True, 3)),
+    Case("experiment.config_document", None, experiment.config_document, (QUICK,)),
+    Case("experiment.bakis_model", None, experiment.bakis_model, (QUICK, 5, 0)),
     Case(
         "plot.grid_layer",
         None,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -126,3 +128,15 @@ def instance(value: Any, cls: type | tuple[type, ...], name: str, what: str) -> 
     """An ``ArgumentTypeError`` naming ``name`` unless ``value`` is a ``cls``."""
     if not isinstance(value, cls):
         raise ArgumentTypeError(f"{name}: expected {what}, got {type(value).__name__}")
+
+
+def path(value: Any, name: str) -> Path:
+    """``value`` as a ``Path`` if it is a ``str`` or an ``os.PathLike``; otherwise an
+    ``ArgumentTypeError`` naming ``name``."""
+    if isinstance(value, (str, os.PathLike)):
+        if os.fspath(value) == "":  # Path("") would be the working directory
+            raise InvalidArgumentError(f"{name}: expected a path, got an empty string")
+        return Path(value)
+    raise ArgumentTypeError(
+        f"{name}: expected a path (str or os.PathLike), got {type(value).__name__}"
+    )

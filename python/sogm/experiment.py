@@ -201,6 +201,8 @@ def config_document(config: dict[str, Any] | None = None) -> dict[str, Any]:
     dict
         A new document; ``config`` is not changed.
     """
+    if config is not None:
+        _validate(config)
     doc = copy.deepcopy(DEFAULT_CONFIG if config is None else config)
     doc = {"_comment": "sogm reproduce configuration; see sogm.experiment", **doc}
     for name, why in _COMMENTS.items():
@@ -240,16 +242,17 @@ def load_config(
     dict
         The validated configuration.
     """
+    _checks.flag(quick, "quick")
+    seed = _checks.optional_seed(seed, "seed")
     config = _merge(DEFAULT_CONFIG, QUICK) if quick else copy.deepcopy(DEFAULT_CONFIG)
     if path is not None:
-        try:
-            text = Path(path).read_text()
-        except OSError as exc:
-            raise InvalidArgumentError(f"config: cannot read {path}: {exc}") from exc
-        user = _parse_config(text, Path(path))
+        path = _checks.path(path, "path")
+        # A file the operating system refuses raises its OSError (FileNotFoundError, ...).
+        text = path.read_text()
+        user = _parse_config(text, path)
         config = _merge(config, user)
     if seed is not None:
-        config["scenes"]["seed"] = int(seed)
+        config["scenes"]["seed"] = seed
     _validate(config)
     return config
 
@@ -371,10 +374,13 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
 def _validate(c: dict[str, Any]) -> None:
     """Every value against :data:`_RULES`; the first bad one is named with what it must
     be and what it is."""
+    _checks.instance(c, dict, "config", "a configuration dict (from load_config)")
 
     def get(key: str) -> Any:
         node: Any = c
         for part in key.split("."):
+            if not isinstance(node, dict) or part not in node:
+                raise InvalidArgumentError(f"config: {key} is missing")
             node = node[part]
         return node
 
@@ -482,10 +488,7 @@ def repetition_paths(
         ``("ground", "table", "object")``), aligned with the observations.
     """
     _validate(config)
-    if isinstance(repetition, bool) or not isinstance(repetition, (int, np.integer)):
-        raise InvalidArgumentError(f"repetition: expected an integer, got {repetition!r}")
-    if repetition < 0:
-        raise InvalidArgumentError(f"repetition: expected >= 0, got {repetition}")
+    repetition = _checks.integer(repetition, "repetition", 0)
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
     n_train, n_test = int(config["scenes"]["train"]), int(config["scenes"]["test"])
@@ -523,10 +526,13 @@ def bakis_model(config: dict[str, Any], n_states: int, repetition: int) -> Bakis
     -------
     BakisHMM
     """
+    _validate(config)
+    n_states = _checks.integer(n_states, "n_states", 1)
+    repetition = _checks.integer(repetition, "repetition", 0)
     hmm_cfg = config["hmm"]
     return BakisHMM(
         classes=CLASSES,
-        n_states=int(n_states),
+        n_states=n_states,
         n_mix=int(hmm_cfg["n_mix"]),
         skip=int(hmm_cfg["skip"]),
         tie=str(hmm_cfg["tie"]),
@@ -584,6 +590,8 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
         One row per condition (source and Bakis length, or baseline): the method,
         source, length, macro F1, per-class scores and confusion matrix.
     """
+    _validate(config)
+    repetition = _checks.integer(repetition, "repetition", 0)
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
     train_obs, test_obs, train_cls, test_cls = repetition_paths(config, repetition)
@@ -895,7 +903,7 @@ def run(
     """
     _validate(config)
     _checks.integer(jobs, "jobs", 1)
-    out_dir = Path(out)
+    out_dir = _checks.path(out, "out")
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     n = int(config["repetitions"])
