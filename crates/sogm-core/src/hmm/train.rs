@@ -745,6 +745,12 @@ impl Hmm {
     /// log-likelihood improves by less than `tol` (as hmmlearn, the M-step of the last
     /// iteration is applied).
     ///
+    /// Sequences with a feature whose mean lies more than `2^10` standard deviations from
+    /// zero (timestamps, say) are trained on moved to zero, and the fitted means moved
+    /// back (see the [module docs](self)); the model then changes only if the fit
+    /// succeeds. [`Hmm::expectation`] and [`Hmm::maximize`] alone take the
+    /// observations as they are.
+    ///
     /// # Example
     /// ```
     /// use sogm_core::hmm::{Gmm, Hmm, TrainOptions, Transitions};
