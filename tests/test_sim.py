@@ -97,9 +97,20 @@ def test_bad_scene_files_are_refused(doc: dict, match: str) -> None:
         Scene.from_json(json.dumps(doc))
 
 
-def test_a_scene_file_that_is_not_json_is_refused() -> None:
-    with pytest.raises(sogm.InvalidArgumentError, match="scene file"):
+def test_a_scene_file_that_is_not_json_is_refused(tmp_path) -> None:
+    with pytest.raises(sogm.InvalidArgumentError, match="text: invalid scene: scene file"):
         Scene.from_json("not json")
+    # Read from a file: a FileFormatError naming the file; a missing file, the OSError
+    # that open() raises, with its filename.
+    bad = tmp_path / "bad.json"
+    bad.write_text("not json")
+    with pytest.raises(sogm.FileFormatError, match=r"bad\.json"):
+        Scene.from_file(bad)
+    with pytest.raises(FileNotFoundError) as missing:
+        Scene.from_file(tmp_path / "missing.json")
+    assert missing.value.filename == str(tmp_path / "missing.json")
+    with pytest.raises(IsADirectoryError):
+        Scene.random(1).to_file(tmp_path)
 
 
 def test_bad_simulation_parameters_are_refused() -> None:
