@@ -35,7 +35,6 @@ number_kind! {
     i128 => "an integer", "in [-2**127, 2**127)";
     u64 => "an integer", "in [0, 2**64)";
     f64 => "a real number", "within the range of a float64";
-    f32 => "a real number", "within the range of a float64";
 }
 
 /// Python's `bool` or numpy's (`numpy.bool`, `numpy.bool_` before numpy 2).
@@ -112,11 +111,6 @@ where
 
 /// A real number argument (see [`number`]).
 pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number(obj)
-}
-
-/// A real number argument stored as `f32` (see [`number`]).
-pub fn real32(obj: &Bound<'_, PyAny>) -> PyResult<f32> {
     number(obj)
 }
 

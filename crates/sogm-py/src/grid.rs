@@ -36,22 +36,22 @@ pub struct PyInverseSensorModel {
 impl PyInverseSensorModel {
     #[new]
     fn new(
-        #[pyo3(from_py_with = convert::real32)] pass_log_odds: f32,
-        #[pyo3(from_py_with = convert::real32)] hit_log_odds: f32,
+        #[pyo3(from_py_with = convert::real)] pass_log_odds: f64,
+        #[pyo3(from_py_with = convert::real)] hit_log_odds: f64,
     ) -> PyResult<Self> {
         for (name, value) in [
             ("pass_log_odds", pass_log_odds),
             ("hit_log_odds", hit_log_odds),
         ] {
-            if !value.is_finite() {
+            if !(value as f32).is_finite() {
                 return Err(invalid_argument(format!(
                     "{name}: expected a finite log-odds within the range of a 32-bit float, \
-                     got {value}"
+                     got {value:?}"
                 )));
             }
         }
         Ok(Self {
-            inner: InverseSensorModel::new(pass_log_odds, hit_log_odds).py()?,
+            inner: InverseSensorModel::new(pass_log_odds as f32, hit_log_odds as f32).py()?,
         })
     }
 
