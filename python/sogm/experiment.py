@@ -488,7 +488,13 @@ def repetition_paths(
         ``("ground", "table", "object")``), aligned with the observations.
     """
     _validate(config)
-    repetition = _checks.integer(repetition, "repetition", 0)
+    return _repetition_paths(config, _checks.integer(repetition, "repetition", 0))
+
+
+def _repetition_paths(
+    config: dict[str, Any], repetition: int
+) -> tuple[_Observations, _Observations, list[np.ndarray], list[np.ndarray]]:
+    """:func:`repetition_paths` of a validated config."""
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
     n_train, n_test = int(config["scenes"]["train"]), int(config["scenes"]["test"])
@@ -528,7 +534,11 @@ def bakis_model(config: dict[str, Any], n_states: int, repetition: int) -> Bakis
     """
     _validate(config)
     n_states = _checks.integer(n_states, "n_states", 1)
-    repetition = _checks.integer(repetition, "repetition", 0)
+    return _bakis_model(config, n_states, _checks.integer(repetition, "repetition", 0))
+
+
+def _bakis_model(config: dict[str, Any], n_states: int, repetition: int) -> BakisHMM:
+    """:func:`bakis_model` of a validated config."""
     hmm_cfg = config["hmm"]
     return BakisHMM(
         classes=CLASSES,
@@ -567,8 +577,8 @@ def pretrain(config: dict[str, Any] | None = None, source: str = "clustered") ->
         raise InvalidArgumentError(f"source: expected one of {SOURCES}, got {source!r}")
     config = copy.deepcopy(config)
     config["sources"] = [source]
-    train_obs, _, _, _ = repetition_paths(config, 0)
-    model = bakis_model(config, int(config["hmm"]["default_length"]), 0)
+    train_obs, _, _, _ = _repetition_paths(config, 0)
+    model = _bakis_model(config, int(config["hmm"]["default_length"]), 0)
     model.fit(np.concatenate(train_obs[source]), [len(o) for o in train_obs[source]])
     return model
 
@@ -591,10 +601,14 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
         source, length, macro F1, per-class scores and confusion matrix.
     """
     _validate(config)
-    repetition = _checks.integer(repetition, "repetition", 0)
+    return _run_repetition(config, _checks.integer(repetition, "repetition", 0))
+
+
+def _run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, Any]]:
+    """:func:`run_repetition` of a validated config."""
     base = _base_seed(config, repetition)
     sources = list(config["sources"])
-    train_obs, test_obs, train_cls, test_cls = repetition_paths(config, repetition)
+    train_obs, test_obs, train_cls, test_cls = _repetition_paths(config, repetition)
     y_train = np.concatenate(train_cls)
     y_test = np.concatenate(test_cls)
     hmm_cfg = config["hmm"]
@@ -627,7 +641,7 @@ def run_repetition(config: dict[str, Any], repetition: int) -> list[dict[str, An
         lengths_train = [len(o) for o in train_obs[source]]
         lengths_test = [len(o) for o in test_obs[source]]
         for j in sorted({*map(int, hmm_cfg["bakis_lengths"]), default}):
-            model = bakis_model(config, j, repetition)
+            model = _bakis_model(config, j, repetition)
             model.fit(x_train, lengths_train)
             row("hmm", source, j, model.predict_classes(x_test, lengths_test))
         row("nearest_mean", source, None, baselines.nearest_mean(x_test, class_means))
