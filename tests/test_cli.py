@@ -80,3 +80,14 @@ def test_ctrl_c_ends_a_command_with_a_word_and_code_130(tmp_path: Path, capsys) 
     assert code == 130
     assert capsys.readouterr().err.strip().endswith("sogm simulate: interrupted")
     assert not (tmp_path / "out" / "grid.npz").exists()  # nothing half made is written
+
+
+def test_simulate_fails_before_mapping_when_its_output_directory_cannot_be_made(
+    tmp_path: Path, capsys
+) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    code = main(["simulate", "--seed", "1", "--duration", "600", "--out", str(blocker / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "a-file" in err and "mapping" not in err  # refused before the progress bar

@@ -98,6 +98,9 @@ def simulate(args: argparse.Namespace) -> int:
 
         plt = plot._plt()  # before the run: without matplotlib, fail at once
         plt.switch_backend("Agg")
+    # Before the run too: an output directory that cannot be made fails at once, not
+    # after minutes of mapping.
+    args.out.mkdir(parents=True, exist_ok=True)
     grid, truth, info = sim.simulate_mapping(
         scene,
         resolution=args.resolution,
@@ -107,7 +110,6 @@ def simulate(args: argparse.Namespace) -> int:
         max_duration=args.duration,
         return_info=True,
     )
-    args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / n for n in ("grid.npz", "truth.npy", "scene.json", "poses.npy")]
     grid.save(written[0])
     np.save(written[1], truth)
