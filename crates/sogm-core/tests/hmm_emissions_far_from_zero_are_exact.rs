@@ -208,3 +208,54 @@ fn training_on_timestamps_is_training_on_their_offsets_moved_back() {
         }
     }
 }
+
+#[test]
+fn shared_mixtures_far_from_zero_score_and_decode_as_about_zero() {
+    // Four states, two of each mixture: the path that evaluates each distinct mixture
+    // once, in the forward pass and in Viterbi, with the expanded forms taken about the
+    // means' middle. Densities are translation invariant, so moving the data and the
+    // means by 1.7e9 changes nothing but the rounding of the data themselves.
+    let run = |shift: f64| {
+        let means = vec![
+            shift,
+            shift + 3.0,
+            shift,
+            shift + 3.0,
+            shift + 8.0,
+            shift,
+            shift + 8.0,
+            shift,
+        ];
+        let vars = vec![1.0, 2.0, 1.0, 2.0, 4.0, 1.0, 4.0, 1.0];
+        let g = Gmm::diag(4, 1, 2, vec![1.0; 4], means, vars).expect("a model");
+        let t = Transitions::from_edges(
+            4,
+            &[
+                (0, 0, 0.8),
+                (0, 1, 0.2),
+                (1, 1, 0.7),
+                (1, 2, 0.3),
+                (2, 2, 0.9),
+                (2, 3, 0.1),
+                (3, 3, 1.0),
+            ],
+        )
+        .expect("a chain");
+        let hmm = Hmm::new(vec![1.0, 0.0, 0.0, 0.0], t, g).expect("an HMM");
+        let x: Vec<f64> = offset_data(0.0).iter().map(|v| v + shift).collect();
+        let score = hmm.score(&x).expect("finite observations");
+        let (best, path) = hmm.viterbi(&x).expect("finite observations");
+        (score, best, path)
+    };
+    let (near, near_best, near_path) = run(0.0);
+    let (far, far_best, far_path) = run(1.7e9);
+    assert!(
+        (far - near).abs() < 1e-6 * near.abs(),
+        "score {far} vs {near}"
+    );
+    assert!(
+        (far_best - near_best).abs() < 1e-6 * near_best.abs(),
+        "Viterbi {far_best} vs {near_best}"
+    );
+    assert_eq!(far_path, near_path);
+}

@@ -16,10 +16,13 @@
 //!
 //! Diagonal components evaluate all `K = n M` log-densities at once from the expanded
 //! quadratic form, feature-major so that the loop over components vectorises. The
-//! expansion rounds off about `1e-16 mu^2 / v` nats; a model with a mean that far from
+//! expansion rounds off about `1e-16 mu^2 / v` nats. Where some mean lies that far from
 //! zero for its variance (`mu^2 / v > 2^20`, such as a timestamp in seconds with a
-//! spread of seconds, where the expansion loses some 70 nats) is evaluated component
-//! by component as `(x - mu)^2 / v` instead, as hmmlearn evaluates every density. Where
+//! spread of seconds, where the expansion loses some 70 nats), the forms are taken about
+//! the middle of each feature's means instead, and the observations moved by it, at the
+//! same speed. Where even that is not accurate (means far apart for their variances),
+//! the components are evaluated one by one as `(x - mu)^2 / v`, as hmmlearn evaluates
+//! every density. Where
 //! states share their mixtures (tied emissions, as `BakisHMM(tie="class")` trains them),
 //! and at most half the states have one of their own, the per-state log-likelihoods of a
 //! block of steps evaluate each distinct mixture once and copy its value to its states
@@ -205,12 +208,16 @@ pub struct Gmm {
     /// emissions): the forms of the distinct mixtures only, evaluated once per step and
     /// copied to the states that share them.
     distinct: Option<DistinctForms>,
-    /// Diagonal: whether the expanded forms are accurate. They add `mu^2 / v` to the
-    /// constant and take it off again through the linear term, which loses about
-    /// `1e-16 mu^2 / v` nats; where that could exceed `1e-10` (a feature far from zero
-    /// for its spread, such as a timestamp in seconds), every density is evaluated
-    /// directly as `(x - mu)^2 / v` instead.
+    /// Diagonal: whether the expanded forms are accurate (about `centre` if it
+    /// is set). They add `mu^2 / v` to the constant and take it off again through the
+    /// linear term, which loses about `1e-16 mu^2 / v` nats; where that could exceed
+    /// `1e-10` even about the centre, every density is evaluated directly as
+    /// `(x - mu)^2 / v` instead.
     expanded_accurate: bool,
+    /// Diagonal: the point the expanded forms are taken about, where they are accurate
+    /// about it but not about zero (means far from zero but near each other, such as
+    /// timestamps); observations are moved by it before they are evaluated.
+    centre: Option<Vec<f64>>,
 }
 
 /// The largest `mu^2 / v` of a diagonal component evaluated by the expanded forms: its
@@ -248,6 +255,18 @@ fn diag_forms(konst: &[f64], quad: &[f64], lin: &[f64], x: &[f64], f: usize, out
         for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
             *o += (q * xd + l) * xd;
         }
+    }
+}
+
+/// A buffer of `f` values for one step: `buf` on the stack where it is long enough, else
+/// `heap`, grown to `f`.
+#[inline(always)]
+fn step_buffer<'a>(buf: &'a mut [f64; 16], heap: &'a mut Vec<f64>, f: usize) -> &'a mut [f64] {
+    if f <= buf.len() {
+        &mut buf[..f]
+    } else {
+        heap.resize(f, 0.0);
+        heap
     }
 }
 
@@ -464,6 +483,7 @@ impl Gmm {
             chol: Vec::new(),
             distinct: None,
             expanded_accurate: true,
+            centre: None,
         };
         if kind.is_diagonal() {
             if let Some(i) = g.covars.iter().position(|v| *v <= 0.0) {
@@ -503,6 +523,24 @@ impl Gmm {
                             ),
                         });
                     }
+                }
+            }
+            if !g.expanded_accurate {
+                // About the middle of the means of each feature instead of zero: accurate
+                // where the means lie near each other, however far from zero.
+                let centre: Vec<f64> = (0..f)
+                    .map(|d| {
+                        let of_feature = (0..k).map(|c| g.means[c * f + d]);
+                        let lo = of_feature.clone().fold(f64::INFINITY, f64::min);
+                        let hi = of_feature.fold(f64::NEG_INFINITY, f64::max);
+                        lo / 2.0 + hi / 2.0
+                    })
+                    .collect();
+                if g.expand_about(&centre) {
+                    g.expanded_accurate = true;
+                    g.centre = Some(centre);
+                } else {
+                    g.expand_about(&vec![0.0; f]);
                 }
             }
             let all: Vec<usize> = (0..n_states).collect();
@@ -709,6 +747,43 @@ impl Gmm {
         }
     }
 
+    /// Fills the diagonal expanded forms about `centre` (per feature): those of
+    /// `x - centre` under means `mu - centre`. Whether they are accurate (every
+    /// `(mu - centre)^2 / v` within [`EXPANDED_FORM_LIMIT`]).
+    fn expand_about(&mut self, centre: &[f64]) -> bool {
+        let (f, k) = (self.n_features, self.n_states * self.n_mix);
+        let mut accurate = true;
+        for c in 0..k {
+            self.konst[c] = self.log_norm[c];
+            for (d, centre_d) in centre.iter().enumerate().take(f) {
+                let (iv, mu) = (
+                    1.0 / self.expanded[c * f + d],
+                    self.means[c * f + d] - centre_d,
+                );
+                self.quad[d * k + c] = -0.5 * iv;
+                self.lin[d * k + c] = iv * mu;
+                self.konst[c] -= 0.5 * iv * mu * mu;
+                accurate &= iv * mu * mu <= EXPANDED_FORM_LIMIT;
+            }
+        }
+        accurate
+    }
+
+    /// The first `F` values of `x`, moved by the centre of the expanded forms if they
+    /// have one, into `buf` (at least `F` long), or `x` itself.
+    #[inline(always)]
+    fn about_centre<'a>(&self, x: &'a [f64], buf: &'a mut [f64]) -> &'a [f64] {
+        match &self.centre {
+            None => x,
+            Some(centre) => {
+                for ((b, v), c) in buf.iter_mut().zip(x).zip(centre) {
+                    *b = v - c;
+                }
+                &buf[..self.n_features]
+            }
+        }
+    }
+
     /// `ln(w_k N(x | mu_k, Sigma_k))` of component `c`.
     #[inline]
     fn component(&self, x: &[f64], c: usize) -> f64 {
@@ -778,6 +853,9 @@ impl Gmm {
     #[inline(always)]
     pub(crate) fn distinct_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let d = self.distinct.as_ref().expect("shared mixtures");
+        let mut buf = [0.0; 16];
+        let mut heap = Vec::new();
+        let x = self.about_centre(x, step_buffer(&mut buf, &mut heap, self.n_features));
         diag_forms(&d.konst, &d.quad, &d.lin, x, self.n_features, out);
     }
 
@@ -797,6 +875,9 @@ impl Gmm {
     #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         if self.kind.is_diagonal() && self.expanded_accurate {
+            let mut buf = [0.0; 16];
+            let mut heap = Vec::new();
+            let x = self.about_centre(x, step_buffer(&mut buf, &mut heap, self.n_features));
             diag_forms(&self.konst, &self.quad, &self.lin, x, self.n_features, out);
         } else {
             let k = self.n_states * self.n_mix;
@@ -881,6 +962,18 @@ impl Gmm {
     #[inline]
     pub fn block_log_likelihoods_with(&self, x: &[f64], out: &mut [f64], comps: &mut [f64]) {
         let (m, n, f) = (self.n_mix, self.n_states, self.n_features);
+        // Expanded forms about a centre read the block moved by it.
+        let moved: Vec<f64>;
+        let x = match &self.centre {
+            None => x,
+            Some(centre) => {
+                moved = x
+                    .chunks_exact(f)
+                    .flat_map(|xt| xt.iter().zip(centre).map(|(v, c)| v - c))
+                    .collect();
+                &moved
+            }
+        };
         if let Some(d) = &self.distinct {
             // Each distinct mixture once (the same operations as for every state, so the
             // same bits), then copied to its states. At most n / 2 distinct mixtures:
