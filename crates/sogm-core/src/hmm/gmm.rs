@@ -258,18 +258,6 @@ fn diag_forms(konst: &[f64], quad: &[f64], lin: &[f64], x: &[f64], f: usize, out
     }
 }
 
-/// A buffer of `f` values for one step: `buf` on the stack where it is long enough, else
-/// `heap`, grown to `f`.
-#[inline(always)]
-fn step_buffer<'a>(buf: &'a mut [f64; 16], heap: &'a mut Vec<f64>, f: usize) -> &'a mut [f64] {
-    if f <= buf.len() {
-        &mut buf[..f]
-    } else {
-        heap.resize(f, 0.0);
-        heap
-    }
-}
-
 /// Lower Cholesky factor of a symmetric `f x f` matrix, or `None` if it is not positive
 /// definite.
 pub(crate) fn cholesky(a: &[f64], f: usize) -> Option<Vec<f64>> {
@@ -769,19 +757,26 @@ impl Gmm {
         accurate
     }
 
-    /// The first `F` values of `x`, moved by the centre of the expanded forms if they
-    /// have one, into `buf` (at least `F` long), or `x` itself.
+    /// `eval` of the first `F` values of `x`, moved by the centre of the expanded forms
+    /// if they have one (on the stack for up to 16 features); of `x` itself otherwise.
     #[inline(always)]
-    fn about_centre<'a>(&self, x: &'a [f64], buf: &'a mut [f64]) -> &'a [f64] {
-        match &self.centre {
-            None => x,
-            Some(centre) => {
-                for ((b, v), c) in buf.iter_mut().zip(x).zip(centre) {
-                    *b = v - c;
-                }
-                &buf[..self.n_features]
-            }
+    fn about_centre<R>(&self, x: &[f64], eval: impl FnOnce(&[f64]) -> R) -> R {
+        let Some(centre) = &self.centre else {
+            return eval(x);
+        };
+        let f = self.n_features;
+        let mut buf = [0.0; 16];
+        let mut heap;
+        let moved: &mut [f64] = if f <= buf.len() {
+            &mut buf[..f]
+        } else {
+            heap = vec![0.0; f];
+            &mut heap
+        };
+        for ((m, v), c) in moved.iter_mut().zip(x).zip(centre) {
+            *m = v - c;
         }
+        eval(moved)
     }
 
     /// `ln(w_k N(x | mu_k, Sigma_k))` of component `c`.
@@ -853,10 +848,9 @@ impl Gmm {
     #[inline(always)]
     pub(crate) fn distinct_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let d = self.distinct.as_ref().expect("shared mixtures");
-        let mut buf = [0.0; 16];
-        let mut heap = Vec::new();
-        let x = self.about_centre(x, step_buffer(&mut buf, &mut heap, self.n_features));
-        diag_forms(&d.konst, &d.quad, &d.lin, x, self.n_features, out);
+        self.about_centre(x, |x| {
+            diag_forms(&d.konst, &d.quad, &d.lin, x, self.n_features, out);
+        });
     }
 
     /// `ln(w_k N(x))` of all `n M` components at once into `out` (state-major).
@@ -875,10 +869,9 @@ impl Gmm {
     #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         if self.kind.is_diagonal() && self.expanded_accurate {
-            let mut buf = [0.0; 16];
-            let mut heap = Vec::new();
-            let x = self.about_centre(x, step_buffer(&mut buf, &mut heap, self.n_features));
-            diag_forms(&self.konst, &self.quad, &self.lin, x, self.n_features, out);
+            self.about_centre(x, |x| {
+                diag_forms(&self.konst, &self.quad, &self.lin, x, self.n_features, out);
+            });
         } else {
             let k = self.n_states * self.n_mix;
             for (c, o) in out[..k].iter_mut().enumerate() {
