@@ -423,7 +423,12 @@ def test_simulate_with_texture_and_bad_texture(tmp_path: Path, capsys) -> None:
     assert b[table][:, 2].mean() > a[table][:, 2].mean() + 0.02
     capsys.readouterr()
     assert main([*argv, "--texture", "2", "--out", str(tmp_path / "bad")]) == 2
-    assert "texture" in capsys.readouterr().err
+    # The parameter out of range by name, and what came (not a dump of every setting).
+    said = capsys.readouterr().err
+    assert "texture.fraction" in said and "got 2" in said and "patch_size" not in said
+    for key, bad in (("patch_size", 0.0), ("anomaly_rate", 1.5), ("range_bias", -0.1)):
+        with pytest.raises(sogm.InvalidArgumentError, match=f"texture.{key}: .* got {bad:g}"):
+            sogm.sim.simulate_mapping(sogm.sim.Scene.random(1), texture={key: bad})
 
 
 def test_simulate_stops_at_its_duration(tmp_path: Path, capsys) -> None:

@@ -68,24 +68,44 @@ impl SurfaceTexture {
     /// ```
     /// use sogm_sim::texture::SurfaceTexture;
     /// assert!(SurfaceTexture { fraction: 0.12, ..Default::default() }.validate().is_ok());
-    /// assert!(SurfaceTexture { fraction: 1.5, ..Default::default() }.validate().is_err());
+    /// let err = SurfaceTexture { fraction: 1.5, ..Default::default() }.validate().expect_err("no fraction");
+    /// assert!(err.to_string().contains("texture.fraction")); // the parameter, by name
     /// ```
     pub fn validate(&self) -> Result<(), SimError> {
-        let ok = (0.0..=1.0).contains(&self.fraction)
-            && self.patch_size.is_finite()
-            && self.patch_size > 0.0
-            && (0.0..=1.0).contains(&self.anomaly_rate)
-            && self.range_bias.is_finite()
-            && self.range_bias >= 0.0;
-        if ok {
-            Ok(())
-        } else {
-            Err(SimError::InvalidArgument {
-                argument: "texture",
-                expected: "fraction and anomaly_rate in [0, 1], patch_size > 0, range_bias >= 0"
-                    .into(),
-                got: format!("{self:?}"),
-            })
+        let checks = [
+            (
+                "texture.fraction",
+                self.fraction,
+                (0.0..=1.0).contains(&self.fraction),
+                "a fraction of the table top in [0, 1]",
+            ),
+            (
+                "texture.patch_size",
+                self.patch_size,
+                self.patch_size.is_finite() && self.patch_size > 0.0,
+                "a finite patch side > 0 m",
+            ),
+            (
+                "texture.anomaly_rate",
+                self.anomaly_rate,
+                (0.0..=1.0).contains(&self.anomaly_rate),
+                "a probability in [0, 1]",
+            ),
+            (
+                "texture.range_bias",
+                self.range_bias,
+                self.range_bias.is_finite() && self.range_bias >= 0.0,
+                "a finite range bias >= 0 m",
+            ),
+        ];
+        // The first parameter out of range, by name.
+        match checks.into_iter().find(|check| !check.2) {
+            None => Ok(()),
+            Some((argument, value, _, expected)) => Err(SimError::InvalidArgument {
+                argument,
+                expected: expected.into(),
+                got: format!("{value}"),
+            }),
         }
     }
 
