@@ -488,13 +488,8 @@ impl Gmm {
                 let v = &g.expanded[c * f..(c + 1) * f];
                 g.log_norm[c] = g.weights[c].ln()
                     - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>());
-                g.konst[c] = g.log_norm[c];
                 for (d, vd) in v.iter().enumerate() {
                     let (iv, mu) = (1.0 / vd, g.means[c * f + d]);
-                    g.quad[d * k + c] = -0.5 * iv;
-                    g.lin[d * k + c] = iv * mu;
-                    g.konst[c] -= 0.5 * iv * mu * mu;
-                    g.expanded_accurate &= iv * mu * mu <= EXPANDED_FORM_LIMIT;
                     // A subnormal variance (1 / v overflows) or a mean that is huge for
                     // its variance makes the density's quadratic form infinite, and its
                     // evaluation NaN: such a Gaussian cannot be evaluated in doubles.
@@ -513,6 +508,7 @@ impl Gmm {
                     }
                 }
             }
+            g.expanded_accurate = g.expand_about(&vec![0.0; f]);
             if !g.expanded_accurate {
                 // About the middle of the means of each feature instead of zero: accurate
                 // where the means lie near each other, however far from zero.
