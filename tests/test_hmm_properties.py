@@ -214,6 +214,45 @@ def test_ctrl_c_stops_a_long_fit_and_leaves_the_model_as_it_was(
     assert model.monitor_.history == history
 
 
+def test_a_fit_callback_sees_each_iteration_and_its_exception_leaves_the_model(
+    rng: np.random.Generator,
+) -> None:
+    X = blocks(rng)
+    fitted = sogm.GMMHMM(3, n_mix=2, random_state=0, n_iter=2).fit(X)
+    seen: list[tuple[int, float]] = []
+    core = fitted._core_model()
+    history, converged = core.fit(
+        X, n_iter=7, tol=-np.inf, callback=lambda i, ll: seen.append((i, ll))
+    )
+    assert seen == list(enumerate(history, start=1)) and len(seen) == 7
+    assert converged is False
+    # Watching changes nothing: the same fit without a callback.
+    quiet = fitted._core_model()
+    assert quiet.fit(X, n_iter=7, tol=-np.inf)[0] == history
+    np.testing.assert_array_equal(quiet.means, core.means)
+
+    class Enough(Exception):
+        pass
+
+    def stop_at_three(i: int, ll: float) -> None:
+        if i == 3:
+            raise Enough(f"stopped at {i}")
+
+    stopped = fitted._core_model()
+    before = (stopped.startprob, stopped.transmat, stopped.means, stopped.covars)
+    with pytest.raises(Enough, match="stopped at 3"):
+        stopped.fit(X, n_iter=7, tol=-np.inf, callback=stop_at_three)
+    for value, was in zip(
+        (stopped.startprob, stopped.transmat, stopped.means, stopped.covars), before
+    ):
+        np.testing.assert_array_equal(value, was)
+    with pytest.raises(
+        sogm.ArgumentTypeError, match="callback: expected a callable or None, got int"
+    ):
+        stopped.fit(X, callback=3)
+    np.testing.assert_array_equal(stopped.means, before[2])
+
+
 def test_implementation_is_accepted_as_hmmlearn_spells_it(rng: np.random.Generator) -> None:
     X = blocks(rng)
     log = sogm.GMMHMM(2, random_state=0, implementation="log").fit(X)

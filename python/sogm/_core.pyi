@@ -265,6 +265,7 @@ class Hmm:
         means_weight: Sequence[float] | None = None,
         covars_prior: Sequence[float] | None = None,
         covars_weight: Sequence[float] | None = None,
+        callback: Callable[[int, float], Any] | None = None,
     ) -> tuple[list[float], bool]: ...
 
 def kmeans(

@@ -380,35 +380,31 @@ class GMMHMM(_Estimator):
             model = self._core_model()
             priors = self._core_priors(model)
 
-            def em(n_iter: int) -> tuple[list[float], bool]:
-                return model.fit(
-                    X,
-                    lens,
-                    n_iter=n_iter,
-                    tol=float(self.tol),
-                    params=self.params,
-                    startprob_prior=float(self.startprob_prior),
-                    transmat_prior=float(self.transmat_prior),
-                    weights_prior=float(self.weights_prior),
-                    min_covar=float(self.min_covar),
-                    tie=self._tie(),
-                    shared_covariance=self._shared_covariance(),
-                    **priors,
-                )
+            reported: list[float] = []
 
-            # One iteration per call: the same steps, and the same stopping rule, as one
-            # call of n_iter iterations, but Python runs between them, so that Ctrl-C
-            # stops a long fit (KeyboardInterrupt, the model left as it was) and
-            # verbose reports each iteration as it ends.
-            history, converged = [], False
-            for it in range(int(self.n_iter)):
-                history += em(1)[0]
-                delta = history[-1] - history[-2] if it else float("nan")
-                if self.verbose:
-                    print(f"{it + 1:>10d} {history[-1]:>16.8f} {delta:>+16.8f}", file=sys.stderr)
-                if it and delta < float(self.tol):
-                    converged = True
-                    break
+            def report(iteration: int, log_likelihood: float) -> None:
+                delta = log_likelihood - reported[-1] if reported else float("nan")
+                reported.append(log_likelihood)
+                print(f"{iteration:>10d} {log_likelihood:>16.8f} {delta:>+16.8f}", file=sys.stderr)
+
+            # One core call for the whole fit. It looks at Python after each iteration,
+            # so that Ctrl-C stops a long fit (KeyboardInterrupt, the model left as it
+            # was) and verbose reports each iteration as it ends.
+            history, converged = model.fit(
+                X,
+                lens,
+                n_iter=int(self.n_iter),
+                tol=float(self.tol),
+                params=self.params,
+                startprob_prior=float(self.startprob_prior),
+                transmat_prior=float(self.transmat_prior),
+                weights_prior=float(self.weights_prior),
+                min_covar=float(self.min_covar),
+                tie=self._tie(),
+                shared_covariance=self._shared_covariance(),
+                callback=report if self.verbose else None,
+                **priors,
+            )
         except BaseException:  # KeyboardInterrupt too
             for a in self._learned:
                 if a in previous:

@@ -3,6 +3,7 @@
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sogm_core::hmm::{Gmm, Hmm, ParamSet, TrainOptions, Transitions};
+use std::ops::ControlFlow;
 
 fn dist(rng: &mut ChaCha8Rng, k: usize) -> Vec<f64> {
     let v: Vec<f64> = (0..k).map(|_| rng.random_range(0.1..1.0)).collect();
@@ -219,5 +220,105 @@ fn dirichlet_priors_near_the_largest_float_give_the_uniform_estimate() {
         for &p in row.iter().filter(|&&p| p > 0.0) {
             assert!((p - 1.0 / support).abs() < 1e-12, "row {i}: {row:?}");
         }
+    }
+}
+
+#[test]
+fn an_observer_sees_every_iteration_and_stopping_it_equals_a_shorter_fit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let start = model(&mut rng, 3, 2, 2);
+    let seqs: Vec<Vec<f64>> = (0..4)
+        .map(|_| (0..120).map(|_| rng.random_range(-3.0..3.0)).collect())
+        .collect();
+    let seqs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
+    let opts = TrainOptions {
+        n_iter: 9,
+        tol: f64::NEG_INFINITY,
+        ..TrainOptions::default()
+    };
+    // Watching changes nothing: the same history, the same model.
+    let mut plain = start.clone();
+    let report = plain.fit(&seqs, &opts).expect("fit");
+    let mut watched = start.clone();
+    let mut seen = Vec::new();
+    let watched_report = watched
+        .fit_observed(&seqs, &opts, |i, ll| {
+            seen.push((i, ll));
+            ControlFlow::Continue(())
+        })
+        .expect("fit");
+    assert_eq!(watched_report, report);
+    assert_eq!(watched, plain);
+    assert_eq!(
+        seen.iter().map(|s| s.0).collect::<Vec<_>>(),
+        (1..=9).collect::<Vec<_>>()
+    );
+    assert_eq!(seen.iter().map(|s| s.1).collect::<Vec<_>>(), report.history);
+    // Stopped after 4 iterations: the fit of n_iter = 4, not converged.
+    let mut stopped = start.clone();
+    let stopped_report = stopped
+        .fit_observed(&seqs, &opts, |i, _| {
+            if i == 4 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .expect("fit");
+    let mut short = start.clone();
+    let short_report = short
+        .fit(
+            &seqs,
+            &TrainOptions {
+                n_iter: 4,
+                ..opts.clone()
+            },
+        )
+        .expect("fit");
+    assert_eq!(stopped, short);
+    assert_eq!(stopped_report.history, short_report.history);
+    assert!(!stopped_report.converged);
+    // Data far from zero are moved once per fit (the same fit as about zero, moved
+    // back), and the observer still sees each iteration.
+    let far: Vec<Vec<f64>> = seqs
+        .iter()
+        .map(|s| s.iter().map(|v| v + 1.7e9).collect())
+        .collect();
+    let far: Vec<&[f64]> = far.iter().map(Vec::as_slice).collect();
+    let e = start.emissions();
+    let moved_means: Vec<f64> = e.means().iter().map(|m| m + 1.7e9).collect();
+    let emissions = Gmm::diag(
+        3,
+        2,
+        2,
+        e.weights().to_vec(),
+        moved_means,
+        e.covars().to_vec(),
+    );
+    let mut far_model = Hmm::new(
+        start.start().to_vec(),
+        start.transitions().clone(),
+        emissions.expect("gmm"),
+    )
+    .expect("hmm");
+    let mut calls = 0;
+    let far_report = far_model
+        .fit_observed(&far, &opts, |_, _| {
+            calls += 1;
+            ControlFlow::Continue(())
+        })
+        .expect("fit");
+    assert_eq!(calls, 9);
+    assert_eq!(far_report.history.len(), 9);
+    for (m, want) in far_model
+        .emissions()
+        .means()
+        .iter()
+        .zip(plain.emissions().means())
+    {
+        assert!(
+            (m - 1.7e9 - want).abs() < 1e-5,
+            "{m} against {want} + 1.7e9"
+        );
     }
 }

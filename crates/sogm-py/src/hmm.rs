@@ -4,6 +4,7 @@
 
 use crate::convert;
 use crate::errors::{IntoPy, invalid_argument};
+use crate::watch::Watch;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use sogm_core::hmm::{
@@ -381,7 +382,11 @@ impl PyHmm {
     /// ``means_prior`` ``(n, M, F)``, ``means_weight`` ``(n, M)``, ``covars_prior`` (the
     /// shape of ``covars``) and ``covars_weight`` ``(n, M)`` (tied: ``(n,)``), flattened,
     /// all four or none: MAP updates of the emissions (``sogm_core::hmm::EmissionPriors``).
-    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None, shared_covariance = false, means_prior = None, means_weight = None, covars_prior = None, covars_weight = None))]
+    ///
+    /// ``callback(iteration, log_likelihood)``, if given, is called after each iteration
+    /// (counted from 1). An exception it raises, or Ctrl-C, stops the fit after that
+    /// iteration and is raised, with the model left as it was.
+    #[pyo3(signature = (X, lengths = None, n_iter = 10, tol = 1e-2, params = "stmcw", startprob_prior = 1.0, transmat_prior = 1.0, weights_prior = 1.0, min_covar = 1e-3, tie = None, shared_covariance = false, means_prior = None, means_weight = None, covars_prior = None, covars_weight = None, callback = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn fit(
         &mut self,
@@ -401,7 +406,9 @@ impl PyHmm {
         means_weight: Option<Vec<f64>>,
         covars_prior: Option<Vec<f64>>,
         covars_weight: Option<Vec<f64>>,
+        callback: Option<Py<PyAny>>,
     ) -> PyResult<(Vec<f64>, bool)> {
+        let mut watch = Watch::new(py, callback.as_ref(), "callback")?;
         let (x, t, lengths) = self.observations(X, lengths)?;
         let f = self.hmm.emissions().n_features();
         let seqs = sequences(&x, t, f, lengths)?;
@@ -435,9 +442,15 @@ impl PyHmm {
                 }
             },
         };
-        // Train a copy, so that a failure leaves the model as it was.
+        // Train a copy, so that a failure or an interruption leaves the model as it was.
         let mut hmm = self.hmm.clone();
-        let report = py.detach(|| hmm.fit(&seqs, &opts)).py()?;
+        let report = py.detach(|| {
+            hmm.fit_observed(&seqs, &opts, |iteration, log_likelihood| {
+                watch.look((iteration, log_likelihood))
+            })
+        });
+        watch.finish()?;
+        let report = report.py()?;
         self.hmm = hmm;
         Ok((report.history, report.converged))
     }

@@ -12,6 +12,7 @@ mod grid;
 mod hmm;
 mod sim;
 mod supercell;
+mod watch;
 
 use pyo3::prelude::*;
 

@@ -3,6 +3,7 @@
 use crate::convert;
 use crate::errors::{invalid_argument, os_error, sim_error};
 use crate::grid::PySemanticGrid;
+use crate::watch::Watch;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -402,32 +403,17 @@ pub fn simulate_mapping<'py>(
     let scene_inner = scene.inner.clone();
     // Every 50 steps the run looks at Python: a pending signal (Ctrl-C) or an exception
     // of the progress callback stops it, and that exception is raised.
-    let mut stopped_by: Option<PyErr> = None;
+    let mut watch = Watch::new(py, progress.as_ref(), "progress")?;
     let result = py.detach(|| {
         let mut report = |step: usize, steps: usize| {
             if !(step.is_multiple_of(50) || step == steps) {
                 return ControlFlow::Continue(());
             }
-            let outcome = Python::attach(|py| {
-                py.check_signals()?;
-                if let Some(cb) = &progress {
-                    cb.call1(py, (step, steps))?;
-                }
-                Ok::<(), PyErr>(())
-            });
-            match outcome {
-                Ok(()) => ControlFlow::Continue(()),
-                Err(e) => {
-                    stopped_by = Some(e);
-                    ControlFlow::Break(())
-                }
-            }
+            watch.look((step, steps))
         };
         core_map(&scene_inner, &p, &mut report)
     });
-    if let Some(e) = stopped_by {
-        return Err(e);
-    }
+    watch.finish()?;
     let m = result.map_err(sim_error)?;
     let g = *m.grid.geometry();
     let truth = PyArray1::from_vec(py, m.truth).reshape([g.height, g.width])?;

@@ -35,6 +35,8 @@
 //! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
 //! of all states of a group are pooled and every state of the group gets the same mixture.
 
+use std::ops::ControlFlow;
+
 use super::backward::TransitionSums;
 use super::emission_stats::DiagEmissionStats;
 use super::{CovarianceType, Gmm, Hmm, HmmError};
@@ -768,6 +770,42 @@ impl Hmm {
         sequences: &[&[f64]],
         opts: &TrainOptions,
     ) -> Result<FitReport, HmmError> {
+        self.fit_observed(sequences, opts, |_, _| ControlFlow::Continue(()))
+    }
+
+    /// [`Self::fit`], calling `observe(iteration, log_likelihood)` after each EM
+    /// iteration (counted from 1, with the log-likelihood before its M-step) so that a
+    /// caller can report progress or stop: [`ControlFlow::Break`] ends the fit after that
+    /// iteration, with the M-step applied and `converged` false.
+    ///
+    /// The observations are checked, and moved where they lie far from zero, once for
+    /// the whole fit.
+    ///
+    /// # Example
+    /// ```
+    /// use std::ops::ControlFlow;
+    /// use sogm_core::hmm::{Gmm, Hmm, TrainOptions, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+    /// let e = Gmm::diag(2, 1, 1, vec![1.0, 1.0], vec![-0.5, 0.5], vec![1.0, 1.0])?;
+    /// let mut hmm = Hmm::new(vec![0.5, 0.5], t, e)?;
+    /// let x: Vec<f64> = (0..200).map(|i| if (i / 20) % 2 == 0 { -2.0 } else { 2.0 }).collect();
+    /// let opts = TrainOptions { n_iter: 50, tol: 0.0, ..TrainOptions::default() };
+    /// let mut seen = Vec::new();
+    /// let report = hmm.fit_observed(&[&x], &opts, |iteration, log_likelihood| {
+    ///     seen.push((iteration, log_likelihood));
+    ///     if iteration == 3 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    /// })?;
+    /// assert_eq!(seen.len(), 3);
+    /// assert_eq!(seen.iter().map(|s| s.1).collect::<Vec<_>>(), report.history);
+    /// assert!(!report.converged);
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn fit_observed(
+        &mut self,
+        sequences: &[&[f64]],
+        opts: &TrainOptions,
+        mut observe: impl FnMut(usize, f64) -> ControlFlow<()>,
+    ) -> Result<FitReport, HmmError> {
         check_options(self, opts)?;
         let f = self.emissions().n_features();
         if let Some(centre) = far_from_zero_centre(sequences, f) {
@@ -787,11 +825,11 @@ impl Hmm {
                 translate(&mut pr.means_prior, &centre, -1.0);
             }
             let mut model = self.translated(&centre, -1.0)?;
-            let report = model.fit_as_given(&moved, &opts)?;
+            let report = model.fit_as_given(&moved, &opts, &mut observe)?;
             *self = model.translated(&centre, 1.0)?;
             return Ok(report);
         }
-        self.fit_as_given(sequences, opts)
+        self.fit_as_given(sequences, opts, &mut observe)
     }
 
     /// The model with every mean moved by `sign` times `centre` (per feature).
@@ -811,11 +849,12 @@ impl Hmm {
         Hmm::new(self.start().to_vec(), self.transitions().clone(), emissions)
     }
 
-    /// [`Self::fit`] on the observations as they are.
+    /// [`Self::fit_observed`] on the observations as they are.
     fn fit_as_given(
         &mut self,
         sequences: &[&[f64]],
         opts: &TrainOptions,
+        observe: &mut impl FnMut(usize, f64) -> ControlFlow<()>,
     ) -> Result<FitReport, HmmError> {
         // Reserved for at most 1024 iterations: `n_iter` is a limit, not a promise.
         let mut history = Vec::with_capacity(opts.n_iter.min(1024));
@@ -830,6 +869,8 @@ impl Hmm {
             let k = history.len();
             if k >= 2 && history[k - 1] - history[k - 2] < opts.tol {
                 converged = true;
+            }
+            if observe(k, stats.log_likelihood).is_break() || converged {
                 break;
             }
         }
