@@ -268,7 +268,9 @@ impl PyClassModel {
         #[pyo3(from_py_with = convert::path)] path: PathBuf,
     ) -> PyResult<(Self, Option<String>)> {
         let (inner, meta) = ClassModel::load(&path).map_err(|e| match e {
-            sogm_core::hmm::HmmError::Io { .. } => crate::errors::hmm_io_error(e),
+            sogm_core::hmm::HmmError::Io { path, source } => {
+                crate::errors::os_error(&path, &source)
+            }
             other => crate::errors::file_format(other.to_string()),
         })?;
         Ok((Self { inner }, meta.map(|m| m.to_string())))

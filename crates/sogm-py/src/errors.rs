@@ -65,8 +65,8 @@ pub fn grid_error(err: GridError) -> PyErr {
 
 /// Converts an HMM error into the matching Python exception.
 pub fn hmm_error(err: HmmError) -> PyErr {
-    if matches!(err, HmmError::Io { .. }) {
-        return hmm_io_error(err);
+    if let HmmError::Io { path, source } = &err {
+        return os_error(path, source);
     }
     let msg = err.to_string();
     Python::attach(|py| raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg))
@@ -75,14 +75,6 @@ pub fn hmm_error(err: HmmError) -> PyErr {
 /// A `sogm.errors.FileFormatError`.
 pub fn file_format(msg: impl Into<String>) -> PyErr {
     Python::attach(|py| raise(py, &FILE_FORMAT, "FileFormatError", msg.into()))
-}
-
-/// An I/O error of a model file as the matching `OSError`.
-pub fn hmm_io_error(err: HmmError) -> PyErr {
-    match err {
-        HmmError::Io { path, source } => os_error(&path, &source),
-        other => hmm_error(other),
-    }
 }
 
 /// The operating system's refusal of a file, raised as Python raises it for `open`:
