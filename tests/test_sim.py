@@ -290,6 +290,9 @@ def test_an_exception_of_the_progress_callback_stops_the_run_and_is_raised() -> 
             simulate_mapping(scene, resolution=0.02, max_duration=1.0, progress=bad)
     with pytest.raises(sogm.InvalidArgumentError, match=r"^return_info: expected True or False"):
         simulate_mapping(scene, resolution=0.02, max_duration=1.0, return_info="no")
+    # The compiled function checks its callback too, before the run starts.
+    with pytest.raises(sogm.ArgumentTypeError, match=r"^progress: expected a callable or None"):
+        sogm._core.simulate_mapping(scene, resolution=0.02, max_duration=1.0, progress=3)
 
 
 def test_ctrl_c_stops_a_long_mapping_run() -> None:
