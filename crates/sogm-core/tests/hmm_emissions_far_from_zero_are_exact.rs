@@ -259,3 +259,148 @@ fn shared_mixtures_far_from_zero_score_and_decode_as_about_zero() {
     );
     assert_eq!(far_path, near_path);
 }
+
+/// A textbook mixture log-density: `ln sum_k w_k prod_d N(x_d | mu_kd, v_kd)`.
+fn ln_mixture(x: &[f64], w: &[f64], mu: &[f64], v: &[f64]) -> f64 {
+    let f = x.len();
+    let comps: Vec<f64> = (0..w.len())
+        .map(|k| {
+            w[k].ln()
+                + (0..f)
+                    .map(|d| ln_normal(x[d], mu[k * f + d], v[k * f + d]))
+                    .sum::<f64>()
+        })
+        .collect();
+    let m = comps.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    m + comps.iter().map(|c| (c - m).exp()).sum::<f64>().ln()
+}
+
+#[test]
+fn means_far_apart_for_their_variances_are_evaluated_directly_on_every_path() {
+    // Means spread over [0, 1] with variances of 1e-7: (mu - centre)^2 / v reaches 2.5e6,
+    // beyond the expanded forms' limit about zero and about the centre alike. Feature
+    // counts 1 to 4 run the kernel's unrolled loops, 5 its general one; three
+    // components its step-by-step log-sum-exp.
+    for f in 1..=5usize {
+        for m in 1..=3usize {
+            let n = 6;
+            let k = n * m;
+            let val = |i: usize, s: f64| (((i * 7 + f * 3 + m) as f64) * 0.731).sin().abs() * s;
+            let w: Vec<f64> = (0..n).flat_map(|_| vec![1.0 / m as f64; m]).collect();
+            let mu: Vec<f64> = (0..k * f).map(|i| val(i, 1.0)).collect();
+            let v: Vec<f64> = (0..k * f).map(|i| 1e-7 * (1.0 + val(i + 5, 1.0))).collect();
+            let g = Gmm::diag(n, m, f, w.clone(), mu.clone(), v.clone()).expect("a valid model");
+            // Observations near some component of some state, and between them.
+            let steps = 7;
+            let x: Vec<f64> = (0..steps * f)
+                .map(|i| mu[(i * 5) % (k * f)] + if i % 3 == 0 { 3e-4 } else { -1e-4 })
+                .collect();
+            let mut block = vec![0.0; steps * n];
+            let mut comps = vec![0.0; steps * k];
+            g.block_log_likelihoods_with(&x, &mut block, &mut comps);
+            for t in 0..steps {
+                let xt = &x[t * f..(t + 1) * f];
+                let mut one = vec![0.0; n];
+                g.log_likelihoods(xt, &mut one);
+                let mut all = vec![0.0; k];
+                g.all_component_log_likelihoods(xt, &mut all);
+                for s in 0..n {
+                    let (ws, mus, vs) = (
+                        &w[s * m..(s + 1) * m],
+                        &mu[s * m * f..(s + 1) * m * f],
+                        &v[s * m * f..(s + 1) * m * f],
+                    );
+                    let want = ln_mixture(xt, ws, mus, vs);
+                    for (how, got) in [("one", one[s]), ("block", block[t * n + s])] {
+                        assert!(
+                            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                            "f {f}, m {m}, step {t}, state {s}, {how}: {got} instead of {want}"
+                        );
+                    }
+                    for j in 0..m {
+                        let c = s * m + j;
+                        let want = ln_mixture(
+                            xt,
+                            &[w[c]],
+                            &mu[c * f..(c + 1) * f],
+                            &v[c * f..(c + 1) * f],
+                        );
+                        let got = all[c];
+                        assert!(
+                            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                            "f {f}, m {m}, step {t}, component {c}: {got} instead of {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn shared_mixtures_far_apart_for_their_variances_score_and_decode_as_the_textbook() {
+    // Six states sharing two mixtures (the path that evaluates each distinct mixture
+    // once), with variances that force the direct forms: the forward pass and Viterbi
+    // against brute force over all 6^4 paths.
+    let (n, m, f) = (6usize, 2usize, 2usize);
+    let mix_w = [[0.3, 0.7], [0.5, 0.5]];
+    let mix_mu = [[0.0, 1.0, 0.2, 0.9], [0.5, 0.1, 0.8, 0.6]];
+    let mix_v = [[1e-7, 2e-7, 3e-7, 1e-7], [2e-7, 1e-7, 1e-7, 4e-7]];
+    let of_state = [0usize, 0, 0, 1, 1, 1];
+    let w: Vec<f64> = of_state.iter().flat_map(|&i| mix_w[i]).collect();
+    let mu: Vec<f64> = of_state.iter().flat_map(|&i| mix_mu[i]).collect();
+    let v: Vec<f64> = of_state.iter().flat_map(|&i| mix_v[i]).collect();
+    let g = Gmm::diag(n, m, f, w.clone(), mu.clone(), v.clone()).expect("a valid model");
+    let mut edges = Vec::new();
+    for i in 0..n {
+        edges.push((i, i, 0.5));
+        edges.push((i, (i + 1) % n, 0.3));
+        edges.push((i, (i + 3) % n, 0.2));
+    }
+    let hmm = Hmm::new(
+        vec![1.0 / n as f64; n],
+        Transitions::from_edges(n, &edges).expect("a chain"),
+        g,
+    )
+    .expect("a valid HMM");
+    let x = [
+        0.0003, 0.9998, 0.5001, 0.1002, 0.7999, 0.6001, 0.2001, 0.8999,
+    ];
+    let steps = x.len() / f;
+    let ll: Vec<Vec<f64>> = (0..steps)
+        .map(|t| {
+            (0..n)
+                .map(|s| {
+                    let c = s * m;
+                    ln_mixture(
+                        &x[t * f..(t + 1) * f],
+                        &w[c..c + m],
+                        &mu[c * f..(c + m) * f],
+                        &v[c * f..(c + m) * f],
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let a = hmm.transitions().to_dense();
+    let (mut total, mut best) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for code in 0..n.pow(steps as u32) {
+        let p: Vec<usize> = (0..steps).map(|t| (code / n.pow(t as u32)) % n).collect();
+        let mut lp = (1.0 / n as f64).ln() + ll[0][p[0]];
+        for t in 1..steps {
+            lp += a[p[t - 1] * n + p[t]].ln() + ll[t][p[t]];
+        }
+        total = ln_sum_exp(total, lp);
+        best = best.max(lp);
+    }
+    let score = hmm.score(&x).expect("finite observations");
+    let (viterbi, _) = hmm.viterbi(&x).expect("finite observations");
+    assert!(
+        (score - total).abs() <= 1e-9 * total.abs(),
+        "{score} instead of {total}"
+    );
+    assert!(
+        (viterbi - best).abs() <= 1e-9 * best.abs(),
+        "{viterbi} instead of {best}"
+    );
+}

@@ -21,8 +21,8 @@
 //! spread of seconds, where the expansion loses some 70 nats), the forms are taken about
 //! the middle of each feature's means instead, and the observations moved by it, at the
 //! same speed. Where even that is not accurate (means far apart for their variances),
-//! the components are evaluated one by one as `(x - mu)^2 / v`, as hmmlearn evaluates
-//! every density. Where
+//! the forms are direct, `ln(w N(x)) = konst + sum_d -0.5 (x_d - mu_d)^2 / v_d`, as
+//! hmmlearn evaluates every density, through the same vectorised kernels. Where
 //! states share their mixtures (tied emissions, as `BakisHMM(tie="class")` trains them),
 //! and at most half the states have one of their own, the per-state log-likelihoods of a
 //! block of steps evaluate each distinct mixture once and copy its value to its states
@@ -208,12 +208,12 @@ pub struct Gmm {
     /// emissions): the forms of the distinct mixtures only, evaluated once per step and
     /// copied to the states that share them.
     distinct: Option<DistinctForms>,
-    /// Diagonal: whether the expanded forms are accurate (about `centre` if it
-    /// is set). They add `mu^2 / v` to the constant and take it off again through the
-    /// linear term, which loses about `1e-16 mu^2 / v` nats; where that could exceed
-    /// `1e-10` even about the centre, every density is evaluated directly as
-    /// `(x - mu)^2 / v` instead.
-    expanded_accurate: bool,
+    /// Diagonal: whether the forms are direct, `konst[c] + sum_d quad[d][c] (x_d +
+    /// lin[d][c])^2` with `lin = -mu`, instead of expanded. The expanded forms add
+    /// `mu^2 / v` to the constant and take it off again through the linear term, which
+    /// loses about `1e-16 mu^2 / v` nats; where that could exceed `1e-10` even about the
+    /// centre, the forms are direct, as hmmlearn evaluates every density.
+    direct: bool,
     /// Diagonal: the point the expanded forms are taken about, where they are accurate
     /// about it but not about zero (means far from zero but near each other, such as
     /// timestamps); observations are moved by it before they are evaluated.
@@ -245,15 +245,25 @@ struct DistinctForms {
 /// of `K = konst.len()` components into `out[..K]`, feature by feature in order. In
 /// Horner's form, because `quad x^2 + lin x` is `-inf + inf = NaN` once `x` is so large
 /// that both products overflow; `(quad x + lin) x` is then `-inf`, the density's limit.
+/// Direct forms (`direct`): `konst[c] + sum_d (quad z) z` with `z = x_d + lin[d K + c]`.
 #[inline(always)]
-fn diag_forms(konst: &[f64], quad: &[f64], lin: &[f64], x: &[f64], f: usize, out: &mut [f64]) {
+fn diag_forms(forms: [&[f64]; 3], direct: bool, x: &[f64], f: usize, out: &mut [f64]) {
+    let [konst, quad, lin] = forms;
     let k = konst.len();
     out[..k].copy_from_slice(konst);
     for (d, &xd) in x.iter().enumerate().take(f) {
         let quad = &quad[d * k..(d + 1) * k];
         let lin = &lin[d * k..(d + 1) * k];
-        for ((o, q), l) in out[..k].iter_mut().zip(quad).zip(lin) {
-            *o += (q * xd + l) * xd;
+        let terms = out[..k].iter_mut().zip(quad).zip(lin);
+        if direct {
+            for ((o, q), l) in terms {
+                let z = xd + l;
+                *o += (q * z) * z;
+            }
+        } else {
+            for ((o, q), l) in terms {
+                *o += (q * xd + l) * xd;
+            }
         }
     }
 }
@@ -470,7 +480,7 @@ impl Gmm {
             lin_cm: Vec::new(),
             chol: Vec::new(),
             distinct: None,
-            expanded_accurate: true,
+            direct: false,
             centre: None,
         };
         if kind.is_diagonal() {
@@ -508,8 +518,7 @@ impl Gmm {
                     }
                 }
             }
-            g.expanded_accurate = g.expand_about(&vec![0.0; f]);
-            if !g.expanded_accurate {
+            if !g.expand_about(&vec![0.0; f]) {
                 // About the middle of the means of each feature instead of zero: accurate
                 // where the means lie near each other, however far from zero.
                 let centre: Vec<f64> = (0..f)
@@ -521,10 +530,9 @@ impl Gmm {
                     })
                     .collect();
                 if g.expand_about(&centre) {
-                    g.expanded_accurate = true;
                     g.centre = Some(centre);
                 } else {
-                    g.expand_about(&vec![0.0; f]);
+                    g.direct_forms();
                 }
             }
             let all: Vec<usize> = (0..n_states).collect();
@@ -548,7 +556,7 @@ impl Gmm {
                     })
                 })
                 .collect();
-            if 2 * reps.len() <= n_states && g.expanded_accurate {
+            if 2 * reps.len() <= n_states {
                 let (konst_cm, quad_cm, lin_cm) = g.component_major_forms(&reps);
                 let (konst, quad, lin) =
                     g.forms_of(&reps, reps.len() * n_mix, |i, j| i * n_mix + j);
@@ -753,6 +761,20 @@ impl Gmm {
         accurate
     }
 
+    /// Fills the diagonal forms in their direct form: the constant `ln w - 0.5 (F ln 2 pi
+    /// + ln det)`, `quad = -0.5 / v` and `lin = -mu`.
+    fn direct_forms(&mut self) {
+        let (f, k) = (self.n_features, self.n_states * self.n_mix);
+        for c in 0..k {
+            self.konst[c] = self.log_norm[c];
+            for d in 0..f {
+                self.quad[d * k + c] = -0.5 / self.expanded[c * f + d];
+                self.lin[d * k + c] = -self.means[c * f + d];
+            }
+        }
+        self.direct = true;
+    }
+
     /// `eval` of the first `F` values of `x`, moved by the centre of the expanded forms
     /// if they have one (on the stack for up to 16 features); of `x` itself otherwise.
     #[inline(always)]
@@ -845,7 +867,13 @@ impl Gmm {
     pub(crate) fn distinct_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
         let d = self.distinct.as_ref().expect("shared mixtures");
         self.about_centre(x, |x| {
-            diag_forms(&d.konst, &d.quad, &d.lin, x, self.n_features, out);
+            diag_forms(
+                [&d.konst, &d.quad, &d.lin],
+                self.direct,
+                x,
+                self.n_features,
+                out,
+            );
         });
     }
 
@@ -864,9 +892,10 @@ impl Gmm {
     /// ```
     #[inline(always)]
     pub fn all_component_log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
-        if self.kind.is_diagonal() && self.expanded_accurate {
+        if self.kind.is_diagonal() {
+            let forms = [&self.konst[..], &self.quad, &self.lin];
             self.about_centre(x, |x| {
-                diag_forms(&self.konst, &self.quad, &self.lin, x, self.n_features, out);
+                diag_forms(forms, self.direct, x, self.n_features, out)
             });
         } else {
             let k = self.n_states * self.n_mix;
@@ -971,6 +1000,7 @@ impl Gmm {
             let (once, scratch) = comps.split_at_mut(steps * d.n);
             let forms = super::vexp::DiagForms {
                 m,
+                direct: self.direct,
                 stride: d.n.next_multiple_of(4),
                 konst: &d.konst_cm,
                 quad: &d.quad_cm,
@@ -984,9 +1014,10 @@ impl Gmm {
             }
             return;
         }
-        if self.kind.is_diagonal() && self.expanded_accurate {
+        if self.kind.is_diagonal() {
             let forms = super::vexp::DiagForms {
                 m,
+                direct: self.direct,
                 stride: n.next_multiple_of(4),
                 konst: &self.konst_cm,
                 quad: &self.quad_cm,

@@ -275,10 +275,13 @@ pub(crate) fn log_sum_exp_rows(comps: &[f64], m: usize, out: &mut [f64]) {
 /// features, component-major with each component's row padded to `stride` states (a
 /// multiple of 4, the padding finite): `ln(w N(x))` of component `k` of state `s` is
 /// `konst[k stride + s] + sum_d (quad[(d m + k) stride + s] x_d + lin[(d m + k) stride
-/// + s]) x_d` (Horner's form: no `inf - inf` for huge `x`, see `gmm::diag_forms`).
+/// + s]) x_d` (Horner's form: no `inf - inf` for huge `x`, see `gmm::diag_forms`); with
+/// `direct`, `konst + sum_d (quad z) z` with `z = x_d + lin` (`lin = -mu`).
 pub(crate) struct DiagForms<'a> {
     /// Components per mixture.
     pub m: usize,
+    /// Whether the forms are direct rather than expanded.
+    pub direct: bool,
     /// States per padded row.
     pub stride: usize,
     /// `(m, stride)`.
@@ -293,23 +296,47 @@ pub(crate) struct DiagForms<'a> {
 /// `a`.
 #[inline(always)]
 fn component_forms(x: &[f64], forms: &DiagForms<'_>, k: usize, start: usize, a: &mut [f64]) {
-    match x.len() {
-        1 => component_forms_of::<1>(x, forms, k, start, a),
-        2 => component_forms_of::<2>(x, forms, k, start, a),
-        3 => component_forms_of::<3>(x, forms, k, start, a),
-        4 => component_forms_of::<4>(x, forms, k, start, a),
-        _ => {
+    match (x.len(), forms.direct) {
+        (1, false) => component_forms_of::<1, false>(x, forms, k, start, a),
+        (2, false) => component_forms_of::<2, false>(x, forms, k, start, a),
+        (3, false) => component_forms_of::<3, false>(x, forms, k, start, a),
+        (4, false) => component_forms_of::<4, false>(x, forms, k, start, a),
+        (1, true) => component_forms_of::<1, true>(x, forms, k, start, a),
+        (2, true) => component_forms_of::<2, true>(x, forms, k, start, a),
+        (3, true) => component_forms_of::<3, true>(x, forms, k, start, a),
+        (4, true) => component_forms_of::<4, true>(x, forms, k, start, a),
+        (_, direct) => {
             let (len, stride) = (a.len(), forms.stride);
             a.copy_from_slice(&forms.konst[k * stride + start..k * stride + start + len]);
             for (d, &xd) in x.iter().enumerate() {
                 let row = (d * forms.m + k) * stride + start;
-                let q = &forms.quad[row..row + len];
-                let l = &forms.lin[row..row + len];
-                for ((o, q), l) in a.iter_mut().zip(q).zip(l) {
-                    *o += (q * xd + l) * xd;
+                let terms = a
+                    .iter_mut()
+                    .zip(&forms.quad[row..row + len])
+                    .zip(&forms.lin[row..row + len]);
+                if direct {
+                    for ((o, q), l) in terms {
+                        *o += form::<true>(*q, *l, xd);
+                    }
+                } else {
+                    for ((o, q), l) in terms {
+                        *o += form::<false>(*q, *l, xd);
+                    }
                 }
             }
         }
+    }
+}
+
+/// One feature's term of a form: `(q x + l) x` expanded, `(q z) z` with `z = x + l`
+/// direct.
+#[inline(always)]
+fn form<const DIRECT: bool>(q: f64, l: f64, x: f64) -> f64 {
+    if DIRECT {
+        let z = x + l;
+        (q * z) * z
+    } else {
+        (q * x + l) * x
     }
 }
 
@@ -317,7 +344,7 @@ fn component_forms(x: &[f64], forms: &DiagForms<'_>, k: usize, start: usize, a: 
 /// that the loop over states vectorises and each sum stays in a register. The same
 /// additions in the same order as the general loop.
 #[inline(always)]
-fn component_forms_of<const F: usize>(
+fn component_forms_of<const F: usize, const DIRECT: bool>(
     x: &[f64],
     forms: &DiagForms<'_>,
     k: usize,
@@ -338,7 +365,7 @@ fn component_forms_of<const F: usize>(
     for (s, o) in a.iter_mut().enumerate() {
         let mut v = konst[s];
         for d in 0..F {
-            v += (quad[d][s] * xs[d] + lin[d][s]) * xs[d];
+            v += form::<DIRECT>(quad[d][s], lin[d][s], xs[d]);
         }
         *o = v;
     }
@@ -530,7 +557,10 @@ mod tests {
 
     #[test]
     fn the_fused_diagonal_kernel_gives_the_bits_of_forms_then_log_sum_exp_step_by_step() {
-        for m in [1usize, 2, 3] {
+        for (m, direct) in [1usize, 2, 3]
+            .into_iter()
+            .flat_map(|m| [(m, false), (m, true)])
+        {
             for f in [1usize, 2, 3, 4, 6] {
                 for n in [1usize, 5, 64, 65, 90, 131] {
                     let stride = n.next_multiple_of(4);
@@ -541,6 +571,7 @@ mod tests {
                     let x: Vec<f64> = (0..f).map(|d| v(d + 3, 2.5)).collect();
                     let forms = DiagForms {
                         m,
+                        direct,
                         stride,
                         konst: &konst,
                         quad: &quad,
@@ -556,7 +587,11 @@ mod tests {
                             let mut c = konst[k * stride + s];
                             for (d, &xd) in x.iter().enumerate() {
                                 let at = (d * m + k) * stride + s;
-                                c += (quad[at] * xd + lin[at]) * xd;
+                                c += if direct {
+                                    quad[at] * (xd + lin[at]) * (xd + lin[at])
+                                } else {
+                                    (quad[at] * xd + lin[at]) * xd
+                                };
                             }
                             comps[s * m + k] = c;
                         }
@@ -568,7 +603,7 @@ mod tests {
                         log_sum_exp_rows(&comps, m, &mut want);
                     }
                     for (s, (o, w)) in out.iter().zip(&want).enumerate() {
-                        assert_eq!(o.to_bits(), w.to_bits(), "m={m} f={f} n={n} s={s}");
+                        assert_eq!(o.to_bits(), w.to_bits(), "m={m} f={f} n={n} s={s} {direct}");
                     }
                     // A block of steps: each step's row as the step alone.
                     let steps = 5;
