@@ -147,8 +147,23 @@ fn gaussians_that_doubles_cannot_evaluate_are_refused_at_construction() {
         }
     };
     assert!(refused(0.0, 8.94733284096e-313)); // 1 / v = inf
-    assert!(refused(1e160, 1e-3)); // mean^2 / v = inf
     assert!(!refused(1e130, 2.5e94)); // absurd, but every term is finite
+    // mean^2 / v = inf: refused while the densities were expanded about zero; taken
+    // about the means' centre now, or kept direct where the means are far apart too.
+    assert!(!refused(1e160, 1e-3));
+    let g = Gmm::diag(1, 2, 1, vec![0.5, 0.5], vec![0.0, 1e160], vec![1e-3, 1e-3])
+        .expect("evaluable directly");
+    let near = |x: f64| {
+        let mut out = [0.0];
+        g.log_likelihoods(&[x], &mut out);
+        out[0]
+    };
+    let ln_peak = 0.5f64.ln() - 0.5 * (2.0 * std::f64::consts::PI * 1e-3).ln();
+    for x in [0.0, 1e160] {
+        assert!((near(x) - ln_peak).abs() < 1e-12, "x = {x}: {}", near(x));
+    }
+    let half_way = near(5e159);
+    assert!(half_way == f64::NEG_INFINITY, "{half_way}"); // (5e159)^2 / 1e-3 overflows
     assert!(!refused(0.0, f64::MIN_POSITIVE)); // the smallest normal variance, centred
     // Zero-weight components stay allowed (EM produces them): their log-weight is -inf.
     assert!(Gmm::diag(1, 2, 1, vec![1.0, 0.0], vec![0.0, 1.0], vec![1.0, 1.0]).is_ok());

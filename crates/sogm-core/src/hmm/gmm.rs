@@ -363,7 +363,7 @@ impl Gmm {
     /// # Errors
     /// Sizes that do not match, weights that are not distributions, non-finite means,
     /// variances that are not positive or that doubles cannot evaluate a Gaussian with
-    /// (`1 / v` or `mean^2 / v` overflows: subnormal variances, say), full covariances
+    /// (`1 / v` overflows: subnormal variances), full covariances
     /// that are not symmetric positive definite.
     ///
     /// # Example
@@ -499,18 +499,18 @@ impl Gmm {
                 g.log_norm[c] = g.weights[c].ln()
                     - 0.5 * (f as f64 * LN_2PI + v.iter().map(|x| x.ln()).sum::<f64>());
                 for (d, vd) in v.iter().enumerate() {
-                    let (iv, mu) = (1.0 / vd, g.means[c * f + d]);
-                    // A subnormal variance (1 / v overflows) or a mean that is huge for
-                    // its variance makes the density's quadratic form infinite, and its
-                    // evaluation NaN: such a Gaussian cannot be evaluated in doubles.
-                    if !(iv.is_finite() && (iv * mu).is_finite() && (iv * mu * mu).is_finite()) {
+                    // A subnormal variance (1 / v overflows) makes every density's
+                    // quadratic form infinite and its evaluation NaN: such a Gaussian
+                    // cannot be evaluated in doubles. (A mean huge for its variance can:
+                    // its forms are taken about the means' centre, or kept direct.)
+                    if !(1.0 / vd).is_finite() {
                         return Err(HmmError::InvalidArgument {
                             argument: "covars",
                             expected: "variances whose Gaussian doubles can evaluate \
-                                (1 / v and mean^2 / v finite)"
+                                (1 / v finite)"
                                 .into(),
                             got: format!(
-                                "variance {vd:e} with mean {mu:e} (state {}, mix {}, feature {d})",
+                                "variance {vd:e} (state {}, mix {}, feature {d})",
                                 c / n_mix,
                                 c % n_mix
                             ),
