@@ -233,6 +233,33 @@ def test_features_far_from_zero_score_and_decode_as_hmmlearn(kind: str) -> None:
     np.testing.assert_array_equal(ours.predict(X), theirs.predict(X))
 
 
+@pytest.mark.parametrize("n_features", [2, 5])
+def test_means_far_apart_for_their_variances_score_and_decode_as_hmmlearn(
+    n_features: int,
+) -> None:
+    # Variances of 1e-8 for means spread over [0, 1]: (mu - centre)^2 / v reaches 2.5e7,
+    # beyond the limit of 2^20, so the expanded forms are inaccurate about zero and about the centre
+    # alike and the densities run in direct form (5 features: the kernel's general
+    # loop, 2: an unrolled one).
+    rng = np.random.default_rng(11)
+    n, m = 4, 2
+    params = random_model(rng, n=n, m=m, f=n_features)
+    params["means_"] = rng.uniform(0.0, 1.0, size=(n, m, n_features))
+    params["covars_"] = rng.uniform(1e-8, 3e-8, size=(n, m, n_features))
+    comps = params["means_"].reshape(n * m, n_features)
+    centre = (comps.min(axis=0) + comps.max(axis=0)) / 2
+    assert ((comps - centre) ** 2 / params["covars_"].reshape(n * m, -1)).max() > 2**20
+    X = comps[rng.integers(0, n * m, sum(LENGTHS))] + rng.normal(
+        0.0, 1.5e-4, (sum(LENGTHS), n_features)
+    )
+    ours = sogm.GMMHMM(n, n_mix=m, covariance_type="diag", init_params="")
+    theirs = hmm.GMMHMM(n, n_mix=m, covariance_type="diag", init_params="", implementation="log")
+    for k, v in params.items():
+        setattr(ours, k, v.copy())
+        setattr(theirs, k, v.copy())
+    assert_inference_equal(ours, theirs, X)
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_full_covariances_equal_hmmlearn_and_the_standard_update(seed: int) -> None:
     rng = np.random.default_rng(300 + seed)
