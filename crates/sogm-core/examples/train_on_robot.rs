@@ -22,7 +22,16 @@ fn bakis_model(class_means: [[f64; 3]; 3], j: usize, var: f64) -> Result<ClassMo
 
 fn main() -> Result<(), HmmError> {
     let mut args = std::env::args().skip(1);
-    let budget = Duration::from_millis(args.next().and_then(|b| b.parse().ok()).unwrap_or(500));
+    let budget = match args.next() {
+        None => Duration::from_millis(500),
+        Some(ms) => match ms.parse() {
+            Ok(ms) => Duration::from_millis(ms),
+            Err(_) => {
+                eprintln!("budget_ms: expected a whole number of milliseconds, got {ms:?}");
+                std::process::exit(2);
+            }
+        },
+    };
     let path = args.next().map_or_else(
         || std::env::temp_dir().join("sogm-trained-on-robot.json"),
         std::path::PathBuf::from,
