@@ -210,6 +210,30 @@ def test_bad_observations_and_unfitted_models(fitted) -> None:
     np.testing.assert_array_equal(model.means_, before)
 
 
+def test_data_impossible_under_the_initial_model_name_where_it_came_from(fitted) -> None:
+    model, X, _ = fitted
+    before = {a: getattr(model, a).copy() for a in ("startprob_", "transmat_", "means_")}
+    # Noise of 1e308 standard deviations throws the initial means so far from the data
+    # that no state can have produced them.
+    model.set_params(jitter=1e308)
+    with pytest.raises(sogm.InvalidArgumentError) as refused:
+        model.fit(X)
+    said = str(refused.value)
+    assert said.startswith("X: the observation sequence is impossible under the model")
+    assert "the initial model" in said and "jitter" in said and "class_means" in said
+    for a, value in before.items():
+        np.testing.assert_array_equal(getattr(model, a), value)
+    # The same for a hand-set GMMHMM: the message points at its parameters.
+    g = sogm.GMMHMM(2, init_params="", params="st")
+    g.startprob_, g.transmat_ = np.array([1.0, 0.0]), np.array([[1.0, 0.0], [0.0, 1.0]])
+    g.weights_ = np.ones((2, 1))
+    g.means_ = np.array([[[1e300, 0.0, 0.0]], [[0.5, 0.5, 0.5]]])
+    g.covars_ = np.full((2, 1, 3), 1e-3)
+    with pytest.raises(sogm.InvalidArgumentError, match="init_params=''") as refused:
+        g.fit(X)
+    assert "means_ and covars_ as set" in str(refused.value)
+
+
 def test_absurd_sizes_are_refused_or_never_allocated(fitted) -> None:
     model, X, _ = fitted
     before = model.transmat_.copy()

@@ -384,8 +384,9 @@ CASES = [
             "eps",
             "min_covar",
         ),
-        # variances the Gaussian cannot evaluate, made from these
-        aliases={"init_var": "covars", "min_covar": "covars", "jitter": "covars"},
+        # variances the Gaussian cannot evaluate, made from these (an absurd jitter makes
+        # the data impossible under the initial model, whose refusal names jitter)
+        aliases={"init_var": "covars", "min_covar": "covars"},
     ),
     Case(
         "GMMHMM(...).fit",  # every hyper-parameter, checked when the estimator fits

@@ -385,26 +385,39 @@ class GMMHMM(_Estimator):
             def report(iteration: int, log_likelihood: float) -> None:
                 delta = log_likelihood - reported[-1] if reported else float("nan")
                 reported.append(log_likelihood)
-                print(f"{iteration:>10d} {log_likelihood:>16.8f} {delta:>+16.8f}", file=sys.stderr)
+                if self.verbose:
+                    print(
+                        f"{iteration:>10d} {log_likelihood:>16.8f} {delta:>+16.8f}",
+                        file=sys.stderr,
+                    )
 
             # One core call for the whole fit. It looks at Python after each iteration,
             # so that Ctrl-C stops a long fit (KeyboardInterrupt, the model left as it
             # was) and verbose reports each iteration as it ends.
-            history, converged = model.fit(
-                X,
-                lens,
-                n_iter=int(self.n_iter),
-                tol=float(self.tol),
-                params=self.params,
-                startprob_prior=float(self.startprob_prior),
-                transmat_prior=float(self.transmat_prior),
-                weights_prior=float(self.weights_prior),
-                min_covar=float(self.min_covar),
-                tie=self._tie(),
-                shared_covariance=self._shared_covariance(),
-                callback=report if self.verbose else None,
-                **priors,
-            )
+            try:
+                history, converged = model.fit(
+                    X,
+                    lens,
+                    n_iter=int(self.n_iter),
+                    tol=float(self.tol),
+                    params=self.params,
+                    startprob_prior=float(self.startprob_prior),
+                    transmat_prior=float(self.transmat_prior),
+                    weights_prior=float(self.weights_prior),
+                    min_covar=float(self.min_covar),
+                    tie=self._tie(),
+                    shared_covariance=self._shared_covariance(),
+                    callback=report,
+                    **priors,
+                )
+            except InvalidArgumentError as e:
+                # Data impossible before the first iteration ended: the initial model
+                # cannot explain them, so say where that model came from.
+                if not reported and "impossible under the model" in str(e):
+                    raise InvalidArgumentError(
+                        f"X: {e}, the initial model: {self._initial_model_origin()}"
+                    ) from e
+                raise
         except BaseException:  # KeyboardInterrupt too
             for a in self._learned:
                 if a in previous:
@@ -419,6 +432,13 @@ class GMMHMM(_Estimator):
 
     def _tie(self) -> list[int] | None:
         return None
+
+    def _initial_model_origin(self) -> str:
+        """Where the parameters that EM starts from came from, for error messages."""
+        return (
+            "startprob_, transmat_, weights_, means_ and covars_ as set, or made by "
+            f"init_params={self.init_params!r}"
+        )
 
     def _shared_covariance(self) -> bool:
         return False
@@ -1113,6 +1133,12 @@ class BakisHMM(GMMHMM):
 
     def _tie(self) -> list[int] | None:
         return self.state_class_.tolist() if self.tie == "class" else None
+
+    def _initial_model_origin(self) -> str:
+        return (
+            "the Bakis chains made from class_means, init_var, jitter, exit_prob and skip "
+            f"(init_params={self.init_params!r}), or the parameters as set"
+        )
 
     def _class_means(self, Z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Initial class means in the transformed space, ``(C, F)``."""
