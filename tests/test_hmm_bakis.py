@@ -216,8 +216,9 @@ def test_data_impossible_under_the_initial_model_name_where_it_came_from(fitted)
     # Noise of 1e308 standard deviations throws the initial means so far from the data
     # that no state can have produced them.
     model.set_params(jitter=1e308)
-    with pytest.raises(sogm.InvalidArgumentError) as refused:
+    with pytest.raises(sogm.ImpossibleSequenceError) as refused:
         model.fit(X)
+    assert isinstance(refused.value, sogm.InvalidArgumentError)  # and a ValueError
     said = str(refused.value)
     assert said.startswith("X: the observation sequence is impossible under the model")
     assert "the initial model" in said and "jitter" in said and "class_means" in said
@@ -229,9 +230,12 @@ def test_data_impossible_under_the_initial_model_name_where_it_came_from(fitted)
     g.weights_ = np.ones((2, 1))
     g.means_ = np.array([[[1e300, 0.0, 0.0]], [[0.5, 0.5, 0.5]]])
     g.covars_ = np.full((2, 1, 3), 1e-3)
-    with pytest.raises(sogm.InvalidArgumentError, match="init_params=''") as refused:
+    with pytest.raises(sogm.ImpossibleSequenceError, match="init_params=''") as refused:
         g.fit(X)
     assert "means_ and covars_ as set" in str(refused.value)
+    # Scoring them is refused with the same class, without the fit's context.
+    with pytest.raises(sogm.ImpossibleSequenceError, match=r"^the observation sequence"):
+        g.score(X)
 
 
 def test_absurd_sizes_are_refused_or_never_allocated(fitted) -> None:

@@ -12,6 +12,7 @@ __all__ = [
     "ArgumentTypeError",
     "FileFormatError",
     "GeometryMismatchError",
+    "ImpossibleSequenceError",
     "InvalidArgumentError",
     "OutOfMapError",
     "SogmError",
@@ -26,6 +27,10 @@ class SogmError(Exception):
 
 class InvalidArgumentError(SogmError, ValueError):
     """An argument has the right type but a wrong value, shape or range."""
+
+
+class ImpossibleSequenceError(InvalidArgumentError):
+    """Observations of probability zero under an HMM: no state path explains them."""
 
 
 class ArgumentTypeError(SogmError, TypeError):

@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _checks, _core
-from .errors import InvalidArgumentError, SogmError
+from .errors import ImpossibleSequenceError, InvalidArgumentError, SogmError
 
 __all__ = [
     "GMMHMM",
@@ -410,14 +410,14 @@ class GMMHMM(_Estimator):
                     callback=report,
                     **priors,
                 )
-            except InvalidArgumentError as e:
+            except ImpossibleSequenceError as e:
                 # Data impossible before the first iteration ended: the initial model
                 # cannot explain them, so say where that model came from.
-                if not reported and "impossible under the model" in str(e):
-                    raise InvalidArgumentError(
-                        f"X: {e}, the initial model: {self._initial_model_origin()}"
-                    ) from e
-                raise
+                if reported:
+                    raise
+                raise ImpossibleSequenceError(
+                    f"X: {e}, the initial model: {self._initial_model_origin()}"
+                ) from e
         except BaseException:  # KeyboardInterrupt too
             for a in self._learned:
                 if a in previous:

@@ -16,6 +16,7 @@ use sogm_core::supercell::SupercellError;
 use sogm_sim::SimError;
 
 static INVALID_ARGUMENT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static IMPOSSIBLE_SEQUENCE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static GEOMETRY_MISMATCH: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static UNKNOWN_LAYER: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static OUT_OF_MAP: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -65,11 +66,14 @@ pub fn grid_error(err: GridError) -> PyErr {
 
 /// Converts an HMM error into the matching Python exception.
 pub fn hmm_error(err: HmmError) -> PyErr {
-    if let HmmError::Io { path, source } = &err {
-        return os_error(path, source);
-    }
     let msg = err.to_string();
-    Python::attach(|py| raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg))
+    match err {
+        HmmError::Io { path, source } => os_error(&path, &source),
+        HmmError::ImpossibleSequence { .. } => {
+            Python::attach(|py| raise(py, &IMPOSSIBLE_SEQUENCE, "ImpossibleSequenceError", msg))
+        }
+        _ => Python::attach(|py| raise(py, &INVALID_ARGUMENT, "InvalidArgumentError", msg)),
+    }
 }
 
 /// A `sogm.errors.FileFormatError`.
