@@ -3,8 +3,9 @@
 //!
 //! At step `t`, state `i` with posterior `g = gamma_t(i)` gives component `k` the
 //! responsibility `r = g (e_ik / b_i)` (`e_ik` the component's scaled density kept by the
-//! forward pass, `b_i` their sum), which adds `r` to `R_ik`, `r x_t` to the sums of `x`
-//! and `r x_t^2` (as `(r x) x`) to the sums of squares. States with `g = 0` add nothing.
+//! forward pass, `b_i` their sum), which adds `r` to `R_ik`, `r z` to the sums of
+//! `z = x_t - mu_ik` (about the component's mean, see [`SufficientStats::means`]) and
+//! `r z^2` (as `(r z) z`) to the sums of squares. States with `g = 0` add nothing.
 //!
 //! The sums are held feature-major, `(F, n M)`, so that a step's updates run over whole
 //! rows of components in vector lanes (compiled for the best instruction set the CPU has)
@@ -26,17 +27,27 @@ pub(crate) struct DiagEmissionStats {
     post: Vec<f64>,
     /// `R_ik`, `(n M)`.
     post_mix: Vec<f64>,
-    /// `sum_t r x_t[d]`, `(F, n M)`.
+    /// `sum_t r z`, `z = x_t[d] - mu[d]`, `(F, n M)`.
     sum_x: Vec<f64>,
-    /// `sum_t (r x_t[d]) x_t[d]`, `(F, n M)`.
+    /// `sum_t (r z) z`, `(F, n M)`.
     sum_xx: Vec<f64>,
+    /// The components' means the sums are taken about, `(F, n M)`.
+    mu: Vec<f64>,
     /// One step's responsibilities, `(n M)`.
     r: Vec<f64>,
 }
 
 impl DiagEmissionStats {
-    /// Zero sums for `n` states of `m` components over `f` features.
-    pub(crate) fn new(n: usize, m: usize, f: usize) -> Self {
+    /// Zero sums for `n` states of `m` components over `f` features, about the
+    /// components' `means` `(n, M, F)`.
+    pub(crate) fn new(n: usize, m: usize, f: usize, means: &[f64]) -> Self {
+        let k = n * m;
+        let mut mu = vec![0.0; f * k];
+        for idx in 0..k {
+            for d in 0..f {
+                mu[d * k + idx] = means[idx * f + d];
+            }
+        }
         Self {
             n,
             m,
@@ -46,6 +57,7 @@ impl DiagEmissionStats {
             sum_x: vec![0.0; f * n * m],
             sum_xx: vec![0.0; f * n * m],
             r: vec![0.0; n * m],
+            mu,
         }
     }
 
@@ -135,7 +147,7 @@ impl DiagEmissionStats {
         self.add_responsibilities(x);
     }
 
-    /// Adds this step's responsibilities `r` and their products with `x`.
+    /// Adds this step's responsibilities `r` and their products with `x` about the means.
     #[inline(always)]
     fn add_responsibilities(&mut self, x: &[f64]) {
         let k = self.n * self.m;
@@ -145,14 +157,16 @@ impl DiagEmissionStats {
             .zip(r)
             .for_each(|(s, &r)| *s += r);
         for (d, &xd) in x.iter().enumerate().take(self.f) {
-            let (sx, sxx) = (
+            let (sx, sxx, mu) = (
                 &mut self.sum_x[d * k..(d + 1) * k],
                 &mut self.sum_xx[d * k..(d + 1) * k],
+                &self.mu[d * k..(d + 1) * k],
             );
-            for ((sx, sxx), &r) in sx.iter_mut().zip(sxx.iter_mut()).zip(r) {
-                let rx = r * xd;
-                *sx += rx;
-                *sxx += rx * xd;
+            for (((sx, sxx), &r), &mu) in sx.iter_mut().zip(sxx.iter_mut()).zip(r).zip(mu) {
+                let z = xd - mu;
+                let rz = r * z;
+                *sx += rz;
+                *sxx += rz * z;
             }
         }
     }
@@ -187,8 +201,9 @@ mod tests {
     /// One step's posteriors, kept densities, their sums and observation.
     type Step = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
-    /// The component-by-component loop of the E-step, skipping states of posterior 0.
-    fn reference(steps: &[Step], n: usize, m: usize, f: usize) -> [Vec<f64>; 4] {
+    /// The component-by-component loop of the E-step about the `means`, skipping states
+    /// of posterior 0.
+    fn reference(steps: &[Step], means: &[f64], n: usize, m: usize, f: usize) -> [Vec<f64>; 4] {
         let (mut post, mut post_mix) = (vec![0.0; n], vec![0.0; n * m]);
         let (mut sum_x, mut sum_xx) = (vec![0.0; n * m * f], vec![0.0; n * m * f]);
         for (gamma, ce, b, x) in steps {
@@ -203,8 +218,9 @@ mod tests {
                     let r = g * rk;
                     post_mix[idx] += r;
                     for d in 0..f {
-                        sum_x[idx * f + d] += r * x[d];
-                        sum_xx[idx * f + d] += r * x[d] * x[d];
+                        let z = x[d] - means[idx * f + d];
+                        sum_x[idx * f + d] += r * z;
+                        sum_xx[idx * f + d] += r * z * z;
                     }
                 }
             }
@@ -246,7 +262,8 @@ mod tests {
                         (gamma, ce, b, x)
                     })
                     .collect();
-                let mut acc = DiagEmissionStats::new(n, m, f);
+                let means: Vec<f64> = (0..n * m * f).map(|c| v(c + 11, 3.0)).collect();
+                let mut acc = DiagEmissionStats::new(n, m, f, &means);
                 for (g, ce, b, x) in &steps {
                     acc.add_step(g, ce, b, x);
                 }
@@ -258,9 +275,10 @@ mod tests {
                     post_mix: vec![0.0; n * m],
                     sum_x: vec![0.0; n * m * f],
                     sum_xx: vec![0.0; n * m * f],
+                    means: means.clone(),
                 };
                 acc.finish(&mut stats);
-                let want = reference(&steps, n, m, f);
+                let want = reference(&steps, &means, n, m, f);
                 let got = [&stats.post, &stats.post_mix, &stats.sum_x, &stats.sum_xx];
                 for (w, g) in want.iter().zip(got) {
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -23,13 +23,16 @@
 //!   means of the previous iteration instead; both converge to the same fixed points, but
 //!   single steps differ.
 //!
-//! The emission statistics are sums of `x` and of `x^2` about zero, which lose the
-//! spread of a feature far from zero for it: for timestamps in seconds (`1.7e9`, a spread
-//! of seconds) the covariances came out thousands off. So where some feature's mean
-//! over the sequences exceeds `2^10` times its standard deviation, [`Hmm::fit`] trains on
-//! the observations and the model moved by minus that mean (the means prior too) and moves
-//! the fitted means back: Gaussian EM commutes with translation, so this is the same fit,
-//! with the digits kept. Other data are trained on as given, to the bit.
+//! The emission statistics are sums of `x - mu` and of `(x - mu)^2` (or the outer
+//! products) about each component's current mean `mu` ([`SufficientStats::means`]), not
+//! about zero: sums about zero lose the spread of data far from zero for it, so that for
+//! timestamps in seconds (`1.7e9`, a spread of seconds) the covariances came out
+//! thousands off, and for means a million apart with a spread of `1e-3` every digit was
+//! lost. About the means the rounding is that of the spread itself, wherever the data
+//! lie, in [`Hmm::fit`] and in [`Hmm::expectation`] with [`Hmm::maximize`] alike. The
+//! M-step moves the new means back (`mu + sum (x - mu) / R`) and centres the
+//! covariances from the same sums. Statistics pooled over tied states whose means differ
+//! are first moved to one point.
 //!
 //! A row, state or component that received no responsibility keeps its previous
 //! parameters, so a model never becomes NaN. With emission tying (`tie`), the statistics
@@ -253,11 +256,16 @@ pub struct SufficientStats {
     pub post: Vec<f64>,
     /// Summed component responsibilities, `(n, M)`.
     pub post_mix: Vec<f64>,
-    /// Responsibility-weighted sums of `x`, `(n, M, F)`.
+    /// Responsibility-weighted sums of `x - mu` (`mu` the component's mean in
+    /// [`means`](Self::means)), `(n, M, F)`.
     pub sum_x: Vec<f64>,
-    /// Responsibility-weighted sums of `x^2`, `(n, M, F)` (diagonal covariances), or of
-    /// the outer products `x x^T`, `(n, M, F, F)` (full covariances).
+    /// Responsibility-weighted sums of `(x - mu)^2`, `(n, M, F)` (diagonal covariances),
+    /// or of the outer products `(x - mu)(x - mu)^T`, `(n, M, F, F)` (full covariances).
     pub sum_xx: Vec<f64>,
+    /// The component means `(n, M, F)` the sums are taken about: those of the model that
+    /// computed them. Sums about zero would lose the spread of data far from zero for it
+    /// (a spread of `1e-3` around `1e6`); about the means they keep its digits.
+    pub means: Vec<f64>,
 }
 
 impl SufficientStats {
@@ -273,20 +281,124 @@ impl SufficientStats {
             post_mix: vec![0.0; n * m],
             sum_x: vec![0.0; n * m * f],
             sum_xx: vec![0.0; n * m * cl],
+            means: e.means().to_vec(),
         }
     }
 
-    fn add(&mut self, o: &SufficientStats) {
-        self.log_likelihood += o.log_likelihood;
+    /// Adds the statistics `other` of other sequences (from another machine, or a later
+    /// batch): then these are the statistics of all of them together, as
+    /// [`Hmm::expectation`] gives them. Sums taken about other means (statistics of a
+    /// model with the same shape but other parameters) are first moved to these
+    /// statistics' [`means`](Self::means).
+    ///
+    /// # Errors
+    /// `other` of another shape (an [`HmmError::InvalidArgument`] naming `other`); `self`
+    /// is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_core::hmm::{Gmm, Hmm, Transitions};
+    /// let t = Transitions::from_edges(2, &[(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])?;
+    /// let hmm = Hmm::new(vec![0.5, 0.5], t, Gmm::diag(2, 1, 1, vec![1.0; 2], vec![-1.0, 1.0], vec![0.5; 2])?)?;
+    /// let (a, b) = ([-1.0, -1.1, 0.9, 1.0], [1.2, 0.8]);
+    /// // Statistics gathered apart and merged are those of the sequences together.
+    /// let mut merged = hmm.sequence_stats(&a)?;
+    /// merged.merge(&hmm.sequence_stats(&b)?)?;
+    /// assert_eq!(merged, hmm.expectation(&[&a, &b])?);
+    /// // Statistics of another shape are refused.
+    /// let t = Transitions::from_edges(1, &[(0, 0, 1.0)])?;
+    /// let one = Hmm::new(vec![1.0], t, Gmm::diag(1, 1, 1, vec![1.0], vec![0.0], vec![1.0])?)?;
+    /// assert!(merged.merge(&one.sequence_stats(&a)?).is_err());
+    /// # Ok::<(), sogm_core::hmm::HmmError>(())
+    /// ```
+    pub fn merge(&mut self, other: &SufficientStats) -> Result<(), HmmError> {
+        for (part, len, expected) in [
+            ("start", other.start.len(), self.start.len()),
+            ("trans", other.trans.len(), self.trans.len()),
+            ("post", other.post.len(), self.post.len()),
+            ("post_mix", other.post_mix.len(), self.post_mix.len()),
+            ("sum_x", other.sum_x.len(), self.sum_x.len()),
+            ("sum_xx", other.sum_xx.len(), self.sum_xx.len()),
+            ("means", other.means.len(), self.means.len()),
+        ] {
+            if len != expected {
+                return Err(HmmError::InvalidArgument {
+                    argument: "other",
+                    expected: format!("{part} of length {expected}, as these statistics"),
+                    got: format!("length {len}"),
+                });
+            }
+        }
+        self.log_likelihood += other.log_likelihood;
         for (a, b) in [
-            (&mut self.start, &o.start),
-            (&mut self.trans, &o.trans),
-            (&mut self.post, &o.post),
-            (&mut self.post_mix, &o.post_mix),
-            (&mut self.sum_x, &o.sum_x),
-            (&mut self.sum_xx, &o.sum_xx),
+            (&mut self.start, &other.start),
+            (&mut self.trans, &other.trans),
+            (&mut self.post, &other.post),
+            (&mut self.post_mix, &other.post_mix),
         ] {
             a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+        }
+        // Component by component (chunks, so that statistics whose fields disagree
+        // with each other cannot index out of bounds).
+        let k = self.post_mix.len();
+        if let (Some(f), Some(cl)) = (
+            self.sum_x.len().checked_div(k),
+            self.sum_xx.len().checked_div(k),
+        ) {
+            let mut delta = vec![0.0; f];
+            let ours = self
+                .sum_x
+                .chunks_exact_mut(f.max(1))
+                .zip(self.sum_xx.chunks_exact_mut(cl.max(1)))
+                .zip(self.means.chunks_exact(f.max(1)));
+            let theirs = other
+                .sum_x
+                .chunks_exact(f.max(1))
+                .zip(other.sum_xx.chunks_exact(cl.max(1)))
+                .zip(other.means.chunks_exact(f.max(1)))
+                .zip(&other.post_mix);
+            for (((s1, s2), mu), (((o1, o2), omu), &r)) in ours.zip(theirs) {
+                delta
+                    .iter_mut()
+                    .zip(omu.iter().zip(mu.iter()))
+                    .for_each(|(d, (t, o))| *d = t - o);
+                add_moved_sums(s1, s2, o1, o2, r, &delta);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Adds one component's sums `s1` of `x - a` and `s2` of `(x - a)^2` (diagonal, `F`) or of
+/// `(x - a)(x - a)^T` (`F x F`), of responsibility `r`, to sums `out1`, `out2` about
+/// `b = a - delta`: `x - b = (x - a) + delta`. Where `delta` is zero, a plain sum.
+fn add_moved_sums(
+    out1: &mut [f64],
+    out2: &mut [f64],
+    s1: &[f64],
+    s2: &[f64],
+    r: f64,
+    delta: &[f64],
+) {
+    let f = s1.len();
+    if delta.iter().all(|&v| v == 0.0) {
+        out1.iter_mut().zip(s1).for_each(|(o, v)| *o += v);
+        out2.iter_mut().zip(s2).for_each(|(o, v)| *o += v);
+        return;
+    }
+    for d in 0..f {
+        out1[d] += s1[d] + r * delta[d];
+    }
+    if s2.len() == f {
+        for d in 0..f {
+            out2[d] += s2[d] + 2.0 * delta[d] * s1[d] + r * delta[d] * delta[d];
+        }
+    } else {
+        for a in 0..f {
+            for b in 0..f {
+                out2[a * f + b] +=
+                    s2[a * f + b] + delta[a] * s1[b] + s1[a] * delta[b] + r * delta[a] * delta[b];
+            }
         }
     }
 }
@@ -357,9 +469,11 @@ impl Hmm {
         // Diagonal mixtures from the scaled lattice: the emission statistics in vector
         // lanes, with the same bits as the loop below.
         let diag = (emissions && !full && lattice.log.is_none())
-            .then(|| std::cell::RefCell::new(DiagEmissionStats::new(n, m, f)));
+            .then(|| std::cell::RefCell::new(DiagEmissionStats::new(n, m, f, e.means())));
         let trans = std::cell::RefCell::new(TransitionSums::new(self.transitions()));
         let mut comp = vec![0.0; m];
+        let means = e.means();
+        let mut dx = vec![0.0; f];
         self.smooth(
             &lattice,
             true,
@@ -414,19 +528,24 @@ impl Hmm {
                         let r = g * rk;
                         let idx = i * m + k;
                         stats.post_mix[idx] += r;
+                        // About the component's mean (see `SufficientStats::means`).
+                        let mu = &means[idx * f..(idx + 1) * f];
+                        dx.iter_mut()
+                            .zip(xt.iter().zip(mu))
+                            .for_each(|(d, (v, mu))| *d = v - mu);
                         let sx = &mut stats.sum_x[idx * f..(idx + 1) * f];
-                        sx.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v);
+                        sx.iter_mut().zip(&dx).for_each(|(s, v)| *s += r * v);
                         if full {
                             let sxx = &mut stats.sum_xx[idx * f * f..(idx + 1) * f * f];
                             for a in 0..f {
-                                let ra = r * xt[a];
+                                let ra = r * dx[a];
                                 for b in 0..f {
-                                    sxx[a * f + b] += ra * xt[b];
+                                    sxx[a * f + b] += ra * dx[b];
                                 }
                             }
                         } else {
                             let sx2 = &mut stats.sum_xx[idx * f..(idx + 1) * f];
-                            sx2.iter_mut().zip(xt).for_each(|(s, v)| *s += r * v * v);
+                            sx2.iter_mut().zip(&dx).for_each(|(s, v)| *s += r * v * v);
                         }
                     }
                 }
@@ -474,7 +593,7 @@ impl Hmm {
             super::sequences::each_sequence(sequences, |x| self.sequence_stats_of(x, emissions))?;
         let mut total = SufficientStats::zeros(self);
         for s in &per {
-            total.add(s);
+            total.merge(s)?;
         }
         Ok(total)
     }
@@ -482,8 +601,10 @@ impl Hmm {
     /// The M-step (see the [module docs](self)).
     ///
     /// # Errors
-    /// Invalid options (negative floor, a tie map of the wrong length); the model is then
-    /// unchanged.
+    /// Invalid options (negative floor, a tie map of the wrong length), or statistics of
+    /// another model's shape; the model is then unchanged. The statistics may come from a
+    /// model with other parameters of the same shape: they carry the means they are
+    /// taken about ([`SufficientStats::means`]).
     ///
     /// # Example
     /// ```
@@ -513,6 +634,7 @@ impl Hmm {
         opts: &TrainOptions,
     ) -> Result<(), HmmError> {
         check_options(self, opts)?;
+        check_stats(self, stats)?;
         let e = self.emissions().clone();
         let (n, m, f) = (self.n_states(), e.n_mix(), e.n_features());
         let mut start = self.start().to_vec();
@@ -538,17 +660,30 @@ impl Hmm {
         let mut post_mix = vec![0.0; n_groups * m];
         let mut sum_x = vec![0.0; n_groups * m * f];
         let mut sum_xx = vec![0.0; n_groups * m * cl];
+        // Each group's sums are taken about the means of its first state: those of a
+        // state whose means differ (a tie map over states not yet tied) are moved there.
+        let mut origin = vec![f64::NAN; n_groups * m * f];
+        for (i, &g) in group.iter().enumerate().rev() {
+            origin[g * m * f..(g + 1) * m * f]
+                .copy_from_slice(&stats.means[i * m * f..(i + 1) * m * f]);
+        }
+        let mut delta = vec![0.0; f];
         for (i, &g) in group.iter().enumerate() {
             post[g] += stats.post[i];
             for k in 0..m {
                 let (gi, si) = (g * m + k, i * m + k);
                 post_mix[gi] += stats.post_mix[si];
                 for d in 0..f {
-                    sum_x[gi * f + d] += stats.sum_x[si * f + d];
+                    delta[d] = stats.means[si * f + d] - origin[gi * f + d];
                 }
-                for d in 0..cl {
-                    sum_xx[gi * cl + d] += stats.sum_xx[si * cl + d];
-                }
+                add_moved_sums(
+                    &mut sum_x[gi * f..(gi + 1) * f],
+                    &mut sum_xx[gi * cl..(gi + 1) * cl],
+                    &stats.sum_x[si * f..(si + 1) * f],
+                    &stats.sum_xx[si * cl..(si + 1) * cl],
+                    stats.post_mix[si],
+                    &delta,
+                );
             }
         }
         let mut weights = e.weights().to_vec();
@@ -585,22 +720,35 @@ impl Hmm {
                 if r <= 0.0 {
                     continue;
                 }
+                // The sums are about `o`: means and priors are moved by it, and the new
+                // means moved back.
+                let o = &origin[gi * f..(gi + 1) * f];
+                let about_o =
+                    |v: &[f64]| -> Vec<f64> { v.iter().zip(o).map(|(v, o)| v - o).collect() };
                 if let Some(pr) = &opts.priors {
+                    let mu0 = about_o(&pr.means_prior[si * f..(si + 1) * f]);
                     let map = MapComponent {
                         kind,
                         f,
                         r,
                         s1: &sum_x[gi * f..(gi + 1) * f],
                         s2: &sum_xx[gi * cl..(gi + 1) * cl],
-                        mu0: &pr.means_prior[si * f..(si + 1) * f],
+                        mu0: &mu0,
                         w_m: pr.means_weight[si],
                     };
-                    if opts.params.means {
+                    // The means the covariances are centred on: the new ones when `m`
+                    // is trained.
+                    let mu = if opts.params.means {
                         let mu = map.mean();
-                        means[si * f..(si + 1) * f].copy_from_slice(&mu);
-                    }
+                        for d in 0..f {
+                            means[si * f + d] = o[d] + mu[d];
+                        }
+                        mu
+                    } else {
+                        about_o(&means[si * f..(si + 1) * f])
+                    };
                     if opts.params.covars {
-                        let c_n = map.scatter(&means[si * f..(si + 1) * f]);
+                        let c_n = map.scatter(&mu);
                         match kind {
                             CovarianceType::Spherical | CovarianceType::Diag => {
                                 let w_c = pr.covars_weight[si];
@@ -652,11 +800,18 @@ impl Hmm {
                 }
                 let ex: Vec<f64> = (0..f).map(|d| sum_x[gi * f + d] / r).collect();
                 if opts.params.means {
-                    means[si * f..(si + 1) * f].copy_from_slice(&ex);
+                    for d in 0..f {
+                        means[si * f + d] = o[d] + ex[d];
+                    }
                 }
                 if opts.params.covars {
-                    // Centred on the current means: the new ones when `m` is trained.
-                    let mu = &means[si * f..(si + 1) * f];
+                    // Centred on the current means (the new ones when `m` is trained),
+                    // about `o`.
+                    let mu = if opts.params.means {
+                        ex.clone()
+                    } else {
+                        about_o(&means[si * f..(si + 1) * f])
+                    };
                     let var =
                         |d: usize| sum_xx[gi * f + d] / r - 2.0 * mu[d] * ex[d] + mu[d] * mu[d];
                     let matrix = || {
@@ -747,11 +902,9 @@ impl Hmm {
     /// log-likelihood improves by less than `tol` (as hmmlearn, the M-step of the last
     /// iteration is applied).
     ///
-    /// Sequences with a feature whose mean lies more than `2^10` standard deviations from
-    /// zero (timestamps, say) are trained on moved to zero, and the fitted means moved
-    /// back (see the [module docs](self)); the model then changes only if the fit
-    /// succeeds. [`Hmm::expectation`] and [`Hmm::maximize`] alone take the
-    /// observations as they are.
+    /// The model changes only if the fit succeeds: on an error it stays as it was. Data
+    /// far from zero for their spread (timestamps, say) keep their digits, as the
+    /// statistics are taken about the component means (see the [module docs](self)).
     ///
     /// # Example
     /// ```
@@ -777,9 +930,6 @@ impl Hmm {
     /// iteration (counted from 1, with the log-likelihood before its M-step) so that a
     /// caller can report progress or stop: [`ControlFlow::Break`] ends the fit after that
     /// iteration, with the M-step applied and `converged` false.
-    ///
-    /// The observations are checked, and moved where they lie far from zero, once for
-    /// the whole fit.
     ///
     /// # Example
     /// ```
@@ -807,64 +957,17 @@ impl Hmm {
         mut observe: impl FnMut(usize, f64) -> ControlFlow<()>,
     ) -> Result<FitReport, HmmError> {
         check_options(self, opts)?;
-        let f = self.emissions().n_features();
-        if let Some(centre) = far_from_zero_centre(sequences, f) {
-            // Trained on translated copies (see the module docs); `self` changes only
-            // once the fit has succeeded.
-            let moved: Vec<Vec<f64>> = sequences
-                .iter()
-                .map(|s| {
-                    s.chunks_exact(f)
-                        .flat_map(|x| x.iter().zip(&centre).map(|(v, c)| v - c))
-                        .collect()
-                })
-                .collect();
-            let moved: Vec<&[f64]> = moved.iter().map(Vec::as_slice).collect();
-            let mut opts = opts.clone();
-            if let Some(pr) = &mut opts.priors {
-                translate(&mut pr.means_prior, &centre, -1.0);
-            }
-            let mut model = self.translated(&centre, -1.0)?;
-            let report = model.fit_as_given(&moved, &opts, &mut observe)?;
-            *self = model.translated(&centre, 1.0)?;
-            return Ok(report);
-        }
-        self.fit_as_given(sequences, opts, &mut observe)
-    }
-
-    /// The model with every mean moved by `sign` times `centre` (per feature).
-    fn translated(&self, centre: &[f64], sign: f64) -> Result<Hmm, HmmError> {
-        let e = self.emissions();
-        let mut means = e.means().to_vec();
-        translate(&mut means, centre, sign);
-        let emissions = Gmm::new(
-            e.covariance_type(),
-            e.n_states(),
-            e.n_mix(),
-            e.n_features(),
-            e.weights().to_vec(),
-            means,
-            e.covars().to_vec(),
-        )?;
-        Hmm::new(self.start().to_vec(), self.transitions().clone(), emissions)
-    }
-
-    /// [`Self::fit_observed`] on the observations as they are.
-    fn fit_as_given(
-        &mut self,
-        sequences: &[&[f64]],
-        opts: &TrainOptions,
-        observe: &mut impl FnMut(usize, f64) -> ControlFlow<()>,
-    ) -> Result<FitReport, HmmError> {
         // Reserved for at most 1024 iterations: `n_iter` is a limit, not a promise.
         let mut history = Vec::with_capacity(opts.n_iter.min(1024));
         let mut converged = false;
         // Without `m`, `c` or `w` the M-step reads no emission statistics.
         let p = opts.params;
         let emissions = p.means || p.covars || p.weights;
+        // `self` changes only once the fit has succeeded.
+        let mut model = self.clone();
         for _ in 0..opts.n_iter {
-            let stats = self.expectation_of(sequences, emissions)?;
-            self.maximize(&stats, opts)?;
+            let stats = model.expectation_of(sequences, emissions)?;
+            model.maximize(&stats, opts)?;
             history.push(stats.log_likelihood);
             let k = history.len();
             if k >= 2 && history[k - 1] - history[k - 2] < opts.tol {
@@ -874,52 +977,8 @@ impl Hmm {
                 break;
             }
         }
+        *self = model;
         Ok(FitReport { history, converged })
-    }
-}
-
-/// How far from zero, in standard deviations, a feature's mean may lie before [`Hmm::fit`]
-/// trains on translated observations: its sums of squares then lose at most `2^20`
-/// times the rounding of the spread, about `1e-10` of it.
-const CENTRING_LIMIT: f64 = 1024.0;
-
-/// The per-feature mean of the observations if some feature's mean lies more than
-/// [`CENTRING_LIMIT`] standard deviations from zero (a constant feature: any mean but
-/// zero), else `None` (also where the sums overflow).
-fn far_from_zero_centre(sequences: &[&[f64]], f: usize) -> Option<Vec<f64>> {
-    let steps = sequences.iter().map(|s| s.len() / f.max(1)).sum::<usize>();
-    if f == 0 || steps == 0 {
-        return None;
-    }
-    let mut centre = vec![0.0; f];
-    for x in sequences.iter().flat_map(|s| s.chunks_exact(f)) {
-        for (c, v) in centre.iter_mut().zip(x) {
-            *c += v;
-        }
-    }
-    centre.iter_mut().for_each(|c| *c /= steps as f64);
-    if !centre.iter().all(|c| c.is_finite()) {
-        return None;
-    }
-    let mut spread = vec![0.0; f];
-    for x in sequences.iter().flat_map(|s| s.chunks_exact(f)) {
-        for ((s, v), c) in spread.iter_mut().zip(x).zip(&centre) {
-            *s += (v - c) * (v - c);
-        }
-    }
-    let far = centre
-        .iter()
-        .zip(&spread)
-        .any(|(c, s)| c * c > CENTRING_LIMIT * CENTRING_LIMIT * (s / steps as f64));
-    far.then_some(centre)
-}
-
-/// Moves every `F`-vector of `values` (means, means prior) by `sign` times `centre`.
-fn translate(values: &mut [f64], centre: &[f64], sign: f64) {
-    for v in values.chunks_exact_mut(centre.len()) {
-        for (v, c) in v.iter_mut().zip(centre) {
-            *v += sign * c;
-        }
     }
 }
 
@@ -936,10 +995,14 @@ struct MapComponent<'a> {
 }
 
 impl MapComponent<'_> {
-    /// `(w_m mu_0 + S1) / (w_m + R)`.
+    /// `(w_m mu_0 + S1) / (w_m + R)`, as `lambda mu_0 + S1 / (w_m + R)` with `lambda =
+    /// w_m / (w_m + R)` in `[0, 1]`: the same value, without the product `w_m mu_0` that
+    /// overflows for a huge prior weight (the sums are about the component's mean, so
+    /// `mu_0` is the prior's distance from it), and `S1 / R` exactly without a prior.
     fn mean(&self) -> Vec<f64> {
+        let lambda = self.w_m / (self.w_m + self.r);
         (0..self.f)
-            .map(|d| (self.w_m * self.mu0[d] + self.s1[d]) / (self.w_m + self.r))
+            .map(|d| lambda * self.mu0[d] + self.s1[d] / (self.w_m + self.r))
             .collect()
     }
 
@@ -1068,6 +1131,32 @@ fn dirichlet_map(counts: &[f64], prior: f64) -> Option<Vec<f64>> {
     }
     let s: f64 = halves.iter().map(|v| v / top).sum();
     Some(halves.iter().map(|v| v / top / s).collect())
+}
+
+/// Statistics of the model's shape: those of [`Hmm::expectation`] under a model with the
+/// same states, edges, components, features and covariance type.
+fn check_stats(hmm: &Hmm, stats: &SufficientStats) -> Result<(), HmmError> {
+    let e = hmm.emissions();
+    let (n, m, f) = (hmm.n_states(), e.n_mix(), e.n_features());
+    let cl = e.covariance_type().len(f);
+    for (part, len, expected) in [
+        ("start", stats.start.len(), n),
+        ("trans", stats.trans.len(), hmm.transitions().n_edges()),
+        ("post", stats.post.len(), n),
+        ("post_mix", stats.post_mix.len(), n * m),
+        ("sum_x", stats.sum_x.len(), n * m * f),
+        ("sum_xx", stats.sum_xx.len(), n * m * cl),
+        ("means", stats.means.len(), n * m * f),
+    ] {
+        if len != expected {
+            return Err(HmmError::InvalidArgument {
+                argument: "stats",
+                expected: format!("{part} of length {expected} (this model's shape)"),
+                got: format!("length {len}"),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn check_options(hmm: &Hmm, opts: &TrainOptions) -> Result<(), HmmError> {
