@@ -1,8 +1,9 @@
 //! Criterion bench of W-HMM inference: 3 Bakis chains of 30 states (90 states), 2
-//! diagonal Gaussian components over 3 features; Viterbi, score and the emission
-//! log-likelihoods of one sequence of T = 20 000 (benches/bench_hmm.py times T = 100 000
-//! against hmmlearn); Viterbi and the emissions again for a model whose densities are
-//! evaluated in direct form (variances of 1e-7).
+//! diagonal Gaussian components over 3 features; Viterbi, score, the emission
+//! log-likelihoods and the E-step's sufficient statistics of one sequence of
+//! T = 20 000 (benches/bench_hmm.py times T = 100 000 against hmmlearn); Viterbi and the
+//! emissions again for a model whose densities are evaluated in direct form (variances
+//! of 1e-7).
 #![allow(missing_docs)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -70,6 +71,10 @@ fn bench_inference(c: &mut Criterion) {
     });
     group.bench_function("emission_log_likelihoods", |b| {
         b.iter(|| black_box(hmm.emission_log_likelihoods(black_box(&x)).expect("ok")))
+    });
+    // The E-step of one EM iteration: forward-backward and every statistic.
+    group.bench_function("sufficient_statistics", |b| {
+        b.iter(|| black_box(hmm.sequence_stats(black_box(&x)).expect("ok")))
     });
     // Variances of 1e-7 for means some 4 apart: the expanded forms are inaccurate even
     // about the means' centre, so the densities are evaluated in direct form.

@@ -252,19 +252,8 @@ fn diag_forms(forms: [&[f64]; 3], direct: bool, x: &[f64], f: usize, out: &mut [
     let k = konst.len();
     out[..k].copy_from_slice(konst);
     for (d, &xd) in x.iter().enumerate().take(f) {
-        let quad = &quad[d * k..(d + 1) * k];
-        let lin = &lin[d * k..(d + 1) * k];
-        let terms = out[..k].iter_mut().zip(quad).zip(lin);
-        if direct {
-            for ((o, q), l) in terms {
-                let z = xd + l;
-                *o += (q * z) * z;
-            }
-        } else {
-            for ((o, q), l) in terms {
-                *o += (q * xd + l) * xd;
-            }
-        }
+        let rows = d * k..(d + 1) * k;
+        super::vexp::add_feature_terms(&mut out[..k], &quad[rows.clone()], &lin[rows], xd, direct);
     }
 }
 

@@ -310,20 +310,31 @@ fn component_forms(x: &[f64], forms: &DiagForms<'_>, k: usize, start: usize, a: 
             a.copy_from_slice(&forms.konst[k * stride + start..k * stride + start + len]);
             for (d, &xd) in x.iter().enumerate() {
                 let row = (d * forms.m + k) * stride + start;
-                let terms = a
-                    .iter_mut()
-                    .zip(&forms.quad[row..row + len])
-                    .zip(&forms.lin[row..row + len]);
-                if direct {
-                    for ((o, q), l) in terms {
-                        *o += form::<true>(*q, *l, xd);
-                    }
-                } else {
-                    for ((o, q), l) in terms {
-                        *o += form::<false>(*q, *l, xd);
-                    }
-                }
+                add_feature_terms(
+                    a,
+                    &forms.quad[row..row + len],
+                    &forms.lin[row..row + len],
+                    xd,
+                    direct,
+                );
             }
+        }
+    }
+}
+
+/// Adds one feature's terms of the forms of `out.len()` components (their `quad` and
+/// `lin` rows) at the value `xd` to `out`: expanded, or direct where `direct`.
+#[inline(always)]
+pub(crate) fn add_feature_terms(out: &mut [f64], quad: &[f64], lin: &[f64], xd: f64, direct: bool) {
+    let len = out.len();
+    let (quad, lin) = (&quad[..len], &lin[..len]);
+    if direct {
+        for i in 0..len {
+            out[i] += form::<true>(quad[i], lin[i], xd);
+        }
+    } else {
+        for i in 0..len {
+            out[i] += form::<false>(quad[i], lin[i], xd);
         }
     }
 }
