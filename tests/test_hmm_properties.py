@@ -321,3 +321,33 @@ def test_training_on_timestamps_equals_training_on_their_offsets(kind: str) -> N
     assert far_score == pytest.approx(near_score, rel=1e-8)
     np.testing.assert_allclose(far_proba, near_proba, atol=1e-6)
     assert far.monitor_.history == pytest.approx(near.monitor_.history, rel=1e-8)
+
+
+@pytest.mark.parametrize("kind", ["diag", "full"])
+def test_fitting_means_far_apart_keeps_their_small_spread(kind: str) -> None:
+    # Blocks at 0 and 1e6 with a spread of 1e-3: the data's own mean is not far from
+    # zero for their spread, so only statistics about each component's mean keep it
+    # (sums of x^2 about zero came out at the covariance floor). Every step is certain of
+    # its state, so one M-step gives each state its block's mean and two-pass covariance.
+    rng = np.random.default_rng(5)
+    centres = np.array([[0.0, 0.0], [1e6, -3e5]])
+    states = np.repeat([0, 1] * 6, 50)
+    noise = rng.normal(0.0, 1e-3, (len(states), 2)) @ np.array([[1.0, 0.5], [0.0, 1.0]])
+    X = centres[states] + noise
+    model = sogm.GaussianHMM(
+        2, covariance_type=kind, init_params="", params="mc", n_iter=1, min_covar=1e-12
+    )
+    model.startprob_ = np.array([0.5, 0.5])
+    model.transmat_ = np.array([[0.9, 0.1], [0.1, 0.9]])
+    model.means_ = centres + np.array([[2e-4, -1e-4], [-3e-4, 2e-4]])
+    model.covars_ = np.full((2, 2), 1e-6) if kind == "diag" else np.array([np.eye(2) * 1e-6] * 2)
+    model.fit(X)
+    for s in range(2):
+        block = X[states == s]
+        np.testing.assert_allclose(model.means_[s], block.mean(axis=0), rtol=0, atol=1e-9)
+        want = np.cov(block, rowvar=False, bias=True)
+        got = model.covars_[s]
+        if kind == "diag":
+            want = np.diag(want)
+            got = np.diag(got) if got.ndim == 2 else got
+        np.testing.assert_allclose(got, want, rtol=1e-6)
