@@ -3,12 +3,13 @@
 //! transitions and observations come from the input. Construction refuses what is
 //! invalid; whatever it accepts gives state posteriors that are distributions, a Viterbi
 //! path of existing states no more probable than the total, and EM steps, under any
-//! Dirichlet priors, that keep the parameters finite and the distributions distributions.
-//! Never a panic.
+//! Dirichlet priors, emission priors and tie map, that keep the parameters finite and the
+//! distributions distributions; statistics merged from two halves of the sequence give
+//! an M-step too. Never a panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use sogm_core::hmm::{CovarianceType, Gmm, Hmm, TrainOptions, Transitions};
+use sogm_core::hmm::{CovarianceType, EmissionPriors, Gmm, Hmm, TrainOptions, Transitions};
 use sogm_fuzz::numbers;
 
 fuzz_target!(|data: &[u8]| {
@@ -74,13 +75,36 @@ fuzz_target!(|data: &[u8]| {
         let v = next().abs();
         if v.is_finite() && v > 0.0 { v } else { 1.0 }
     };
+    let (startprob_prior, transmat_prior, weights_prior) = (prior(), prior(), prior());
+    // Both states in one tie group (their statistics pooled about one point), and MAP
+    // emission priors, each where the input says so.
+    let tie = (next() > 0.0).then(|| vec![0, 0]);
+    let priors = (next() > 0.0).then(|| EmissionPriors {
+        means_prior: (0..n * m * f).map(|_| next()).collect(),
+        means_weight: (0..n * m).map(|_| next().abs()).collect(),
+        covars_prior: hmm.emissions().covars().to_vec(),
+        covars_weight: (0..if kind == CovarianceType::Tied { n } else { n * m })
+            .map(|_| next().abs())
+            .collect(),
+    });
     let opts = TrainOptions {
         n_iter: 2,
-        startprob_prior: prior(),
-        transmat_prior: prior(),
-        weights_prior: prior(),
+        startprob_prior,
+        transmat_prior,
+        weights_prior,
+        tie,
+        priors,
         ..TrainOptions::default()
     };
+    // An E-step split in two and merged is an E-step of the whole.
+    if let (Ok(mut a), Ok(b)) = (
+        hmm.sequence_stats(&x[..2 * f]),
+        hmm.sequence_stats(&x[2 * f..]),
+    ) {
+        a.merge(&b).expect("statistics of the same model");
+        let mut stepped = hmm.clone();
+        let _ = stepped.maximize(&a, &opts);
+    }
     if trained.fit(&[&x], &opts).is_ok() {
         let e = trained.emissions();
         assert!(e.means().iter().chain(e.covars()).all(|v| v.is_finite()));
