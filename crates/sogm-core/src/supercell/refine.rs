@@ -4,11 +4,13 @@
 //! Two optional steps, in this order:
 //!
 //! 1. **Split.** A supercell whose population variance exceeds `split_variance` in any
-//!    feature is split in two by 2-means on its features (initialised at its cells with
-//!    the smallest and largest value of its highest-variance feature; Lloyd iterations
-//!    until stable, at most 20). Each 4-connected piece of the two halves becomes a
-//!    supercell. Splitting repeats, at most `max_rounds` times, until no supercell
-//!    exceeds the threshold or none can be split.
+//!    feature is split in two by 2-means on its features
+//!    ([`kmeans`](crate::kmeans::kmeans), initialised at its cells with the smallest and
+//!    largest value of its highest-variance feature; Lloyd iterations until stable, at
+//!    most 20; values whose squared distances or sums overflow are compared and averaged
+//!    correctly). Each 4-connected piece of the two halves becomes a supercell.
+//!    Splitting repeats, at most `max_rounds` times, until no supercell exceeds the
+//!    threshold or none can be split.
 //! 2. **Merge.** Over the region adjacency graph, adjacent supercells whose mean feature
 //!    vectors differ by less than `merge_difference` (largest absolute difference over the
 //!    features) are merged. Edges are visited in increasing order of difference (ties by
@@ -154,40 +156,21 @@ pub fn refine(
                         hi = i;
                     }
                 }
-                let mut ca: Vec<f64> = features[lo * c..(lo + 1) * c].to_vec();
-                let mut cb: Vec<f64> = features[hi * c..(hi + 1) * c].to_vec();
-                let mut side = vec![false; cells.len()];
-                for _ in 0..20 {
-                    let mut changed = false;
-                    for (j, &i) in cells.iter().enumerate() {
-                        let f = &features[i * c..(i + 1) * c];
-                        let da: f64 = f.iter().zip(&ca).map(|(a, b)| (a - b).powi(2)).sum();
-                        let db: f64 = f.iter().zip(&cb).map(|(a, b)| (a - b).powi(2)).sum();
-                        let s = db < da;
-                        changed |= s != side[j];
-                        side[j] = s;
-                    }
-                    let (mut sa, mut sb, mut na, mut nb) = (vec![0.0; c], vec![0.0; c], 0.0, 0.0);
-                    for (j, &i) in cells.iter().enumerate() {
-                        let f = &features[i * c..(i + 1) * c];
-                        if side[j] {
-                            sb.iter_mut().zip(f).for_each(|(s, v)| *s += v);
-                            nb += 1.0;
-                        } else {
-                            sa.iter_mut().zip(f).for_each(|(s, v)| *s += v);
-                            na += 1.0;
-                        }
-                    }
-                    if na > 0.0 {
-                        ca = sa.iter().map(|s| s / na).collect();
-                    }
-                    if nb > 0.0 {
-                        cb = sb.iter().map(|s| s / nb).collect();
-                    }
-                    if !changed {
-                        break;
-                    }
-                }
+                // 2-means from those two cells, by the core's k-means: it compares and
+                // averages values whose squared distances or sums overflow correctly.
+                let data: Vec<f64> = cells
+                    .iter()
+                    .flat_map(|&i| features[i * c..(i + 1) * c].iter().copied())
+                    .collect();
+                let init = [
+                    &features[lo * c..(lo + 1) * c],
+                    &features[hi * c..(hi + 1) * c],
+                ]
+                .concat();
+                let Ok(two) = crate::kmeans::kmeans(&data, c, &init, 20, 0.0) else {
+                    continue; // not reached: the features are finite and the cells many
+                };
+                let side: Vec<bool> = two.labels.iter().map(|&k| k == 1).collect();
                 if side.iter().all(|&s| s) || side.iter().all(|&s| !s) {
                     continue;
                 }
