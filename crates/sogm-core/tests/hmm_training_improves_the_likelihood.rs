@@ -278,8 +278,8 @@ fn an_observer_sees_every_iteration_and_stopping_it_equals_a_shorter_fit() {
     assert_eq!(stopped, short);
     assert_eq!(stopped_report.history, short_report.history);
     assert!(!stopped_report.converged);
-    // Data far from zero are moved once per fit (the same fit as about zero, moved
-    // back), and the observer still sees each iteration.
+    // Data far from zero fit as the same data about zero, moved back (the statistics
+    // are sums about the component means), and the observer still sees each iteration.
     let far: Vec<Vec<f64>> = seqs
         .iter()
         .map(|s| s.iter().map(|v| v + 1.7e9).collect())
