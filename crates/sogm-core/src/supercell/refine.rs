@@ -14,13 +14,15 @@
 //! 2. **Merge.** Over the region adjacency graph, adjacent supercells whose mean feature
 //!    vectors differ by less than `merge_difference` (largest absolute difference over the
 //!    features) are merged. Edges are visited in increasing order of difference (ties by
-//!    label), with the merged means (size-weighted) recomputed after every merge, in
-//!    repeated passes until a pass merges nothing.
+//!    label), with the merged means (size-weighted, correct for means whose weighted
+//!    sums overflow) recomputed after every merge, in repeated passes until a pass
+//!    merges nothing.
 //!
 //! The result is renumbered `0..L` in raster order; it is deterministic.
 
 use super::SupercellError;
 use super::stats::{SupercellStats, check_labels};
+use crate::far_scale::{FAR, FAR_INVERSE};
 
 /// Settings of [`refine`].
 ///
@@ -224,8 +226,16 @@ pub fn refine(
                 let (keep, gone) = if ra < rb { (ra, rb) } else { (rb, ra) };
                 let total = size[keep] + size[gone];
                 for k in 0..c {
-                    mean[keep * c + k] =
-                        (mean[keep * c + k] * size[keep] + mean[gone * c + k] * size[gone]) / total;
+                    let (a, b) = (mean[keep * c + k], mean[gone * c + k]);
+                    let merged = (a * size[keep] + b * size[gone]) / total;
+                    // Means so large that their weighted sum overflows: the same sum on
+                    // the means scaled by 2^-600 (exact), so that the merged mean stays
+                    // between them and later edges see it, not infinity.
+                    mean[keep * c + k] = if merged.is_finite() {
+                        merged
+                    } else {
+                        (a * FAR * size[keep] + b * FAR * size[gone]) / total * FAR_INVERSE
+                    };
                 }
                 size[keep] = total;
                 parent[gone] = keep;
