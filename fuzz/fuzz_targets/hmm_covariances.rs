@@ -83,7 +83,11 @@ fuzz_target!(|data: &[u8]| {
         means_prior: (0..n * m * f).map(|_| next()).collect(),
         means_weight: (0..n * m).map(|_| next().abs()).collect(),
         covars_prior: hmm.emissions().covars().to_vec(),
-        covars_weight: (0..if kind == CovarianceType::Tied { n } else { n * m })
+        covars_weight: (0..if kind == CovarianceType::Tied {
+            n
+        } else {
+            n * m
+        })
             .map(|_| next().abs())
             .collect(),
     });

@@ -5,7 +5,9 @@
 //! mean within its supercell's range and every variance at or above 0, and agree with a
 //! plain recomputation; refinement renumbers to `0..n` in 4-connected pieces, keeps the
 //! cells outside every supercell outside, never joins two cells it was given apart
-//! unless merging is on, and gives the same labels twice. Never a panic or a hang.
+//! unless merging is on, and gives the same labels twice; merging alone gives the same
+//! labels for the features scaled by a power of two up to near `f64::MAX`. Never a panic
+//! or a hang.
 #![no_main]
 
 use std::collections::VecDeque;
@@ -146,6 +148,38 @@ fuzz_target!(|data: &[u8]| {
                 assert!(*o < 0 || *o == pieces[i], "split pieces were joined");
                 *o = pieces[i];
             }
+        }
+    }
+    if params.split_variance.is_none()
+        && let Some(limit) = params.merge_difference
+    {
+        // Merging only: scaling features and threshold by a power of two towards
+        // f64::MAX is exact, so the partition must not change, though the sums overflow.
+        let top = features.iter().fold(limit, |a, v| a.max(v.abs()));
+        let tiny = features
+            .iter()
+            .filter(|v| **v != 0.0)
+            .fold(f64::INFINITY, |a, v| a.min(v.abs()));
+        // Up to 2^1023, where sums of two overflow, by at most 2^1000 (a finite factor).
+        let e = if top > 0.0 {
+            (1023 - top.log2().ceil() as i32).min(1000)
+        } else {
+            0
+        };
+        if e > 0 && tiny >= 2f64.powi(-400) {
+            let up = 2f64.powi(e);
+            let scaled: Vec<f64> = features.iter().map(|v| v * up).collect();
+            let p_up = RefineParams {
+                merge_difference: Some(limit * up),
+                ..params
+            };
+            let mut big = labels.clone();
+            assert_eq!(
+                refine(&mut big, h, w, &scaled, c, &p_up).ok(),
+                Some(n),
+                "scaled by 2^{e}"
+            );
+            assert_eq!(big, refined, "scaled by 2^{e}");
         }
     }
     let mut again = labels.clone();
