@@ -351,3 +351,25 @@ def test_fitting_means_far_apart_keeps_their_small_spread(kind: str) -> None:
             want = np.diag(want)
             got = np.diag(got) if got.ndim == 2 else got
         np.testing.assert_allclose(got, want, rtol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["diag", "spherical", "full", "tied"])
+def test_fitting_the_same_data_in_another_unit_gives_the_same_model(kind: str) -> None:
+    # The data times 2^-100 (exact): the initial k-means stopped after its first step
+    # when its tolerance was absolute, every move of a centre being below it, so the
+    # means started elsewhere (by 1.9 in the data's unit) and tied covariances converged
+    # to another model. The tolerance is relative to the data's spread now.
+    rng = np.random.default_rng(1)
+    X = np.concatenate(
+        [rng.normal(0, 1, (200, 2)), rng.normal(3, 0.5, (200, 2)), rng.normal(-2, 2, (200, 2))]
+    )
+    unit = sogm.GaussianHMM(3, covariance_type=kind, random_state=0, n_iter=5, min_covar=1e-300)
+    unit.fit(X)
+    for s in (2.0**-100, 2.0**-20, 2.0**40):
+        other = sogm.GaussianHMM(
+            3, covariance_type=kind, random_state=0, n_iter=5, min_covar=1e-300
+        ).fit(X * s)
+        np.testing.assert_allclose(other.means_ / s, unit.means_, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(other.covars_ / s**2, unit.covars_, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(other.transmat_, unit.transmat_, rtol=1e-9, atol=1e-9)
+        np.testing.assert_array_equal(other.predict(X * s), unit.predict(X))

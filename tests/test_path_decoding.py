@@ -171,6 +171,11 @@ def test_kmeans_matches_scikit_learn_and_clusters_alike_at_any_scale() -> None:
     for scale in (2.0**500, 2.0**1000):
         big = sogm.baselines.kmeans(x * scale, init * scale, transform="identity", max_iter=300)
         np.testing.assert_array_equal(big, ours)
+    # And values so small that an absolute tolerance stopped them after the first step,
+    # or whose squared distances underflow (every point went to the first cluster).
+    for scale in (2.0**-40, 2.0**-600):
+        small = sogm.baselines.kmeans(x * scale, init * scale, transform="identity", max_iter=300)
+        np.testing.assert_array_equal(small, ours)
 
 
 def test_the_nearest_mean_baseline_takes_the_nearest_class_mean_in_logit_space() -> None:

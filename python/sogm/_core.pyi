@@ -269,7 +269,7 @@ class Hmm:
     ) -> tuple[list[float], bool]: ...
 
 def kmeans(
-    data: npt.ArrayLike, init: npt.ArrayLike, max_iter: int, tol: float
+    data: npt.ArrayLike, init: npt.ArrayLike, max_iter: int, relative_tol: float
 ) -> tuple[_F64, _I64, float]: ...
 def transform(
     X: npt.ArrayLike, kind: Literal["identity", "logit"] = "logit", eps: float = 1e-06

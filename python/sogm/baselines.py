@@ -97,7 +97,9 @@ def kmeans(
     eps : float, default DEFAULT_EPS
         Probabilities are clipped to ``[eps, 1 - eps]`` before the logit.
     max_iter : int, default 100
-        Most Lloyd iterations (0: :func:`nearest_mean`).
+        Most Lloyd iterations (0: :func:`nearest_mean`). They stop earlier where no
+        centre moved farther than 1e-9 times the observations' spread (the root mean
+        feature variance in the chosen space), whatever the observations' unit.
 
     Returns
     -------

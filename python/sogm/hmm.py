@@ -333,6 +333,7 @@ class GMMHMM(_Estimator):
             self.weights_ = np.full((n, m), 1.0 / m)
         if "m" in self.init_params or not hasattr(self, "means_"):
             idx = rng.choice(Z.shape[0], size=n * m, replace=Z.shape[0] < n * m)
+            # Tolerance relative to the data's spread: data in any unit start alike.
             centres = _core.kmeans(Z, Z[idx], 100, 1e-8)[0]
             self.means_ = centres.reshape(n, m, f)
         if "c" in self.init_params or not hasattr(self, "covars_"):
@@ -1148,7 +1149,7 @@ class BakisHMM(GMMHMM):
         if given is None:
             rng = np.random.default_rng(self._seed())
             init = Z[rng.choice(Z.shape[0], size=c, replace=Z.shape[0] < c)]
-            centres = _core.kmeans(Z, init, 100, 1e-8)[0]
+            centres = _core.kmeans(Z, init, 100, 1e-8)[0]  # tolerance relative to spread
             return centres[np.argsort(centres[:, 0], kind="stable")]
         if isinstance(given, dict):
             unknown = sorted(set(given) - set(self.classes))

@@ -9,7 +9,7 @@
 //! drawing each step from the training class distribution (seeded, ChaCha8); and k-means
 //! with `k = C` started at the hand-chosen class means, so that cluster `c` is class `c`.
 
-use crate::kmeans::{KMeansError, kmeans};
+use crate::kmeans::{KMeansError, kmeans_relative};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -241,10 +241,12 @@ pub fn stratified_random(
 ///
 /// With `max_iter = 0` the centres never move: every observation gets the class of the
 /// nearest class mean, the nearest-mean baseline (an HMM's emissions without its
-/// sequence model).
+/// sequence model). Otherwise Lloyd's iterations stop where no centre moved farther than
+/// 1e-9 times the observations' [`spread`](crate::kmeans::spread)
+/// ([`kmeans_relative`]), or after `max_iter`.
 ///
 /// # Errors
-/// The [`KMeansError`]s of [`kmeans`]: mismatched sizes or non-finite values.
+/// The [`KMeansError`]s of [`kmeans_relative`]: mismatched sizes or non-finite values.
 ///
 /// # Example
 /// ```
@@ -262,5 +264,5 @@ pub fn kmeans_classes(
     class_means: &[f64],
     max_iter: usize,
 ) -> Result<Vec<usize>, KMeansError> {
-    Ok(kmeans(observations, n_features, class_means, max_iter, 1e-9)?.labels)
+    Ok(kmeans_relative(observations, n_features, class_means, max_iter, 1e-9)?.labels)
 }

@@ -463,8 +463,9 @@ impl PyHmm {
 /// data : array_like, shape (N, F)
 /// init : array_like, shape (k, F)
 /// max_iter : int
-/// tol : float
-///     Stop when no centre moves farther than this.
+/// relative_tol : float
+///     Stop when no centre moves farther than this times the data's spread (the root
+///     mean feature variance), so that data in any unit stop alike.
 ///
 /// Returns
 /// -------
@@ -477,7 +478,7 @@ pub fn kmeans<'py>(
     data: &Bound<'py, PyAny>,
     init: &Bound<'py, PyAny>,
     #[pyo3(from_py_with = convert::wide_integer)] max_iter: i128,
-    #[pyo3(from_py_with = convert::real)] tol: f64,
+    #[pyo3(from_py_with = convert::real)] relative_tol: f64,
 ) -> PyResult<Clusters<'py>> {
     let max_iter = convert::count(max_iter, "max_iter")?;
     let (x, xs) = shaped(data, "data", 2)?;
@@ -488,7 +489,7 @@ pub fn kmeans<'py>(
         )));
     }
     let r = py
-        .detach(|| sogm_core::kmeans::kmeans(&x, xs[1], &c, max_iter, tol))
+        .detach(|| sogm_core::kmeans::kmeans_relative(&x, xs[1], &c, max_iter, relative_tol))
         .map_err(crate::errors::kmeans_error)?;
     let labels: Vec<i64> = r.labels.iter().map(|&l| l as i64).collect();
     Ok((
