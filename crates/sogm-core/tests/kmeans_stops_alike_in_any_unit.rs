@@ -37,8 +37,7 @@ fn a_relative_tolerance_clusters_alike_in_every_unit() {
     assert!(unit.iterations > 3, "{} iterations", unit.iterations);
     for e in [-1000, -600, -400, -100, -20, 20, 300, 500, 1000] {
         let s = 2f64.powi(e);
-        let r = kmeans_relative(&times(&data, s), 2, &times(&init, s), 300, 1e-8)
-            .expect("k-means");
+        let r = kmeans_relative(&times(&data, s), 2, &times(&init, s), 300, 1e-8).expect("k-means");
         assert_eq!(r.labels, unit.labels, "2^{e}");
         assert_eq!(r.iterations, unit.iterations, "2^{e}");
         assert_eq!(r.centres, times(&unit.centres, s), "2^{e}");
@@ -79,7 +78,13 @@ fn the_spread_scales_with_the_points_and_refuses_nothing_finite() {
     let mut total = 0.0;
     for k in 0..2 {
         let mean = data.iter().skip(k).step_by(2).sum::<f64>() / n;
-        total += data.iter().skip(k).step_by(2).map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        total += data
+            .iter()
+            .skip(k)
+            .step_by(2)
+            .map(|v| (v - mean).powi(2))
+            .sum::<f64>()
+            / n;
     }
     assert!((unit - (total / 2.0).sqrt()).abs() < 1e-13 * unit);
     for e in [-1060, -600, 600, 1020] {
