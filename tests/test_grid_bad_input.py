@@ -26,6 +26,10 @@ MODEL = {"obstacle": (-0.4, 0.85)}
         ({"layers": "obstacle"}, "single str"),
         ({"clamp": (1.0, 3.5)}, "clamp"),
         ({"clamp": [[-1, 1]] * 2}, "clamp"),
+        # bounds a 32-bit float cannot hold: the message quotes them as given
+        ({"clamp": (-1e39, 3.5)}, r"clamp: .*32-bit.*got \[-1e39, 3\.5\]"),
+        ({"clamp": (-2.0, 1e-50)}, r"clamp: .*rounds to 0.*got \[-2\.0, 1e-50\]"),
+        ({"clamp": [[-2.0, 3.5], [-2.0, 3.5], [-1e-46, 1.0]]}, r"1e-46.*layer \"obstacle\""),
         ({"width": 10**6, "height": 10**6}, "limit"),
     ],
 )
@@ -43,6 +47,12 @@ def _calls() -> list[tuple[str, Callable[[sogm.SemanticGrid], Any], type[Excepti
             lambda g: g.add_log_odds([0, 1], [0, 1], 0, [0.1, np.inf]),
             ValueError,
             "finite",
+        ),
+        (
+            "log-odds beyond a 32-bit float",
+            lambda g: g.add_log_odds([0, 1], [0, 1], 0, [0.1, 1e39]),
+            ValueError,
+            r"value: .*32-bit float.*got 1e39 at flat index 1",
         ),
         ("unknown layer", lambda g: g.add_log_odds(1, 1, "walls", 0.5), KeyError, "walls"),
         ("layer index", lambda g: g.add_log_odds(1, 1, 7, 0.5), KeyError, "layer index 7"),

@@ -371,6 +371,26 @@ pub fn finite(v: &[f64], name: &str) -> PyResult<()> {
     Ok(())
 }
 
+/// `v` as 32-bit floats (the grid's log-odds), refusing NaN, infinity and values beyond a
+/// 32-bit float's range (which would become infinite), naming the first bad element.
+pub fn finite_f32(v: &[f64], name: &str) -> PyResult<Vec<f32>> {
+    v.iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            let y = x as f32;
+            if y.is_finite() {
+                Ok(y)
+            } else {
+                Err(invalid_argument(format!(
+                    "{name}: expected finite values within the range of a 32-bit float \
+                     (|value| <= {:e}), got {x:?} at flat index {i}",
+                    f32::MAX
+                )))
+            }
+        })
+        .collect()
+}
+
 /// One value for every element (a length-1 vector is repeated `n` times) or one each.
 pub fn broadcast<T: Copy>(v: Vec<T>, n: usize, name: &str) -> PyResult<Vec<T>> {
     match v.len() {

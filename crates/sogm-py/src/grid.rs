@@ -177,12 +177,30 @@ fn layers_arg(layers: &Bound<'_, PyAny>, clamp: &Bound<'_, PyAny>) -> PyResult<V
         .extract()
         .map_err(|_| argument_type("layers: expected a sequence of layer names (str)"))?;
     let (bounds, shape) = convert::floats(clamp, "clamp")?;
+    // Checked here, as given, because a bound beyond a 32-bit float's range becomes
+    // infinite and one below its smallest subnormal becomes zero.
+    let pair = |lo: f64, hi: f64, layer: &str| -> PyResult<(f32, f32)> {
+        let (lo32, hi32) = (lo as f32, hi as f32);
+        if lo32.is_finite() && hi32.is_finite() && lo32 < 0.0 && 0.0 < hi32 {
+            return Ok((lo32, hi32));
+        }
+        Err(invalid_argument(format!(
+            "clamp: expected finite bounds with min < 0 < max as 32-bit floats \
+             (|bound| <= {:e}, and not so small that it rounds to 0), got [{lo:?}, {hi:?}] \
+             for layer {layer:?}",
+            f32::MAX
+        )))
+    };
     let pairs: Vec<(f32, f32)> = match shape[..] {
-        [2] => vec![(bounds[0] as f32, bounds[1] as f32); names.len()],
+        [2] => {
+            let layer = names.first().map_or("", String::as_str);
+            vec![pair(bounds[0], bounds[1], layer)?; names.len()]
+        }
         [n, 2] if n == names.len() => bounds
             .chunks_exact(2)
-            .map(|c| (c[0] as f32, c[1] as f32))
-            .collect(),
+            .zip(&names)
+            .map(|(c, layer)| pair(c[0], c[1], layer))
+            .collect::<PyResult<_>>()?,
         _ => {
             return Err(invalid_argument(format!(
                 "clamp: expected (min, max) or an array of shape ({}, 2), got shape {:?}",
@@ -448,10 +466,9 @@ impl PySemanticGrid {
         let iy = convert::vector(convert::ints(iy, "iy")?, "iy", Some(ix.len()))?;
         let values = convert::vector(convert::floats(value, "value")?, "value", None)?;
         let values = convert::broadcast(values, ix.len(), "value")?;
-        convert::finite(&values, "value")?;
+        let values = convert::finite_f32(&values, "value")?;
         let g = self.inner.geometry();
         let (ix, iy) = convert::cells(&ix, &iy, g.width, g.height)?;
-        let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
         let inner = &mut self.inner;
         py.detach(|| inner.add_log_odds_many(&ix, &iy, layer, &values))
             .py()
