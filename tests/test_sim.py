@@ -6,6 +6,7 @@ import copy
 import json
 import os
 import pickle
+import re
 import signal
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -125,8 +126,13 @@ def test_bad_simulation_parameters_are_refused() -> None:
         simulate_mapping(scene, beams=10**9)
     with pytest.raises(sogm.InvalidArgumentError, match="resolution"):
         simulate_mapping(scene, resolution=0.0)
-    with pytest.raises(sogm.InvalidArgumentError, match="camera"):
-        simulate_mapping(scene, hit_rate=1.5)
+    # Each setting is named with what it must be and what came, not a dump of them all.
+    for keyword, bad, shown in (("hit_rate", 1.5, "1.5"), ("false_positive_rate", np.nan, "NaN")):
+        with pytest.raises(
+            sogm.InvalidArgumentError,
+            match=rf"^invalid camera\.{keyword}: expected a probability in \[0, 1\], got {shown}$",
+        ):
+            simulate_mapping(scene, **{keyword: bad})
     # Infinite noise would empty the map without a word; an infinite calibration error
     # would move every detection off it.
     with pytest.raises(
@@ -137,6 +143,30 @@ def test_bad_simulation_parameters_are_refused() -> None:
     for error in ((float("inf"), 0.0), (0.0, float("nan")), (1e6, 0.0)):
         with pytest.raises(sogm.InvalidArgumentError, match="camera_calibration_error"):
             simulate_mapping(scene, camera_calibration_error=error)
+
+
+@pytest.mark.parametrize(
+    ("keyword", "bad", "expected"),
+    [
+        ("table_size", (1.5, 1.2), r"side lengths \(min, max\) with 0 < min <= max <= 100 m"),
+        ("table_size", (1.0, float("inf")), r"side lengths .* 100 m"),
+        ("table_height", float("nan"), r"a height in \(0\.05, 100\] m"),
+        ("table_height", 1e300, r"a height in \(0\.05, 100\] m"),
+        ("floor_margin", -0.5, r"a margin >= 0 m that keeps the floor .* within 100 m"),
+        ("floor_margin", 60.0, r"a margin >= 0 m that keeps the floor .* within 100 m"),
+        ("clearance", float("inf"), r"a finite gap >= 0 m"),
+        ("n_objects", 65, r"at most 64 objects"),
+    ],
+)
+def test_random_scene_parameters_out_of_range_are_named(
+    keyword: str, bad: object, expected: str
+) -> None:
+    # One parameter, what it must be, and what came: not a dump of every setting.
+    with pytest.raises(sogm.InvalidArgumentError, match=rf"^invalid scene: {keyword}: ") as info:
+        Scene.random(0, **{keyword: bad})
+    said = str(info.value)
+    assert re.search(rf"expected {expected}, got ", said), said
+    assert "SceneParams" not in said and "Table {" not in said, said
 
 
 def test_absurd_run_sizes_are_refused_before_anything_is_allocated() -> None:

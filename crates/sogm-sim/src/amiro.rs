@@ -70,24 +70,50 @@ impl AmiroParams {
     /// ```
     pub fn validate(&self) -> Result<(), SimError> {
         let size = |v: f64| v > 0.0 && v <= 10.0;
-        let ok = size(self.diameter)
-            && size(self.wheel_separation)
-            && size(self.height)
-            && (0.0..=10.0).contains(&self.safety_margin)
-            && (MIN_SPEED.0..=MAX_SPEED.0).contains(&self.max_speed)
-            && (MIN_SPEED.1..=MAX_SPEED.1).contains(&self.max_turn_rate);
-        if ok {
-            return Ok(());
-        }
-        Err(SimError::InvalidArgument {
-            argument: "robot",
-            expected: format!(
-                "sizes in (0, 10] m, a safety margin in [0, 10] m, max_speed in [{}, {}] m/s \
-                 and max_turn_rate in [{}, {}] rad/s",
-                MIN_SPEED.0, MAX_SPEED.0, MIN_SPEED.1, MAX_SPEED.1
+        let checks = [
+            (
+                "robot.diameter",
+                self.diameter,
+                size(self.diameter),
+                "a size in (0, 10] m".to_string(),
             ),
-            got: format!("{self:?}"),
-        })
+            (
+                "robot.wheel_separation",
+                self.wheel_separation,
+                size(self.wheel_separation),
+                "a size in (0, 10] m".to_string(),
+            ),
+            (
+                "robot.height",
+                self.height,
+                size(self.height),
+                "a size in (0, 10] m".to_string(),
+            ),
+            (
+                "robot.safety_margin",
+                self.safety_margin,
+                (0.0..=10.0).contains(&self.safety_margin),
+                "a margin in [0, 10] m".to_string(),
+            ),
+            (
+                "robot.max_speed",
+                self.max_speed,
+                (MIN_SPEED.0..=MAX_SPEED.0).contains(&self.max_speed),
+                format!("a speed in [{}, {}] m/s", MIN_SPEED.0, MAX_SPEED.0),
+            ),
+            (
+                "robot.max_turn_rate",
+                self.max_turn_rate,
+                (MIN_SPEED.1..=MAX_SPEED.1).contains(&self.max_turn_rate),
+                format!("a turn rate in [{}, {}] rad/s", MIN_SPEED.1, MAX_SPEED.1),
+            ),
+        ];
+        for (argument, value, ok, expected) in checks {
+            if !ok {
+                return Err(SimError::invalid(argument, expected, value));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -45,3 +45,19 @@ pub enum SimError {
     #[error(transparent)]
     Grid(#[from] sogm_core::grid::GridError),
 }
+
+impl SimError {
+    /// An [`InvalidArgument`](Self::InvalidArgument) for `argument`: what it must be and
+    /// what it was.
+    pub(crate) fn invalid(
+        argument: &'static str,
+        expected: impl Into<String>,
+        got: impl std::fmt::Debug,
+    ) -> Self {
+        Self::InvalidArgument {
+            argument,
+            expected: expected.into(),
+            got: format!("{got:?}"),
+        }
+    }
+}

@@ -79,15 +79,19 @@ impl IsmParams {
         for (pass, hit) in [self.obstacle, self.corner, self.anomaly] {
             InverseSensorModel::new(pass, hit)?;
         }
-        if !(self.obstacle_height.is_finite()
-            && self.corner_jump.is_finite()
-            && self.corner_jump >= 0.0)
-        {
-            return Err(crate::SimError::InvalidArgument {
-                argument: "ism",
-                expected: "a finite obstacle_height and a finite corner_jump >= 0 (m)".into(),
-                got: format!("{self:?}"),
-            });
+        if !self.obstacle_height.is_finite() {
+            return Err(crate::SimError::invalid(
+                "ism.obstacle_height",
+                "a finite height (m)",
+                self.obstacle_height,
+            ));
+        }
+        if !(self.corner_jump.is_finite() && self.corner_jump >= 0.0) {
+            return Err(crate::SimError::invalid(
+                "ism.corner_jump",
+                "a finite range jump >= 0 m",
+                self.corner_jump,
+            ));
         }
         Ok(())
     }

@@ -344,6 +344,81 @@ pub struct SceneParams {
     pub walls: bool,
 }
 
+impl SceneParams {
+    /// The most objects a random scene holds.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::{Scene, SceneParams};
+    /// let p = SceneParams { n_objects: SceneParams::MAX_OBJECTS + 1, ..SceneParams::default() };
+    /// assert!(Scene::random(0, &p).is_err());
+    /// ```
+    pub const MAX_OBJECTS: usize = 64;
+
+    /// Checks the parameters one by one; the first out of range is named, with what it
+    /// must be and what it was.
+    ///
+    /// # Example
+    /// ```
+    /// use sogm_sim::scene::SceneParams;
+    /// assert!(SceneParams::default().check().is_ok());
+    /// let p = SceneParams { table_height: f64::INFINITY, ..SceneParams::default() };
+    /// assert_eq!(
+    ///     p.check().unwrap_err().to_string(),
+    ///     "invalid scene: table_height: expected a height in (0.05, 100] m, got inf"
+    /// );
+    /// ```
+    pub fn check(&self) -> Result<(), SimError> {
+        let refuse = |argument: &str, expected: &str, got: String| {
+            Err(SimError::InvalidScene(format!(
+                "{argument}: expected {expected}, got {got}"
+            )))
+        };
+        let [least, most] = self.table_size;
+        if !(least > 0.0 && least <= most && most <= MAX_EXTENT) {
+            return refuse(
+                "table_size",
+                &format!("side lengths (min, max) with 0 < min <= max <= {MAX_EXTENT} m"),
+                format!("({least:?}, {most:?})"),
+            );
+        }
+        if !(self.table_height > 0.05 && self.table_height <= MAX_EXTENT) {
+            return refuse(
+                "table_height",
+                &format!("a height in (0.05, {MAX_EXTENT}] m"),
+                format!("{:?}", self.table_height),
+            );
+        }
+        // The floor is the table and this margin on every side; checked against the
+        // largest table the sizes allow, so that no seed can draw a floor too large.
+        if !(self.floor_margin >= 0.0 && most + 2.0 * self.floor_margin <= MAX_EXTENT) {
+            return refuse(
+                "floor_margin",
+                &format!(
+                    "a margin >= 0 m that keeps the floor (the largest table side, {most} m, \
+                     and twice the margin) within {MAX_EXTENT} m"
+                ),
+                format!("{:?}", self.floor_margin),
+            );
+        }
+        if !(self.clearance.is_finite() && self.clearance >= 0.0) {
+            return refuse(
+                "clearance",
+                "a finite gap >= 0 m",
+                format!("{:?}", self.clearance),
+            );
+        }
+        if self.n_objects > Self::MAX_OBJECTS {
+            return refuse(
+                "n_objects",
+                &format!("at most {} objects", Self::MAX_OBJECTS),
+                self.n_objects.to_string(),
+            );
+        }
+        Ok(())
+    }
+}
+
 impl Default for SceneParams {
     fn default() -> Self {
         Self {
@@ -434,28 +509,7 @@ impl Scene {
     /// # Ok::<(), sogm_sim::SimError>(())
     /// ```
     pub fn random(seed: u64, p: &SceneParams) -> Result<Scene, SimError> {
-        let finite = [
-            p.table_size[0],
-            p.table_size[1],
-            p.table_height,
-            p.floor_margin,
-        ]
-        .iter()
-        .chain([&p.clearance])
-        .all(|v| v.is_finite());
-        let sensible = finite
-            && p.table_size[0] > 0.0
-            && p.table_size[1] >= p.table_size[0]
-            && p.table_height > 0.05
-            && p.floor_margin >= 0.0
-            && p.clearance >= 0.0
-            && p.n_objects <= 64;
-        if !sensible {
-            return Err(SimError::InvalidScene(format!(
-                "scene parameters out of range (finite table sizes 0 < min <= max, height > 0.05, \
-                 finite margins >= 0, at most 64 objects): {p:?}"
-            )));
-        }
+        p.check()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let size = [
             rng.random_range(p.table_size[0]..=p.table_size[1]),

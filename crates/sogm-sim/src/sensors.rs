@@ -131,44 +131,63 @@ impl LaserParams {
     /// assert!(LaserParams { pitch: f64::NAN, ..Default::default() }.validate().is_err());
     /// ```
     pub fn validate(&self) -> Result<(), crate::SimError> {
+        use crate::SimError;
         if self.beams == 0 || self.beams > 100_000 {
-            return Err(crate::SimError::InvalidArgument {
-                argument: "beams",
-                expected: "1 to 100000 beams per scan".into(),
-                got: format!("{}", self.beams),
-            });
+            return Err(SimError::invalid(
+                "laser.beams",
+                "1 to 100000 beams per scan",
+                self.beams,
+            ));
         }
-        let finite = [
-            self.fov,
-            self.range_min,
-            self.range_max,
-            self.height,
-            self.pitch,
-            self.forward,
-            self.noise,
-        ]
-        .iter()
-        .all(|v| v.is_finite());
-        let ok = finite
-            && self.fov > 0.0
-            && self.fov <= std::f64::consts::TAU
-            && self.range_min >= 0.0
-            && self.range_max > self.range_min
-            && self.range_max <= MAX_REACH
-            && self.noise >= 0.0
-            && self.height > 0.0
-            && self.height <= MAX_REACH
-            && self.forward.abs() <= MAX_REACH;
-        if !ok {
-            return Err(crate::SimError::InvalidArgument {
-                argument: "laser",
-                expected: format!(
-                    "finite values with 0 < fov <= 2 pi, 0 <= range_min < range_max <= \
-                     {MAX_REACH} m, noise >= 0, 0 < height <= {MAX_REACH} m, |forward| <= \
-                     {MAX_REACH} m"
-                ),
-                got: format!("{self:?}"),
-            });
+        let reach = format!("at most {MAX_REACH} m");
+        let checks = [
+            (
+                "laser.fov",
+                self.fov,
+                self.fov > 0.0 && self.fov <= std::f64::consts::TAU,
+                "an angle in (0, 2 pi] rad".to_string(),
+            ),
+            (
+                "laser.range_min",
+                self.range_min,
+                self.range_min >= 0.0 && self.range_min < MAX_REACH,
+                format!("a range >= 0 m and below {MAX_REACH} m"),
+            ),
+            (
+                "laser.range_max",
+                self.range_max,
+                self.range_max > self.range_min && self.range_max <= MAX_REACH,
+                format!("a range above range_min ({} m), {reach}", self.range_min),
+            ),
+            (
+                "laser.height",
+                self.height,
+                self.height > 0.0 && self.height <= MAX_REACH,
+                format!("a height above 0 m, {reach}"),
+            ),
+            (
+                "laser.pitch",
+                self.pitch,
+                self.pitch.is_finite(),
+                "a finite angle (rad)".to_string(),
+            ),
+            (
+                "laser.forward",
+                self.forward,
+                self.forward.abs() <= MAX_REACH,
+                format!("an offset of {reach} either way"),
+            ),
+            (
+                "laser.noise",
+                self.noise,
+                self.noise >= 0.0 && self.noise.is_finite(),
+                "a finite standard deviation >= 0 m".to_string(),
+            ),
+        ];
+        for (argument, value, ok, expected) in checks {
+            if !ok {
+                return Err(SimError::invalid(argument, expected, value));
+            }
         }
         Ok(())
     }
@@ -328,41 +347,71 @@ impl CameraParams {
     /// assert!(CameraParams { blur: f64::INFINITY, ..Default::default() }.validate().is_err());
     /// ```
     pub fn validate(&self) -> Result<(), crate::SimError> {
-        let finite = [
-            self.hfov,
-            self.vfov,
-            self.tilt,
-            self.height,
-            self.range,
-            self.blur,
-        ]
-        .iter()
-        .all(|v| v.is_finite());
-        let ok = finite
-            && self.rays[0] > 0
-            && self.rays[1] > 0
-            && self.rays[0].saturating_mul(self.rays[1]) <= 100_000
-            && self.hfov > 0.0
-            && self.hfov <= std::f64::consts::TAU
-            && self.vfov > 0.0
-            && self.vfov <= std::f64::consts::PI
-            && (0.0..=1.0).contains(&self.hit_rate)
-            && (0.0..=1.0).contains(&self.false_positive_rate)
-            && self.blur >= 0.0
-            && self.height > 0.0
-            && self.height <= MAX_REACH
-            && self.range > 0.0
-            && self.range <= MAX_REACH;
-        if !ok {
-            return Err(crate::SimError::InvalidArgument {
-                argument: "camera",
-                expected: format!(
-                    "finite values with 1..100000 rays, 0 < hfov <= 2 pi, 0 < vfov <= pi, \
-                     rates in [0, 1], blur >= 0, 0 < height <= {MAX_REACH} m, 0 < range <= \
-                     {MAX_REACH} m"
-                ),
-                got: format!("{self:?}"),
-            });
+        use crate::SimError;
+        let [across, down] = self.rays;
+        if across == 0 || down == 0 || across.saturating_mul(down) > 100_000 {
+            return Err(SimError::invalid(
+                "camera.rays",
+                "[across, down], each >= 1, at most 100000 rays in all",
+                self.rays,
+            ));
+        }
+        let reach = format!("at most {MAX_REACH} m");
+        let probability = |v: f64| (0.0..=1.0).contains(&v);
+        let checks = [
+            (
+                "camera.hfov",
+                self.hfov,
+                self.hfov > 0.0 && self.hfov <= std::f64::consts::TAU,
+                "an angle in (0, 2 pi] rad".to_string(),
+            ),
+            (
+                "camera.vfov",
+                self.vfov,
+                self.vfov > 0.0 && self.vfov <= std::f64::consts::PI,
+                "an angle in (0, pi] rad".to_string(),
+            ),
+            (
+                "camera.tilt",
+                self.tilt,
+                self.tilt.is_finite(),
+                "a finite angle (rad)".to_string(),
+            ),
+            (
+                "camera.height",
+                self.height,
+                self.height > 0.0 && self.height <= MAX_REACH,
+                format!("a height above 0 m, {reach}"),
+            ),
+            (
+                "camera.range",
+                self.range,
+                self.range > 0.0 && self.range <= MAX_REACH,
+                format!("a range above 0 m, {reach}"),
+            ),
+            (
+                "camera.hit_rate",
+                self.hit_rate,
+                probability(self.hit_rate),
+                "a probability in [0, 1]".to_string(),
+            ),
+            (
+                "camera.false_positive_rate",
+                self.false_positive_rate,
+                probability(self.false_positive_rate),
+                "a probability in [0, 1]".to_string(),
+            ),
+            (
+                "camera.blur",
+                self.blur,
+                self.blur >= 0.0 && self.blur.is_finite(),
+                "a finite standard deviation >= 0 m".to_string(),
+            ),
+        ];
+        for (argument, value, ok, expected) in checks {
+            if !ok {
+                return Err(SimError::invalid(argument, expected, value));
+            }
         }
         Ok(())
     }

@@ -61,67 +61,90 @@ fn refused_after(set: impl FnOnce(&mut MappingParams)) -> String {
 /// A change of a run's settings.
 type Setting = fn(&mut MappingParams);
 
+/// A setting's name and a change that puts a value into it.
+type NamedField<T> = (&'static str, fn(&mut T, f64));
+
+/// A setting's name and a change that puts it out of range.
+type NamedChange<T> = (&'static str, fn(&mut T));
+
 /// Values no finite setting may take.
 const NOT_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
 
-/// Checks that a run is refused under `name` whenever one of the `fields` of the
-/// settings `part` selects is not finite, and for every `out_of_range` change.
+/// Checks that a run is refused under each field's own name whenever the field is not
+/// finite, and for every `out_of_range` change.
 fn refuses_each<T>(
-    name: &str,
     part: fn(&mut MappingParams) -> &mut T,
-    fields: &[fn(&mut T, f64)],
-    out_of_range: &[fn(&mut T)],
+    fields: &[NamedField<T>],
+    out_of_range: &[NamedChange<T>],
 ) {
-    for (k, set) in fields.iter().enumerate() {
+    for (name, set) in fields {
         for v in NOT_FINITE {
             let why = refused_after(|p| set(part(p), v));
-            assert_eq!(why, name, "field {k}: {v}");
+            assert_eq!(why, *name, "{v}");
         }
     }
-    for (k, set) in out_of_range.iter().enumerate() {
-        assert_eq!(refused_after(|p| set(part(p))), name, "case {k}");
+    for (name, set) in out_of_range {
+        assert_eq!(refused_after(|p| set(part(p))), *name);
     }
 }
 
 #[test]
-fn laser_settings_that_are_not_finite_or_out_of_range_are_refused() {
+fn laser_settings_that_are_not_finite_or_out_of_range_are_refused_by_name() {
     refuses_each::<LaserParams>(
-        "laser",
         |p| &mut p.laser,
         &[
-            |l, v| l.noise = v,
-            |l, v| l.fov = v,
-            |l, v| l.range_min = v,
-            |l, v| l.range_max = v,
-            |l, v| l.height = v,
-            |l, v| l.pitch = v,
-            |l, v| l.forward = v,
+            ("laser.noise", |l, v| l.noise = v),
+            ("laser.fov", |l, v| l.fov = v),
+            ("laser.range_min", |l, v| l.range_min = v),
+            ("laser.range_max", |l, v| l.range_max = v),
+            ("laser.height", |l, v| l.height = v),
+            ("laser.pitch", |l, v| l.pitch = v),
+            ("laser.forward", |l, v| l.forward = v),
         ],
         &[
-            |l| l.range_max = 2.0 * MAX_REACH,
-            |l| l.height = 2.0 * MAX_REACH,
-            |l| l.noise = -0.01,
+            ("laser.range_max", |l| l.range_max = 2.0 * MAX_REACH),
+            ("laser.height", |l| l.height = 2.0 * MAX_REACH),
+            ("laser.noise", |l| l.noise = -0.01),
+            ("laser.beams", |l| l.beams = 0),
         ],
     );
 }
 
 #[test]
-fn camera_settings_that_are_not_finite_or_out_of_range_are_refused() {
+fn camera_settings_that_are_not_finite_or_out_of_range_are_refused_by_name() {
     refuses_each::<CameraParams>(
-        "camera",
         |p| &mut p.camera,
         &[
-            |c, v| c.hfov = v,
-            |c, v| c.vfov = v,
-            |c, v| c.tilt = v,
-            |c, v| c.height = v,
-            |c, v| c.range = v,
-            |c, v| c.blur = v,
-            |c, v| c.hit_rate = v,
-            |c, v| c.false_positive_rate = v,
+            ("camera.hfov", |c, v| c.hfov = v),
+            ("camera.vfov", |c, v| c.vfov = v),
+            ("camera.tilt", |c, v| c.tilt = v),
+            ("camera.height", |c, v| c.height = v),
+            ("camera.range", |c, v| c.range = v),
+            ("camera.blur", |c, v| c.blur = v),
+            ("camera.hit_rate", |c, v| c.hit_rate = v),
+            ("camera.false_positive_rate", |c, v| {
+                c.false_positive_rate = v
+            }),
         ],
         // ray counts whose product overflows, a field of view past straight down and up
-        &[|c| c.rays = [usize::MAX, 2], |c| c.vfov = 4.0],
+        &[
+            ("camera.rays", |c| c.rays = [usize::MAX, 2]),
+            ("camera.vfov", |c| c.vfov = 4.0),
+            ("camera.hit_rate", |c| c.hit_rate = 1.5),
+        ],
+    );
+}
+
+#[test]
+fn a_refused_setting_is_told_with_what_it_must_be_and_what_it_was() {
+    let mut p = short_run();
+    p.camera.hit_rate = 1.5;
+    let said = simulate_mapping(&scene(), &p, &mut |_, _| {})
+        .expect_err("refused")
+        .to_string();
+    assert_eq!(
+        said,
+        "invalid camera.hit_rate: expected a probability in [0, 1], got 1.5"
     );
 }
 
@@ -140,23 +163,23 @@ fn a_calibration_error_that_is_not_finite_is_refused() {
 #[test]
 fn a_robot_that_cannot_move_is_refused_even_without_a_time_limit() {
     // Without a time limit, a robot that never turns would follow its path for ever.
-    let cases: Vec<fn(&mut AmiroParams)> = vec![
-        |r| r.max_turn_rate = 0.0,
-        |r| r.max_speed = 0.0,
-        |r| r.max_speed = f64::NAN,
-        |r| r.max_speed = f64::INFINITY,
-        |r| r.diameter = -0.1,
-        |r| r.wheel_separation = f64::NAN,
-        |r| r.height = 0.0,
-        |r| r.safety_margin = f64::INFINITY,
+    let cases: Vec<NamedChange<AmiroParams>> = vec![
+        ("robot.max_turn_rate", |r| r.max_turn_rate = 0.0),
+        ("robot.max_speed", |r| r.max_speed = 0.0),
+        ("robot.max_speed", |r| r.max_speed = f64::NAN),
+        ("robot.max_speed", |r| r.max_speed = f64::INFINITY),
+        ("robot.diameter", |r| r.diameter = -0.1),
+        ("robot.wheel_separation", |r| r.wheel_separation = f64::NAN),
+        ("robot.height", |r| r.height = 0.0),
+        ("robot.safety_margin", |r| r.safety_margin = f64::INFINITY),
     ];
-    for (k, set) in cases.iter().enumerate() {
+    for (k, (name, set)) in cases.iter().enumerate() {
         let mut p = MappingParams {
             max_duration: f64::INFINITY,
             ..short_run()
         };
         set(&mut p.robot);
-        assert_eq!(refused_as(&p), "robot", "case {k}");
+        assert_eq!(refused_as(&p), *name, "case {k}");
         assert!(coverage_path(&scene(), &p.robot, 0.12).is_err(), "case {k}");
         let path = [[0.0, 0.0], [0.0, 0.3], [0.3, 0.3]];
         assert!(follow(&p.robot, &path, 0.1).is_err(), "case {k}");
@@ -182,17 +205,22 @@ fn following_a_path_refuses_time_steps_and_waypoints_it_cannot_drive() {
 
 #[test]
 fn sensor_models_that_are_not_finite_are_refused() {
-    let cases: Vec<fn(&mut IsmParams)> = vec![
+    let pairs: Vec<fn(&mut IsmParams)> = vec![
         |m| m.obstacle.0 = f32::NAN,
         |m| m.corner.1 = f32::INFINITY,
         |m| m.anomaly.0 = -f32::INFINITY,
-        |m| m.obstacle_height = f64::NAN,
-        |m| m.corner_jump = -0.05,
-        |m| m.corner_jump = f64::INFINITY,
     ];
-    for (k, set) in cases.iter().enumerate() {
+    for (k, set) in pairs.iter().enumerate() {
         let why = refused_after(|p| set(&mut p.ism));
-        assert!(why == "ism" || why.starts_with("grid: "), "case {k}: {why}");
+        assert!(why.starts_with("grid: "), "case {k}: {why}");
+    }
+    let cases: Vec<NamedChange<IsmParams>> = vec![
+        ("ism.obstacle_height", |m| m.obstacle_height = f64::NAN),
+        ("ism.corner_jump", |m| m.corner_jump = -0.05),
+        ("ism.corner_jump", |m| m.corner_jump = f64::INFINITY),
+    ];
+    for (name, set) in cases {
+        assert_eq!(refused_after(|p| set(&mut p.ism)), name);
     }
 }
 

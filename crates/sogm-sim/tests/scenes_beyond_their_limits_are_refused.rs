@@ -49,6 +49,78 @@ fn random_scenes_refuse_infinite_parameters() {
 }
 
 #[test]
+fn random_scene_refusals_name_the_parameter_and_what_came() {
+    let defaults = SceneParams::default();
+    let cases = [
+        (
+            SceneParams {
+                table_size: [1.0, f64::INFINITY],
+                ..defaults.clone()
+            },
+            "table_size: expected side lengths (min, max) with 0 < min <= max <= 100 m, \
+             got (1.0, inf)",
+        ),
+        (
+            SceneParams {
+                table_size: [1.5, 1.2],
+                ..defaults.clone()
+            },
+            "table_size: expected side lengths (min, max) with 0 < min <= max <= 100 m, \
+             got (1.5, 1.2)",
+        ),
+        (
+            SceneParams {
+                table_height: 0.05,
+                ..defaults.clone()
+            },
+            "table_height: expected a height in (0.05, 100] m, got 0.05",
+        ),
+        (
+            SceneParams {
+                floor_margin: -0.1,
+                ..defaults.clone()
+            },
+            "floor_margin: expected a margin >= 0 m that keeps the floor (the largest table \
+             side, 1.8 m, and twice the margin) within 100 m, got -0.1",
+        ),
+        (
+            SceneParams {
+                floor_margin: 49.2,
+                ..defaults.clone()
+            },
+            "floor_margin: expected a margin >= 0 m that keeps the floor (the largest table \
+             side, 1.8 m, and twice the margin) within 100 m, got 49.2",
+        ),
+        (
+            SceneParams {
+                table_height: 1e300,
+                ..defaults.clone()
+            },
+            "table_height: expected a height in (0.05, 100] m, got 1e300",
+        ),
+        (
+            SceneParams {
+                clearance: f64::NAN,
+                ..defaults.clone()
+            },
+            "clearance: expected a finite gap >= 0 m, got NaN",
+        ),
+        (
+            SceneParams {
+                n_objects: 65,
+                ..defaults.clone()
+            },
+            "n_objects: expected at most 64 objects, got 65",
+        ),
+    ];
+    for (p, said) in cases {
+        let err = Scene::random(0, &p).expect_err("out of range");
+        assert!(matches!(err, SimError::InvalidScene(_)), "{err:?}");
+        assert_eq!(err.to_string(), format!("invalid scene: {said}"));
+    }
+}
+
+#[test]
 fn random_scenes_refuse_tables_beyond_the_largest_extent() {
     for p in [
         SceneParams {
