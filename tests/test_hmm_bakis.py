@@ -200,7 +200,7 @@ def test_bad_observations_and_unfitted_models(fitted) -> None:
         model.predict_classes(X + 1.0)
     with pytest.raises(sogm.InvalidArgumentError, match=r"\[0, 1\]"):
         model.online().push([0.5, 0.5, 1.5])
-    with pytest.raises(sogm.InvalidArgumentError, match="length 2, expected 3"):
+    with pytest.raises(sogm.InvalidArgumentError, match=r"^x: expected length 3, got length 2$"):
         model.online().push([0.5, 0.5])
     with pytest.raises(sogm.InvalidArgumentError, match="lengths"):
         model.predict_class_proba(X, [10, 10])

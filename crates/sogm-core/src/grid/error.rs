@@ -86,7 +86,7 @@ pub enum GridError {
         index: usize,
     },
     /// Arrays that must have the same length do not.
-    #[error("{argument} has length {got}, expected {expected}")]
+    #[error("{argument}: expected length {expected}, got length {got}")]
     LengthMismatch {
         /// The argument's name.
         argument: &'static str,

@@ -26,7 +26,7 @@ pub enum HmmError {
         got: String,
     },
     /// Arrays whose sizes must agree do not.
-    #[error("{argument} has length {got}, expected {expected}")]
+    #[error("{argument}: expected length {expected}, got length {got}")]
     LengthMismatch {
         /// The argument's name.
         argument: &'static str,

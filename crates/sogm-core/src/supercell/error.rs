@@ -24,7 +24,7 @@ pub enum SupercellError {
         got: String,
     },
     /// Arrays whose sizes must agree do not.
-    #[error("{argument} has {got} elements, expected {expected}")]
+    #[error("{argument}: expected {expected} elements, got {got}")]
     LengthMismatch {
         /// The argument's name.
         argument: &'static str,
