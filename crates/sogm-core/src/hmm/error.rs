@@ -10,7 +10,7 @@
 /// assert!(matches!(err, HmmError::NotStochastic { argument: "weights", .. }));
 /// let err = Gmm::diag(1, 1, 1, vec![1.0], vec![0.0, 1.0], vec![1.0]).unwrap_err();
 /// assert!(matches!(err, HmmError::LengthMismatch { expected: 1, got: 2, .. }));
-/// assert!(err.to_string().contains("expected 1"));
+/// assert_eq!(err.to_string(), "means: expected length 1, got length 2");
 /// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
