@@ -91,3 +91,30 @@ def test_simulate_fails_before_mapping_when_its_output_directory_cannot_be_made(
     err = capsys.readouterr().err
     assert code == 2
     assert "a-file" in err and "mapping" not in err  # refused before the progress bar
+
+
+def test_segment_writes_where_asked_refines_and_draws(tmp_path: Path, capsys) -> None:
+    grid, _ = sogm.sim.simulate_mapping(sogm.sim.Scene.random(2, n_objects=3), resolution=0.03)
+    grid.save(tmp_path / "grid.npz")
+    argv = ["segment", str(tmp_path / "grid.npz"), "--cells-per-supercell", "30"]
+    out = tmp_path / "refined.npy"
+    picture = tmp_path / "supercells.png"
+    assert main([*argv, "--split-variance", "0.5", "--out", str(out), "--plot", str(picture)]) == 0
+    said = capsys.readouterr().out
+    # The labels are the library's, segmented and refined with the same settings.
+    plain = sogm.Supercells.segment(grid, 30, 0.3)
+    refined = plain.refine(split_variance=0.5)
+    np.testing.assert_array_equal(np.load(out), refined.labels)
+    assert refined.n > plain.n
+    assert f"{refined.n} supercells (refined from {plain.n})" in said
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (tmp_path / "labels.npy").exists()  # --out, not the default beside the grid
+    # Merging only: fewer supercells than SLIC made.
+    assert main([*argv, "--merge-difference", "0.5", "--out", str(out)]) == 0
+    merged = np.load(out)
+    np.testing.assert_array_equal(merged, plain.refine(merge_difference=0.5).labels)
+    assert merged.max() + 1 < plain.n
+    # A refinement setting out of range is refused by name, with the usage code 2.
+    capsys.readouterr()
+    assert main([*argv, "--split-variance", "-1"]) == 2
+    assert "split_variance" in capsys.readouterr().err

@@ -132,15 +132,41 @@ def segment(args: argparse.Namespace) -> int:
     from . import Supercells
 
     grid = SemanticGrid.load(args.grid)
-    labels = Supercells.segment(
+    out = args.out if args.out is not None else args.grid.with_name("labels.npy")
+    if args.plot:
+        from . import plot
+
+        plt = plot._plt()  # before segmenting: without matplotlib, fail at once
+        plt.switch_backend("Agg")
+    cells = Supercells.segment(
         grid,
         args.cells_per_supercell,
         args.compactness,
         subsample_stride=args.subsample_stride,
-    ).labels
-    out = args.grid.with_name("labels.npy")
+    )
+    n_slic = cells.n
+    if args.split_variance is not None or args.merge_difference is not None:
+        cells = cells.refine(
+            split_variance=args.split_variance, merge_difference=args.merge_difference
+        )
+    labels = cells.labels
     np.save(out, labels)
-    print(f"{labels.max() + 1} supercells; wrote {out}")
+    written = [out]
+    if args.plot:
+        layer = "obstacle" if "obstacle" in grid.layers else 0
+        drawn = plot.supercell_boundaries(grid, labels, layer)
+        drawn["ax"].set_title(f"{cells.n} supercells over layer {layer!r}", fontsize=9)
+        drawn["ax"].figure.savefig(args.plot, dpi=100)
+        plt.close("all")
+        written.append(args.plot)
+    refined = f" (refined from {n_slic})" if cells.n != n_slic else ""
+    size = float(cells.size.mean()) if cells.n else 0.0
+    unobserved = int((labels < 0).sum())
+    print(
+        f"{cells.n} supercells{refined}, {size:.0f} cells each on average; "
+        f"{unobserved} unobserved cells in none (label -1)"
+    )
+    print("wrote " + ", ".join(str(w) for w in written))
     return 0
 
 
@@ -292,11 +318,48 @@ def main(argv: Sequence[str] | None = None) -> int:
         "segment",
         help="supercells of a saved grid",
         description="Segments GRID (an .npz written by sogm) into supercells with SLIC on "
-        "the logits of its layers and writes labels.npy beside it.",
+        "the logits of its layers, as the experiment does, and writes their labels, an "
+        "(H, W) array of supercell numbers, as labels.npy beside GRID (or --out). "
+        "--split-variance and --merge-difference refine them afterwards.",
     )
     p_seg.add_argument("grid", type=Path, help="grid .npz file")
-    p_seg.add_argument("--cells-per-supercell", type=int, default=150)
-    p_seg.add_argument("--compactness", type=float, default=0.3)
+    p_seg.add_argument(
+        "--cells-per-supercell",
+        type=int,
+        default=150,
+        help="mean supercell size in cells (default and the experiment's: 150, about "
+        "1.5 dm^2 at 1 cm)",
+    )
+    p_seg.add_argument(
+        "--compactness",
+        type=float,
+        default=0.3,
+        help="weight of the distance across the grid against the distance between the "
+        "cells' rescaled logits: larger gives rounder supercells, smaller ones that follow "
+        "the map's contours (default and the experiment's: 0.3)",
+    )
+    p_seg.add_argument(
+        "--split-variance",
+        type=float,
+        help="afterwards, split every supercell whose logit variance exceeds this in some "
+        "layer in two, repeatedly (the paper's variance-driven clustering; default: no "
+        "split)",
+    )
+    p_seg.add_argument(
+        "--merge-difference",
+        type=float,
+        help="afterwards, merge adjacent supercells whose mean logits differ by less than "
+        "this in every layer, closest pairs first (default: no merge)",
+    )
+    p_seg.add_argument(
+        "--out", type=Path, help="labels .npy file (default: labels.npy beside GRID)"
+    )
+    p_seg.add_argument(
+        "--plot",
+        type=Path,
+        help="a PNG of the supercells' boundaries over the map's obstacle layer; needs "
+        "matplotlib: pip install 'sogm[plot]'",
+    )
     p_seg.add_argument(
         "--subsample-stride",
         type=int,
