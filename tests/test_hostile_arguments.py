@@ -272,6 +272,15 @@ CASES = [
         (np.array([[0.05, 0.05]]), np.array([[1.0, 1.0]]), 1.0),
     ),
     Case("grid.crop", _grid, "crop", (1, 1, 4, 3)),
+    Case(
+        "grid.reframe",
+        _grid,
+        "reframe",
+        (-2, 1, 12, 3),
+        # a window too large: width x height x layers values
+        aliases={"width": "(cells x layers)", "height": "(cells x layers)"},
+    ),
+    Case("grid.grown_to_cover", _grid, "grown_to_cover", (PATH, 0.2)),
     Case("grid.fuse", _grid, "fuse", (_grid(),)),
     Case("grid.traverse", _grid, "traverse", (PATH,)),
     Case("grid.world_to_cell", _grid, "world_to_cell", (PATH,)),

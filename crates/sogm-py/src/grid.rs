@@ -832,6 +832,72 @@ impl PySemanticGrid {
         })
     }
 
+    /// A copy of any window of this map's cell lattice, which may reach beyond the map
+    /// or lie outside it: the window's cells the map does not have are unknown (log-odds
+    /// 0, no updates). Every cell keeps its values and its world position, so mapping
+    /// into the new grid goes on as in a map that had been that large from the start.
+    ///
+    /// Parameters
+    /// ----------
+    /// ix, iy : int
+    ///     This map's cell (possibly negative, or beyond its edge) that becomes the new
+    ///     grid's cell ``(0, 0)``.
+    /// width, height : int
+    ///     Window size in cells (both >= 1).
+    ///
+    /// Returns
+    /// -------
+    /// SemanticGrid
+    ///     The window, with the same resolution, layers and clamps; its origin is the
+    ///     corner of cell ``(ix, iy)``. Inside the map it equals ``crop``.
+    fn reframe(
+        &self,
+        py: Python<'_>,
+        #[pyo3(from_py_with = convert::integer)] ix: i64,
+        #[pyo3(from_py_with = convert::integer)] iy: i64,
+        #[pyo3(from_py_with = convert::integer)] width: i64,
+        #[pyo3(from_py_with = convert::integer)] height: i64,
+    ) -> PyResult<Self> {
+        if width < 1 || height < 1 {
+            return Err(invalid_argument(format!(
+                "window: expected a window of at least one cell, got width={width}, \
+                 height={height}"
+            )));
+        }
+        let inner = &self.inner;
+        let grid = py
+            .detach(|| inner.reframe(ix, iy, width as usize, height as usize))
+            .py()?;
+        Ok(Self { inner: grid })
+    }
+
+    /// The smallest ``reframe`` of this map that keeps all of it and covers every point
+    /// with ``margin`` metres around it: grow the map before a robot drives off it.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (n, 2)
+    ///     World points ``(x, y)`` in metres (for example the robot's position).
+    /// margin : float, default 0.0
+    ///     Metres around every point (a square), for example the sensor's reach.
+    ///
+    /// Returns
+    /// -------
+    /// SemanticGrid
+    ///     The grown map; an equal copy if the map already covers them.
+    #[pyo3(signature = (points, margin = 0.0))]
+    fn grown_to_cover(
+        &self,
+        py: Python<'_>,
+        points: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = convert::real)] margin: f64,
+    ) -> PyResult<Self> {
+        let pts = convert::points(points, "points")?;
+        let inner = &self.inner;
+        let grid = py.detach(|| inner.grown_to_cover(&pts, margin)).py()?;
+        Ok(Self { inner: grid })
+    }
+
     /// Saves the grid as a self-describing ``.npz`` file (readable with
     /// ``numpy.load(path, allow_pickle=False)``).
     ///

@@ -31,6 +31,7 @@ mod error;
 #[cfg(feature = "npz")]
 pub mod npz;
 pub mod raycast;
+mod reframe;
 pub mod ros;
 pub mod scan;
 pub mod traverse;
@@ -1051,32 +1052,8 @@ impl SemanticGrid {
                 got: format!("ix={ix0}, iy={iy0}, width={width}, height={height}"),
             });
         }
-        let corner = g.cell_center(ix0 as i64, iy0 as i64);
-        let geometry = GridGeometry {
-            width,
-            height,
-            resolution: g.resolution,
-            origin: [
-                corner[0] - 0.5 * g.resolution,
-                corner[1] - 0.5 * g.resolution,
-            ],
-        };
-        let n = self.layers.len();
-        let mut log_odds = CellBuffer::zeroed(width * height * n)?;
-        let mut counts = CellBuffer::zeroed(width * height * n)?;
-        let row = width * n;
-        for (k, iy) in (iy0..iy0 + height).enumerate() {
-            let a = (iy * g.width + ix0) * n;
-            log_odds[k * row..(k + 1) * row].copy_from_slice(&self.log_odds[a..a + row]);
-            counts[k * row..(k + 1) * row].copy_from_slice(&self.counts[a..a + row]);
-        }
-        Ok(SemanticGrid {
-            geometry,
-            layers: self.layers.clone(),
-            log_odds,
-            counts,
-            scratch: ScanScratch::default(),
-        })
+        // Inside the map: both offsets and sizes are within its (i64-sized) extent.
+        self.reframe(ix0 as i64, iy0 as i64, width, height)
     }
 }
 
