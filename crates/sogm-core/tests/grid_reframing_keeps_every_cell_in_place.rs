@@ -178,6 +178,32 @@ fn growing_to_cover_keeps_the_map_and_covers_the_points_and_no_more() {
 }
 
 #[test]
+fn points_on_cell_borders_are_covered_in_the_grown_maps_own_arithmetic() {
+    // The grown map finds cells from its own origin, the old map's cell corner up to
+    // rounding: a point on a border there must still be in the grown map. (Found by the
+    // `grid_reframe` fuzz target: (-0.35, 1.15) fell one cell past the top edge.)
+    let geometry = GridGeometry::new(7, 5, 0.05, [-1.3, 0.45]).expect("geometry");
+    let g = SemanticGrid::with_layer_names(geometry, &["a", "b"]).expect("grid");
+    let mut missed = 0;
+    for kx in -80..80 {
+        for ky in -80..80 {
+            let p = [-1.3 + 0.0125 * kx as f64, 0.45 + 0.0125 * ky as f64];
+            for margin in [0.0, 0.0125, 0.05] {
+                let grown = g.grown_to_cover(&[p], margin).expect("grow");
+                let w = grown.geometry();
+                for c in [
+                    [p[0] - margin, p[1] - margin],
+                    [p[0] + margin, p[1] + margin],
+                ] {
+                    missed += usize::from(w.world_to_cell(c[0], c[1]).is_none());
+                }
+            }
+        }
+    }
+    assert_eq!(missed, 0);
+}
+
+#[test]
 fn windows_and_covers_that_cannot_be_made_are_refused() {
     let mut rng = ChaCha8Rng::seed_from_u64(16);
     let g = random_grid(&mut rng, 13, 9);

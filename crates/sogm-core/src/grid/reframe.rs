@@ -151,17 +151,65 @@ impl SemanticGrid {
             });
         }
         let g = &self.geometry;
+        let corners: Vec<[f64; 2]> = points
+            .iter()
+            .flat_map(|p| {
+                [
+                    [p[0] - margin, p[1] - margin],
+                    [p[0] + margin, p[1] + margin],
+                ]
+            })
+            .collect();
         let (mut lo, mut hi) = ([0i64, 0], [g.width as i64 - 1, g.height as i64 - 1]);
-        for p in points {
-            for (x, y) in [
-                (p[0] - margin, p[1] - margin),
-                (p[0] + margin, p[1] + margin),
-            ] {
-                let (ix, iy) = g.world_to_cell_unbounded(x, y);
-                lo = [lo[0].min(ix), lo[1].min(iy)];
-                hi = [hi[0].max(ix), hi[1].max(iy)];
+        for c in &corners {
+            let (ix, iy) = g.world_to_cell_unbounded(c[0], c[1]);
+            lo = [lo[0].min(ix), lo[1].min(iy)];
+            hi = [hi[0].max(ix), hi[1].max(iy)];
+        }
+        // The grown map finds its cells from its own origin, which is this map's corner of
+        // cell `lo` up to rounding: a corner on a cell border may fall one cell further
+        // out there. Widen until the grown map's own arithmetic covers every corner.
+        for _ in 0..4 {
+            let (width, height) = self.cover_size(lo, hi, margin)?;
+            let corner = g.cell_center(lo[0], lo[1]);
+            let frame = GridGeometry {
+                width,
+                height,
+                resolution: g.resolution,
+                origin: [
+                    corner[0] - 0.5 * g.resolution,
+                    corner[1] - 0.5 * g.resolution,
+                ],
+            };
+            let mut widened = false;
+            for c in &corners {
+                let (jx, jy) = frame.world_to_cell_unbounded(c[0], c[1]);
+                for (j, k, size) in [(jx, 0, width), (jy, 1, height)] {
+                    if j < 0 {
+                        lo[k] = lo[k].saturating_sub(1);
+                        widened = true;
+                    } else if j >= size as i64 {
+                        hi[k] = hi[k].saturating_add(1);
+                        widened = true;
+                    }
+                }
+            }
+            if !widened {
+                return self.reframe(lo[0], lo[1], width, height);
             }
         }
+        let (width, height) = self.cover_size(lo, hi, margin)?;
+        self.reframe(lo[0], lo[1], width, height)
+    }
+
+    /// The size of the frame from cell `lo` to cell `hi` (inclusive), refused by name
+    /// when it would hold more than [`MAX_VALUES`](super::MAX_VALUES) values.
+    fn cover_size(
+        &self,
+        lo: [i64; 2],
+        hi: [i64; 2],
+        margin: f64,
+    ) -> Result<(usize, usize), GridError> {
         // In i128: a far point's cell saturates at the i64 range.
         let width = (hi[0] as i128 - lo[0] as i128 + 1) as u128;
         let height = (hi[1] as i128 - lo[1] as i128 + 1) as u128;
@@ -183,6 +231,6 @@ impl SemanticGrid {
                 ),
             });
         }
-        self.reframe(lo[0], lo[1], width as usize, height as usize)
+        Ok((width as usize, height as usize))
     }
 }
