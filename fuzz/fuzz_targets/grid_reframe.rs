@@ -87,6 +87,23 @@ fuzz_target!(|data: &[u8]| {
     } else {
         f64::from(byte(data, 6) % 8) * 0.25 * resolution
     };
+    // A cover of up to 2^30 values is legitimate but takes gigabytes: only those that
+    // stay small, or that must be refused, are made here.
+    let cells = |v: f64, o: f64| ((v - o) / resolution).floor().clamp(-1e30, 1e30);
+    let span = |k: usize, n: usize| {
+        let (mut lo, mut hi) = (0.0f64, n as f64 - 1.0);
+        for p in &points {
+            for v in [p[k] - margin, p[k] + margin] {
+                lo = lo.min(cells(v, origin[k]));
+                hi = hi.max(cells(v, origin[k]));
+            }
+        }
+        hi - lo + 3.0
+    };
+    let values = span(0, w) * span(1, h) * 2.0;
+    if margin.is_finite() && values > f64::from(1 << 22) && values < 2.0 * f64::from(1 << 30) {
+        return;
+    }
     match g.grown_to_cover(&points, margin) {
         Ok(grown) => {
             let gg = grown.geometry();
