@@ -98,5 +98,19 @@ fn main() -> Result<(), GridError> {
             RayCast::Free { distance } => println!("heading {a:+.1} rad: free for {distance:.3} m"),
         }
     }
+
+    // The robot heads for (2.3, 1.0), past the map's right edge, with a laser reaching
+    // 0.5 m: grow the map first, so that no update there is lost. Every cell keeps its
+    // values; the new ones are unknown.
+    let grid = grid.grown_to_cover(&[[2.3, 1.0]], 0.5)?;
+    let g = grid.geometry();
+    println!(
+        "grown to {} x {} cells from ({}, {}); the obstacle still reads {:.2}",
+        g.width,
+        g.height,
+        g.origin[0],
+        g.origin[1],
+        grid.probabilities_at(&[[1.305, 1.0]])?[obstacle]
+    );
     Ok(())
 }
