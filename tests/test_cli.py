@@ -106,7 +106,9 @@ def test_segment_writes_where_asked_refines_and_draws(tmp_path: Path, capsys) ->
     refined = plain.refine(split_variance=0.5)
     np.testing.assert_array_equal(np.load(out), refined.labels)
     assert refined.n > plain.n
-    assert f"{refined.n} supercells (refined from {plain.n})" in said
+    assert f"{refined.n} supercells (refined from {plain.n}):" in said
+    whole = refined.size >= 10
+    assert f"{whole.sum()} of 10 cells or more ({refined.size[whole].mean():.0f} cells" in said
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not (tmp_path / "labels.npy").exists()  # --out, not the default beside the grid
     # Merging only: fewer supercells than SLIC made.

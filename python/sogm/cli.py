@@ -160,11 +160,15 @@ def segment(args: argparse.Namespace) -> int:
         plt.close("all")
         written.append(args.plot)
     refined = f" (refined from {n_slic})" if cells.n != n_slic else ""
-    size = float(cells.size.mean()) if cells.n else 0.0
+    # Observed cells cut off from the rest (specks on a floor seen only in passing) keep
+    # supercells of their own: counted apart, so that the mean size is the real one.
+    whole = cells.size >= 10
+    size = float(cells.size[whole].mean()) if whole.any() else 0.0
     unobserved = int((labels < 0).sum())
     print(
-        f"{cells.n} supercells{refined}, {size:.0f} cells each on average; "
-        f"{unobserved} unobserved cells in none (label -1)"
+        f"{cells.n} supercells{refined}: {int(whole.sum())} of 10 cells or more "
+        f"({size:.0f} cells each on average) and {int((~whole).sum())} specks of isolated "
+        f"observed cells; {unobserved} unobserved cells in none (label -1)"
     )
     print("wrote " + ", ".join(str(w) for w in written))
     return 0
