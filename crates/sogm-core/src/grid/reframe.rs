@@ -68,20 +68,10 @@ impl SemanticGrid {
             (Some(x), Some(y)) => (x, y),
             _ => return Err(window("a window whose far edge is within the i64 range")),
         };
-        let corner = g.cell_center(ix0, iy0);
-        let origin = [
-            corner[0] - 0.5 * g.resolution,
-            corner[1] - 0.5 * g.resolution,
-        ];
-        if !(origin[0].is_finite() && origin[1].is_finite()) {
+        let geometry = self.window_geometry(ix0, iy0, width, height);
+        if !(geometry.origin[0].is_finite() && geometry.origin[1].is_finite()) {
             return Err(window("a window whose corner has finite world coordinates"));
         }
-        let geometry = GridGeometry {
-            width,
-            height,
-            resolution: g.resolution,
-            origin,
-        };
         let mut log_odds = CellBuffer::zeroed(width * height * n)?;
         let mut counts = CellBuffer::zeroed(width * height * n)?;
         // The columns and rows both frames have, in this map's coordinates.
@@ -171,16 +161,7 @@ impl SemanticGrid {
         // out there. Widen until the grown map's own arithmetic covers every corner.
         for _ in 0..4 {
             let (width, height) = self.cover_size(lo, hi, margin)?;
-            let corner = g.cell_center(lo[0], lo[1]);
-            let frame = GridGeometry {
-                width,
-                height,
-                resolution: g.resolution,
-                origin: [
-                    corner[0] - 0.5 * g.resolution,
-                    corner[1] - 0.5 * g.resolution,
-                ],
-            };
+            let frame = self.window_geometry(lo[0], lo[1], width, height);
             let mut widened = false;
             for c in &corners {
                 let (jx, jy) = frame.world_to_cell_unbounded(c[0], c[1]);
@@ -200,6 +181,23 @@ impl SemanticGrid {
         }
         let (width, height) = self.cover_size(lo, hi, margin)?;
         self.reframe(lo[0], lo[1], width, height)
+    }
+
+    /// The geometry of the window whose lower-left cell is `(ix0, iy0)` of this map: its
+    /// origin is that cell's corner. The one place that computes it, so that the frame
+    /// `grown_to_cover` checks is the frame `reframe` makes, to the bit.
+    fn window_geometry(&self, ix0: i64, iy0: i64, width: usize, height: usize) -> GridGeometry {
+        let g = &self.geometry;
+        let corner = g.cell_center(ix0, iy0);
+        GridGeometry {
+            width,
+            height,
+            resolution: g.resolution,
+            origin: [
+                corner[0] - 0.5 * g.resolution,
+                corner[1] - 0.5 * g.resolution,
+            ],
+        }
     }
 
     /// The size of the frame from cell `lo` to cell `hi` (inclusive), refused by name
